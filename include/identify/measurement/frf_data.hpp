@@ -1,0 +1,56 @@
+// Measured frequency response functions as read from a file: the stage every estimator and the
+// fit start from. Values stay in the quantity of the file (so that a file re-written is the file
+// read); ToReceptance() gives the displacement-per-force view the model predicts.
+#pragma once
+
+#include <Eigen/Core>
+#include <complex>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace identify {
+
+enum class FrfQuantity {
+  kReceptance,   ///< displacement / force [m/N]
+  kMobility,     ///< velocity / force [(m/s)/N]
+  kAccelerance,  ///< acceleration / force [(m/s^2)/N]
+};
+
+const char* ToString(FrfQuantity q);  ///< "receptance", "mobility", "accelerance"
+
+/// One FRF H_ab over all lines: response along a per force along b.
+struct FrfChannel {
+  std::string name;         ///< "Hxx".."Hzy" in the point layout; the file's channel name otherwise
+  char response = 0;        ///< 'x', 'y', 'z' in the machine frame, or 0 if not known
+  char excitation = 0;      ///< 'x', 'y', 'z', or 0 if not known
+  std::string description;  ///< `# channel_<name>:` text, if any
+  Eigen::VectorXcd values;  ///< H at each line, in FrfData::quantity, exp(+i w t) convention
+  Eigen::VectorXd coherence;  ///< ordinary coherence 0..1 per line; empty if the file has none
+};
+
+/// All FRFs of one file, on one frequency axis.
+struct FrfData {
+  std::string file;  ///< path as given by the user (for messages)
+  /// Header keys in file order (`# key: value`), including format/quantity/units.
+  std::vector<std::pair<std::string, std::string>> header;
+  bool point_layout = false;  ///< the 19-column point layout of FORMATS.md
+  FrfQuantity quantity = FrfQuantity::kReceptance;
+  std::string units;          ///< as written by the source
+  Eigen::VectorXd freq_hz;    ///< strictly increasing, > 0 [Hz]
+  std::vector<FrfChannel> channels;
+
+  int num_lines() const { return static_cast<int>(freq_hz.size()); }
+  int num_channels() const { return static_cast<int>(channels.size()); }
+  /// Index of the channel with this response/excitation direction, or -1.
+  int FindChannel(char response, char excitation) const;
+  /// Index of the channel with this name, or -1.
+  int FindChannel(const std::string& name) const;
+  /// Header value for `key`, or `fallback`.
+  std::string HeaderValue(const std::string& key, const std::string& fallback = "") const;
+};
+
+/// The same data as receptance [m/N]: mobility / (i w), accelerance / (-w^2). Coherence is kept.
+FrfData ToReceptance(const FrfData& data);
+
+}  // namespace identify

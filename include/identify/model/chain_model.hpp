@@ -1,0 +1,136 @@
+// The description of a machine: rigid bodies carried by one another, the compliant degrees of
+// freedom between them, named points, gravity. Immutable once loaded (like Pinocchio's Model);
+// everything computed from it lives elsewhere (dynamics/, modal/).
+//
+// Frames: one global frame (for DROOP & REIN the gantry frame: x along the guideways, y along the
+// crossbeam, z up). All coordinates are given in the unstrained state, in metres.
+#pragma once
+
+#include <Eigen/Core>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace identify {
+
+enum class DofKind { kRotation, kTranslation };
+const char* ToString(DofKind kind);  ///< "rotation" | "translation"
+
+/// How a joint dissipates energy.
+enum class DampingModel {
+  kViscous,     ///< force b * velocity (the paper's dampers)
+  kHysteretic,  ///< structural: complex stiffness k (1 + i eta sign(w)); eta in `loss_factor`
+};
+
+/// A physical parameter that the fit may change: its value and the box it may move in.
+struct ParameterSpec {
+  double start = 0.0;  ///< start value of the fit, or the value if fixed [SI]
+  double lower = 0.0;  ///< lower bound [SI]; > 0 for parameters fitted in log space
+  double upper = 0.0;  ///< upper bound [SI]
+  bool fixed = false;  ///< true: not fitted, `start` is the value
+};
+
+/// A rigid body of the chain.
+struct RigidBody {
+  std::string name;
+  std::string description;
+  double mass = 0.0;                                   ///< m [kg], > 0
+  Eigen::Vector3d cog = Eigen::Vector3d::Zero();       ///< centre of gravity [m], global frame
+  Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();   ///< I about the COG, global axes [kg m^2]
+  int parent = -1;  ///< index of the body that carries this one; -1: the ground (rigid)
+};
+
+/// A compliant degree of freedom: a small rotation about `axis` through `pivot`, or a small
+/// translation along `axis`, of `body` and everything it carries, with a spring and a damper.
+struct CompliantDof {
+  std::string name;  ///< theta, beta, ...: parameters are named k_<name>, b_<name>
+  std::string description;
+  DofKind kind = DofKind::kRotation;
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();  ///< unit vector (normalised on load)
+  Eigen::Vector3d pivot = Eigen::Vector3d::Zero();  ///< a point of the axis [m] (rotations only)
+  int body = -1;                  ///< the body this DOF moves (with all bodies it carries)
+  ParameterSpec stiffness;        ///< k [N m/rad] (rotation) or [N/m] (translation)
+  ParameterSpec damping;          ///< b [N m s/rad] or [N s/m]; unused by a hysteretic joint
+  DampingModel damping_model = DampingModel::kViscous;
+  ParameterSpec loss_factor;      ///< eta [-] of a hysteretic joint
+};
+
+/// An off-diagonal stiffness between two DOFs: K_ij = K_ji = c sqrt(k_i k_j), |c| < 1.
+struct StiffnessCoupling {
+  int dof_i = -1, dof_j = -1;
+  ParameterSpec coefficient;  ///< c [-]; parameter name kc_<dof_i>_<dof_j>
+};
+
+/// A named point fixed to a body (the impact and measurement point P, joint centres, ...).
+struct NamedPoint {
+  std::string name;
+  std::string description;
+  int body = -1;  ///< -1: fixed to the ground
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();  ///< [m], unstrained, global frame
+};
+
+struct Gravity {
+  double g = 9.81;                                      ///< [m/s^2]
+  Eigen::Vector3d direction = -Eigen::Vector3d::UnitZ();  ///< unit vector
+  bool include_stiffness = false;  ///< K = diag(k) + Kp (paper eq. 6) when true
+};
+
+/// How the measurement sees the machine, beyond the machine itself (both zero for a perfect
+/// test): a rotated accelerometer and exponential-window damping left in the data.
+struct Observation {
+  ParameterSpec sensor_angle_x, sensor_angle_y, sensor_angle_z;  ///< [rad]; R = Rz Ry Rx
+  ParameterSpec window_decay;  ///< sigma [1/s]: the data equal H(i w + sigma)
+  bool active = false;         ///< any of the above present in the model file
+};
+
+/// Weights of the fit's objective (the paper's eq. 9 made sound; see fit/objective.hpp).
+struct FitSettings {
+  double weight_frequency = 1.0;   ///< a1
+  double weight_damping = 1.0;     ///< a2
+  double weight_receptance = 1.0;  ///< a3
+  double weight_residue = 1.0;     ///< the residue term the paper's conclusion asks for
+  /// rho_w per channel name (Hxx, Hyx, ...); channels absent here have weight 1.
+  std::vector<std::pair<std::string, double>> channel_weights;
+  double band_lo_hz = 0.0;  ///< lines below are not fitted (0: from the data's coherence)
+  double band_hi_hz = 0.0;  ///< lines above are not fitted (0: all)
+};
+
+/// The whole description. Bodies are stored parents first; DOFs in the file's order, which is
+/// the order of X in every matrix the tool prints.
+class ChainModel {
+ public:
+  std::string name;
+  std::string description;
+  std::string source_file;      ///< path it was loaded from, for messages
+  std::vector<RigidBody> bodies;
+  std::vector<CompliantDof> dofs;
+  std::vector<StiffnessCoupling> couplings;
+  std::vector<NamedPoint> points;
+  int measurement_point = -1;   ///< index into points: where the FRFs are measured (P)
+  Gravity gravity;
+  Observation observation;
+  FitSettings fit;
+  /// Fitted parameters' covariance, as written by the fit (empty if none) [SI^2], in the order
+  /// of ParameterNames of fit/parameters.hpp; kept so that a fitted model can be passed on.
+  std::vector<std::string> covariance_names;
+  Eigen::MatrixXd covariance;
+
+  int num_dofs() const { return static_cast<int>(dofs.size()); }
+  int num_bodies() const { return static_cast<int>(bodies.size()); }
+
+  /// True if `dof` moves `body`: the DOF's body is `body` or carries it.
+  bool Carries(int dof, int body) const;
+  /// True if DOF i acts outside DOF j in the chain (i is applied after j to a point carried by
+  /// both): i's body is a proper ancestor of j's, or they share a body and i is listed first.
+  /// Both must carry a common body. Matters only for second-order (gravity) terms.
+  bool Precedes(int i, int j) const;
+  /// Is body `ancestor` equal to `body` or one of the bodies carrying it?
+  bool IsAncestorOrSelf(int ancestor, int body) const;
+
+  int FindBody(const std::string& n) const;
+  int FindDof(const std::string& n) const;
+  int FindPoint(const std::string& n) const;
+  const NamedPoint& point(int i) const { return points[static_cast<size_t>(i)]; }
+};
+
+}  // namespace identify

@@ -1,0 +1,47 @@
+// The physical parameters of a model that a fit may change, named as the tool prints them:
+// k_<dof>, b_<dof> (the paper's unknowns), and for extended models eta_<dof> (hysteretic loss
+// factor), kc_<dof>_<dof> (stiffness coupling), sensor_angle_x|y|z, window_decay.
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "identify/model/chain_model.hpp"
+
+namespace identify {
+
+enum class ParameterKind {
+  kStiffness,    ///< k of DOF `target` [N m/rad | N/m]
+  kDamping,      ///< b of DOF `target` [N m s/rad | N s/m]
+  kLossFactor,   ///< eta of (hysteretic) DOF `target` [-]
+  kCoupling,     ///< c of coupling `target` [-]
+  kSensorAngle,  ///< accelerometer frame rotation about axis `target` (0 x, 1 y, 2 z) [rad]
+  kWindowDecay,  ///< exponential-window decay left in the data, sigma [1/s]
+};
+
+struct ParameterInfo {
+  std::string name;  ///< k_theta, b_theta, ...
+  ParameterKind kind;
+  int target = -1;   ///< DOF, coupling or axis index, by kind
+  ParameterSpec spec;
+  bool log_scale = false;  ///< fitted in log space (strictly positive quantities)
+  std::string unit;        ///< SI unit for printing
+};
+
+/// Every parameter of the model, fixed or free, in a fixed order: for each DOF k then b (or
+/// eta), then couplings, then observation parameters present in the model.
+std::vector<ParameterInfo> ListParameters(const ChainModel& model);
+
+/// The values of all parameters from the model's start values.
+Eigen::VectorXd StartValues(const std::vector<ParameterInfo>& params);
+
+/// Index of the parameter called `name`, or -1.
+int FindParameter(const std::vector<ParameterInfo>& params, const std::string& name);
+
+/// A copy of the model whose start values (or fixed values) are `values`, clamped to the bounds
+/// (the fitted model of the fit, written back in the same schema).
+ChainModel WithParameterValues(const ChainModel& model, const std::vector<ParameterInfo>& params,
+                               const Eigen::VectorXd& values);
+
+}  // namespace identify

@@ -1,0 +1,121 @@
+#include "identify/cli/cli.hpp"
+
+#include <unistd.h>
+
+#include <exception>
+#include <functional>
+
+#include "cli/command.hpp"
+#include "identify/common/diagnostics.hpp"
+
+namespace identify {
+namespace {
+
+using cli::Command;
+using Factory = std::unique_ptr<Command> (*)();
+
+// Every subcommand, in the order `identify --help` lists them. The first is the main job.
+// A command whose stage is not built yet is simply absent from this list.
+const std::vector<Factory>& Factories() {
+  static const std::vector<Factory> factories = {
+      &cli::MakeFitCommand,
+      &cli::MakeCheckCommand,
+  };
+  return factories;
+}
+
+nlohmann::json ErrorJson(const Diagnostic& d) {
+  nlohmann::json e;
+  e["file"] = d.file.empty() ? nlohmann::json(nullptr) : nlohmann::json(d.file);
+  e["line"] = d.line > 0 ? nlohmann::json(d.line) : nlohmann::json(nullptr);
+  e["field"] = d.field.empty() ? nlohmann::json(nullptr) : nlohmann::json(d.field);
+  e["message"] = d.message;
+  return {{"error", e}};
+}
+
+std::string Usage() {
+  std::string s =
+      "identify: joint stiffness and damping of a machine tool from hammer-test FRFs\n\n"
+      "usage: identify MODEL.json FRF_FILE [options]     fit the model to the measurement (main job)\n"
+      "       identify <command> [options]\n\ncommands:\n";
+  for (auto f : Factories()) {
+    auto c = f();
+    s += "  " + c->name() + std::string(12 - std::min<size_t>(11, c->name().size()), ' ') + c->summary() + "\n";
+  }
+  s += "\nRun 'identify <command> --help' for the options of a command.\n";
+  return s;
+}
+
+}  // namespace
+
+int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
+  bool json = false;
+  for (const auto& a : args) json = json || a == "--json";
+  cli::CliIo io{out, err, json, !json && ::isatty(STDERR_FILENO)};
+
+  auto report = [&](const Diagnostics& diagnostics, int status) {
+    if (json && diagnostics.has_errors()) {
+      io.PrintJson(ErrorJson(diagnostics.first_error()));
+    } else {
+      err << diagnostics.ToString();
+    }
+    return status;
+  };
+
+  try {
+    if (args.empty() || args[0] == "--help" || args[0] == "-h" || args[0] == "help") {
+      (args.empty() ? err : out) << Usage();
+      return args.empty() ? kExitBadInput : kExitSuccess;
+    }
+    if (args[0] == "--version") {
+      out << "identify " << IDENTIFY_VERSION << "\n";
+      return kExitSuccess;
+    }
+    std::unique_ptr<Command> command;
+    std::vector<std::string> rest = args;
+    for (auto f : Factories()) {
+      auto c = f();
+      if (c->name() == args[0]) {
+        command = std::move(c);
+        rest.erase(rest.begin());
+        break;
+      }
+    }
+    if (!command) command = Factories().front()();  // the main job: identify MODEL FRF
+
+    CLI::App app{command->summary(), "identify " + (command->name() == "fit" ? std::string() : command->name())};
+    app.set_help_flag("-h,--help", "Print this help and exit");
+    app.add_flag("--json", io.json, "Print one JSON document on stdout (for scripts), no progress");
+    command->AddOptions(app);
+    try {
+      std::vector<std::string> reversed(rest.rbegin(), rest.rend());
+      app.parse(reversed);
+    } catch (const CLI::CallForHelp&) {
+      out << app.help();
+      return kExitSuccess;
+    } catch (const CLI::ParseError& e) {
+      Diagnostics d;
+      d.Error("", 0, "", std::string(e.what()) + " (see 'identify " + command->name() + " --help')");
+      return report(d, kExitBadInput);
+    }
+    io.interactive = !io.json && ::isatty(STDERR_FILENO);
+    return command->Run(io);
+  } catch (const InputError& e) {
+    return report(e.diagnostics(), kExitBadInput);
+  } catch (const NumericalError& e) {
+    Diagnostics d;
+    d.Error("", 0, "", std::string("numerical failure: ") + e.what());
+    return report(d, kExitNumericalFailure);
+  } catch (const std::bad_alloc&) {
+    Diagnostics d;
+    d.Error("", 0, "", "out of memory");
+    return report(d, kExitNumericalFailure);
+  } catch (const std::exception& e) {
+    // A bug in this program: say so plainly rather than crash.
+    Diagnostics d;
+    d.Error("", 0, "", std::string("internal error: ") + e.what() + " (please report this)");
+    return report(d, kExitNumericalFailure);
+  }
+}
+
+}  // namespace identify

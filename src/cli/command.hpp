@@ -1,0 +1,44 @@
+// One subcommand of `identify`. Each lives in its own src/cli/<name>_command.cpp and is listed
+// once in cli.cpp.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <ostream>
+#include <string>
+
+namespace identify::cli {
+
+/// What every command shares: where to write, and whether the caller is a script.
+struct CliIo {
+  std::ostream& out;
+  std::ostream& err;
+  bool json = false;        ///< --json: one JSON document on `out`, nothing else there
+  bool interactive = true;  ///< progress bars allowed (stderr is a terminal and not --json)
+  void PrintJson(const nlohmann::json& j) const { out << j.dump(2) << "\n"; }
+};
+
+class Command {
+ public:
+  virtual ~Command() = default;
+  /// Subcommand name (`check`); the main job (the fit) has the name "fit" and is also the
+  /// default when the first argument is not a subcommand.
+  virtual std::string name() const = 0;
+  virtual std::string summary() const = 0;
+  /// Declares the options and positionals on `app` (which already has --json).
+  virtual void AddOptions(CLI::App& app) = 0;
+  /// Runs after parsing. Returns an exit status; bad input is thrown as InputError.
+  virtual int Run(CliIo& io) = 0;
+};
+
+std::unique_ptr<Command> MakeCheckCommand();
+std::unique_ptr<Command> MakeFitCommand();
+std::unique_ptr<Command> MakeModalCommand();
+std::unique_ptr<Command> MakeSimulateCommand();
+std::unique_ptr<Command> MakeExportCommand();
+std::unique_ptr<Command> MakeCompareCommand();
+std::unique_ptr<Command> MakeDiagnoseCommand();
+std::unique_ptr<Command> MakeBlindtestCommand();
+
+}  // namespace identify::cli

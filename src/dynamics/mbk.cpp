@@ -1,0 +1,180 @@
+#include "identify/dynamics/mbk.hpp"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <cmath>
+#include <fmt/format.h>
+
+#include "identify/model/kinematics.hpp"
+
+namespace identify {
+
+Eigen::MatrixXd MassMatrix(const ChainModel& model) {
+  const int n = model.num_dofs();
+  Eigen::MatrixXd M = Eigen::MatrixXd::Zero(n, n);
+  for (int b = 0; b < model.num_bodies(); ++b) {
+    const RigidBody& body = model.bodies[static_cast<size_t>(b)];
+    const Eigen::MatrixXd J = BodyJacobian(model, b);
+    const auto Jv = J.topRows(3);
+    const auto Jw = J.bottomRows(3);
+    M.noalias() += body.mass * Jv.transpose() * Jv + Jw.transpose() * body.inertia * Jw;
+  }
+  return 0.5 * (M + M.transpose());  // exact symmetry for the symmetric eigen-solvers downstream
+}
+
+Eigen::MatrixXd GravityStiffness(const ChainModel& model) {
+  const int n = model.num_dofs();
+  Eigen::MatrixXd Kp = Eigen::MatrixXd::Zero(n, n);
+  const Eigen::Vector3d gdir = model.gravity.direction;
+  for (int b = 0; b < model.num_bodies(); ++b) {
+    const RigidBody& body = model.bodies[static_cast<size_t>(b)];
+    const double weight = body.mass * model.gravity.g;
+    for (int i = 0; i < n; ++i) {
+      if (!model.Carries(i, b)) continue;
+      for (int j = 0; j < n; ++j) {
+        if (!model.Carries(j, b) || !model.Precedes(i, j)) continue;
+        const CompliantDof& di = model.dofs[static_cast<size_t>(i)];
+        const CompliantDof& dj = model.dofs[static_cast<size_t>(j)];
+        if (di.kind != DofKind::kRotation) continue;  // an outer translation has no second derivative
+        Eigen::Vector3d d2r;
+        if (dj.kind == DofKind::kRotation)
+          d2r = di.axis.cross(dj.axis.cross(body.cog - dj.pivot));
+        else
+          d2r = di.axis.cross(dj.axis);
+        const double h = -weight * gdir.dot(d2r);  // V = -sum m g (dir . r)
+        Kp(i, j) += h;
+        if (i != j) Kp(j, i) += h;
+      }
+    }
+  }
+  return Kp;
+}
+
+Eigen::Matrix3d SensorRotation(double ax, double ay, double az) {
+  return (Eigen::AngleAxisd(az, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(ay, Eigen::Vector3d::UnitY()) *
+          Eigen::AngleAxisd(ax, Eigen::Vector3d::UnitX()))
+      .toRotationMatrix();
+}
+
+void UpdateMbk(const ChainModel& model, const std::vector<ParameterInfo>& params, const Eigen::VectorXd& values,
+               Mbk* mbk) {
+  const int n = model.num_dofs();
+  Eigen::VectorXd k = Eigen::VectorXd::Zero(n), b = Eigen::VectorXd::Zero(n), eta = Eigen::VectorXd::Zero(n);
+  Eigen::VectorXd coupling = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(model.couplings.size()));
+  double angle[3] = {0, 0, 0};
+  mbk->window_decay = 0.0;
+  for (size_t p = 0; p < params.size(); ++p) {
+    const double v = values[static_cast<Eigen::Index>(p)];
+    const int t = params[p].target;
+    switch (params[p].kind) {
+      case ParameterKind::kStiffness: k[t] = v; break;
+      case ParameterKind::kDamping: b[t] = v; break;
+      case ParameterKind::kLossFactor: eta[t] = v; break;
+      case ParameterKind::kCoupling: coupling[t] = v; break;
+      case ParameterKind::kSensorAngle: angle[t] = v; break;
+      case ParameterKind::kWindowDecay: mbk->window_decay = v; break;
+    }
+  }
+  mbk->K = k.asDiagonal();
+  for (size_t c = 0; c < model.couplings.size(); ++c) {
+    const int i = model.couplings[c].dof_i, j = model.couplings[c].dof_j;
+    const double kij = coupling[static_cast<Eigen::Index>(c)] * std::sqrt(std::max(0.0, k[i] * k[j]));
+    mbk->K(i, j) += kij;
+    mbk->K(j, i) += kij;
+  }
+  if (model.gravity.include_stiffness) mbk->K += mbk->Kp;
+  mbk->B = b.asDiagonal();
+  mbk->K_loss = (eta.array() * k.array()).matrix().asDiagonal();
+  mbk->hysteretic = (eta.array() != 0.0).any();
+  mbk->R_sensor = SensorRotation(angle[0], angle[1], angle[2]);
+}
+
+Mbk AssembleMbk(const ChainModel& model, const std::vector<ParameterInfo>& params, const Eigen::VectorXd& values) {
+  Mbk mbk;
+  mbk.M = MassMatrix(model);
+  mbk.Kp = GravityStiffness(model);
+  mbk.G = TipMap(model, model.measurement_point);
+  UpdateMbk(model, params, values, &mbk);
+  return mbk;
+}
+
+std::vector<MbkDerivative> MbkDerivatives(const ChainModel& model, const std::vector<ParameterInfo>& params,
+                                          const Eigen::VectorXd& values) {
+  const int n = model.num_dofs();
+  Eigen::VectorXd k = Eigen::VectorXd::Zero(n), eta = Eigen::VectorXd::Zero(n);
+  Eigen::VectorXd coupling = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(model.couplings.size()));
+  for (size_t p = 0; p < params.size(); ++p) {
+    const double v = values[static_cast<Eigen::Index>(p)];
+    if (params[p].kind == ParameterKind::kStiffness) k[params[p].target] = v;
+    if (params[p].kind == ParameterKind::kLossFactor) eta[params[p].target] = v;
+    if (params[p].kind == ParameterKind::kCoupling) coupling[params[p].target] = v;
+  }
+  std::vector<MbkDerivative> out(params.size());
+  for (size_t p = 0; p < params.size(); ++p) {
+    MbkDerivative& d = out[p];
+    d.dK = d.dK_loss = d.dB = Eigen::MatrixXd::Zero(n, n);
+    const int t = params[p].target;
+    switch (params[p].kind) {
+      case ParameterKind::kStiffness:
+        d.zero = false;
+        d.dK(t, t) = 1.0;
+        d.dK_loss(t, t) = eta[t];
+        for (size_t c = 0; c < model.couplings.size(); ++c) {  // K_ij = c sqrt(k_i k_j)
+          const int i = model.couplings[c].dof_i, j = model.couplings[c].dof_j;
+          if (i != t && j != t) continue;
+          const int other = i == t ? j : i;
+          const double dkij = k[t] > 0 ? 0.5 * coupling[static_cast<Eigen::Index>(c)] * std::sqrt(k[other] / k[t]) : 0.0;
+          d.dK(i, j) += dkij;
+          d.dK(j, i) += dkij;
+        }
+        break;
+      case ParameterKind::kDamping:
+        d.zero = false;
+        d.dB(t, t) = 1.0;
+        break;
+      case ParameterKind::kLossFactor:
+        d.zero = false;
+        d.dK_loss(t, t) = k[t];
+        break;
+      case ParameterKind::kCoupling: {
+        d.zero = false;
+        const int i = model.couplings[static_cast<size_t>(t)].dof_i, j = model.couplings[static_cast<size_t>(t)].dof_j;
+        const double s = std::sqrt(std::max(0.0, k[i] * k[j]));
+        d.dK(i, j) = d.dK(j, i) = s;
+        break;
+      }
+      case ParameterKind::kSensorAngle:
+      case ParameterKind::kWindowDecay: break;
+    }
+  }
+  return out;
+}
+
+std::string CheckMbk(const ChainModel& model, const Mbk& mbk) {
+  const int n = mbk.num_dofs();
+  const double scale = std::max(1e-300, mbk.M.cwiseAbs().maxCoeff());
+  if ((mbk.M - mbk.M.transpose()).cwiseAbs().maxCoeff() > 1e-12 * scale) return "mass matrix is not symmetric";
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(mbk.M);
+  const double emin = es.eigenvalues().minCoeff(), emax = es.eigenvalues().maxCoeff();
+  if (!(emin > 1e-13 * emax)) {
+    // Name the DOF that carries (almost) no inertia: the largest entry of the null vector.
+    Eigen::Index dof = 0;
+    es.eigenvectors().col(0).cwiseAbs().maxCoeff(&dof);
+    return fmt::format(
+        "mass matrix is singular or not positive definite (smallest eigenvalue {:.3g}, largest {:.3g}): DOF '{}' "
+        "moves (almost) no mass or inertia; check 'moves', the axis and the bodies' masses",
+        emin, emax, model.dofs[static_cast<size_t>(dof)].name);
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> ek(mbk.K, Eigen::EigenvaluesOnly);
+  const double kscale = std::max(1e-300, mbk.K.cwiseAbs().maxCoeff());
+  if (ek.eigenvalues().minCoeff() < -1e-9 * kscale)
+    return fmt::format("stiffness matrix is not positive semi-definite (smallest eigenvalue {:.3g} N m/rad): the "
+                       "machine is statically unstable (a coupling |c| too large, or gravity stiffness Kp larger "
+                       "than the joint stiffness)",
+                       ek.eigenvalues().minCoeff());
+  for (int i = 0; i < n; ++i)
+    if (mbk.B(i, i) < 0) return fmt::format("damping of DOF '{}' is negative", model.dofs[static_cast<size_t>(i)].name);
+  return {};
+}
+
+}  // namespace identify

@@ -1,0 +1,77 @@
+#include "identify/model/parameters.hpp"
+
+#include <algorithm>
+
+namespace identify {
+
+std::vector<ParameterInfo> ListParameters(const ChainModel& model) {
+  std::vector<ParameterInfo> out;
+  for (int i = 0; i < model.num_dofs(); ++i) {
+    const CompliantDof& d = model.dofs[static_cast<size_t>(i)];
+    const bool rot = d.kind == DofKind::kRotation;
+    out.push_back({"k_" + d.name, ParameterKind::kStiffness, i, d.stiffness, true, rot ? "N m/rad" : "N/m"});
+    if (d.damping_model == DampingModel::kHysteretic) {
+      out.push_back({"eta_" + d.name, ParameterKind::kLossFactor, i, d.loss_factor, true, "-"});
+      if (!(d.damping.fixed && d.damping.start == 0.0))
+        out.push_back({"b_" + d.name, ParameterKind::kDamping, i, d.damping, true, rot ? "N m s/rad" : "N s/m"});
+    } else {
+      out.push_back({"b_" + d.name, ParameterKind::kDamping, i, d.damping, true, rot ? "N m s/rad" : "N s/m"});
+    }
+  }
+  for (size_t c = 0; c < model.couplings.size(); ++c) {
+    const auto& cp = model.couplings[c];
+    out.push_back({"kc_" + model.dofs[static_cast<size_t>(cp.dof_i)].name + "_" +
+                       model.dofs[static_cast<size_t>(cp.dof_j)].name,
+                   ParameterKind::kCoupling, static_cast<int>(c), cp.coefficient, false, "-"});
+  }
+  if (model.observation.active) {
+    const ParameterSpec* angles[3] = {&model.observation.sensor_angle_x, &model.observation.sensor_angle_y,
+                                      &model.observation.sensor_angle_z};
+    const char* names[3] = {"sensor_angle_x", "sensor_angle_y", "sensor_angle_z"};
+    for (int a = 0; a < 3; ++a)
+      if (!(angles[a]->fixed && angles[a]->start == 0.0))
+        out.push_back({names[a], ParameterKind::kSensorAngle, a, *angles[a], false, "rad"});
+    if (!(model.observation.window_decay.fixed && model.observation.window_decay.start == 0.0))
+      out.push_back({"window_decay", ParameterKind::kWindowDecay, 0, model.observation.window_decay, false, "1/s"});
+  }
+  return out;
+}
+
+Eigen::VectorXd StartValues(const std::vector<ParameterInfo>& params) {
+  Eigen::VectorXd v(static_cast<Eigen::Index>(params.size()));
+  for (size_t i = 0; i < params.size(); ++i) v[static_cast<Eigen::Index>(i)] = params[i].spec.start;
+  return v;
+}
+
+int FindParameter(const std::vector<ParameterInfo>& params, const std::string& name) {
+  for (size_t i = 0; i < params.size(); ++i)
+    if (params[i].name == name) return static_cast<int>(i);
+  return -1;
+}
+
+ChainModel WithParameterValues(const ChainModel& model, const std::vector<ParameterInfo>& params,
+                               const Eigen::VectorXd& values) {
+  ChainModel out = model;
+  for (size_t i = 0; i < params.size(); ++i) {
+    const ParameterInfo& p = params[i];
+    ParameterSpec* spec = nullptr;
+    switch (p.kind) {
+      case ParameterKind::kStiffness: spec = &out.dofs[static_cast<size_t>(p.target)].stiffness; break;
+      case ParameterKind::kDamping: spec = &out.dofs[static_cast<size_t>(p.target)].damping; break;
+      case ParameterKind::kLossFactor: spec = &out.dofs[static_cast<size_t>(p.target)].loss_factor; break;
+      case ParameterKind::kCoupling: spec = &out.couplings[static_cast<size_t>(p.target)].coefficient; break;
+      case ParameterKind::kSensorAngle:
+        spec = p.target == 0   ? &out.observation.sensor_angle_x
+               : p.target == 1 ? &out.observation.sensor_angle_y
+                               : &out.observation.sensor_angle_z;
+        break;
+      case ParameterKind::kWindowDecay: spec = &out.observation.window_decay; break;
+    }
+    const double v = values[static_cast<Eigen::Index>(i)];
+    spec->start = spec->fixed ? v : std::clamp(v, spec->lower, spec->upper);
+    if (spec->fixed) spec->lower = spec->upper = v;
+  }
+  return out;
+}
+
+}  // namespace identify
