@@ -5,6 +5,8 @@
 #include <filesystem>
 #include <map>
 
+#include <fmt/format.h>
+
 #include "identify/common/atomic_file.hpp"
 #include "identify/common/json_reader.hpp"
 
@@ -12,6 +14,8 @@ namespace identify {
 namespace {
 
 using nlohmann::json;
+
+std::string Num(double x) { return fmt::format("{:.6g}", x); }
 
 std::string Index(const std::string& path, size_t i) { return path + "[" + std::to_string(i) + "]"; }
 
@@ -49,12 +53,12 @@ std::optional<ParameterSpec> ReadParameter(JsonObject& parent, const std::string
       auto fixed = o.GetBool("fixed", false);
       if (!s || !lo || !hi) return std::nullopt;
       if (*lo > *hi) {
-        o.Error("lower", "lower bound " + json(*lo).dump() + " is above upper bound " + json(*hi).dump());
+        o.Error("lower", "lower bound " + Num(*lo) + " is above upper bound " + Num(*hi));
         return std::nullopt;
       }
       if (*s < *lo || *s > *hi) {
-        o.Error("start", "start value " + json(*s).dump() + " is outside the bounds [" + json(*lo).dump() + ", " +
-                             json(*hi).dump() + "]");
+        o.Error("start", "start value " + Num(*s) + " is outside the bounds [" + Num(*lo) + ", " +
+                             Num(*hi) + "]");
         return std::nullopt;
       }
       spec = {*s, *lo, *hi, fixed.value_or(false)};
@@ -64,13 +68,13 @@ std::optional<ParameterSpec> ReadParameter(JsonObject& parent, const std::string
   if (positive && (spec.lower <= 0.0 || (spec.fixed && spec.start < 0.0))) {
     if (spec.fixed) {
       if (spec.start < 0.0) {
-        d->Error(file, 0, path, std::string("expected a value >= 0 ") + unit + ", found " + json(spec.start).dump());
+        d->Error(file, 0, path, std::string("expected a value >= 0 ") + unit + ", found " + Num(spec.start));
         return std::nullopt;
       }
     } else {
       d->Error(file, 0, path + ".lower",
                std::string("expected a lower bound > 0 ") + unit + " (the fit works in log space), found " +
-                   json(spec.lower).dump());
+                   Num(spec.lower));
       return std::nullopt;
     }
   }
@@ -115,14 +119,14 @@ std::optional<Eigen::Matrix3d> ReadInertia(JsonObject& body, Diagnostics* d) {
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(I);
   const Eigen::Vector3d e = es.eigenvalues();
   if (e.minCoeff() < -1e-12 * scale) {
-    o.Error("", "inertia tensor is not positive definite (principal moments " + json(e[0]).dump() + ", " +
-                    json(e[1]).dump() + ", " + json(e[2]).dump() +
+    o.Error("", "inertia tensor is not positive definite (principal moments " + Num(e[0]) + ", " +
+                    Num(e[1]) + ", " + Num(e[2]) +
                     " kg m^2); expected the tensor about the COG, I_xy = -integral of x y dm");
     return std::nullopt;
   }
   // Principal moments of a real body satisfy the triangle inequality (I1 + I2 >= I3).
   if (e[0] + e[1] < e[2] * (1.0 - 1e-9) - 1e-12 * scale) {
-    o.Error("", "principal moments " + json(e[0]).dump() + ", " + json(e[1]).dump() + ", " + json(e[2]).dump() +
+    o.Error("", "principal moments " + Num(e[0]) + ", " + Num(e[1]) + ", " + Num(e[2]) +
                     " kg m^2 violate the triangle inequality I1 + I2 >= I3: no rigid body has this inertia");
     return std::nullopt;
   }
@@ -183,7 +187,7 @@ std::optional<ChainModel> ParseChainModel(const std::string& text, const std::st
         rb.carried_by = o.GetString("carried_by", true).value_or("");
         if (auto mass = o.GetNumber("mass", true, "a mass in kg")) {
           if (*mass <= 0.0)
-            o.Error("mass", "expected a mass > 0 kg, found " + json(*mass).dump());
+            o.Error("mass", "expected a mass > 0 kg, found " + Num(*mass));
           rb.body.mass = *mass;
         }
         if (auto c = o.GetVector3("cog", true, "[x, y, z] of the centre of gravity in m")) rb.body.cog = *c;

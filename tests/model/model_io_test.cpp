@@ -1,0 +1,186 @@
+#include "identify/model/model_io.hpp"
+
+#include <gtest/gtest.h>
+
+#include "support/test_models.hpp"
+
+namespace identify {
+namespace {
+
+using testing::ParseError;
+using testing::ParseOk;
+
+// A minimal valid model; tests replace one piece of it to make it wrong.
+std::string Model(const std::string& bodies, const std::string& dofs, const std::string& extra = "") {
+  return R"({"format": "identify-model/1", "name": "t", "gravity": {"g": 9.81, "include_stiffness": false},
+  "measurement_point": "P",
+  "points": [{"name": "P", "body": "b1", "position": [0, 0, 1]}],
+  "bodies": )" + bodies + R"(, "dofs": )" + dofs + extra + "}";
+}
+const std::string kBody =
+    R"([{"name": "b1", "carried_by": "ground", "mass": 10, "cog": [0, 0, 1], "inertia": {"xx": 1, "yy": 1, "zz": 1}}])";
+const std::string kDof =
+    R"([{"name": "q", "kind": "rotation", "axis": [0, 1, 0], "pivot": [0, 0, 0], "moves": "b1",
+        "stiffness": {"start": 1e6, "lower": 1e4, "upper": 1e8}, "damping": {"start": 10, "lower": 1, "upper": 100}}])";
+
+TEST(ModelIo, LoadsTheShippedDroopReinModel) {
+  const ChainModel m = testing::DroopRein();
+  ASSERT_EQ(m.num_dofs(), 5);
+  ASSERT_EQ(m.num_bodies(), 4);
+  const char* names[] = {"theta", "beta", "alpha", "zeta", "gamma"};
+  for (int i = 0; i < 5; ++i) EXPECT_EQ(m.dofs[static_cast<size_t>(i)].name, names[i]);
+  EXPECT_EQ(m.point(m.measurement_point).name, "P");
+  EXPECT_FALSE(m.gravity.include_stiffness);
+  EXPECT_DOUBLE_EQ(m.bodies[2].inertia(1, 2), -528.0);  // I_yz of the saddle
+  EXPECT_EQ(m.bodies[3].parent, 2);                      // spindle carried by the saddle
+}
+
+TEST(ModelIo, MinimalModelParses) {
+  const ChainModel m = ParseOk(Model(kBody, kDof));
+  EXPECT_EQ(m.num_dofs(), 1);
+  EXPECT_EQ(m.dofs[0].pivot, Eigen::Vector3d::Zero());
+}
+
+TEST(ModelIo, RoundTripThroughJson) {
+  const ChainModel a = testing::DroopRein();
+  Diagnostics d;
+  auto b = ParseChainModel(ChainModelToJson(a).dump(), "roundtrip.json", &d);
+  ASSERT_TRUE(b) << d.ToString();
+  EXPECT_EQ(ChainModelToJson(a), ChainModelToJson(*b));
+  ASSERT_EQ(b->num_bodies(), a.num_bodies());
+  for (int i = 0; i < a.num_bodies(); ++i) {
+    EXPECT_EQ(b->bodies[static_cast<size_t>(i)].inertia, a.bodies[static_cast<size_t>(i)].inertia);
+    EXPECT_EQ(b->bodies[static_cast<size_t>(i)].cog, a.bodies[static_cast<size_t>(i)].cog);
+  }
+  for (int i = 0; i < a.num_dofs(); ++i) {
+    EXPECT_EQ(b->dofs[static_cast<size_t>(i)].pivot, a.dofs[static_cast<size_t>(i)].pivot);
+    EXPECT_EQ(b->dofs[static_cast<size_t>(i)].stiffness.start, a.dofs[static_cast<size_t>(i)].stiffness.start);
+  }
+}
+
+TEST(ModelIo, BodiesMayBeListedChildrenFirst) {
+  const std::string bodies = R"([
+    {"name": "b2", "carried_by": "b1", "mass": 5, "cog": [0, 0, 2], "inertia": {"xx": 1, "yy": 1, "zz": 1}},
+    {"name": "b1", "carried_by": "ground", "mass": 10, "cog": [0, 0, 1], "inertia": {"xx": 1, "yy": 1, "zz": 1}}])";
+  const ChainModel m = ParseOk(Model(bodies, kDof));
+  ASSERT_EQ(m.num_bodies(), 2);
+  EXPECT_EQ(m.bodies[0].name, "b1");
+  EXPECT_EQ(m.bodies[1].parent, 0);
+}
+
+// Bad input: each message names the JSON path and what was expected.
+TEST(ModelIo, NotJsonNamesTheLine) {
+  EXPECT_NE(ParseError("{\n\"name\": \"x\",\n oops }").find("inline.json:3: error: not valid JSON"), std::string::npos);
+}
+
+TEST(ModelIo, MissingFieldIsNamed) {
+  std::string text = Model(kBody, kDof);
+  text.replace(text.find("\"mass\": 10, "), 12, "");
+  EXPECT_NE(ParseError(text).find("field 'bodies[0].mass': missing; this field is required"), std::string::npos);
+}
+
+TEST(ModelIo, UnknownKeyIsReportedWithSuggestion) {
+  std::string text = Model(kBody, kDof);
+  text.replace(text.find("\"stiffness\""), 11, "\"stifness\"");
+  const std::string msg = ParseError(text);
+  EXPECT_NE(msg.find("field 'dofs[0].stifness': unknown key; did you mean 'stiffness'?"), std::string::npos) << msg;
+}
+
+TEST(ModelIo, ZeroOrNegativeMass) {
+  std::string text = Model(kBody, kDof);
+  text.replace(text.find("\"mass\": 10"), 10, "\"mass\": -3");
+  EXPECT_NE(ParseError(text).find("field 'bodies[0].mass': expected a mass > 0 kg, found -3"), std::string::npos);
+  text.replace(text.find("\"mass\": -3"), 10, "\"mass\": 0");
+  EXPECT_NE(ParseError(text).find("expected a mass > 0 kg, found 0"), std::string::npos);
+}
+
+TEST(ModelIo, InertiaNotPositiveDefinite) {
+  std::string text = Model(kBody, kDof);
+  text.replace(text.find("\"xx\": 1"), 7, "\"xx\": -1");
+  EXPECT_NE(ParseError(text).find("field 'bodies[0].inertia': inertia tensor is not positive definite"),
+            std::string::npos);
+}
+
+TEST(ModelIo, InertiaViolatingTriangleInequality) {
+  std::string text = Model(kBody, kDof);
+  text.replace(text.find("\"zz\": 1"), 7, "\"zz\": 5");
+  EXPECT_NE(ParseError(text).find("violate the triangle inequality"), std::string::npos);
+}
+
+TEST(ModelIo, ZeroLengthAxis) {
+  std::string text = Model(kBody, kDof);
+  text.replace(text.find("\"axis\": [0, 1, 0]"), 17, "\"axis\": [0, 0, 0]");
+  EXPECT_NE(ParseError(text).find("field 'dofs[0].axis': axis has zero length"), std::string::npos);
+}
+
+TEST(ModelIo, BodyCarriedByNobody) {
+  std::string text = Model(kBody, kDof);
+  text.replace(text.find("\"carried_by\": \"ground\""), 22, "\"carried_by\": \"gantri\"");
+  EXPECT_NE(ParseError(text).find("field 'bodies[0].carried_by': no body named \"gantri\" carries this body"),
+            std::string::npos);
+}
+
+TEST(ModelIo, CycleInTheChain) {
+  const std::string bodies = R"([
+    {"name": "b1", "carried_by": "b2", "mass": 10, "cog": [0, 0, 1], "inertia": {"xx": 1, "yy": 1, "zz": 1}},
+    {"name": "b2", "carried_by": "b1", "mass": 5, "cog": [0, 0, 2], "inertia": {"xx": 1, "yy": 1, "zz": 1}}])";
+  EXPECT_NE(ParseError(Model(bodies, kDof)).find("cycle in the kinematic chain (b1 -> b2 -> b1"), std::string::npos);
+}
+
+TEST(ModelIo, BoundsWithLowerAboveUpper) {
+  std::string text = Model(kBody, kDof);
+  text.replace(text.find("\"lower\": 1e4, \"upper\": 1e8"), 26, "\"lower\": 1e9, \"upper\": 1e8");
+  EXPECT_NE(ParseError(text).find("field 'dofs[0].stiffness.lower': lower bound 1e+09 is above upper bound 1e+08"),
+            std::string::npos);
+}
+
+TEST(ModelIo, StartOutsideBounds) {
+  std::string text = Model(kBody, kDof);
+  text.replace(text.find("\"start\": 1e6"), 12, "\"start\": 1e9");
+  EXPECT_NE(ParseError(text).find("field 'dofs[0].stiffness.start': start value"), std::string::npos);
+}
+
+TEST(ModelIo, NonPositiveLowerBoundOfALogParameter) {
+  std::string text = Model(kBody, kDof);
+  text.replace(text.find("\"lower\": 1, "), 12, "\"lower\": 0, ");
+  text.replace(text.find("\"start\": 10,"), 12, "\"start\": 0, ");
+  EXPECT_NE(ParseError(text).find("field 'dofs[0].damping.lower': expected a lower bound > 0"), std::string::npos);
+}
+
+TEST(ModelIo, WrongTypeIsNamed) {
+  std::string text = Model(kBody, kDof);
+  text.replace(text.find("\"mass\": 10"), 10, "\"mass\": \"10\"");
+  EXPECT_NE(ParseError(text).find("field 'bodies[0].mass': expected a mass in kg, found the string \"10\""),
+            std::string::npos);
+}
+
+TEST(ModelIo, UnknownBodyInMoves) {
+  std::string text = Model(kBody, kDof);
+  text.replace(text.find("\"moves\": \"b1\""), 13, "\"moves\": \"b9\"");
+  EXPECT_NE(ParseError(text).find("field 'dofs[0].moves': no body named \"b9\""), std::string::npos);
+}
+
+TEST(ModelIo, UnknownPivotPoint) {
+  std::string text = Model(kBody, kDof);
+  text.replace(text.find("\"pivot\": [0, 0, 0]"), 18, "\"pivot\": \"Q\"");
+  EXPECT_NE(ParseError(text).find("field 'dofs[0].pivot': no point named \"Q\""), std::string::npos);
+}
+
+TEST(ModelIo, MissingFileIsAnError) {
+  Diagnostics d;
+  EXPECT_FALSE(LoadChainModel("/nonexistent/model.json", &d));
+  EXPECT_NE(d.ToString().find("/nonexistent/model.json: error: cannot open for reading"), std::string::npos);
+}
+
+TEST(ModelIo, FixedParametersAndTranslations) {
+  const std::string dofs = R"([{"name": "s", "kind": "translation", "axis": [0, 0, 2], "moves": "b1",
+      "stiffness": {"value": 5e8}, "damping": 1000}])";
+  const ChainModel m = ParseOk(Model(kBody, dofs));
+  EXPECT_TRUE(m.dofs[0].stiffness.fixed);
+  EXPECT_EQ(m.dofs[0].stiffness.start, 5e8);
+  EXPECT_TRUE(m.dofs[0].damping.fixed);
+  EXPECT_EQ(m.dofs[0].axis, Eigen::Vector3d::UnitZ());  // normalised
+}
+
+}  // namespace
+}  // namespace identify

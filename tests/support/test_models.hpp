@@ -1,0 +1,43 @@
+// Small helpers shared by the tests: the shipped model, inline model text, a model with its
+// start values assembled.
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <string>
+
+#include "identify/dynamics/mbk.hpp"
+#include "identify/model/model_io.hpp"
+#include "identify/model/parameters.hpp"
+
+namespace identify::testing {
+
+inline std::string SourcePath(const std::string& relative) { return std::string(IDENTIFY_SOURCE_DIR) + "/" + relative; }
+inline std::string SharedPath(const std::string& relative) { return std::string(IDENTIFY_SHARED_DIR) + "/" + relative; }
+inline bool SharedAvailable() { return std::filesystem::exists(IDENTIFY_SHARED_DIR "/reference-machine.md"); }
+
+inline ChainModel DroopRein() { return LoadChainModelOrThrow(SourcePath("models/droop_rein.json")); }
+
+inline Mbk StartMbk(const ChainModel& model) {
+  const auto params = ListParameters(model);
+  return AssembleMbk(model, params, StartValues(params));
+}
+
+/// Parses model text, expecting success.
+inline ChainModel ParseOk(const std::string& text) {
+  Diagnostics d;
+  auto m = ParseChainModel(text, "inline.json", &d);
+  EXPECT_TRUE(m.has_value()) << d.ToString();
+  return m ? *m : ChainModel{};
+}
+
+/// Parses model text, expecting failure; returns all messages.
+inline std::string ParseError(const std::string& text) {
+  Diagnostics d;
+  auto m = ParseChainModel(text, "inline.json", &d);
+  EXPECT_FALSE(m.has_value());
+  return d.ToString();
+}
+
+}  // namespace identify::testing
