@@ -22,12 +22,22 @@ option(IDENTIFY_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanit
 option(IDENTIFY_BUILD_TESTS "Build the unit tests" ON)
 option(IDENTIFY_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(IDENTIFY_BUILD_FUZZERS "Build the libFuzzer targets (needs clang)" OFF)
+# The tool is built where it runs: let the compiler use the machine's vector units (the
+# receptance sums over lines vectorise).
+option(IDENTIFY_NATIVE "Optimise for the building machine's CPU (-march=native)" ON)
 
 if(IDENTIFY_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+if(IDENTIFY_NATIVE AND NOT IDENTIFY_SANITIZE)
+  include(CheckCXXCompilerFlag)
+  check_cxx_compiler_flag(-march=native IDENTIFY_HAS_MARCH_NATIVE)
+  if(IDENTIFY_HAS_MARCH_NATIVE)
+    add_compile_options(-march=native)
+  endif()
+endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(NLopt REQUIRED)

@@ -146,6 +146,10 @@ std::vector<MbkDerivative> MbkDerivatives(const ChainModel& model, const std::ve
       case ParameterKind::kSensorAngle:
       case ParameterKind::kWindowDecay: break;
     }
+    for (int r = 0; r < n; ++r)
+      for (int c = 0; c < n; ++c)
+        if (d.dK(r, c) != 0 || d.dK_loss(r, c) != 0 || d.dB(r, c) != 0)
+          d.entries.push_back({r, c, d.dK(r, c), d.dK_loss(r, c), d.dB(r, c)});
   }
   return out;
 }

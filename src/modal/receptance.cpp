@@ -69,17 +69,25 @@ void ModalTransfer(const ModalSolution& solution, const Eigen::VectorXcd& s, Rec
     for (Eigen::Index l = 0; l < nb; ++l) xr[l] = s[l0 + l].real(), xi[l] = s[l0 + l].imag();
     for (int e = 0; e < 6; ++e)
       for (Eigen::Index l = 0; l < nb; ++l) hr[e][l] = hi[e][l] = 0.0;
+    // Per term: 1/D at every line first (one division per line), then the six entries.
+    alignas(64) double ir[kBlock], ii[kBlock];
     for (const PairTerm& t : pairs) {
       for (Eigen::Index l = 0; l < nb; ++l) {
         const double sr = xr[l], si = xi[l];
         const double dr = sr * sr - si * si - t.two_re_p * sr + t.abs2_p;  // D(s)
         const double di = 2.0 * sr * si - t.two_re_p * si;
         const double inv = 1.0 / (dr * dr + di * di);
-        const double ir = dr * inv, ii = -di * inv;  // 1 / D
-        for (int e = 0; e < 6; ++e) {
-          const double nr = t.A[e] * sr + t.C[e], ni = t.A[e] * si;  // A s + C
-          hr[e][l] += nr * ir - ni * ii;
-          hi[e][l] += nr * ii + ni * ir;
+        ir[l] = dr * inv;
+        ii[l] = -di * inv;
+      }
+      for (int e = 0; e < 6; ++e) {
+        const double A = t.A[e], Cc = t.C[e];
+        double* __restrict hre = hr[e];
+        double* __restrict hie = hi[e];
+        for (Eigen::Index l = 0; l < nb; ++l) {
+          const double nr = A * xr[l] + Cc, ni = A * xi[l];  // A s + C
+          hre[l] += nr * ir[l] - ni * ii[l];
+          hie[l] += nr * ii[l] + ni * ir[l];
         }
       }
     }
@@ -87,10 +95,16 @@ void ModalTransfer(const ModalSolution& solution, const Eigen::VectorXcd& s, Rec
       for (Eigen::Index l = 0; l < nb; ++l) {
         const double dr = xr[l] - t.pr, di = xi[l] - t.pi;
         const double inv = 1.0 / (dr * dr + di * di);
-        const double ir = dr * inv, ii = -di * inv;  // 1 / (s - p)
-        for (int e = 0; e < 6; ++e) {
-          hr[e][l] += t.Rr[e] * ir - t.Ri[e] * ii;
-          hi[e][l] += t.Rr[e] * ii + t.Ri[e] * ir;
+        ir[l] = dr * inv;
+        ii[l] = -di * inv;  // 1 / (s - p)
+      }
+      for (int e = 0; e < 6; ++e) {
+        const double Rr = t.Rr[e], Ri = t.Ri[e];
+        double* __restrict hre = hr[e];
+        double* __restrict hie = hi[e];
+        for (Eigen::Index l = 0; l < nb; ++l) {
+          hre[l] += Rr * ir[l] - Ri * ii[l];
+          hie[l] += Rr * ii[l] + Ri * ir[l];
         }
       }
     }

@@ -4,20 +4,20 @@ namespace identify {
 namespace {
 using cd = std::complex<double>;
 
-// U_k^T dZ(s) U_j for one parameter.
-cd FormDz(const MbkDerivative& d, cd s, const Eigen::VectorXcd& uk, const Eigen::VectorXcd& uj) {
-  const Eigen::MatrixXcd dZ = d.dK.cast<cd>() + cd(0, 1) * d.dK_loss.cast<cd>() + s * d.dB.cast<cd>();
-  return uk.transpose() * (dZ * uj);
-}
 }  // namespace
 
 Eigen::MatrixXcd PoleDerivatives(const Mbk& mbk, const ModalSolution& sol, const std::vector<MbkDerivative>& dZ) {
   const int P = static_cast<int>(dZ.size());
   Eigen::MatrixXcd ds = Eigen::MatrixXcd::Zero(sol.num_poles(), P);
-  for (int j = 0; j < sol.num_poles(); ++j)
-    for (int p = 0; p < P; ++p)
-      if (!dZ[static_cast<size_t>(p)].zero)
-        ds(j, p) = -FormDz(dZ[static_cast<size_t>(p)], sol.s[j], sol.U.col(j), sol.U.col(j)) / sol.a[j];
+  for (int p = 0; p < P; ++p) {
+    const MbkDerivative& d = dZ[static_cast<size_t>(p)];
+    if (d.zero) continue;
+    for (int j = 0; j < sol.num_poles(); ++j) {
+      cd form = 0;  // U_j^T dZ(s_j) U_j
+      for (const auto& e : d.entries) form += sol.U(e.row, j) * (cd(e.dk, e.dk_loss) + sol.s[j] * e.db) * sol.U(e.col, j);
+      ds(j, p) = -form / sol.a[j];
+    }
+  }
   return ds;
 }
 
@@ -28,28 +28,34 @@ std::vector<Eigen::Matrix3cd> ResidueDerivatives(const Mbk& mbk, const ModalSolu
   const Eigen::VectorXcd uj = sol.U.col(j);
   const Eigen::Vector3cd psi = sol.psi.col(j);
   const cd sj = sol.s[j], aj = sol.a[j];
-  const Eigen::MatrixXcd Gc = mbk.G.cast<cd>();
+  const Eigen::VectorXcd Muj = mbk.M.cast<cd>() * uj, Buj = mbk.B.cast<cd>() * uj;
+  // 1 / (a_k (s_j - s_k)) for k != j (0 for k = j or a repeated pole, where it is undefined).
+  Eigen::VectorXcd inv_gap(sol.num_poles());
+  for (int k = 0; k < sol.num_poles(); ++k) {
+    const cd gap = sj - sol.s[k];
+    inv_gap[k] = (k == j || std::abs(gap) <= 1e-12 * std::abs(sj)) ? cd(0) : 1.0 / (sol.a[k] * gap);
+  }
   for (int p = 0; p < P; ++p) {
     const MbkDerivative& d = dZ[static_cast<size_t>(p)];
     if (d.zero) continue;
-    Eigen::VectorXcd du = Eigen::VectorXcd::Zero(uj.size());
-    for (int k = 0; k < sol.num_poles(); ++k) {
-      if (k == j) continue;
-      const cd gap = sj - sol.s[k];
-      if (std::abs(gap) <= 1e-12 * std::abs(sj)) continue;  // repeated pole: derivative undefined
-      du -= FormDz(d, sj, sol.U.col(k), uj) / (sol.a[k] * gap) * sol.U.col(k);
+    // w = dZ(s_j) u_j; then U_k^T w for every k at once.
+    Eigen::VectorXcd w = Eigen::VectorXcd::Zero(uj.size());
+    cd zdAz = 0;  // z^T dA z = u^T dB u
+    for (const auto& e : d.entries) {
+      w[e.row] += (cd(e.dk, e.dk_loss) + sj * e.db) * uj[e.col];
+      zdAz += uj[e.row] * e.db * uj[e.col];
     }
-    // a_j = z^T A z with z = [s U; U]; with the U_j component of dz left out,
-    // da = 2 z^T A dz + z^T dA z, and dA = [0 0; 0 dB] since M is constant; dz includes ds.
-    const cd dsj = -FormDz(d, sj, uj, uj) / aj;
-    const Eigen::MatrixXcd Mc = mbk.M.cast<cd>(), Bc = mbk.B.cast<cd>();
-    // z = [s u; u], dz = [ds u + s du; du];  A = [[0, M], [M, B]]
-    const cd zAdz = sj * cd(uj.transpose() * (Mc * du)) + cd(uj.transpose() * (Mc * (dsj * uj + sj * du))) +
-                    cd(uj.transpose() * (Bc * du));
-    const cd zdAz = uj.transpose() * (d.dB.cast<cd>() * uj);
+    const Eigen::VectorXcd forms = sol.U.transpose() * w;
+    const Eigen::VectorXcd c = -(forms.array() * inv_gap.array()).matrix();
+    const Eigen::VectorXcd du = sol.U * c;
+    const cd dsj = -forms[j] / aj;
+    // a_j = z^T A z with z = [s u; u], A = [[0, M], [M, B]]; with the u_j component of dz left
+    // out, da = 2 z^T A dz + z^T dA z, dz = [ds u + s du; du], dA = [0 0; 0 dB].
+    const cd zAdz = sj * cd(Muj.transpose() * du) + cd(Muj.transpose() * (dsj * uj + sj * du)) + cd(Buj.transpose() * du);
     const cd da = 2.0 * zAdz + zdAz;
-    const Eigen::Vector3cd dpsi = Gc * du;
-    out[static_cast<size_t>(p)] = (dpsi * psi.transpose() + psi * dpsi.transpose()) / aj - psi * psi.transpose() * da / (aj * aj);
+    const Eigen::Vector3cd dpsi = mbk.G.cast<cd>() * du;
+    out[static_cast<size_t>(p)] =
+        (dpsi * psi.transpose() + psi * dpsi.transpose()) / aj - psi * psi.transpose() * da / (aj * aj);
   }
   return out;
 }

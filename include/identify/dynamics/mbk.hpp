@@ -55,6 +55,12 @@ void UpdateMbk(const ChainModel& model, const std::vector<ParameterInfo>& params
 /// have all zero (they act on the measurement, not on the machine).
 struct MbkDerivative {
   Eigen::MatrixXd dK, dK_loss, dB;
+  /// The same as the list of its nonzero entries (most derivatives have one or two).
+  struct Entry {
+    int row, col;
+    double dk, dk_loss, db;
+  };
+  std::vector<Entry> entries;
   bool zero = true;  ///< an observation parameter
 };
 std::vector<MbkDerivative> MbkDerivatives(const ChainModel& model, const std::vector<ParameterInfo>& params,

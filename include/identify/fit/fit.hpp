@@ -1,0 +1,120 @@
+// The main job: fit every free stiffness and damping of a model to measured FRFs, robustly
+// (independent of the start vector) and with honest uncertainty.
+//
+//  1. Simplex (NLopt LN_NELDERMEAD) from many starts, a space-filling (Latin hypercube) design
+//     over the box, on both cores, on the modal part of the objective (frequencies, dampings,
+//     residues of paired modes): its minima are few and wide.
+//  2. From each simplex result, Ceres (Levenberg-Marquardt, analytic Jacobian) on the modal
+//     residuals, then mode-assignment moves: several parameter sets reproduce the measured
+//     frequencies with the modes assigned to different DOFs; exchanging the natural frequency
+//     k_i/M_ii of two DOFs jumps between them, and the residues decide.
+//  3. The best distinct optima are refined by Ceres on the whole objective (with the receptance
+//     of every line); the best is the estimate, the next one is reported if it is nearly as good.
+//  4. Covariance from the Jacobian at the optimum, scaled by the residual variance; 95 %
+//     intervals, correlations, and the parameter combinations the data cannot determine.
+#pragma once
+
+#include <Eigen/Core>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "identify/common/progress.hpp"
+#include "identify/fit/fit_data.hpp"
+#include "identify/fit/identification_problem.hpp"
+#include "identify/model/chain_model.hpp"
+
+namespace identify {
+
+struct FitOptions {
+  int starts = 64;              ///< multistart size (the first start is the model's start vector)
+  unsigned long long seed = 1;  ///< of the space-filling design
+  /// Width of the start design around the model's start values, in decades each side
+  /// (clipped to the bounds); 0: the whole box of the bounds.
+  double start_spread_decades = 0.0;
+  int threads = 0;                  ///< 0: all cores
+  int simplex_max_evaluations = 0;  ///< per start; 0: 60 per free parameter
+  int refine_candidates = 3;        ///< distinct optima refined on the whole objective
+  std::optional<ObjectiveWeights> weights;  ///< default: the model's fit.weights
+  bool assignment_moves = true;     ///< step 2's DOF exchanges (off: the plain multistart)
+  /// Uncertainties the global stage (steps 1-2) assumes for the modal terms. Wider than the
+  /// measurement's, for frequencies above all: the measured frequencies alone are met by many
+  /// parameter sets, and it is the residues (amplitude and direction at P) that tell them apart,
+  /// so the search must not drown them. The refinement uses the measurement's own uncertainties.
+  ModalUncertaintyFloor search_floors{0.05, 0.2, 0.1};
+  int assignment_screen_iterations = 6;
+  /// A parameter is poorly identifiable when its 95 % interval spans more than this factor.
+  double identifiable_factor = 2.0;
+};
+
+struct ParameterEstimate {
+  std::string name, unit;
+  double value = 0;             ///< [SI]
+  double ci95_lo = 0, ci95_hi = 0;  ///< 95 % interval (log-normal for log-scaled parameters)
+  double std_x = 0;             ///< standard deviation in the fit's variable (log p or p)
+  bool log_scale = true;
+  bool identifiable = true;
+  bool at_bound = false;        ///< the estimate sits on a bound: the interval is not meaningful
+  double start = 0;             ///< the model's start value
+};
+
+/// One row of the measured-versus-fitted modal table.
+struct ModeComparison {
+  int measured = -1;  ///< index into FitData::modes, or -1 for a model mode no measured mode matches
+  int model_pole = -1;
+  double f_measured = 0, f_fitted = 0, zeta_measured = 0, zeta_fitted = 0;
+  double mac = 0;     ///< of the residue patterns at the measured channels
+  char direction = 'x';  ///< where the fitted mode moves P most
+};
+
+struct ChannelMisfit {
+  std::string name;
+  double relative_rms = 0;  ///< sqrt(sum g^2 |H_fit - H_meas|^2 / sum g^2 |H_meas|^2) on the band
+  double chi2_per_line = 0; ///< mean of |standardised residual|^2 over lines (2 per line)
+};
+
+struct FitResult {
+  bool ok = false;               ///< an estimate exists (false: no start gave a physical model)
+  bool converged = false;        ///< the refinement met its tolerance
+  std::vector<std::string> warnings;  ///< at bounds, unpaired modes, no convergence, ...
+  std::vector<std::string> free_names;
+  Eigen::VectorXd x;              ///< fit variables at the optimum
+  Eigen::VectorXd values;         ///< all parameter values (ListParameters order)
+  double objective = 0;           ///< sum r^2 at the optimum
+  double modal_objective = 0, receptance_objective = 0;
+  int num_residuals = 0;          ///< of the receptance (likelihood) part
+  std::vector<ParameterEstimate> parameters;  ///< the free ones
+  Eigen::MatrixXd covariance_x;   ///< of x
+  Eigen::MatrixXd correlation;
+  std::vector<std::string> identifiability;  ///< plain sentences on what the data cannot determine
+  Eigen::VectorXd singular_values;           ///< of the scaled Jacobian, largest first
+  std::vector<ModeComparison> modes;
+  std::vector<ChannelMisfit> channels;
+  double misfit_total = 0;        ///< relative RMS over all channels
+  double start_misfit_total = 0;  ///< the same at the model's start values
+  int starts_total = 0, starts_reached_best = 0;
+  /// Per start: the modal objective where it ended (after simplex, LM and assignment moves),
+  /// and whether that is the best optimum.
+  std::vector<double> start_costs;
+  std::vector<Eigen::VectorXd> start_values;  ///< all parameter values where each start ended
+  std::vector<bool> start_reached_best;
+  /// Another distinct optimum: its objective relative to the best (1.02 = 2 % worse), values.
+  std::optional<std::pair<double, Eigen::VectorXd>> alternative;
+  double seconds = 0;
+  std::vector<std::pair<std::string, double>> stage_seconds;  ///< multistart, refinement, intervals
+  ChainModel fitted_model;        ///< the input model with the fitted values and covariance
+};
+
+/// Fits `model` to `data` (whose `modes` hold the estimator's measured modes). Never throws for
+/// numerical trouble: it is in ok/converged/warnings.
+FitResult Identify(const ChainModel& model, const FitData& data, const FitOptions& options, Progress* progress);
+
+/// The fit's result at given parameter values (no optimisation): modal table, misfit, and the
+/// covariance of x if `with_covariance`. Used for the start values and by compare/diagnose.
+FitResult EvaluateAt(const IdentificationProblem& problem, const Eigen::VectorXd& x, bool with_covariance,
+                     const FitOptions& options);
+
+/// Relative RMS misfit of model receptances (lines x channels) against the data.
+std::vector<ChannelMisfit> ChannelMisfits(const FitData& data, const Eigen::MatrixXcd& model, double* total);
+
+}  // namespace identify

@@ -1,0 +1,73 @@
+// What the fit compares the model against: the measured receptances of the channels the model
+// can predict (response and excitation along x, y or z at the measurement point), on the lines
+// of the fitted band, each line with its noise level; and the measured modes.
+#pragma once
+
+#include <Eigen/Core>
+#include <complex>
+#include <string>
+#include <vector>
+
+#include "identify/common/diagnostics.hpp"
+#include "identify/measurement/frf_data.hpp"
+#include "identify/model/chain_model.hpp"
+
+namespace identify {
+
+/// One measured channel H_ab in the fit.
+struct FitChannel {
+  std::string name;     ///< Hxx, Hyx, ...
+  int response = 0;     ///< a: 0 x, 1 y, 2 z
+  int excitation = 0;   ///< b
+  double weight = 1.0;  ///< rho_w of the paper's eq. (9)
+  Eigen::VectorXcd H;   ///< measured receptance on the fitted lines [m/N]
+  /// Standard deviation of the measured H at each line [m/N], from the coherence: the noise
+  /// power |H|^2 (1 - g^2) / g^2 (noise-to-force spectral ratio, smooth in frequency) smoothed
+  /// over neighbouring lines, over 2 n_averages (the H1 estimator's random error).
+  Eigen::VectorXd sigma;
+  Eigen::VectorXd coherence;  ///< as measured (1 where the file has none)
+};
+
+/// A measured mode, from the modal estimator (rational-fraction fit of the FRFs).
+struct MeasuredMode {
+  std::complex<double> pole;  ///< s [rad/s], Im > 0
+  double f_hz = 0, zeta = 0;
+  double f_hz_std = 0, zeta_std = 0;  ///< spread over stable model orders
+  /// Residue at each fit channel (same order as FitData::channels), in the convention
+  /// H = sum R / (i w - s) + conj [m/N rad/s].
+  Eigen::VectorXcd residues;
+};
+
+struct FitData {
+  std::string file;
+  Eigen::VectorXd f_hz;   ///< fitted lines [Hz]
+  Eigen::VectorXd omega;  ///< [rad/s]
+  std::vector<FitChannel> channels;
+  std::vector<MeasuredMode> modes;
+  int averages = 1;
+  double band_lo_hz = 0, band_hi_hz = 0;
+  std::vector<std::string> notes;  ///< what was decided on reading (band, channels left out)
+
+  int num_lines() const { return static_cast<int>(f_hz.size()); }
+  int num_channels() const { return static_cast<int>(channels.size()); }
+};
+
+struct FitDataOptions {
+  double band_lo_hz = 0;  ///< 0: from the model's fit.band_hz, else automatic from coherence
+  double band_hi_hz = 0;  ///< 0: model's, else the last line
+  /// Channel weights rho_w by name, overriding the model's fit.channel_weights.
+  std::vector<std::pair<std::string, double>> channel_weights;
+};
+
+/// Selects the channels and lines to fit and their noise levels. The measurement must be a
+/// receptance (see ToReceptance). A channel whose response or excitation direction is not x, y
+/// or z at the model's measurement point cannot be predicted: it is an error naming the channel
+/// (give it weight 0 to leave it out). Returns nullopt with diagnostics on error.
+std::optional<FitData> PrepareFitData(const FrfData& receptance, const ChainModel& model, const FitDataOptions& options,
+                                      Diagnostics* diagnostics);
+
+/// The lowest frequency from which the driving-point coherence stays high (>= 0.8 over most of
+/// the following lines): below it the data are noise-dominated (low-frequency hammer tests).
+double AutomaticBandStart(const FrfData& receptance);
+
+}  // namespace identify

@@ -1,0 +1,13 @@
+// Minimum-cost assignment of rows to columns (Hungarian algorithm, Kuhn-Munkres with
+// potentials, O(n^2 m)): pairs measured modes (rows) with model modes (columns).
+#pragma once
+
+#include <Eigen/Core>
+#include <vector>
+
+namespace identify::internal {
+
+/// For each row, the column assigned to it (every row gets one if cols >= rows), or -1.
+std::vector<int> MinimumCostAssignment(const Eigen::MatrixXd& cost);
+
+}  // namespace identify::internal

@@ -1,0 +1,153 @@
+#include "identify/fit/fit_data.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fmt/format.h>
+
+namespace identify {
+namespace {
+
+int Direction(char c) { return c == 'x' ? 0 : c == 'y' ? 1 : c == 'z' ? 2 : -1; }
+
+// Running median of `v` over +-half lines (edges use what is there).
+Eigen::VectorXd RunningMedian(const Eigen::VectorXd& v, int half) {
+  const Eigen::Index n = v.size();
+  Eigen::VectorXd out(n);
+  std::vector<double> window;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    window.clear();
+    for (Eigen::Index j = std::max<Eigen::Index>(0, i - half); j <= std::min<Eigen::Index>(n - 1, i + half); ++j)
+      window.push_back(v[j]);
+    std::nth_element(window.begin(), window.begin() + static_cast<long>(window.size() / 2), window.end());
+    out[i] = window[window.size() / 2];
+  }
+  return out;
+}
+
+}  // namespace
+
+double AutomaticBandStart(const FrfData& data) {
+  // Driving-point channels carry the most coherent signal; take the best of them per line.
+  Eigen::VectorXd best = Eigen::VectorXd::Zero(data.num_lines());
+  bool any = false;
+  for (const auto& ch : data.channels) {
+    if (ch.coherence.size() == 0 || ch.response == 0 || ch.response != ch.excitation) continue;
+    best = best.cwiseMax(ch.coherence);
+    any = true;
+  }
+  if (!any || data.num_lines() == 0) return data.num_lines() > 0 ? data.freq_hz[0] : 0.0;
+  // First line from which 90% of the next 16 lines have coherence >= 0.8.
+  const int window = 16;
+  for (int l = 0; l + window <= data.num_lines(); ++l) {
+    int good = 0;
+    for (int k = 0; k < window; ++k) good += best[l + k] >= 0.8;
+    if (good >= 0.9 * window) return data.freq_hz[l];
+  }
+  return data.freq_hz[0];
+}
+
+std::optional<FitData> PrepareFitData(const FrfData& data, const ChainModel& model, const FitDataOptions& options,
+                                      Diagnostics* diagnostics) {
+  if (data.quantity != FrfQuantity::kReceptance) {
+    diagnostics->Error(data.file, 0, "quantity", "internal: the fit needs receptance data (convert first)");
+    return std::nullopt;
+  }
+  if (data.num_lines() < 4) {
+    diagnostics->Error(data.file, 0, "", fmt::format("{} frequency lines: too few to fit anything", data.num_lines()));
+    return std::nullopt;
+  }
+  FitData fit;
+  fit.file = data.file;
+  const std::string averages = data.HeaderValue("averages", "1");
+  try {
+    fit.averages = std::max(1, std::stoi(averages));
+  } catch (...) {
+    fit.averages = 1;
+  }
+
+  // Band: option, else model, else automatic.
+  double lo = options.band_lo_hz > 0 ? options.band_lo_hz : model.fit.band_lo_hz;
+  double hi = options.band_hi_hz > 0 ? options.band_hi_hz : model.fit.band_hi_hz;
+  if (lo <= 0) {
+    lo = AutomaticBandStart(data);
+    fit.notes.push_back(fmt::format("band starts at {:.4g} Hz, where the driving-point coherence becomes high "
+                                    "(below, the data are noise-dominated)",
+                                    lo));
+  }
+  if (hi <= 0) hi = data.freq_hz[data.num_lines() - 1];
+  std::vector<Eigen::Index> lines;
+  for (Eigen::Index l = 0; l < data.num_lines(); ++l)
+    if (data.freq_hz[l] >= lo - 1e-9 && data.freq_hz[l] <= hi + 1e-9) lines.push_back(l);
+  if (lines.size() < 4) {
+    diagnostics->Error(data.file, 0, "band",
+                       fmt::format("the band {:.4g}-{:.4g} Hz holds {} lines of the measurement ({:.4g}-{:.4g} Hz)", lo,
+                                   hi, lines.size(), data.freq_hz[0], data.freq_hz[data.num_lines() - 1]));
+    return std::nullopt;
+  }
+  fit.band_lo_hz = data.freq_hz[lines.front()];
+  fit.band_hi_hz = data.freq_hz[lines.back()];
+  const Eigen::Index L = static_cast<Eigen::Index>(lines.size());
+  fit.f_hz.resize(L);
+  for (Eigen::Index i = 0; i < L; ++i) fit.f_hz[i] = data.freq_hz[lines[static_cast<size_t>(i)]];
+  fit.omega = 2.0 * M_PI * fit.f_hz;
+
+  auto weight_of = [&](const std::string& name) {
+    for (const auto& [n, w] : options.channel_weights)
+      if (n == name) return w;
+    for (const auto& [n, w] : model.fit.channel_weights)
+      if (n == name) return w;
+    return 1.0;
+  };
+  for (const auto& ch : data.channels) {
+    const double w = weight_of(ch.name);
+    if (w == 0.0) {
+      fit.notes.push_back("channel " + ch.name + " left out (weight 0)");
+      continue;
+    }
+    const int a = Direction(ch.response), b = Direction(ch.excitation);
+    if (a < 0 || b < 0) {
+      diagnostics->Error(data.file, 0, ch.name,
+                         "the model cannot predict this channel: its response and excitation directions must be x, y "
+                         "or z at the model's measurement point '" +
+                             (model.measurement_point >= 0 ? model.point(model.measurement_point).name : "?") +
+                             "' (point layout names such as Hyx); give it weight 0 in fit.channel_weights to leave it out");
+      continue;
+    }
+    FitChannel fc;
+    fc.name = ch.name;
+    fc.response = a;
+    fc.excitation = b;
+    fc.weight = w;
+    fc.H.resize(L);
+    fc.coherence = Eigen::VectorXd::Ones(L);
+    for (Eigen::Index i = 0; i < L; ++i) {
+      fc.H[i] = ch.values[lines[static_cast<size_t>(i)]];
+      if (ch.coherence.size() > 0) fc.coherence[i] = ch.coherence[lines[static_cast<size_t>(i)]];
+    }
+    // Noise power per line |H|^2 (1 - g^2)/g^2 = S_nn / S_ff, smooth in frequency: a running
+    // median over +-8 lines removes the scatter of a 5-average coherence estimate (which is
+    // biased high where the data are pure noise).
+    Eigen::VectorXd noise(L);
+    for (Eigen::Index i = 0; i < L; ++i) {
+      const double g2 = std::clamp(fc.coherence[i], 0.02, 0.9999);
+      noise[i] = std::norm(fc.H[i]) * (1.0 - g2) / g2;
+    }
+    if (ch.coherence.size() == 0) {
+      // No coherence: assume 1% of the channel's RMS level as noise.
+      const double rms = std::sqrt(fc.H.cwiseAbs2().mean());
+      noise.setConstant(std::pow(0.01 * rms, 2) * 2.0 * fit.averages);
+    }
+    const Eigen::VectorXd smooth = RunningMedian(noise, 8);
+    const double floor = 1e-8 * fc.H.cwiseAbs2().maxCoeff();  // keep sigma > 0 at perfect coherence
+    fc.sigma = ((smooth.array() + floor) / (2.0 * fit.averages)).sqrt();
+    fit.channels.push_back(std::move(fc));
+  }
+  if (diagnostics->has_errors()) return std::nullopt;
+  if (fit.channels.empty()) {
+    diagnostics->Error(data.file, 0, "", "no channel left to fit");
+    return std::nullopt;
+  }
+  return fit;
+}
+
+}  // namespace identify

@@ -1,0 +1,384 @@
+#include "identify/fit/identification_problem.hpp"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+#include "fit/assignment.hpp"
+#include "identify/modal/sensitivity.hpp"
+
+namespace identify {
+namespace {
+
+using cd = std::complex<double>;
+
+Eigen::Matrix3d Skew(int axis) {
+  Eigen::Matrix3d S = Eigen::Matrix3d::Zero();
+  const Eigen::Vector3d e = Eigen::Vector3d::Unit(axis);
+  S << 0, -e.z(), e.y(), e.z(), 0, -e.x(), -e.y(), e.x(), 0;
+  return S;
+}
+
+// dR/d(angle about `axis`) for R = Rz(az) Ry(ay) Rx(ax).
+Eigen::Matrix3d SensorRotationDerivative(const double angle[3], int axis) {
+  const Eigen::Matrix3d Rx = Eigen::AngleAxisd(angle[0], Eigen::Vector3d::UnitX()).toRotationMatrix();
+  const Eigen::Matrix3d Ry = Eigen::AngleAxisd(angle[1], Eigen::Vector3d::UnitY()).toRotationMatrix();
+  const Eigen::Matrix3d Rz = Eigen::AngleAxisd(angle[2], Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  if (axis == 0) return Rz * Ry * Rx * Skew(0);
+  if (axis == 1) return Rz * Ry * Skew(1) * Rx;
+  return Rz * Skew(2) * Ry * Rx;
+}
+
+// Residue of pole j as the test sees it at (a, b): sum_k R_ka Res_kb.
+cd ObservedEntry(const Eigen::Matrix3d& R, const Eigen::Matrix3cd& res, int a, int b) {
+  cd v = 0;
+  for (int k = 0; k < 3; ++k) v += R(k, a) * res(k, b);
+  return v;
+}
+
+}  // namespace
+
+IdentificationProblem::IdentificationProblem(const ChainModel& model, const FitData& data, ObjectiveWeights weights,
+                                             ModalUncertaintyFloor floors)
+    : model_(model), data_(data), weights_(weights), floors_(floors), params_(ListParameters(model)) {
+  fixed_values_ = StartValues(params_);
+  for (size_t p = 0; p < params_.size(); ++p)
+    if (!params_[p].spec.fixed) free_.push_back(static_cast<int>(p));
+  lower_x_.resize(num_free());
+  upper_x_.resize(num_free());
+  for (int q = 0; q < num_free(); ++q) {
+    const ParameterSpec& s = params_[static_cast<size_t>(free_[static_cast<size_t>(q)])].spec;
+    const bool lg = params_[static_cast<size_t>(free_[static_cast<size_t>(q)])].log_scale;
+    lower_x_[q] = lg ? std::log(s.lower) : s.lower;
+    upper_x_[q] = lg ? std::log(s.upper) : s.upper;
+  }
+  for (const MeasuredMode& m : data_.modes) {
+    sigma_lnf_.push_back(std::max(m.f_hz_std / m.f_hz, floors_.frequency));
+    sigma_lnzeta_.push_back(std::max(m.zeta_std / std::max(m.zeta, 1e-6), floors_.damping));
+    sigma_residue_.push_back(std::max(floors_.residue * m.residues.norm(), 1e-300));
+  }
+}
+
+std::vector<std::string> IdentificationProblem::free_names() const {
+  std::vector<std::string> out;
+  for (int p : free_) out.push_back(params_[static_cast<size_t>(p)].name);
+  return out;
+}
+
+Eigen::VectorXd IdentificationProblem::StartX() const {
+  Eigen::VectorXd x(num_free());
+  for (int q = 0; q < num_free(); ++q) {
+    const ParameterInfo& p = params_[static_cast<size_t>(free_[static_cast<size_t>(q)])];
+    x[q] = p.log_scale ? std::log(p.spec.start) : p.spec.start;
+  }
+  return x;
+}
+
+Eigen::VectorXd IdentificationProblem::Values(const Eigen::VectorXd& x) const {
+  Eigen::VectorXd v = fixed_values_;
+  for (int q = 0; q < num_free(); ++q) {
+    const int p = free_[static_cast<size_t>(q)];
+    v[p] = params_[static_cast<size_t>(p)].log_scale ? std::exp(x[q]) : x[q];
+  }
+  return v;
+}
+
+Eigen::VectorXd IdentificationProblem::XOf(const Eigen::VectorXd& values) const {
+  Eigen::VectorXd x(num_free());
+  for (int q = 0; q < num_free(); ++q) {
+    const int p = free_[static_cast<size_t>(q)];
+    x[q] = params_[static_cast<size_t>(p)].log_scale ? std::log(values[p]) : values[p];
+  }
+  return x;
+}
+
+void IdentificationProblem::SensorAngles(const Eigen::VectorXd& values, double angle[3]) const {
+  for (size_t p = 0; p < params_.size(); ++p)
+    if (params_[p].kind == ParameterKind::kSensorAngle) angle[params_[p].target] = values[static_cast<Eigen::Index>(p)];
+}
+
+Eigen::VectorXd IdentificationProblem::ValueDerivative(const Eigen::VectorXd& x) const {
+  Eigen::VectorXd d(num_free());
+  for (int q = 0; q < num_free(); ++q)
+    d[q] = params_[static_cast<size_t>(free_[static_cast<size_t>(q)])].log_scale ? std::exp(x[q]) : 1.0;
+  return d;
+}
+
+FitWorkspace IdentificationProblem::MakeWorkspace() const {
+  FitWorkspace ws;
+  ws.values = fixed_values_;
+  ws.mbk = AssembleMbk(model_, params_, fixed_values_);
+  return ws;
+}
+
+bool IdentificationProblem::Evaluate(const Eigen::VectorXd& x, FitWorkspace* ws) const {
+  ws->ok = false;
+  if (!x.allFinite()) {
+    ws->failure = "parameters not finite";
+    return false;
+  }
+  ws->values = Values(x);
+  UpdateMbk(model_, params_, ws->values, &ws->mbk);
+  ws->solution = ComputePoles(ws->mbk);
+  if (!ws->solution.ok()) {
+    ws->failure = ws->solution.message.empty() ? ToString(ws->solution.status) : ws->solution.message;
+    return false;
+  }
+  for (int j : ws->solution.modes) {
+    if (!(ws->solution.s[j].real() < 0.0)) {
+      ws->failure = "unstable pole (the stiffness matrix is not positive definite)";
+      return false;
+    }
+  }
+  ws->ok = true;
+  return true;
+}
+
+std::complex<double> IdentificationProblem::ObservedPole(const FitWorkspace& ws, int pole) const {
+  return ws.solution.s[pole] - ws.mbk.window_decay;
+}
+
+Eigen::VectorXcd IdentificationProblem::ModelResidues(const FitWorkspace& ws, int pole) const {
+  const Eigen::Matrix3cd res = Residue(ws.solution, pole);
+  Eigen::VectorXcd r(data_.num_channels());
+  for (int c = 0; c < data_.num_channels(); ++c)
+    r[c] = ObservedEntry(ws.mbk.R_sensor, res, data_.channels[static_cast<size_t>(c)].response,
+                         data_.channels[static_cast<size_t>(c)].excitation);
+  return r;
+}
+
+ModePairing IdentificationProblem::PairModes(const FitWorkspace& ws) const {
+  const int m = static_cast<int>(data_.modes.size());
+  ModePairing pairing;
+  pairing.model_pole.assign(static_cast<size_t>(m), -1);
+  pairing.mac.assign(static_cast<size_t>(m), 0.0);
+  std::vector<int> candidates;
+  for (int j : ws.solution.modes)
+    if (ws.solution.s[j].imag() > 0) candidates.push_back(j);
+  if (m == 0 || candidates.empty()) return pairing;
+  const int n = static_cast<int>(candidates.size());
+  // Cost of a pair: the objective's own modal terms for that pair (frequency, damping and
+  // residue residuals squared), so that the pairing is the one that minimises the objective;
+  // any other rule (frequency order, a separate MAC criterion) can pair two close modes crosswise
+  // and leave the optimiser in a false minimum where the model's modes cross.
+  Eigen::MatrixXd cost(m, n), mac(m, n);
+  std::vector<Eigen::VectorXcd> model_res(static_cast<size_t>(n));
+  for (int k = 0; k < n; ++k) model_res[static_cast<size_t>(k)] = ModelResidues(ws, candidates[static_cast<size_t>(k)]);
+  const double wf = std::sqrt(weights_.frequency), wz = std::sqrt(weights_.damping), wr = std::sqrt(weights_.residue);
+  for (int i = 0; i < m; ++i) {
+    const MeasuredMode& mm = data_.modes[static_cast<size_t>(i)];
+    for (int k = 0; k < n; ++k) {
+      const cd s = ObservedPole(ws, candidates[static_cast<size_t>(k)]);
+      const double abs_s = std::abs(s);
+      const double rf = wf * std::log(abs_s / (2 * std::numbers::pi) / mm.f_hz) / sigma_lnf_[static_cast<size_t>(i)];
+      const double rz = wz * std::log(std::max(-s.real() / abs_s, 1e-9) / std::max(mm.zeta, 1e-9)) /
+                        sigma_lnzeta_[static_cast<size_t>(i)];
+      const Eigen::VectorXcd& a = model_res[static_cast<size_t>(k)];
+      const double rr = wr * (a - mm.residues).norm() / sigma_residue_[static_cast<size_t>(i)];
+      const double denom = a.squaredNorm() * mm.residues.squaredNorm();
+      mac(i, k) = denom > 0 ? std::norm(a.dot(mm.residues)) / denom : 0.0;
+      cost(i, k) = rf * rf + rz * rz + rr * rr;
+    }
+  }
+  const std::vector<int> assign = internal::MinimumCostAssignment(cost);
+  for (int i = 0; i < m; ++i) {
+    const int k = assign[static_cast<size_t>(i)];
+    if (k >= 0) {
+      pairing.model_pole[static_cast<size_t>(i)] = candidates[static_cast<size_t>(k)];
+      pairing.mac[static_cast<size_t>(i)] = mac(i, k);
+    }
+  }
+  return pairing;
+}
+
+void IdentificationProblem::ModalResiduals(const FitWorkspace& ws, const ModePairing& pairing, double* r,
+                                           Eigen::MatrixXd* J) const {
+  const int m = static_cast<int>(data_.modes.size());
+  const int C = data_.num_channels();
+  const int per_mode = 2 + 2 * C;
+  const int nq = num_free();
+  if (J) J->setZero(num_modal_residuals(), nq);
+
+  // Derivatives of poles and residues with respect to the machine's parameters.
+  std::vector<MbkDerivative> dZ;
+  Eigen::MatrixXcd ds;
+  Eigen::VectorXd dpdx;
+  double angle[3] = {0, 0, 0};
+  if (J) {
+    dZ = MbkDerivatives(model_, params_, ws.values);
+    ds = PoleDerivatives(ws.mbk, ws.solution, dZ);
+    dpdx = ValueDerivative(XOf(ws.values));
+    SensorAngles(ws.values, angle);
+  }
+  const double wf = std::sqrt(weights_.frequency), wz = std::sqrt(weights_.damping), wr = std::sqrt(weights_.residue);
+
+  for (int i = 0; i < m; ++i) {
+    double* ri = r + i * per_mode;
+    const MeasuredMode& mm = data_.modes[static_cast<size_t>(i)];
+    const int j = pairing.model_pole[static_cast<size_t>(i)];
+    if (j < 0) {  // no model mode for this measured mode: a fixed penalty, no gradient
+      ri[0] = wf * kUnpairedPenalty;
+      for (int k = 1; k < per_mode; ++k) ri[k] = 0.0;
+      continue;
+    }
+    const cd s = ObservedPole(ws, j);
+    const double abs_s = std::abs(s);
+    const double f = abs_s / (2 * std::numbers::pi);
+    const double zeta = std::max(-s.real() / abs_s, 1e-9);
+    ri[0] = wf * std::log(f / mm.f_hz) / sigma_lnf_[static_cast<size_t>(i)];
+    ri[1] = wz * std::log(zeta / std::max(mm.zeta, 1e-9)) / sigma_lnzeta_[static_cast<size_t>(i)];
+    const Eigen::Matrix3cd res = Residue(ws.solution, j);
+    const double sr = sigma_residue_[static_cast<size_t>(i)];
+    for (int c = 0; c < C; ++c) {
+      const FitChannel& ch = data_.channels[static_cast<size_t>(c)];
+      const cd e = (ObservedEntry(ws.mbk.R_sensor, res, ch.response, ch.excitation) - mm.residues[c]) / sr;
+      ri[2 + 2 * c] = wr * e.real();
+      ri[3 + 2 * c] = wr * e.imag();
+    }
+    if (!J) continue;
+    const std::vector<Eigen::Matrix3cd> dres = ResidueDerivatives(ws.mbk, ws.solution, dZ, j);
+    for (int q = 0; q < nq; ++q) {
+      const int p = free_[static_cast<size_t>(q)];
+      const ParameterInfo& info = params_[static_cast<size_t>(p)];
+      cd dsq = 0;  // d s_obs / dp
+      Eigen::Matrix3cd dR = Eigen::Matrix3cd::Zero();
+      Eigen::Matrix3d dRot = Eigen::Matrix3d::Zero();
+      if (info.kind == ParameterKind::kWindowDecay) {
+        dsq = -1.0;
+      } else if (info.kind == ParameterKind::kSensorAngle) {
+        dRot = SensorRotationDerivative(angle, info.target);
+      } else {
+        dsq = ds(j, p);
+        dR = dres[static_cast<size_t>(p)];
+      }
+      const double dlnabs = (std::conj(s) * dsq).real() / (abs_s * abs_s);
+      const double dlnf = dlnabs;
+      const double dlnzeta = dsq.real() / s.real() - dlnabs;
+      (*J)(i * per_mode + 0, q) = wf * dlnf / sigma_lnf_[static_cast<size_t>(i)] * dpdx[q];
+      (*J)(i * per_mode + 1, q) = wz * dlnzeta / sigma_lnzeta_[static_cast<size_t>(i)] * dpdx[q];
+      for (int c = 0; c < C; ++c) {
+        const FitChannel& ch = data_.channels[static_cast<size_t>(c)];
+        cd de = ObservedEntry(ws.mbk.R_sensor, dR, ch.response, ch.excitation);
+        if (info.kind == ParameterKind::kSensorAngle) de = ObservedEntry(dRot, res, ch.response, ch.excitation);
+        de *= wr / sr * dpdx[q];
+        (*J)(i * per_mode + 2 + 2 * c, q) = de.real();
+        (*J)(i * per_mode + 3 + 2 * c, q) = de.imag();
+      }
+    }
+  }
+}
+
+void IdentificationProblem::ReceptanceResiduals(const FitWorkspace& ws, double* r, Eigen::MatrixXd* J) const {
+  const int L = data_.num_lines(), C = data_.num_channels(), nq = num_free();
+  const int n = ws.mbk.num_dofs();
+  const double sigma_decay = ws.mbk.window_decay;
+  const Eigen::VectorXcd s = (cd(0, 1) * data_.omega.cast<cd>()).array() + sigma_decay;
+  ReceptanceMatrix& H = ws.H;
+  ModalTransfer(ws.solution, s, &H);
+  const Eigen::Matrix3d& R = ws.mbk.R_sensor;
+  const bool rotated = !R.isIdentity(0.0);
+  for (int c = 0; c < C; ++c) {
+    const FitChannel& ch = data_.channels[static_cast<size_t>(c)];
+    const double w = std::sqrt(weights_.receptance * ch.weight);
+    const int col = 3 * ch.response + ch.excitation;
+    double* rc = r + 2 * c * L;
+    for (int l = 0; l < L; ++l) {
+      cd h;
+      if (rotated) {
+        h = 0;
+        for (int k = 0; k < 3; ++k) h += R(k, ch.response) * H(l, 3 * k + ch.excitation);
+      } else {
+        h = H(l, col);
+      }
+      const double scale = w / ch.sigma[l];
+      rc[2 * l] = scale * (h.real() - ch.H[l].real());
+      rc[2 * l + 1] = scale * (h.imag() - ch.H[l].imag());
+    }
+  }
+  if (!J) return;
+  J->setZero(num_receptance_residuals(), nq);
+
+  // X(s) = Z(s)^-1 G^T (n x 3) per line, by modal superposition: sum_j U_j psi_j^T / (a_j (s - s_j)).
+  std::vector<Eigen::Matrix<cd, Eigen::Dynamic, 3>> X(static_cast<size_t>(L), Eigen::Matrix<cd, Eigen::Dynamic, 3>::Zero(n, 3));
+  for (int j = 0; j < ws.solution.num_poles(); ++j) {
+    const Eigen::Matrix<cd, Eigen::Dynamic, 3> coef =
+        ws.solution.U.col(j) * ws.solution.psi.col(j).transpose() / ws.solution.a[j];
+    for (int l = 0; l < L; ++l) X[static_cast<size_t>(l)] += coef / (s[l] - ws.solution.s[j]);
+  }
+  const std::vector<MbkDerivative> dZ = MbkDerivatives(model_, params_, ws.values);
+  const Eigen::VectorXd dpdx = ValueDerivative(XOf(ws.values));
+  double angle[3] = {0, 0, 0};
+  SensorAngles(ws.values, angle);
+  const Eigen::MatrixXcd Mc = ws.mbk.M.cast<cd>(), Bc = ws.mbk.B.cast<cd>();
+
+  for (int q = 0; q < nq; ++q) {
+    const int p = free_[static_cast<size_t>(q)];
+    const ParameterInfo& info = params_[static_cast<size_t>(p)];
+    const auto& entries = dZ[static_cast<size_t>(p)].entries;
+    const Eigen::Matrix3d dRot =
+        info.kind == ParameterKind::kSensorAngle ? SensorRotationDerivative(angle, info.target) : Eigen::Matrix3d::Zero();
+    for (int l = 0; l < L; ++l) {
+      const auto& Xl = X[static_cast<size_t>(l)];
+      Eigen::Matrix3cd dH = Eigen::Matrix3cd::Zero();  // d H (machine frame) / dp, or dH_obs for angles
+      if (info.kind == ParameterKind::kWindowDecay) {
+        // dH/dsigma = dH/ds = -X^T (2 s M + B) X
+        dH = -Xl.transpose() * ((2.0 * s[l]) * Mc + Bc) * Xl;
+      } else if (info.kind == ParameterKind::kSensorAngle) {
+        for (int a = 0; a < 3; ++a)
+          for (int b = 0; b < 3; ++b) {
+            cd v = 0;
+            for (int k = 0; k < 3; ++k) v += dRot(k, a) * H(l, 3 * k + b);
+            dH(a, b) = v;
+          }
+      } else {
+        for (const auto& e : entries) {
+          const cd z = cd(e.dk, e.dk_loss) + s[l] * e.db;
+          dH.noalias() -= z * (Xl.row(e.row).transpose() * Xl.row(e.col));
+        }
+      }
+      for (int c = 0; c < C; ++c) {
+        const FitChannel& ch = data_.channels[static_cast<size_t>(c)];
+        cd d;
+        if (info.kind == ParameterKind::kSensorAngle) {
+          d = dH(ch.response, ch.excitation);
+        } else {
+          d = 0;
+          for (int k = 0; k < 3; ++k) d += R(k, ch.response) * dH(k, ch.excitation);
+        }
+        d *= std::sqrt(weights_.receptance * ch.weight) / ch.sigma[l] * dpdx[q];
+        (*J)(2 * (c * L + l), q) = d.real();
+        (*J)(2 * (c * L + l) + 1, q) = d.imag();
+      }
+    }
+  }
+}
+
+double IdentificationProblem::Objective(const Eigen::VectorXd& x, bool with_receptance, FitWorkspace* ws) const {
+  if (!Evaluate(x, ws)) return std::numeric_limits<double>::infinity();
+  const ModePairing pairing = PairModes(*ws);
+  Eigen::VectorXd r(num_modal_residuals());
+  ModalResiduals(*ws, pairing, r.data(), nullptr);
+  double total = r.squaredNorm();
+  if (with_receptance) {
+    Eigen::VectorXd rh(num_receptance_residuals());
+    ReceptanceResiduals(*ws, rh.data(), nullptr);
+    total += rh.squaredNorm();
+  }
+  return std::isfinite(total) ? total : std::numeric_limits<double>::infinity();
+}
+
+Eigen::MatrixXcd IdentificationProblem::ModelReceptanceAt(const FitWorkspace& ws, const Eigen::VectorXd& omega) const {
+  const ReceptanceMatrix H = ObservedReceptance(ws.mbk, ws.solution, omega);
+  Eigen::MatrixXcd out(omega.size(), data_.num_channels());
+  for (int c = 0; c < data_.num_channels(); ++c)
+    out.col(c) = H.col(3 * data_.channels[static_cast<size_t>(c)].response + data_.channels[static_cast<size_t>(c)].excitation);
+  return out;
+}
+
+Eigen::MatrixXcd IdentificationProblem::ModelReceptance(const FitWorkspace& ws) const {
+  return ModelReceptanceAt(ws, data_.omega);
+}
+
+}  // namespace identify

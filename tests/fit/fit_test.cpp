@@ -1,0 +1,61 @@
+#include "identify/fit/fit.hpp"
+
+#include <gtest/gtest.h>
+
+#include "support/synthetic_fit_data.hpp"
+#include "support/test_models.hpp"
+
+namespace identify {
+namespace {
+
+// A machine of known truth: the shipped model with its parameters moved away from the start
+// values (the true machine is not the model's start).
+ChainModel Truth() {
+  ChainModel t = testing::DroopRein();
+  const double k[5] = {1.15e11, 3.7e9, 4.0e8, 1.8e9, 1.16e9};
+  const double b[5] = {1.5e7, 2.8e6, 1.07e5, 1.67e5, 2.05e5};
+  for (int i = 0; i < 5; ++i) {
+    t.dofs[static_cast<size_t>(i)].stiffness.start = k[i];
+    t.dofs[static_cast<size_t>(i)].damping.start = b[i];
+  }
+  return t;
+}
+
+// Correct digits of an estimate, in the manner of Ceres' NIST example: -log10 |rel error|.
+double LogRelativeError(double estimate, double truth) { return -std::log10(std::abs(estimate - truth) / std::abs(truth)); }
+
+TEST(Fit, RecoversKnownParametersFromExactData) {
+  const ChainModel truth = Truth();
+  const FitData data = testing::MakeSyntheticFitData(truth, 0.0);
+  FitOptions options;
+  options.starts = 8;
+  const FitResult r = Identify(testing::DroopRein(), data, options, nullptr);
+  ASSERT_TRUE(r.ok);
+  const auto params = ListParameters(truth);
+  const Eigen::VectorXd true_values = StartValues(params);
+  for (size_t i = 0; i < params.size(); ++i)
+    EXPECT_GT(LogRelativeError(r.values[static_cast<Eigen::Index>(i)], true_values[static_cast<Eigen::Index>(i)]), 5.0)
+        << params[i].name << " " << r.values[static_cast<Eigen::Index>(i)];
+  EXPECT_GE(r.starts_reached_best, 7);
+}
+
+TEST(Fit, IntervalsCoverTheTruthWithNoise) {
+  const ChainModel truth = Truth();
+  const FitData data = testing::MakeSyntheticFitData(truth, 0.01, 7);
+  FitOptions options;
+  options.starts = 4;
+  const FitResult r = Identify(testing::DroopRein(), data, options, nullptr);
+  ASSERT_TRUE(r.ok);
+  const auto params = ListParameters(truth);
+  const Eigen::VectorXd tv = StartValues(params);
+  int inside = 0;
+  for (size_t i = 0; i < r.parameters.size(); ++i) {
+    const auto& e = r.parameters[i];
+    inside += e.ci95_lo <= tv[static_cast<Eigen::Index>(i)] && tv[static_cast<Eigen::Index>(i)] <= e.ci95_hi;
+    EXPECT_TRUE(e.identifiable) << e.name;
+  }
+  EXPECT_GE(inside, 8);  // 95 % intervals: 10 of 10 expected, 8 allows for chance
+}
+
+}  // namespace
+}  // namespace identify
