@@ -59,6 +59,7 @@ target_compile_definitions(identify_core PRIVATE IDENTIFY_VERSION="${PROJECT_VER
 # are inlined into every HTML page, so that the page opens offline.
 set(IDENTIFY_WEB_DIR ${CMAKE_SOURCE_DIR}/src/report/web)
 target_compile_definitions(identify_core PRIVATE IDENTIFY_WEB_DIR="${IDENTIFY_WEB_DIR}")
+include(${CMAKE_SOURCE_DIR}/src/report/web_assets.cmake)
 
 add_executable(identify ${CMAKE_SOURCE_DIR}/identify/main.cpp)
 target_link_libraries(identify PRIVATE identify_core)

@@ -1,0 +1,23 @@
+// The parts of three.js (and its add-ons) that the report's 3D view uses. build.mjs bundles
+// them with esbuild into one minified script that defines the global `THREE`, because three.js
+// ships only ES modules and a self-contained page cannot import files.
+export {
+  AmbientLight,
+  BufferGeometry,
+  Color,
+  Float32BufferAttribute,
+  GridHelper,
+  Group,
+  LineBasicMaterial,
+  LineSegments,
+  Mesh,
+  MeshBasicMaterial,
+  PerspectiveCamera,
+  REVISION,
+  Scene,
+  SphereGeometry,
+  Vector3,
+  WebGLRenderer,
+} from 'three';
+export { OrbitControls } from 'three/addons/controls/OrbitControls.js';
+export { CSS2DObject, CSS2DRenderer } from 'three/addons/renderers/CSS2DRenderer.js';
