@@ -1,6 +1,7 @@
 # cmake -DWEB_DIR=... -DOUTPUT=... -P embed_web_assets.cmake
 # Writes OUTPUT, a C++ source defining identify::report::FindWebAsset() over the files of
 # WEB_DIR below (those that exist), each as one raw string literal.
+cmake_minimum_required(VERSION 3.25)
 set(required report.html report.css report.js)
 set(optional dist/plotly.min.js dist/three.min.js dist/versions.json)
 set(delimiter "identify_web")

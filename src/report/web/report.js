@@ -15,7 +15,7 @@
 
   var COLORS = ['#1f5fa8', '#d95f02', '#2e7d32', '#7b3294', '#c51b7d', '#00838f', '#8c6d31', '#5f6b7a'];
   var ROLE_STYLE = {
-    measured: { color: '#1f2933', width: 1.1, dash: 'solid' },
+    measured: { color: 'rgba(31,41,51,0.85)', width: 0.9, dash: 'solid' },
     initial: { color: '#d95f02', width: 1.6, dash: 'dash' },
     fitted: { color: '#1f5fa8', width: 2.0, dash: 'solid' },
     before: { color: '#c62828', width: 1.6, dash: 'dot' },
@@ -87,12 +87,21 @@
     return a;
   }
 
-  /** Draws one Plotly figure and records it for the status. */
+  /** Work that needs the final layout (every plot): run once all sections are in the page. */
+  var later = [];
   var pending = [];
+
+  /** Draws one Plotly figure (once the page is laid out) and records it for the status. */
   function plot(section, node, traces, layout) {
     var record = { section: section.id, id: node.id, kind: 'plotly', traces: 0, points: 0 };
     status.plots.push(record);
-    var promise = Promise.resolve(Plotly.newPlot(node, traces, layout, PLOTLY_CONFIG)).then(function (gd) {
+    var done, fail;
+    var promise = new Promise(function (resolve, reject) { done = resolve; fail = reject; });
+    later.push(function () {
+      try { done(Plotly.newPlot(node, traces, layout, PLOTLY_CONFIG)); } catch (e) { fail(e); }
+    });
+    promise = promise.then(function (gd) {
+      resizeWith(gd);
       // What Plotly holds after drawing, not what was asked for.
       record.traces = gd._fullData.length;
       record.points = gd._fullData.reduce(function (sum, t) {
@@ -103,6 +112,25 @@
     });
     pending.push(promise);
     return promise;
+  }
+
+  /** A plot follows its box (the grid, a scroll bar, printing), not only the window. */
+  function resizeWith(gd) {
+    if (!window.ResizeObserver) return;
+    var width = gd.clientWidth, queued = false;
+    new ResizeObserver(function () {
+      if (queued || gd.clientWidth === width) return;
+      queued = true;
+      requestAnimationFrame(function () { queued = false; width = gd.clientWidth; Plotly.Plots.resize(gd); });
+    }).observe(gd);
+  }
+
+  /** One tick per decade when a log axis spans several, else Plotly's choice. */
+  function decades(values) {
+    var v = values.filter(function (x) { return typeof x === 'number' && x > 0; });
+    if (!v.length) return undefined;
+    var span = Math.log10(Math.max.apply(null, v) / Math.min.apply(null, v));
+    return span >= 2 ? 1 : undefined;
   }
 
   function plotNode(id, height) {
@@ -223,7 +251,7 @@
         hovermode: 'x unified',
         shapes: shapes,
         xaxis: axis({ title: { text: 'frequency [Hz]' }, type: section.x_scale === 'log' ? 'log' : 'linear', anchor: hasCoherence ? 'y3' : 'y2' }),
-        yaxis: axis({ title: { text: '|H| [' + unit + ']' }, type: 'log', domain: hasCoherence ? [0.46, 1] : [0.36, 1] }),
+        yaxis: axis({ title: { text: '|H| [' + unit + ']' }, type: 'log', dtick: decades([].concat.apply([], traces.filter(function (t) { return t.yaxis === 'y'; }).map(function (t) { return t.y; }))), domain: hasCoherence ? [0.46, 1] : [0.36, 1] }),
         yaxis2: axis({ title: { text: 'phase [\u00b0]' }, range: [-190, 190], tickvals: [-180, -90, 0, 90, 180], domain: hasCoherence ? [0.2, 0.42] : [0, 0.31] }),
         yaxis3: axis({ title: { text: 'coh.' }, range: [0, 1.05], tickvals: [0, 0.5, 1], domain: [0, 0.15], visible: hasCoherence })
       });
@@ -305,7 +333,7 @@
       shapes: shapes,
       xaxis: axis({ title: { text: 'frequency [Hz]' } }),
       yaxis: axis({ title: { text: section.order_label || 'model order' }, range: [0, maxOrder + 3], dtick: maxOrder > 30 ? 10 : (maxOrder > 12 ? 5 : 1) }),
-      yaxis2: axis({ title: { text: 'CMIF' }, type: 'log', overlaying: 'y', side: 'right', showgrid: false })
+      yaxis2: axis({ title: { text: 'CMIF' }, type: 'log', dtick: cmif ? decades([].concat.apply([], cmif.curves.map(function (c) { return c.values; }))) : undefined, overlaying: 'y', side: 'right', showgrid: false })
     });
     plot(section, node, traces, layout);
   }
@@ -349,7 +377,7 @@
       }
       var bounded = g.items.filter(function (p) { return p.lower !== undefined && p.upper !== undefined && p.lower !== null && p.upper !== null; });
       trace('bounds of the fit', bounded, bounded.map(function (p) { return p.lower; }), {
-        marker: { size: 1, color: 'rgba(0,0,0,0)' }, hoverinfo: 'skip',
+        marker: { symbol: 'square', size: 10, color: 'rgba(31,95,168,0.16)' }, hoverinfo: 'skip',
         error_x: { type: 'data', symmetric: false, array: bounded.map(function (p) { return p.upper - p.lower; }),
           arrayminus: bounded.map(function () { return 0; }), color: 'rgba(31,95,168,0.13)', thickness: 10, width: 0 } });
       var started = g.items.filter(function (p) { return p.start !== undefined && p.start !== null; });
@@ -369,7 +397,9 @@
             arrayminus: k.items.map(function (p) { return p.lo !== undefined && p.lo !== null ? p.value - p.lo : 0; }) },
           hovertemplate: '%{y} = %{customdata[0]} ' + g.unit + '<br>interval %{customdata[1]} \u2026 %{customdata[2]}<br>%{customdata[3]}<extra>' + k.name + '</extra>' });
       });
-      layout['xaxis' + ax] = axis({ type: 'log', anchor: 'y' + ax, title: { text: g.unit ? '[' + g.unit + ']' : '[-]', standoff: 4 } });
+      var all = [];
+      g.items.forEach(function (p) { all.push(p.value, p.lo, p.hi, p.lower, p.upper, p.start); });
+      layout['xaxis' + ax] = axis({ type: 'log', anchor: 'y' + ax, dtick: decades(all), title: { text: g.unit ? '[' + g.unit + ']' : '[-]', standoff: 4 } });
       layout['yaxis' + ax] = axis({ anchor: 'x' + ax, domain: [Math.max(0, domainBottom), Math.min(1, domainTop)], type: 'category',
         categoryorder: 'array', categoryarray: names.slice().reverse(), showgrid: true });
     });
@@ -392,9 +422,9 @@
 
   function renderHeatmap(section, body) {
     var rows = section.rows, cols = section.columns;
-    var height = Math.max(320, rows.length * 30 + 150);
+    var height = Math.max(300, rows.length * 46 + 150);
     var node = plotNode(section.id + '-plot', height);
-    node.style.maxWidth = Math.max(520, cols.length * 64 + 260) + 'px';
+    node.style.maxWidth = Math.max(560, cols.length * 96 + 280) + 'px';
     body.appendChild(node);
     var diverging = (section.scale || 'diverging') === 'diverging';
     var digits = section.digits || 2;
@@ -406,7 +436,7 @@
     if (section.zmax !== undefined) trace.zmax = section.zmax;
     if (diverging && section.zmin === undefined && section.zmax === undefined) trace.zmid = 0;
     if (section.annotate !== false) { trace.texttemplate = '%{z:.' + digits + 'f}'; trace.textfont = { size: 11 }; }
-    var layout = baseLayout({ height: height, margin: { l: 110, r: 20, t: 20, b: 90 },
+    var layout = baseLayout({ height: height, margin: { l: 110, r: 20, t: 34, b: 90 },
       xaxis: axis({ title: { text: section.x_title || '' }, type: 'category', showgrid: false, tickangle: cols.length > 6 ? -40 : 0 }),
       yaxis: axis({ title: { text: section.y_title || '' }, type: 'category', autorange: 'reversed', showgrid: false }) });
     plot(section, node, [trace], layout);
@@ -536,154 +566,183 @@
       el('div', null, [reset]), info, legend].forEach(function (n) { controls.appendChild(n); });
 
     if (!modes.length) { canvasBox.appendChild(el('p', { class: 'report-note', text: 'No mode to show.' })); return; }
+    later.push(function () { setUpView(); });
 
-    var renderer;
-    try {
-      renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true, alpha: true });
-      status.webgl = true;
-    } catch (e) {
-      status.webgl = false;
-      canvasBox.appendChild(el('p', { class: 'report-note', text: 'This browser offers no WebGL, so the 3D view is not shown (' + e.message + ').' }));
-      return;
-    }
-    var width = canvasBox.clientWidth || 800, height = canvasBox.clientHeight || 520;
-    renderer.setPixelRatio(window.devicePixelRatio || 1);
-    renderer.setSize(width, height);
-    canvasBox.appendChild(renderer.domElement);
-    var labelRenderer = new THREE.CSS2DRenderer();
-    labelRenderer.setSize(width, height);
-    labelRenderer.domElement.style.position = 'absolute';
-    labelRenderer.domElement.style.top = '0';
-    labelRenderer.domElement.style.pointerEvents = 'none';
-    canvasBox.appendChild(labelRenderer.domElement);
+    function setUpView() {
+      var renderer;
+      try {
+        renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true, alpha: true });
+        status.webgl = true;
+      } catch (e) {
+        status.webgl = false;
+        canvasBox.appendChild(el('p', { class: 'report-note', text: 'This browser offers no WebGL, so the 3D view is not shown (' + e.message + ').' }));
+        return;
+      }
+      var width = canvasBox.clientWidth || 800, height = canvasBox.clientHeight || 520;
+      renderer.setPixelRatio(window.devicePixelRatio || 1);
+      renderer.setSize(width, height);
+      canvasBox.appendChild(renderer.domElement);
+      var labelRenderer = new THREE.CSS2DRenderer();
+      labelRenderer.setSize(width, height);
+      labelRenderer.domElement.style.position = 'absolute';
+      labelRenderer.domElement.style.top = '0';
+      labelRenderer.domElement.style.pointerEvents = 'none';
+      canvasBox.appendChild(labelRenderer.domElement);
 
-    var up = geometry.up || [0, 0, 1];
-    var scene = new THREE.Scene();
-    var base = points.map(function (p) { return new THREE.Vector3(p.xyz[0], p.xyz[1], p.xyz[2]); });
-    var lo = base[0].clone(), hi = base[0].clone();
-    base.forEach(function (v) { lo.min(v); hi.max(v); });
-    var center = lo.clone().add(hi).multiplyScalar(0.5);
-    var size = Math.max(hi.clone().sub(lo).length(), 1e-3);
+      var up = geometry.up || [0, 0, 1];
+      var upVector = new THREE.Vector3(up[0], up[1], up[2]).normalize();
+      var scene = new THREE.Scene();
+      var base = points.map(function (p) { return new THREE.Vector3(p.xyz[0], p.xyz[1], p.xyz[2]); });
+      var lo = base[0].clone(), hi = base[0].clone();
+      base.forEach(function (v) { lo.min(v); hi.max(v); });
+      var center = lo.clone().add(hi).multiplyScalar(0.5);
+      var size = Math.max(hi.clone().sub(lo).length(), 1e-3);
 
-    var camera = new THREE.PerspectiveCamera(35, width / height, size / 100, size * 100);
-    camera.up.set(up[0], up[1], up[2]);
-    function homeView() {
-      // From the front left and above, in the machine frame (x along, y across, z up).
-      camera.position.copy(center).add(new THREE.Vector3(0.9, -1.6, 0.7).normalize().multiplyScalar(size * 1.9));
-      orbit.target.copy(center);
-      orbit.update();
-    }
-    var orbit = new THREE.OrbitControls(camera, renderer.domElement);
-    orbit.enableDamping = false;
-    homeView();
+      var camera = new THREE.PerspectiveCamera(30, width / height, size / 100, size * 100);
+      camera.up.copy(upVector);
+      var orbit = new THREE.OrbitControls(camera, renderer.domElement);
+      function homeView() {
+        // From the front right and a little above (machine frame: x along, y across, z up), far
+        // enough for the sphere around the drawing to fit the narrower field of view.
+        var half = Math.PI / 360 * camera.fov;
+        var fit = Math.min(half, Math.atan(Math.tan(half) * camera.aspect));
+        var distance = 0.5 * size / Math.sin(fit) * 1.12;
+        camera.position.copy(center).add(new THREE.Vector3(0.85, -1.45, 0.5).normalize().multiplyScalar(distance));
+        orbit.target.copy(center);
+        orbit.update();
+      }
+      homeView();
 
-    // Ground: a grid in the plane through the lowest point, normal to `up`.
-    var upVector = new THREE.Vector3(up[0], up[1], up[2]).normalize();
-    var lowest = base.reduce(function (m, v) { return Math.min(m, v.dot(upVector)); }, Infinity);
-    var grid = new THREE.GridHelper(size * 1.6, 16, 0xb8c2cc, 0xdde3ea);
-    grid.quaternion.setFromUnitVectors(new THREE.Vector3(0, 1, 0), upVector);
-    grid.position.copy(center.clone().sub(upVector.clone().multiplyScalar(center.dot(upVector) - lowest)));
-    scene.add(grid);
-
-    function segmentPositions(positions) {
-      var out = new Float32Array(lines.length * 6);
-      lines.forEach(function (l, i) {
-        var a = positions[l.from], b = positions[l.to];
-        out.set([a.x, a.y, a.z, b.x, b.y, b.z], 6 * i);
+      // Ground: a grid in the plane through the lowest point, normal to `up`, and the axes.
+      var lowest = base.reduce(function (m, v) { return Math.min(m, v.dot(upVector)); }, Infinity);
+      var foot = center.clone().sub(upVector.clone().multiplyScalar(center.dot(upVector) - lowest));
+      var grid = new THREE.GridHelper(size * 1.4, 14, 0xc3ccd5, 0xe1e6ec);
+      grid.quaternion.setFromUnitVectors(new THREE.Vector3(0, 1, 0), upVector);
+      grid.position.copy(foot);
+      scene.add(grid);
+      var axes = new THREE.AxesHelper(size * 0.12);
+      axes.position.copy(foot).add(new THREE.Vector3(-0.5 * size, -0.45 * size, 0).projectOnPlane(upVector));
+      scene.add(axes);
+      ['x', 'y', 'z'].forEach(function (name, a) {
+        var tag = new THREE.CSS2DObject(el('div', { class: 'mode-label axis', text: name }));
+        tag.position.set(a === 0 ? size * 0.14 : 0, a === 1 ? size * 0.14 : 0, a === 2 ? size * 0.14 : 0);
+        axes.add(tag);
       });
-      return out;
-    }
-    var ghostGeometry = new THREE.BufferGeometry();
-    ghostGeometry.setAttribute('position', new THREE.Float32BufferAttribute(segmentPositions(base), 3));
-    var ghost = new THREE.LineSegments(ghostGeometry, new THREE.LineBasicMaterial({ color: 0x9aa5b1, transparent: true, opacity: 0.55 }));
-    scene.add(ghost);
 
-    var colors = new Float32Array(lines.length * 6);
-    lines.forEach(function (l, i) {
-      var c = new THREE.Color(l.body === undefined || l.body === null ? 0x3e4c59 : BODY_COLORS[l.body % BODY_COLORS.length]);
-      colors.set([c.r, c.g, c.b, c.r, c.g, c.b], 6 * i);
-    });
-    var shapeGeometry = new THREE.BufferGeometry();
-    shapeGeometry.setAttribute('position', new THREE.Float32BufferAttribute(segmentPositions(base), 3));
-    shapeGeometry.setAttribute('color', new THREE.Float32BufferAttribute(colors, 3));
-    scene.add(new THREE.LineSegments(shapeGeometry, new THREE.LineBasicMaterial({ vertexColors: true })));
-
-    var sphere = new THREE.SphereGeometry(size * 0.009, 16, 12);
-    var markers = points.map(function (p) {
-      var color = p.measurement ? 0xc62828 : (KIND_COLORS[p.kind] || 0x3e4c59);
-      var mesh = new THREE.Mesh(p.kind === 'cog' ? new THREE.SphereGeometry(size * 0.006, 12, 8) : sphere,
-        new THREE.MeshBasicMaterial({ color: color }));
-      mesh.position.copy(base[points.indexOf(p)]);
-      if (p.label) {
-        var tag = el('div', { class: 'mode-label', text: p.name });
-        var label = new THREE.CSS2DObject(tag);
-        label.position.set(0, 0, 0);
-        label.center.set(-0.15, 1.1);
-        mesh.add(label);
+      function segmentPositions(positions) {
+        var out = new Float32Array(lines.length * 6);
+        lines.forEach(function (l, i) {
+          var a = positions[l.from], b = positions[l.to];
+          out.set([a.x, a.y, a.z, b.x, b.y, b.z], 6 * i);
+        });
+        return out;
       }
-      scene.add(mesh);
-      return mesh;
-    });
-
-    var state = { mode: 0, phase: 0, playing: true, amplitude: 1 };
-    var current = base.map(function (v) { return v.clone(); });
-    function deform() {
-      var m = modes[state.mode];
-      var c = Math.cos(state.phase), s = Math.sin(state.phase), k = section.scale * state.amplitude;
-      for (var i = 0; i < points.length; i++) {
-        var re = m.re[i], im = m.im[i];
-        current[i].set(base[i].x + k * (re[0] * c - im[0] * s), base[i].y + k * (re[1] * c - im[1] * s),
-          base[i].z + k * (re[2] * c - im[2] * s));
-        markers[i].position.copy(current[i]);
+      // Lines wider than a pixel (three.js' LineSegments2): WebGL draws 1 px lines only.
+      var materials = [];
+      function fatLines(positions, colors, widthPx, opacity) {
+        var g = new THREE.LineSegmentsGeometry();
+        g.setPositions(positions);
+        if (colors) g.setColors(colors);
+        var m = new THREE.LineMaterial({ linewidth: widthPx, vertexColors: !!colors, color: colors ? 0xffffff : 0x9aa5b1,
+          transparent: opacity < 1, opacity: opacity });
+        m.resolution.set(width, height);
+        materials.push(m);
+        return new THREE.LineSegments2(g, m);
       }
-      shapeGeometry.attributes.position.array.set(segmentPositions(current));
-      shapeGeometry.attributes.position.needsUpdate = true;
-    }
-    function draw() {
-      deform();
-      renderer.render(scene, camera);
-      labelRenderer.render(scene, camera);
-      record.frames++;
-    }
-    function showInfo() {
-      var m = modes[state.mode];
-      info.textContent = '';
-      info.appendChild(el('div', { class: 'big', text: m.label }));
-      info.appendChild(el('div', { text: 'f = ' + fmt(m.f_hz, 4) + ' Hz, \u03b6 = ' + fmt(100 * m.zeta, 3) + ' %' }));
-      if (m.note) info.appendChild(el('div', { text: m.note }));
-    }
-    select.addEventListener('change', function () { state.mode = Number(select.value); state.phase = 0; showInfo(); draw(); });
-    play.addEventListener('click', function () {
-      state.playing = !state.playing;
-      play.textContent = state.playing ? 'Pause' : 'Play';
-      if (state.playing) { last = null; requestAnimationFrame(tick); }
-    });
-    reset.addEventListener('click', function () { homeView(); draw(); });
-    amplitude.addEventListener('input', function () { state.amplitude = Number(amplitude.value); draw(); });
-    ghostBox.addEventListener('change', function () { ghost.visible = ghostBox.checked; draw(); });
-    orbit.addEventListener('change', function () { if (!state.playing) draw(); });
-    new ResizeObserver(function () {
-      var w = canvasBox.clientWidth, h = canvasBox.clientHeight;
-      if (!w || !h) return;
-      camera.aspect = w / h;
-      camera.updateProjectionMatrix();
-      renderer.setSize(w, h);
-      labelRenderer.setSize(w, h);
-      draw();
-    }).observe(canvasBox);
-    window.addEventListener('beforeprint', function () { state.phase = 0; draw(); });
+      var ghost = fatLines(segmentPositions(base), null, 1.5, 0.6);
+      scene.add(ghost);
+      var colors = new Float32Array(lines.length * 6);
+      lines.forEach(function (l, i) {
+        var c = new THREE.Color(l.body === undefined || l.body === null ? 0x3e4c59 : BODY_COLORS[l.body % BODY_COLORS.length]);
+        colors.set([c.r, c.g, c.b, c.r, c.g, c.b], 6 * i);
+      });
+      var shape = fatLines(segmentPositions(base), colors, 3.5, 1);
+      scene.add(shape);
 
-    var last = null, period = 2.0;  // one cycle every 2 s, whatever the frequency
-    function tick(t) {
-      if (!state.playing) return;
-      if (last !== null) state.phase = (state.phase + 2 * Math.PI * (t - last) / 1000 / period) % (2 * Math.PI);
-      last = t;
+      // Names go to the outer side of the drawing as first seen, and below a point that is
+      // close to one already named, so that neighbours' names do not overlap.
+      var right = new THREE.Vector3().crossVectors(new THREE.Vector3(-0.85, 1.45, -0.5), upVector).normalize();
+      var named = [];
+      var markers = points.map(function (p, i) {
+        var color = p.measurement ? 0xc62828 : (KIND_COLORS[p.kind] || 0x3e4c59);
+        var radius = size * (p.kind === 'cog' ? 0.007 : (p.measurement ? 0.013 : 0.01));
+        var mesh = new THREE.Mesh(new THREE.SphereGeometry(radius, 20, 14), new THREE.MeshBasicMaterial({ color: color }));
+        mesh.position.copy(base[i]);
+        if (p.label) {
+          var label = new THREE.CSS2DObject(el('div', { class: 'mode-label', text: p.name }));
+          var outward = base[i].clone().sub(center).dot(right) >= 0;
+          var crowded = named.some(function (q) { return q.distanceTo(base[i]) < 0.12 * size; });
+          label.center.set(outward ? -0.12 : 1.12, crowded ? -0.25 : 1.15);
+          named.push(base[i]);
+          mesh.add(label);
+        }
+        scene.add(mesh);
+        return mesh;
+      });
+
+      var state = { mode: 0, phase: 0, playing: true, amplitude: 1 };
+      var current = base.map(function (v) { return v.clone(); });
+      function deform() {
+        var m = modes[state.mode];
+        var c = Math.cos(state.phase), s = Math.sin(state.phase), k = section.scale * state.amplitude;
+        for (var i = 0; i < points.length; i++) {
+          var re = m.re[i], im = m.im[i];
+          current[i].set(base[i].x + k * (re[0] * c - im[0] * s), base[i].y + k * (re[1] * c - im[1] * s),
+            base[i].z + k * (re[2] * c - im[2] * s));
+          markers[i].position.copy(current[i]);
+        }
+        shape.geometry.setPositions(segmentPositions(current));
+      }
+      function draw() {
+        deform();
+        renderer.render(scene, camera);
+        labelRenderer.render(scene, camera);
+        record.frames++;
+      }
+      function showInfo() {
+        var m = modes[state.mode];
+        info.textContent = '';
+        info.appendChild(el('div', { class: 'big', text: m.label }));
+        info.appendChild(el('div', { text: 'f = ' + fmt(m.f_hz, 4) + ' Hz, \u03b6 = ' + fmt(100 * m.zeta, 3) + ' %' }));
+        if (m.note) info.appendChild(el('div', { text: m.note }));
+      }
+      var last = null, period = 2.0;  // one cycle every 2 s, whatever the frequency
+      function tick(t) {
+        if (!state.playing) return;
+        if (last !== null) state.phase = (state.phase + 2 * Math.PI * (t - last) / 1000 / period) % (2 * Math.PI);
+        last = t;
+        draw();
+        requestAnimationFrame(tick);
+      }
+      select.addEventListener('change', function () { state.mode = Number(select.value); state.phase = 0; showInfo(); draw(); });
+      play.addEventListener('click', function () {
+        state.playing = !state.playing;
+        play.textContent = state.playing ? 'Pause' : 'Play';
+        if (state.playing) { last = null; requestAnimationFrame(tick); }
+      });
+      reset.addEventListener('click', function () { homeView(); draw(); });
+      amplitude.addEventListener('input', function () { state.amplitude = Number(amplitude.value); draw(); });
+      ghostBox.addEventListener('change', function () { ghost.visible = ghostBox.checked; draw(); });
+      orbit.addEventListener('change', function () { if (!state.playing) draw(); });
+      if (window.ResizeObserver) {
+        new ResizeObserver(function () {
+          var w = canvasBox.clientWidth, h = canvasBox.clientHeight;
+          if (!w || !h || (w === width && h === height)) return;
+          width = w; height = h;
+          camera.aspect = w / h;
+          camera.updateProjectionMatrix();
+          renderer.setSize(w, h);
+          labelRenderer.setSize(w, h);
+          materials.forEach(function (m) { m.resolution.set(w, h); });
+          draw();
+        }).observe(canvasBox);
+      }
+      // Printed: the shape at its largest real part, not wherever the animation was.
+      window.addEventListener('beforeprint', function () { state.phase = 0; draw(); });
+      showInfo();
       draw();
       requestAnimationFrame(tick);
     }
-    showInfo();
-    draw();
-    if (!window.matchMedia || !window.matchMedia('print').matches) requestAnimationFrame(tick);
   }
 
   // ----------------------------------------------------------------------------------------
@@ -727,6 +786,10 @@
         status.errors.push('section ' + section.id + ': ' + (e && e.message || e));
         card.appendChild(el('p', { class: 'report-error', text: 'This section could not be drawn: ' + (e && e.message || e) }));
       }
+    });
+    // Draw once every card is in place, so that each plot is sized to its final box.
+    later.forEach(function (job) {
+      try { job(); } catch (e) { status.errors.push('drawing: ' + (e && e.message || e)); }
     });
     return Promise.all(pending);
   }

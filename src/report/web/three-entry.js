@@ -1,8 +1,9 @@
-// The parts of three.js (and its add-ons) that the report's 3D view uses. build.mjs bundles
+// The parts of three.js (and its add-ons: orbit controls, HTML labels, lines wider than one pixel)
+// that the report's 3D view uses. build.mjs bundles
 // them with esbuild into one minified script that defines the global `THREE`, because three.js
 // ships only ES modules and a self-contained page cannot import files.
 export {
-  AmbientLight,
+  AxesHelper,
   BufferGeometry,
   Color,
   Float32BufferAttribute,
@@ -21,3 +22,6 @@ export {
 } from 'three';
 export { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 export { CSS2DObject, CSS2DRenderer } from 'three/addons/renderers/CSS2DRenderer.js';
+export { LineMaterial } from 'three/addons/lines/LineMaterial.js';
+export { LineSegments2 } from 'three/addons/lines/LineSegments2.js';
+export { LineSegmentsGeometry } from 'three/addons/lines/LineSegmentsGeometry.js';

@@ -1,0 +1,244 @@
+// The report in a real browser: headless Chromium opens the page from a file (offline, fresh
+// profile), the page records what it drew (report.js: #report-status), and the test compares
+// that with the document: per plot the number of traces and points, no script error. It also
+// takes a screenshot. Skipped, saying why, where no Chromium is installed or the libraries are
+// not embedded.
+//
+// The pages and screenshots are kept for a person to look at, in <build>/report_demo/
+// (droop_rein_report.html/.png, gallery_report.html/.png).
+#include <gtest/gtest.h>
+#include <stdlib.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <string>
+
+#include "identify/common/atomic_file.hpp"
+#include "report/report_demo.hpp"
+
+namespace identify {
+namespace {
+
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+/// Chromium from $IDENTIFY_CHROMIUM or the usual places, or "" if none.
+std::string FindChromium() {
+  if (const char* env = std::getenv("IDENTIFY_CHROMIUM"); env && *env) return env;
+  for (const char* p : {"/usr/bin/chromium", "/usr/bin/chromium-browser", "/usr/bin/google-chrome",
+                        "/usr/bin/google-chrome-stable"}) {
+    if (::access(p, X_OK) == 0) return p;
+  }
+  return "";
+}
+
+/// Where the demo pages stay: <build>/report_demo (the test binary is in <build>/bin).
+fs::path DemoDir() {
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  const fs::path dir = ec ? fs::temp_directory_path() / "identify_report_demo" : exe.parent_path().parent_path() / "report_demo";
+  fs::create_directories(dir);
+  return dir;
+}
+
+std::string Quote(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
+/// Runs headless Chromium on `page` with `action` (--dump-dom, --screenshot=...), a new empty
+/// profile, no network services, at most `timeout_s` seconds. Returns stdout.
+std::string RunChromium(const std::string& chromium, const fs::path& page, const std::string& action,
+                        int timeout_s, int* exit_status) {
+  char profile_template[] = "/tmp/identify_chromium_XXXXXX";
+  const char* profile = ::mkdtemp(profile_template);
+  EXPECT_NE(profile, nullptr);
+  const fs::path log = page.parent_path() / (page.stem().string() + ".chromium.log");
+  // virtual-time-budget: the page's timers and frames run until it is idle (or 8 s of page time).
+  const std::string command =
+      "timeout -k 5 " + std::to_string(timeout_s) + " " + Quote(chromium) +
+      " --headless --no-sandbox --disable-gpu --no-first-run --disable-background-networking"
+      " --disable-component-update --disable-sync --disable-quic --disable-extensions --mute-audio"
+      " --hide-scrollbars --user-data-dir=" + Quote(profile) + " --virtual-time-budget=8000 " + action + " " +
+      Quote("file://" + fs::absolute(page).string()) + " 2>" + Quote(log.string());
+  std::string out;
+  if (FILE* pipe = ::popen(command.c_str(), "r")) {
+    char buffer[65536];
+    size_t n;
+    while ((n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) out.append(buffer, n);
+    const int status = ::pclose(pipe);
+    *exit_status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  } else {
+    *exit_status = -1;
+  }
+  fs::remove_all(profile);
+  return out;
+}
+
+/// The status the page wrote into #report-status, from the dumped DOM.
+json PageStatus(const std::string& dom) {
+  const std::string open = "<script type=\"application/json\" id=\"report-status\">";
+  const size_t begin = dom.find(open);
+  if (begin == std::string::npos) return nullptr;
+  const size_t end = dom.find("</script>", begin);
+  return json::parse(dom.substr(begin + open.size(), end - begin - open.size()), nullptr, false);
+}
+
+struct Expected {
+  std::string kind;
+  long traces = 0, points = 0;
+};
+
+long Len(const json& a) { return a.is_array() ? static_cast<long>(a.size()) : 0; }
+
+/// What report.js must draw for each plot of the document (the rules of html_report.hpp).
+std::map<std::string, Expected> ExpectedPlots(const json& doc) {
+  std::map<std::string, Expected> out;
+  for (const json& s : doc["sections"]) {
+    const std::string id = s["id"], type = s["type"];
+    if (type == "frf_overlay") {
+      for (size_t c = 0; c < s["channels"].size(); ++c) {
+        const json& ch = s["channels"][c];
+        Expected e{"plotly"};
+        for (const json& curve : ch["curves"]) {
+          e.traces += 2;
+          e.points += 2 * Len(curve.contains("re") ? curve["re"] : curve["mag"]);
+        }
+        if (Len(ch.value("coherence", json())) > 0) {
+          e.traces += 1;
+          e.points += Len(ch["coherence"]);
+        }
+        out[id + "-" + std::to_string(c)] = e;
+      }
+    } else if (type == "stabilisation") {
+      Expected e{"plotly"};
+      std::map<std::string, long> classes;
+      for (const json& k : s["poles"]["class"]) classes[k.get<std::string>()]++;
+      for (const auto& [k, n] : classes) {
+        e.traces += 1;
+        e.points += n;
+      }
+      if (Len(s.value("selected", json())) > 0) {
+        e.traces += 1;
+        e.points += Len(s["selected"]);
+      }
+      if (s.contains("cmif")) {
+        for (const json& c : s["cmif"]["curves"]) {
+          e.traces += 1;
+          e.points += Len(c["values"]);
+        }
+      }
+      out[id + "-plot"] = e;
+    } else if (type == "parameters") {
+      Expected e{"plotly"};
+      std::vector<std::string> units;
+      for (const json& p : s["parameters"]) {
+        if (std::find(units.begin(), units.end(), p.value("unit", "")) == units.end()) units.push_back(p.value("unit", ""));
+      }
+      for (const auto& unit : units) {
+        long bounds = 0, start = 0, estimate = 0, unidentifiable = 0, fixed = 0;
+        for (const json& p : s["parameters"]) {
+          if (p.value("unit", "") != unit) continue;
+          bounds += p.contains("lower") && p.contains("upper");
+          start += p.contains("start");
+          const bool is_fixed = p.value("fixed", false), identifiable = p.value("identifiable", true);
+          fixed += is_fixed;
+          estimate += !is_fixed && identifiable;
+          unidentifiable += !is_fixed && !identifiable;
+        }
+        for (long n : {bounds, start, estimate, unidentifiable, fixed}) {
+          e.traces += n > 0;
+          e.points += n;
+        }
+      }
+      out[id + "-plot"] = e;
+    } else if (type == "heatmap") {
+      out[id + "-plot"] = {"plotly", 1, Len(s["rows"]) * Len(s["columns"])};
+    } else if (type == "bars") {
+      out[id + "-plot"] = {"plotly", Len(s["series"]), Len(s["series"]) * Len(s["labels"])};
+    } else if (type == "modal_comparison") {
+      Expected e{"plotly"};
+      for (const char* side : {"measured", "model"}) {
+        long n = 0;
+        for (const json& m : s["modes"]) n += m.contains(side);
+        e.traces += n > 0;
+        e.points += n;
+      }
+      out[id + "-plot"] = e;
+    } else if (type == "mode_shapes") {
+      out[id + "-view"] = {"three", Len(s["modes"]), Len(s["geometry"]["points"])};
+    }
+  }
+  return out;
+}
+
+class BrowserTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    chromium_ = FindChromium();
+    if (chromium_.empty()) {
+      GTEST_SKIP() << "no Chromium found (install Debian's: apt-get install -y chromium, or set IDENTIFY_CHROMIUM)";
+    }
+    if (!HtmlReportAvailable()) GTEST_SKIP() << HtmlReportUnavailableMessage();
+  }
+
+  /// Renders `doc` to <demo>/<name>.html, checks it in the browser, screenshots it.
+  void CheckInBrowser(const std::string& name, const json& doc, int screenshot_height) {
+    const fs::path dir = DemoDir();
+    const fs::path page = dir / (name + ".html");
+    const fs::path png = dir / (name + ".png");
+    WriteHtmlReport(page.string(), doc);
+    const auto bytes = fs::file_size(page);
+    std::printf("report page: %s (%.2f MB)\n", page.c_str(), static_cast<double>(bytes) / 1e6);
+    EXPECT_LT(bytes, 5u * 1000 * 1000);
+
+    int exit_status = 0;
+    const std::string dom = RunChromium(chromium_, page, "--dump-dom", 90, &exit_status);
+    ASSERT_EQ(exit_status, 0) << "chromium failed or timed out; see " << (dir / (name + ".chromium.log"));
+    const json status = PageStatus(dom);
+    ASSERT_TRUE(status.is_object()) << "no #report-status in the page";
+    EXPECT_EQ(status["state"], "done") << status.dump();
+    EXPECT_EQ(status["errors"], json::array()) << "script errors in the page";
+    EXPECT_NE(dom.find("data-report-state=\"done\""), std::string::npos);
+
+    const auto expected = ExpectedPlots(doc);
+    std::map<std::string, json> drawn;
+    for (const json& p : status["plots"]) drawn[p["id"].get<std::string>()] = p;
+    EXPECT_EQ(drawn.size(), expected.size());
+    for (const auto& [id, e] : expected) {
+      SCOPED_TRACE(id);
+      ASSERT_TRUE(drawn.count(id)) << "plot not drawn";
+      EXPECT_EQ(drawn[id]["kind"], e.kind);
+      EXPECT_EQ(drawn[id]["traces"].get<long>(), e.traces);
+      EXPECT_EQ(drawn[id]["points"].get<long>(), e.points);
+      if (e.kind == "three") {
+        EXPECT_EQ(status["webgl"], true) << "no WebGL in headless Chromium";
+        EXPECT_GE(drawn[id]["frames"].get<long>(), 1);
+      }
+    }
+
+    fs::remove(png);
+    RunChromium(chromium_, page, "--window-size=1360," + std::to_string(screenshot_height) + " --screenshot=" + Quote(png.string()),
+                90, &exit_status);
+    ASSERT_EQ(exit_status, 0) << "chromium failed or timed out taking the screenshot";
+    ASSERT_TRUE(fs::exists(png));
+    const std::string head = ReadFileToString(png).substr(0, 8);
+    EXPECT_EQ(head, "\x89PNG\r\n\x1a\n");
+    EXPECT_GT(fs::file_size(png), 50'000u);  // a page with plots, not a blank one
+    std::printf("screenshot: %s\n", png.c_str());
+  }
+
+  std::string chromium_;
+};
+
+TEST_F(BrowserTest, DroopReinDemoReport) { CheckInBrowser("droop_rein_report", testing::DroopReinDemoDocument(), 4200); }
+
+TEST_F(BrowserTest, GalleryOfAllSectionTypes) { CheckInBrowser("gallery_report", testing::GalleryDocument(), 5200); }
+
+}  // namespace
+}  // namespace identify
