@@ -26,8 +26,8 @@
 //     }
 //
 // Every section has "type" (below), "title" and optionally "id" (the anchor of the navigation
-// bar; unique, made from the index when absent) and "description" (plain text under the
-// title). All text is plain text (escaped by the page), all numbers SI or as the field says.
+// bar; unique, made from the index when absent), "nav_title" (a shorter name for the bar) and
+// "description" (plain text under the title). All text is plain text (escaped by the page), all numbers SI or as the field says.
 // Numbers may be null where a value is missing (drawn as a gap). Frequencies are in Hz.
 //
 // Section types, with the fields each requires (optional ones marked ?):

@@ -422,7 +422,7 @@
 
   function renderHeatmap(section, body) {
     var rows = section.rows, cols = section.columns;
-    var height = Math.max(300, rows.length * 46 + 150);
+    var height = Math.max(260, rows.length * 46 + 110);
     var node = plotNode(section.id + '-plot', height);
     node.style.maxWidth = Math.max(560, cols.length * 96 + 280) + 'px';
     body.appendChild(node);
@@ -436,7 +436,7 @@
     if (section.zmax !== undefined) trace.zmax = section.zmax;
     if (diverging && section.zmin === undefined && section.zmax === undefined) trace.zmid = 0;
     if (section.annotate !== false) { trace.texttemplate = '%{z:.' + digits + 'f}'; trace.textfont = { size: 11 }; }
-    var layout = baseLayout({ height: height, margin: { l: 110, r: 20, t: 34, b: 90 },
+    var layout = baseLayout({ height: height, margin: { l: 110, r: 20, t: 34, b: 40 },
       xaxis: axis({ title: { text: section.x_title || '' }, type: 'category', showgrid: false, tickangle: cols.length > 6 ? -40 : 0 }),
       yaxis: axis({ title: { text: section.y_title || '' }, type: 'category', autorange: 'reversed', showgrid: false }) });
     plot(section, node, [trace], layout);
