@@ -65,6 +65,8 @@
 
   function percent(v, digits) { return v === null || v === undefined ? null : Number((100 * v).toPrecision(digits || 3)); }
 
+  function concat(arrays) { return arrays.reduce(function (all, a) { return all.concat(a); }, []); }
+
   function count(x) { return Array.isArray(x) ? x.length : 0; }
 
   function baseLayout(extra) {
@@ -114,8 +116,14 @@
     return promise;
   }
 
-  /** A plot follows its box (the grid, a scroll bar, printing), not only the window. */
+  /** A plot follows its box (the grid, a scroll bar), not only the window; and the paper when
+   *  printed (synchronously: the page is laid out for print right after 'beforeprint'). */
+  var drawn = [];
+  ['beforeprint', 'afterprint'].forEach(function (event) {
+    window.addEventListener(event, function () { drawn.forEach(function (gd) { Plotly.Plots.resize(gd); }); });
+  });
   function resizeWith(gd) {
+    drawn.push(gd);
     if (!window.ResizeObserver) return;
     var width = gd.clientWidth, queued = false;
     new ResizeObserver(function () {
@@ -129,7 +137,9 @@
   function decades(values) {
     var v = values.filter(function (x) { return typeof x === 'number' && x > 0; });
     if (!v.length) return undefined;
-    var span = Math.log10(Math.max.apply(null, v) / Math.min.apply(null, v));
+    var hi = v.reduce(function (m, x) { return Math.max(m, x); }, 0);
+    var lo = v.reduce(function (m, x) { return Math.min(m, x); }, Infinity);
+    var span = Math.log10(hi / lo);
     return span >= 2 ? 1 : undefined;
   }
 
@@ -251,7 +261,7 @@
         hovermode: 'x unified',
         shapes: shapes,
         xaxis: axis({ title: { text: 'frequency [Hz]' }, type: section.x_scale === 'log' ? 'log' : 'linear', anchor: hasCoherence ? 'y3' : 'y2' }),
-        yaxis: axis({ title: { text: '|H| [' + unit + ']' }, type: 'log', dtick: decades([].concat.apply([], traces.filter(function (t) { return t.yaxis === 'y'; }).map(function (t) { return t.y; }))), domain: hasCoherence ? [0.46, 1] : [0.36, 1] }),
+        yaxis: axis({ title: { text: '|H| [' + unit + ']' }, type: 'log', dtick: decades(concat(traces.filter(function (t) { return t.yaxis === 'y'; }).map(function (t) { return t.y; }))), domain: hasCoherence ? [0.46, 1] : [0.36, 1] }),
         yaxis2: axis({ title: { text: 'phase [\u00b0]' }, range: [-190, 190], tickvals: [-180, -90, 0, 90, 180], domain: hasCoherence ? [0.2, 0.42] : [0, 0.31] }),
         yaxis3: axis({ title: { text: 'coh.' }, range: [0, 1.05], tickvals: [0, 0.5, 1], domain: [0, 0.15], visible: hasCoherence })
       });
@@ -333,7 +343,7 @@
       shapes: shapes,
       xaxis: axis({ title: { text: 'frequency [Hz]' } }),
       yaxis: axis({ title: { text: section.order_label || 'model order' }, range: [0, maxOrder + 3], dtick: maxOrder > 30 ? 10 : (maxOrder > 12 ? 5 : 1) }),
-      yaxis2: axis({ title: { text: 'CMIF' }, type: 'log', dtick: cmif ? decades([].concat.apply([], cmif.curves.map(function (c) { return c.values; }))) : undefined, overlaying: 'y', side: 'right', showgrid: false })
+      yaxis2: axis({ title: { text: 'CMIF' }, type: 'log', dtick: cmif ? decades(concat(cmif.curves.map(function (c) { return c.values; }))) : undefined, overlaying: 'y', side: 'right', showgrid: false })
     });
     plot(section, node, traces, layout);
   }
