@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <vector>
 
 namespace identify {
 
@@ -12,6 +13,51 @@ const char* ToString(FrfQuantity q) {
     case FrfQuantity::kAccelerance: return "accelerance";
   }
   return "?";
+}
+
+std::optional<FrfQuantity> QuantityFromString(std::string_view text) {
+  if (text == "receptance") return FrfQuantity::kReceptance;
+  if (text == "mobility") return FrfQuantity::kMobility;
+  if (text == "accelerance") return FrfQuantity::kAccelerance;
+  return std::nullopt;
+}
+
+const char* SiUnits(FrfQuantity q) {
+  switch (q) {
+    case FrfQuantity::kReceptance: return "m/N";
+    case FrfQuantity::kMobility: return "(m/s)/N";
+    case FrfQuantity::kAccelerance: return "(m/s^2)/N";
+  }
+  return "?";
+}
+
+bool UnitsMatchQuantity(FrfQuantity q, std::string_view units) {
+  std::string word;
+  size_t i = 0;
+  while (i < units.size() && (units[i] == ' ' || units[i] == '\t')) ++i;
+  for (; i < units.size() && units[i] != ' ' && units[i] != '\t'; ++i) {
+    const unsigned char c = static_cast<unsigned char>(units[i]);
+    if (c == 0xC2 && i + 1 < units.size() && static_cast<unsigned char>(units[i + 1]) == 0xB2) {
+      word += "^2";  // UTF-8 superscript two
+      ++i;
+    } else if (c == 0xB2) {
+      word += "^2";  // ISO-8859-1 superscript two
+    } else if (units[i] == '.') {
+      word += '*';
+    } else {
+      word += units[i];
+    }
+  }
+  static const std::vector<std::string> receptance = {"m/N", "(m)/N", "m/(N)"};
+  static const std::vector<std::string> mobility = {"(m/s)/N", "m/s/N", "m/(N*s)", "m/(s*N)", "m*s^-1/N",
+                                                     "(m/s)/(N)", "m/Ns"};
+  static const std::vector<std::string> accelerance = {"(m/s^2)/N", "m/s^2/N", "m/(N*s^2)", "m/(s^2*N)",
+                                                        "(m/s^2)/(N)", "m*s^-2/N", "(m/s2)/N", "m/s2/N",
+                                                        "m/Ns^2", "(m/s**2)/N"};
+  const auto& list = q == FrfQuantity::kReceptance ? receptance : q == FrfQuantity::kMobility ? mobility : accelerance;
+  for (const auto& u : list)
+    if (word == u) return true;
+  return false;
 }
 
 int FrfData::FindChannel(char response, char excitation) const {

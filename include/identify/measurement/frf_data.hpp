@@ -5,7 +5,9 @@
 
 #include <Eigen/Core>
 #include <complex>
+#include <optional>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -18,6 +20,14 @@ enum class FrfQuantity {
 };
 
 const char* ToString(FrfQuantity q);  ///< "receptance", "mobility", "accelerance"
+/// The quantity named by `text` ("receptance", "mobility", "accelerance"), or nullopt.
+std::optional<FrfQuantity> QuantityFromString(std::string_view text);
+/// The SI units of a quantity as this project writes them: "m/N", "(m/s)/N", "(m/s^2)/N".
+const char* SiUnits(FrfQuantity q);
+/// True if `units` states the SI units of `q`: its first word, with spaces removed and '²'
+/// (UTF-8 or ISO-8859-1) read as ^2, is one of the usual spellings ("(m/s^2)/N", "m/s^2/N",
+/// "m/(N*s^2)", ...). Text after the first word ("(m/s^2)/N as labelled by ...") is a comment.
+bool UnitsMatchQuantity(FrfQuantity q, std::string_view units);
 
 /// One FRF H_ab over all lines: response along a per force along b.
 struct FrfChannel {
