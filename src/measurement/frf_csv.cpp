@@ -382,8 +382,15 @@ std::optional<FrfData> CsvParser::Parse() {
   const bool columns_ok = ParseColumnRow(row);
   CheckHeader(row.number);
   if (!columns_ok) return std::nullopt;
-  // Channel descriptions.
-  for (auto& ch : data_.channels) ch.description = data_.HeaderValue("channel_" + ch.name);
+  // Channel descriptions; the point layout is one point, so the DOFs are that point's x, y, z.
+  for (auto& ch : data_.channels) {
+    ch.description = data_.HeaderValue("channel_" + ch.name);
+    if (data_.point_layout && ch.response != 0) {
+      const std::string point = data_.HeaderValue("point").substr(0, data_.HeaderValue("point").find(' '));
+      ch.response_dof = point + ":" + ch.response;
+      ch.excitation_dof = point + ":" + ch.excitation;
+    }
+  }
 
   // Trailing blank lines are harmless; a blank line inside the data is not.
   size_t end = lines.size();

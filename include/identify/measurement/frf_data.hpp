@@ -34,6 +34,11 @@ struct FrfChannel {
   std::string name;         ///< "Hxx".."Hzy" in the point layout; the file's channel name otherwise
   char response = 0;        ///< 'x', 'y', 'z' in the machine frame, or 0 if not known
   char excitation = 0;      ///< 'x', 'y', 'z', or 0 if not known
+  /// Response and excitation degrees of freedom as the source labels them, "node:direction"
+  /// ("1:+X" from a universal file, "P:x" in the point layout); empty if the source does not say.
+  /// Channels with the same label share that DOF (the estimator builds its FRF matrix from them).
+  std::string response_dof;
+  std::string excitation_dof;
   std::string description;  ///< `# channel_<name>:` text, if any
   Eigen::VectorXcd values;  ///< H at each line, in FrfData::quantity, exp(+i w t) convention
   Eigen::VectorXd coherence;  ///< ordinary coherence 0..1 per line; empty if the file has none
