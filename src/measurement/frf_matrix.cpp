@@ -1,0 +1,159 @@
+#include "identify/measurement/frf_matrix.hpp"
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <numbers>
+#include <set>
+#include <cstdlib>
+
+namespace identify {
+namespace {
+
+std::string ResponseKey(const FrfChannel& ch) {
+  if (!ch.response_dof.empty()) return ch.response_dof;
+  return ch.response ? std::string(1, ch.response) : std::string();
+}
+std::string ExcitationKey(const FrfChannel& ch) {
+  if (!ch.excitation_dof.empty()) return ch.excitation_dof;
+  return ch.excitation ? std::string(1, ch.excitation) : std::string();
+}
+
+int IndexOf(std::vector<std::string>* list, const std::string& key) {
+  const auto it = std::find(list->begin(), list->end(), key);
+  if (it != list->end()) return static_cast<int>(it - list->begin());
+  list->push_back(key);
+  return static_cast<int>(list->size()) - 1;
+}
+
+}  // namespace
+
+FrfMatrix BuildFrfMatrix(const FrfData& data, double lo_hz, double hi_hz, bool use_coherence) {
+  FrfMatrix m;
+  m.measured_quantity = data.quantity;
+  const bool all = lo_hz == 0.0 && hi_hz == 0.0;
+  for (int l = 0; l < data.num_lines(); ++l)
+    if (all || (data.freq_hz[l] >= lo_hz && data.freq_hz[l] <= hi_hz)) m.lines.push_back(l);
+  const int n = static_cast<int>(m.lines.size());
+  assert(n > 0);
+  m.freq_hz.resize(n);
+  for (int k = 0; k < n; ++k) m.freq_hz[k] = data.freq_hz[m.lines[static_cast<size_t>(k)]];
+  m.omega = 2.0 * std::numbers::pi * m.freq_hz;
+
+  // Receptance = native * factor: 1, 1/(i w), -1/w^2.
+  Eigen::VectorXcd factor(n);
+  for (int k = 0; k < n; ++k) {
+    const double w = m.omega[k];
+    switch (data.quantity) {
+      case FrfQuantity::kReceptance: factor[k] = 1.0; break;
+      case FrfQuantity::kMobility: factor[k] = 1.0 / std::complex<double>(0.0, w); break;
+      case FrfQuantity::kAccelerance: factor[k] = -1.0 / (w * w); break;
+    }
+  }
+  for (const auto& ch : data.channels) {
+    m.channel_names.push_back(ch.name);
+    Eigen::VectorXcd native(n);
+    for (int k = 0; k < n; ++k) native[k] = ch.values[m.lines[static_cast<size_t>(k)]];
+    Eigen::VectorXcd h = native.cwiseProduct(factor);
+    Eigen::VectorXd w(n);
+    const bool coherence = use_coherence && ch.coherence.size() == data.num_lines();
+    if (coherence) {
+      const double rms = std::sqrt(h.squaredNorm() / n);
+      const int mode = getenv("WMODE") ? atoi(getenv("WMODE")) : 0;
+      const double floor = getenv("WFLOOR") ? atof(getenv("WFLOOR")) : 1e-9;
+      for (int k = 0; k < n; ++k) {
+        const double g2 = std::clamp(ch.coherence[m.lines[static_cast<size_t>(k)]], 1e-6, 1.0 - floor);
+        if (mode == 0) {
+          const int half = getenv("WSMOOTH") ? atoi(getenv("WSMOOTH")) : 2;
+          double var = 0; int cnt = 0;
+          for (int q = std::max(0, k - half); q <= std::min(n - 1, k + half); ++q) {
+            const double g2q = std::clamp(ch.coherence[m.lines[static_cast<size_t>(q)]], 1e-6, 1.0 - floor);
+            var += std::norm(h[q]) * (1.0 - g2q) / g2q; ++cnt;
+          }
+          var = var / cnt + 1e-6 * rms * rms;
+          w[k] = 1.0 / std::sqrt(var);
+        } else if (mode == 1) {
+          w[k] = g2 / rms;
+        } else if (mode == 2) {
+          w[k] = 1.0 / rms;
+        } else {
+          w[k] = g2 / (std::abs(h[k]) + 1e-3 * rms);
+        }
+      }
+    } else {
+      const double rms = std::sqrt(native.squaredNorm() / n);
+      for (int k = 0; k < n; ++k) w[k] = 1.0 / (rms * std::abs(factor[k]));
+    }
+    m.H.push_back(std::move(h));
+    m.weight.push_back(std::move(w));
+  }
+
+  // The grid of DOFs.
+  std::vector<std::string> outputs, references;
+  bool known = true;
+  std::set<std::pair<int, int>> cells;
+  std::vector<std::pair<int, int>> where;
+  for (const auto& ch : data.channels) {
+    const std::string r = ResponseKey(ch), e = ExcitationKey(ch);
+    if (r.empty() || e.empty()) {
+      known = false;
+      break;
+    }
+    where.emplace_back(IndexOf(&outputs, r), IndexOf(&references, e));
+    if (!cells.insert(where.back()).second) known = false;
+  }
+  const size_t channels = data.channels.size();
+  if (getenv("FORCE_M1")) known = false;
+  if (known && outputs.size() * references.size() == channels) {
+    m.transposed = references.size() > outputs.size();
+    const int rows = static_cast<int>(m.transposed ? references.size() : outputs.size());
+    const int cols = static_cast<int>(m.transposed ? outputs.size() : references.size());
+    m.channel = Eigen::MatrixXi::Constant(rows, cols, -1);
+    for (size_t c = 0; c < channels; ++c) {
+      const auto [o, e] = where[c];
+      if (m.transposed) {
+        m.channel(e, o) = static_cast<int>(c);
+      } else {
+        m.channel(o, e) = static_cast<int>(c);
+      }
+    }
+    m.output_labels = m.transposed ? references : outputs;
+    m.reference_labels = m.transposed ? outputs : references;
+  } else {
+    m.channel.resize(static_cast<Eigen::Index>(channels), 1);
+    for (size_t c = 0; c < channels; ++c) {
+      m.channel(static_cast<Eigen::Index>(c), 0) = static_cast<int>(c);
+      m.output_labels.push_back(data.channels[c].name);
+    }
+    m.reference_labels = {"common"};
+  }
+  return m;
+}
+
+FrfMatrix SubBand(const FrfMatrix& H, double lo_hz, double hi_hz) {
+  FrfMatrix s = H;
+  std::vector<int> keep;
+  for (int k = 0; k < H.num_lines(); ++k)
+    if (H.freq_hz[k] >= lo_hz && H.freq_hz[k] <= hi_hz) keep.push_back(k);
+  const auto n = static_cast<Eigen::Index>(keep.size());
+  s.freq_hz.resize(n);
+  s.omega.resize(n);
+  s.lines.resize(keep.size());
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const int k = keep[static_cast<size_t>(i)];
+    s.freq_hz[i] = H.freq_hz[k];
+    s.omega[i] = H.omega[k];
+    s.lines[static_cast<size_t>(i)] = H.lines[static_cast<size_t>(k)];
+  }
+  for (int c = 0; c < H.num_channels(); ++c) {
+    s.H[static_cast<size_t>(c)].resize(n);
+    s.weight[static_cast<size_t>(c)].resize(n);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      s.H[static_cast<size_t>(c)][i] = H.H[static_cast<size_t>(c)][keep[static_cast<size_t>(i)]];
+      s.weight[static_cast<size_t>(c)][i] = H.weight[static_cast<size_t>(c)][keep[static_cast<size_t>(i)]];
+    }
+  }
+  return s;
+}
+
+}  // namespace identify

@@ -1,0 +1,442 @@
+#include "identify/measurement/modal_estimation.hpp"
+
+#include <fmt/format.h>
+
+#include <Eigen/SVD>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numbers>
+#include <numeric>
+
+#include "identify/measurement/lsfd.hpp"
+#include "identify/measurement/plscf.hpp"
+#include "identify/measurement/pole_refinement.hpp"
+
+namespace identify {
+namespace {
+
+using cd = std::complex<double>;
+
+double FrequencyHz(cd s) { return std::abs(s) / (2.0 * std::numbers::pi); }
+double Damping(cd s) { return std::abs(s) > 0 ? -s.real() / std::abs(s) : 0.0; }
+
+double Mac(const Eigen::VectorXcd& a, const Eigen::VectorXcd& b) {
+  const double d = a.squaredNorm() * b.squaredNorm();
+  return d > 0 ? std::norm(a.dot(b)) / d : 0.0;
+}
+
+double Median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+double StdDev(const std::vector<double>& v) {
+  if (v.size() < 2) return 0.0;
+  const double mean = std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
+  double ss = 0.0;
+  for (double x : v) ss += (x - mean) * (x - mean);
+  return std::sqrt(ss / static_cast<double>(v.size() - 1));
+}
+
+cd PoleFrom(double f_hz, double zeta) {
+  const double w = 2.0 * std::numbers::pi * f_hz;
+  return {-zeta * w, w * std::sqrt(std::max(0.0, 1.0 - zeta * zeta))};
+}
+
+struct Cluster {
+  std::vector<int> members;  // indices into the stabilisation list
+  std::vector<int> orders;
+  double f = 0.0, zeta = 0.0;  // running medians
+};
+
+// sigma_2 / sigma_1 of the residue matrix R_or of one mode over the FRF matrix's grid: 0 for the
+// rank-one R = psi L^T of a physical mode (any viscous or misaligned system), near 1 for a pole that
+// fits noise. 0 with a single reference (nothing to compare).
+double ResidueRankRatio(const FrfMatrix& H, const Eigen::VectorXcd& residues) {
+  if (H.num_references() < 2 || H.num_outputs() < 2) return 0.0;
+  Eigen::MatrixXcd R(H.num_outputs(), H.num_references());
+  for (int o = 0; o < H.num_outputs(); ++o)
+    for (int r = 0; r < H.num_references(); ++r) {
+      const int c = H.channel(o, r);
+      R(o, r) = c >= 0 ? residues[c] : std::complex<double>(0.0);
+    }
+  const Eigen::JacobiSVD<Eigen::MatrixXcd> svd(R);
+  const Eigen::VectorXd sv = svd.singularValues();
+  return sv[0] > 0 ? sv[1] / sv[0] : 1.0;
+}
+
+// Native quantity from receptance: 1, i w, -w^2.
+cd ToNative(FrfQuantity q, double w) {
+  switch (q) {
+    case FrfQuantity::kReceptance: return 1.0;
+    case FrfQuantity::kMobility: return {0.0, w};
+    case FrfQuantity::kAccelerance: return -w * w;
+  }
+  return 1.0;
+}
+
+void Quality(const Eigen::VectorXcd& measured, const Eigen::VectorXcd& model, const Eigen::VectorXd& weight,
+             double* correlation, double* relative_error) {
+  const cd cross = (weight.cwiseAbs2().cast<cd>().asDiagonal() * measured).dot(model);
+  const double mm = (weight.cwiseProduct(measured.cwiseAbs())).squaredNorm();
+  const double ss = (weight.cwiseProduct(model.cwiseAbs())).squaredNorm();
+  *correlation = mm > 0 && ss > 0 ? std::norm(cross) / (mm * ss) : 0.0;
+  *relative_error = mm > 0 ? (weight.cwiseProduct((model - measured).cwiseAbs())).norm() / std::sqrt(mm) : 0.0;
+}
+
+}  // namespace
+
+const char* ToString(EstimationStatus s) {
+  switch (s) {
+    case EstimationStatus::kSuccess: return "success";
+    case EstimationStatus::kNoModes: return "no modes";
+    case EstimationStatus::kNumericalIssue: return "numerical issue";
+  }
+  return "?";
+}
+
+char StabilisationPole::Label() const {
+  if (!stable_frequency) return 'o';
+  if (stable_damping && stable_vector) return 's';
+  if (stable_damping) return 'd';
+  if (stable_vector) return 'v';
+  return 'f';
+}
+
+std::string ModalEstimationOptions::Validate() const {
+  auto rule = [](const char* field, double value, const char* what) {
+    return fmt::format("option {} = {}: {}", field, value, what);
+  };
+  if (band_lo_hz < 0.0) return rule("band_lo_hz", band_lo_hz, "must be >= 0");
+  if (band_hi_hz < 0.0) return rule("band_hi_hz", band_hi_hz, "must be >= 0");
+  if ((band_lo_hz != 0.0 || band_hi_hz != 0.0) && !(band_hi_hz > band_lo_hz))
+    return rule("band_hi_hz", band_hi_hz, "must be greater than band_lo_hz");
+  if (max_order < 1 || max_order > 200) return rule("max_order", max_order, "must be 1 to 200");
+  if (min_order < 1 || min_order > max_order) return rule("min_order", min_order, "must be 1 to max_order");
+  if (!(stable_frequency > 0.0)) return rule("stable_frequency", stable_frequency, "must be > 0");
+  if (!(stable_damping > 0.0)) return rule("stable_damping", stable_damping, "must be > 0");
+  if (!(stable_mac > 0.0 && stable_mac <= 1.0)) return rule("stable_mac", stable_mac, "must be in (0, 1]");
+  if (!(max_damping_ratio > 0.0 && max_damping_ratio < 1.0))
+    return rule("max_damping_ratio", max_damping_ratio, "must be in (0, 1)");
+  if (!(min_stable_fraction > 0.0 && min_stable_fraction <= 1.0))
+    return rule("min_stable_fraction", min_stable_fraction, "must be in (0, 1]");
+  if (!(cluster_frequency > 0.0)) return rule("cluster_frequency", cluster_frequency, "must be > 0");
+  if (!(cluster_damping > 0.0)) return rule("cluster_damping", cluster_damping, "must be > 0");
+  if (!(min_mode_significance >= 0.0)) return rule("min_mode_significance", min_mode_significance, "must be >= 0");
+  if (!(max_residue_rank_ratio > 0.0)) return rule("max_residue_rank_ratio", max_residue_rank_ratio, "must be > 0");
+  if (!(band_edge_margin >= 0.0 && band_edge_margin < 0.5)) return rule("band_edge_margin", band_edge_margin, "must be in [0, 0.5)");
+  return "";
+}
+
+Eigen::VectorXcd ModalEstimate::Synthesise(int c, const Eigen::VectorXd& omega) const {
+  Eigen::VectorXcd poles(static_cast<Eigen::Index>(modes.size())), residues(static_cast<Eigen::Index>(modes.size()));
+  for (size_t j = 0; j < modes.size(); ++j) {
+    poles[static_cast<Eigen::Index>(j)] = modes[j].pole;
+    residues[static_cast<Eigen::Index>(j)] = modes[j].residues[c];
+  }
+  const ChannelFit& ch = channels[static_cast<size_t>(c)];
+  return SynthesiseReceptance(poles, residues, ch.upper_residual, ch.lower_residual, omega);
+}
+
+namespace {
+
+// The modes one (sub-)band's stabilisation diagram supports, before refinement.
+struct Candidate {
+  EstimatedMode mode;
+  std::vector<int> members;  // indices into ModalEstimate::stabilisation
+  double support = 0.0;      // members / orders of the diagram
+};
+
+// Steps 1-3 on one band of lines: pLSCF at every order, stability, clusters. Appends the poles to
+// `stabilisation` and returns the clusters that pass the support threshold. Modes are accepted only
+// within [lo, hi]. Returns false if every order was singular.
+bool AnalyseBand(const FrfMatrix& H, int band, double lo, double hi, const ModalEstimationOptions& options,
+                 std::vector<StabilisationPole>* stabilisation, std::vector<Candidate>* candidates) {
+  const std::vector<PlscfOrder> orders = EstimatePolesPlscf(H, options.max_order);
+  int solved_orders = 0;
+  const size_t first = stabilisation->size();
+  for (size_t oi = 0; oi < orders.size(); ++oi) {
+    const PlscfOrder& ord = orders[oi];
+    if (ord.s.size() > 0) ++solved_orders;
+    const PlscfOrder* prev = oi > 0 ? &orders[oi - 1] : nullptr;
+    if (ord.order < options.min_order) continue;
+    for (Eigen::Index p = 0; p < ord.s.size(); ++p) {
+      StabilisationPole sp;
+      sp.band = band;
+      sp.order = ord.order;
+      sp.s = ord.s[p];
+      sp.f_hz = FrequencyHz(sp.s);
+      sp.zeta = Damping(sp.s);
+      sp.physical = sp.s.real() < 0.0 && sp.zeta < options.max_damping_ratio && sp.f_hz >= lo && sp.f_hz <= hi;
+      if (prev && prev->s.size() > 0) {
+        Eigen::Index best = -1;
+        double best_d = 0.0;
+        for (Eigen::Index q = 0; q < prev->s.size(); ++q) {
+          const double d = std::abs(prev->s[q] - sp.s);
+          if (best < 0 || d < best_d) {
+            best = q;
+            best_d = d;
+          }
+        }
+        const double f0 = FrequencyHz(prev->s[best]);
+        const double z0 = Damping(prev->s[best]);
+        sp.stable_frequency = std::abs(sp.f_hz - f0) <= options.stable_frequency * sp.f_hz;
+        sp.stable_damping = sp.zeta > 0 && std::abs(sp.zeta - z0) <= options.stable_damping * sp.zeta;
+        sp.stable_vector = H.num_references() == 1 ||
+                           Mac(ord.participation.col(p), prev->participation.col(best)) >= options.stable_mac;
+      }
+      stabilisation->push_back(sp);
+    }
+  }
+  if (solved_orders == 0) return false;
+
+  // Clusters of physical poles stable in frequency, across orders: a pole joins the nearest cluster
+  // (running medians of f and zeta) within the tolerances that has no pole of its order yet.
+  std::vector<Cluster> clusters;
+  for (size_t i = first; i < stabilisation->size(); ++i) {
+    const StabilisationPole& sp = (*stabilisation)[i];
+    if (!(sp.physical && sp.stable_frequency)) continue;
+    int best = -1;
+    double best_d = 0.0;
+    for (size_t c = 0; c < clusters.size(); ++c) {
+      const Cluster& cl = clusters[c];
+      if (!cl.orders.empty() && cl.orders.back() == sp.order) continue;
+      const double df = std::abs(sp.f_hz - cl.f) / cl.f;
+      const double dz = std::abs(sp.zeta - cl.zeta) / cl.zeta;
+      if (df > options.cluster_frequency || dz > options.cluster_damping) continue;
+      const double d = df / options.cluster_frequency + dz / options.cluster_damping;
+      if (best < 0 || d < best_d) {
+        best = static_cast<int>(c);
+        best_d = d;
+      }
+    }
+    if (best < 0) {
+      clusters.push_back({});
+      best = static_cast<int>(clusters.size()) - 1;
+    }
+    Cluster& cl = clusters[static_cast<size_t>(best)];
+    cl.members.push_back(static_cast<int>(i));
+    cl.orders.push_back(sp.order);
+    std::vector<double> f, z;
+    for (int m : cl.members) {
+      f.push_back((*stabilisation)[static_cast<size_t>(m)].f_hz);
+      z.push_back((*stabilisation)[static_cast<size_t>(m)].zeta);
+    }
+    cl.f = Median(f);
+    cl.zeta = Median(z);
+  }
+  const int diagram_orders = options.max_order - options.min_order + 1;
+  const auto needed = static_cast<size_t>(std::max(3.0, std::ceil(options.min_stable_fraction * diagram_orders)));
+  for (const Cluster& cl : clusters) {
+    if (cl.members.size() < needed) continue;
+    Candidate c;
+    std::vector<double> f, z;
+    for (int i : cl.members) {
+      f.push_back((*stabilisation)[static_cast<size_t>(i)].f_hz);
+      z.push_back((*stabilisation)[static_cast<size_t>(i)].zeta);
+    }
+    EstimatedMode& m = c.mode;
+    m.f_hz = m.f_hz_plscf = Median(f);
+    m.zeta = m.zeta_plscf = Median(z);
+    m.f_hz_std = StdDev(f);
+    m.zeta_std = StdDev(z);
+    m.pole = PoleFrom(m.f_hz, m.zeta);
+    m.num_stable_orders = static_cast<int>(cl.members.size());
+    m.first_stable_order = *std::min_element(cl.orders.begin(), cl.orders.end());
+    c.members = cl.members;
+    c.support = static_cast<double>(cl.members.size()) / diagram_orders;
+    candidates->push_back(std::move(c));
+  }
+  return true;
+}
+
+}  // namespace
+
+ModalEstimate EstimateModes(const FrfData& data, const ModalEstimationOptions& options) {
+  const auto t0 = std::chrono::steady_clock::now();
+  auto lap = [&](const char* what) {
+    if (getenv("IDENTIFY_TIMING"))
+      fmt::print(stderr, "{:>10.1f} ms  {}\n",
+                 std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count(), what);
+  };
+  ModalEstimate est;
+  est.matrix = BuildFrfMatrix(data, options.band_lo_hz, options.band_hi_hz, options.use_coherence);
+  const FrfMatrix& H = est.matrix;
+  est.band_lo_hz = H.freq_hz[0];
+  est.band_hi_hz = H.freq_hz[H.num_lines() - 1];
+  est.num_lines = H.num_lines();
+  est.num_references = H.num_references();
+  est.channel_names = H.channel_names;
+  est.cmif = ComputeCmif(H);
+  const double lo = est.band_lo_hz * (1.0 + options.band_edge_margin);
+  const double hi = est.band_hi_hz * (1.0 - options.band_edge_margin);
+
+  // 1-3 on the band and on the sub-bands [lo, hi / 2^b]: the z-domain basis of a band resolves the
+  // modes far below its upper edge poorly, so each halving brings the low modes into view.
+  est.sub_bands.push_back({est.band_lo_hz, est.band_hi_hz});
+  while (static_cast<int>(est.sub_bands.size()) < options.max_sub_bands) {
+    const double top = est.sub_bands.back().second / 2.0;
+    int lines = 0;
+    for (int k = 0; k < H.num_lines(); ++k) lines += H.freq_hz[k] <= top;
+    if (top < 4.0 * est.band_lo_hz || lines < 4 * options.max_order) break;
+    est.sub_bands.push_back({est.band_lo_hz, top});
+  }
+  lap("matrix, cmif");
+  std::vector<Candidate> candidates;
+  bool solved = false;
+  for (size_t b = 0; b < est.sub_bands.size(); ++b) {
+    const auto [blo, bhi] = est.sub_bands[b];
+    const FrfMatrix sub = b == 0 ? FrfMatrix() : SubBand(H, blo, bhi);
+    // An artificial upper edge models the modes above it by poles near it: keep clear of it.
+    const double top = b == 0 ? hi : bhi * (1.0 - options.sub_band_edge_margin);
+    solved = AnalyseBand(b == 0 ? H : sub, static_cast<int>(b), lo, top, options, &est.stabilisation, &candidates) ||
+             solved;
+  }
+  lap("plscf diagrams");
+  if (!solved) {
+    est.status = EstimationStatus::kNumericalIssue;
+    est.message = "the pLSCF normal equations were singular at every order";
+    return est;
+  }
+  if (getenv("DEBUG_CLUSTERS"))
+    for (const auto& c : candidates)
+      fmt::print(stderr, "candidate f {:.3f} zeta {:.4f} support {:.2f}\n", c.mode.f_hz, c.mode.zeta, c.support);
+  // One candidate per mode: the best-supported of those within the cluster tolerances.
+  std::stable_sort(candidates.begin(), candidates.end(),
+                   [](const Candidate& a, const Candidate& b) { return a.support > b.support; });
+  std::vector<EstimatedMode> modes;
+  std::vector<std::vector<int>> members;
+  for (const Candidate& c : candidates) {
+    bool duplicate = false;
+    for (const EstimatedMode& m : modes)
+      duplicate = duplicate || (std::abs(c.mode.f_hz - m.f_hz) <= options.cluster_frequency * m.f_hz &&
+                                std::abs(c.mode.zeta - m.zeta) <= options.cluster_damping * m.zeta);
+    if (duplicate) continue;
+    modes.push_back(c.mode);
+    members.push_back(c.members);
+  }
+
+  auto poles_of = [](const std::vector<EstimatedMode>& ms) {
+    Eigen::VectorXcd p(static_cast<Eigen::Index>(ms.size()));
+    for (size_t j = 0; j < ms.size(); ++j) p[static_cast<Eigen::Index>(j)] = ms[j].pole;
+    return p;
+  };
+  // Drops, one at a time, the mode whose removal raises no channel's weighted misfit by
+  // min_mode_significance; returns the residue fit of what is left.
+  auto prune = [&](bool check_consistency) {
+    while (true) {
+      ResidueFit fit = FitResidues(H, poles_of(modes), options.lower_residual, options.upper_residual);
+      if (modes.empty()) return fit;
+      const Eigen::MatrixXd without =
+          MisfitWithoutEachPole(H, poles_of(modes), options.lower_residual, options.upper_residual);
+      int weakest = -1, least_consistent = -1;
+      for (size_t j = 0; j < modes.size(); ++j) {
+        double rise = 0.0;
+        for (int c = 0; c < H.num_channels(); ++c)
+          rise = std::max(rise, (without(c, static_cast<Eigen::Index>(j)) - fit.weighted_rss[c]) /
+                                    std::max(fit.weighted_rss[c], 1e-300));
+        modes[j].significance = rise;
+        modes[j].residue_rank_ratio = ResidueRankRatio(H, fit.residues.col(static_cast<Eigen::Index>(j)));
+        if (weakest < 0 || rise < modes[static_cast<size_t>(weakest)].significance) weakest = static_cast<int>(j);
+        if (check_consistency && modes[j].residue_rank_ratio > options.max_residue_rank_ratio &&
+            (least_consistent < 0 ||
+             modes[j].residue_rank_ratio > modes[static_cast<size_t>(least_consistent)].residue_rank_ratio))
+          least_consistent = static_cast<int>(j);
+      }
+      int drop = least_consistent;
+      if (drop < 0 && modes[static_cast<size_t>(weakest)].significance < options.min_mode_significance) drop = weakest;
+      if (drop < 0) return fit;
+      modes.erase(modes.begin() + drop);
+      members.erase(members.begin() + drop);
+    }
+  };
+  // Refinement; poles that meet are one mode, poles that leave the physical range are dropped.
+  auto refine = [&]() {
+    if (!options.refine_poles || modes.empty()) return;
+    const PoleRefinement r = RefinePoles(H, poles_of(modes), options.lower_residual, options.upper_residual);
+    if (getenv("IDENTIFY_TIMING"))
+      fmt::print(stderr, "refine: {} evaluations, cost {} -> {}\n", r.evaluations, r.initial_cost, r.final_cost);
+    if (!r.improved) return;
+    for (size_t j = 0; j < modes.size(); ++j) {
+      modes[j].pole = r.poles[static_cast<Eigen::Index>(j)];
+      modes[j].f_hz = FrequencyHz(modes[j].pole);
+      modes[j].zeta = Damping(modes[j].pole);
+    }
+  };
+  auto drop_outside_and_twins = [&]() {
+    bool any = false;
+    for (bool changed = true; changed;) {
+      changed = false;
+      for (size_t j = 0; j < modes.size() && !changed; ++j) {
+        const bool out = modes[j].zeta >= options.max_damping_ratio || modes[j].f_hz < lo || modes[j].f_hz > hi;
+        size_t twin = j;
+        for (size_t q = j + 1; q < modes.size(); ++q)
+          if (std::abs(modes[q].pole - modes[j].pole) < 1e-3 * std::abs(modes[j].pole)) twin = q;
+        if (out || twin != j) {
+          // Of twins, keep the better supported one's statistics.
+          const size_t drop = out ? j : (modes[twin].num_stable_orders > modes[j].num_stable_orders ? j : twin);
+          modes.erase(modes.begin() + static_cast<std::ptrdiff_t>(drop));
+          members.erase(members.begin() + static_cast<std::ptrdiff_t>(drop));
+          changed = any = true;
+        }
+      }
+    }
+    return any;
+  };
+
+  // 4. Significance of the pLSCF modes (their residues are not yet consistent: the poles are
+  // biased), refinement, then significance and consistency of the refined modes.
+  prune(false);
+  lap("pruned");
+  refine();
+  lap("refined");
+  const size_t before = modes.size();
+  const bool dropped = drop_outside_and_twins();
+  ResidueFit fit = prune(true);
+  if (dropped || modes.size() != before) {
+    refine();
+    drop_outside_and_twins();
+    fit = prune(true);
+  }
+  lap("refined again");
+
+  // 5. By frequency, with their residues.
+  std::vector<size_t> order(modes.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return modes[a].f_hz < modes[b].f_hz; });
+  for (size_t j = 0; j < modes.size(); ++j) {
+    EstimatedMode m = modes[order[j]];
+    m.residues = fit.residues.col(static_cast<Eigen::Index>(order[j]));
+    for (int i : members[order[j]]) est.stabilisation[static_cast<size_t>(i)].mode = static_cast<int>(j);
+    est.modes.push_back(std::move(m));
+  }
+  lap("significance");
+  // 6. Fit quality in the file's own quantity.
+  for (int c = 0; c < H.num_channels(); ++c) {
+    ChannelFit cf;
+    cf.name = H.channel_names[static_cast<size_t>(c)];
+    cf.upper_residual = fit.upper[c];
+    cf.lower_residual = fit.lower[c];
+    est.channels.push_back(cf);
+  }
+  for (int c = 0; c < H.num_channels(); ++c) {
+    const Eigen::VectorXcd model = est.Synthesise(c, H.omega);
+    Eigen::VectorXcd native_m(H.num_lines()), native_s(H.num_lines());
+    for (int k = 0; k < H.num_lines(); ++k) {
+      const cd t = ToNative(H.measured_quantity, H.omega[k]);
+      native_m[k] = H.H[static_cast<size_t>(c)][k] * t;
+      native_s[k] = model[k] * t;
+    }
+    ChannelFit& cf = est.channels[static_cast<size_t>(c)];
+    Quality(native_m, native_s, Eigen::VectorXd::Ones(H.num_lines()), &cf.correlation, &cf.relative_error);
+    Quality(H.H[static_cast<size_t>(c)], model, H.weight[static_cast<size_t>(c)], &cf.weighted_correlation,
+            &cf.weighted_relative_error);
+  }
+  est.status = est.modes.empty() ? EstimationStatus::kNoModes : EstimationStatus::kSuccess;
+  est.message = est.modes.empty() ? "no stable physical pole in the band" : "";
+  return est;
+}
+
+}  // namespace identify
