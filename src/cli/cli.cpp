@@ -20,6 +20,7 @@ const std::vector<Factory>& Factories() {
   static const std::vector<Factory> factories = {
       &cli::MakeFitCommand,
       &cli::MakeCheckCommand,
+      &cli::MakeModalCommand,
   };
   return factories;
 }

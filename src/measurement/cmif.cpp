@@ -2,40 +2,40 @@
 
 #include <Eigen/SVD>
 #include <algorithm>
+#include <cmath>
+#include <vector>
 
 namespace identify {
 namespace {
 
 // Topographic prominence of the local maximum at k: value / the higher of the lowest values
 // between k and the nearest higher point on each side (the curve's end if there is none).
-double Prominence(const Eigen::VectorXd& y, int k) {
+double Prominence(const Eigen::VectorXd& y, int k, double* valley) {
   const int n = static_cast<int>(y.size());
   double left = y[k], right = y[k];
-  bool left_higher = false, right_higher = false;
-  for (int i = k - 1; i >= 0; --i) {
-    if (y[i] > y[k]) {
-      left_higher = true;
-      break;
-    }
-    left = std::min(left, y[i]);
-  }
-  for (int i = k + 1; i < n; ++i) {
-    if (y[i] > y[k]) {
-      right_higher = true;
-      break;
-    }
-    right = std::min(right, y[i]);
-  }
-  // A side without a higher point still bounds the peak by its lowest value.
-  (void)left_higher;
-  (void)right_higher;
-  const double valley = std::max(left, right);
-  return valley > 0.0 ? y[k] / valley : 0.0;
+  for (int i = k - 1; i >= 0 && y[i] <= y[k]; --i) left = std::min(left, y[i]);
+  for (int i = k + 1; i < n && y[i] <= y[k]; ++i) right = std::min(right, y[i]);
+  *valley = std::max(left, right);
+  return *valley > 0.0 ? y[k] / *valley : 0.0;
+}
+
+// Line-to-line jitter of the curve around k: the median of |y_i - (y_i-1 + y_i+1) / 2| over
+// kJitterLines lines on each side. The median ignores the few lines of a resonance.
+double Jitter(const Eigen::VectorXd& y, int k) {
+  constexpr int kJitterLines = 25;
+  const int n = static_cast<int>(y.size());
+  std::vector<double> d;
+  for (int i = std::max(1, k - kJitterLines); i <= std::min(n - 2, k + kJitterLines); ++i)
+    d.push_back(std::abs(y[i] - 0.5 * (y[i - 1] + y[i + 1])));
+  if (d.empty()) return 0.0;
+  std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2), d.end());
+  return d[d.size() / 2];
 }
 
 }  // namespace
 
 Cmif ComputeCmif(const FrfMatrix& H, double min_prominence) {
+  constexpr double kJitterFactor = 10.0;
   Cmif cmif;
   const int L = H.num_lines();
   const int l = H.num_outputs(), m = H.num_references();
@@ -60,8 +60,12 @@ Cmif ComputeCmif(const FrfMatrix& H, double min_prominence) {
     const Eigen::VectorXd y = cmif.singular_values.col(curve);
     for (int k = 1; k + 1 < L; ++k) {
       if (!(y[k] > y[k - 1] && y[k] >= y[k + 1])) continue;
-      const double p = Prominence(y, k);
-      if (p >= min_prominence) cmif.peaks.push_back({H.freq_hz[k], y[k], curve, p});
+      double valley = 0.0;
+      const double p = Prominence(y, k, &valley);
+      // A resonance rises above its valleys by much more than the curve's jitter; a noise peak
+      // does not.
+      if (p >= min_prominence && y[k] - valley >= kJitterFactor * Jitter(y, k))
+        cmif.peaks.push_back({H.freq_hz[k], y[k], curve, p});
     }
   }
   std::sort(cmif.peaks.begin(), cmif.peaks.end(), [](const CmifPeak& a, const CmifPeak& b) { return a.f_hz < b.f_hz; });

@@ -5,10 +5,11 @@
 #include <cmath>
 #include <numbers>
 #include <set>
-#include <cstdlib>
 
 namespace identify {
 namespace {
+
+constexpr int kSmoothLines = 2;  // noise variance averaged over 2 kSmoothLines + 1 lines
 
 std::string ResponseKey(const FrfChannel& ch) {
   if (!ch.response_dof.empty()) return ch.response_dof;
@@ -58,27 +59,20 @@ FrfMatrix BuildFrfMatrix(const FrfData& data, double lo_hz, double hi_hz, bool u
     Eigen::VectorXd w(n);
     const bool coherence = use_coherence && ch.coherence.size() == data.num_lines();
     if (coherence) {
+      // sigma^2 = |H|^2 (1 - g^2) / g^2, the variance of the H1 estimate up to the number of
+      // averages, averaged over kSmoothLines lines on each side: weights computed line by line
+      // from the noisy |H| and coherence are correlated with the noise itself and bias the fit
+      // (for DROOP & REIN mode 1, zeta 0.065 instead of 0.080); the neighbours' mean is not.
       const double rms = std::sqrt(h.squaredNorm() / n);
-      const int mode = getenv("WMODE") ? atoi(getenv("WMODE")) : 0;
-      const double floor = getenv("WFLOOR") ? atof(getenv("WFLOOR")) : 1e-9;
+      Eigen::VectorXd var(n);
       for (int k = 0; k < n; ++k) {
-        const double g2 = std::clamp(ch.coherence[m.lines[static_cast<size_t>(k)]], 1e-6, 1.0 - floor);
-        if (mode == 0) {
-          const int half = getenv("WSMOOTH") ? atoi(getenv("WSMOOTH")) : 2;
-          double var = 0; int cnt = 0;
-          for (int q = std::max(0, k - half); q <= std::min(n - 1, k + half); ++q) {
-            const double g2q = std::clamp(ch.coherence[m.lines[static_cast<size_t>(q)]], 1e-6, 1.0 - floor);
-            var += std::norm(h[q]) * (1.0 - g2q) / g2q; ++cnt;
-          }
-          var = var / cnt + 1e-6 * rms * rms;
-          w[k] = 1.0 / std::sqrt(var);
-        } else if (mode == 1) {
-          w[k] = g2 / rms;
-        } else if (mode == 2) {
-          w[k] = 1.0 / rms;
-        } else {
-          w[k] = g2 / (std::abs(h[k]) + 1e-3 * rms);
-        }
+        const double g2 = std::clamp(ch.coherence[m.lines[static_cast<size_t>(k)]], 1e-6, 1.0 - 1e-9);
+        var[k] = std::norm(h[k]) * (1.0 - g2) / g2;
+      }
+      for (int k = 0; k < n; ++k) {
+        const int a = std::max(0, k - kSmoothLines), b = std::min(n - 1, k + kSmoothLines);
+        const double mean = var.segment(a, b - a + 1).mean();
+        w[k] = 1.0 / std::sqrt(mean + 1e-6 * rms * rms);  // floor: 1e-3 of the channel's RMS
       }
     } else {
       const double rms = std::sqrt(native.squaredNorm() / n);
@@ -103,7 +97,6 @@ FrfMatrix BuildFrfMatrix(const FrfData& data, double lo_hz, double hi_hz, bool u
     if (!cells.insert(where.back()).second) known = false;
   }
   const size_t channels = data.channels.size();
-  if (getenv("FORCE_M1")) known = false;
   if (known && outputs.size() * references.size() == channels) {
     m.transposed = references.size() > outputs.size();
     const int rows = static_cast<int>(m.transposed ? references.size() : outputs.size());

@@ -4,7 +4,6 @@
 
 #include <Eigen/SVD>
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <numbers>
 #include <numeric>
@@ -77,6 +76,8 @@ cd ToNative(FrfQuantity q, double w) {
   return 1.0;
 }
 
+// Correlation |sum conj(m) s|^2 / (sum |m|^2 sum |s|^2) and relative error ||s - m|| / ||m||, each
+// line weighted by `weight`.
 void Quality(const Eigen::VectorXcd& measured, const Eigen::VectorXcd& model, const Eigen::VectorXd& weight,
              double* correlation, double* relative_error) {
   const cd cross = (weight.cwiseAbs2().cast<cd>().asDiagonal() * measured).dot(model);
@@ -153,8 +154,9 @@ struct Candidate {
 // `stabilisation` and returns the clusters that pass the support threshold. Modes are accepted only
 // within [lo, hi]. Returns false if every order was singular.
 bool AnalyseBand(const FrfMatrix& H, int band, double lo, double hi, const ModalEstimationOptions& options,
-                 std::vector<StabilisationPole>* stabilisation, std::vector<Candidate>* candidates) {
-  const std::vector<PlscfOrder> orders = EstimatePolesPlscf(H, options.max_order);
+                 const std::function<void()>& after_order, std::vector<StabilisationPole>* stabilisation,
+                 std::vector<Candidate>* candidates) {
+  const std::vector<PlscfOrder> orders = EstimatePolesPlscf(H, options.max_order, after_order);
   int solved_orders = 0;
   const size_t first = stabilisation->size();
   for (size_t oi = 0; oi < orders.size(); ++oi) {
@@ -255,12 +257,6 @@ bool AnalyseBand(const FrfMatrix& H, int band, double lo, double hi, const Modal
 }  // namespace
 
 ModalEstimate EstimateModes(const FrfData& data, const ModalEstimationOptions& options) {
-  const auto t0 = std::chrono::steady_clock::now();
-  auto lap = [&](const char* what) {
-    if (getenv("IDENTIFY_TIMING"))
-      fmt::print(stderr, "{:>10.1f} ms  {}\n",
-                 std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count(), what);
-  };
   ModalEstimate est;
   est.matrix = BuildFrfMatrix(data, options.band_lo_hz, options.band_hi_hz, options.use_coherence);
   const FrfMatrix& H = est.matrix;
@@ -283,26 +279,27 @@ ModalEstimate EstimateModes(const FrfData& data, const ModalEstimationOptions& o
     if (top < 4.0 * est.band_lo_hz || lines < 4 * options.max_order) break;
     est.sub_bands.push_back({est.band_lo_hz, top});
   }
-  lap("matrix, cmif");
   std::vector<Candidate> candidates;
   bool solved = false;
+  const int total = options.max_order * static_cast<int>(est.sub_bands.size());
+  int done = 0;
+  const std::function<void()> after_order = [&]() {
+    if (options.progress) options.progress(++done, total);
+  };
   for (size_t b = 0; b < est.sub_bands.size(); ++b) {
     const auto [blo, bhi] = est.sub_bands[b];
     const FrfMatrix sub = b == 0 ? FrfMatrix() : SubBand(H, blo, bhi);
     // An artificial upper edge models the modes above it by poles near it: keep clear of it.
     const double top = b == 0 ? hi : bhi * (1.0 - options.sub_band_edge_margin);
-    solved = AnalyseBand(b == 0 ? H : sub, static_cast<int>(b), lo, top, options, &est.stabilisation, &candidates) ||
+    solved = AnalyseBand(b == 0 ? H : sub, static_cast<int>(b), lo, top, options, after_order, &est.stabilisation,
+                         &candidates) ||
              solved;
   }
-  lap("plscf diagrams");
   if (!solved) {
     est.status = EstimationStatus::kNumericalIssue;
     est.message = "the pLSCF normal equations were singular at every order";
     return est;
   }
-  if (getenv("DEBUG_CLUSTERS"))
-    for (const auto& c : candidates)
-      fmt::print(stderr, "candidate f {:.3f} zeta {:.4f} support {:.2f}\n", c.mode.f_hz, c.mode.zeta, c.support);
   // One candidate per mode: the best-supported of those within the cluster tolerances.
   std::stable_sort(candidates.begin(), candidates.end(),
                    [](const Candidate& a, const Candidate& b) { return a.support > b.support; });
@@ -356,8 +353,6 @@ ModalEstimate EstimateModes(const FrfData& data, const ModalEstimationOptions& o
   auto refine = [&]() {
     if (!options.refine_poles || modes.empty()) return;
     const PoleRefinement r = RefinePoles(H, poles_of(modes), options.lower_residual, options.upper_residual);
-    if (getenv("IDENTIFY_TIMING"))
-      fmt::print(stderr, "refine: {} evaluations, cost {} -> {}\n", r.evaluations, r.initial_cost, r.final_cost);
     if (!r.improved) return;
     for (size_t j = 0; j < modes.size(); ++j) {
       modes[j].pole = r.poles[static_cast<Eigen::Index>(j)];
@@ -389,9 +384,7 @@ ModalEstimate EstimateModes(const FrfData& data, const ModalEstimationOptions& o
   // 4. Significance of the pLSCF modes (their residues are not yet consistent: the poles are
   // biased), refinement, then significance and consistency of the refined modes.
   prune(false);
-  lap("pruned");
   refine();
-  lap("refined");
   const size_t before = modes.size();
   const bool dropped = drop_outside_and_twins();
   ResidueFit fit = prune(true);
@@ -400,7 +393,6 @@ ModalEstimate EstimateModes(const FrfData& data, const ModalEstimationOptions& o
     drop_outside_and_twins();
     fit = prune(true);
   }
-  lap("refined again");
 
   // 5. By frequency, with their residues.
   std::vector<size_t> order(modes.size());
@@ -412,7 +404,6 @@ ModalEstimate EstimateModes(const FrfData& data, const ModalEstimationOptions& o
     for (int i : members[order[j]]) est.stabilisation[static_cast<size_t>(i)].mode = static_cast<int>(j);
     est.modes.push_back(std::move(m));
   }
-  lap("significance");
   // 6. Fit quality in the file's own quantity.
   for (int c = 0; c < H.num_channels(); ++c) {
     ChannelFit cf;
@@ -430,7 +421,13 @@ ModalEstimate EstimateModes(const FrfData& data, const ModalEstimationOptions& o
       native_s[k] = model[k] * t;
     }
     ChannelFit& cf = est.channels[static_cast<size_t>(c)];
-    Quality(native_m, native_s, Eigen::VectorXd::Ones(H.num_lines()), &cf.correlation, &cf.relative_error);
+    // Lines whose coherence is below 1/2 hold more noise than response: left out of the plain
+    // figures (they are in the weighted ones, at their weight).
+    Eigen::VectorXd keep = Eigen::VectorXd::Ones(H.num_lines());
+    const FrfChannel& ch = data.channels[static_cast<size_t>(c)];
+    if (options.use_coherence && ch.coherence.size() == data.num_lines())
+      for (int k = 0; k < H.num_lines(); ++k) keep[k] = ch.coherence[H.lines[static_cast<size_t>(k)]] >= 0.5 ? 1.0 : 0.0;
+    Quality(native_m, native_s, keep, &cf.correlation, &cf.relative_error);
     Quality(H.H[static_cast<size_t>(c)], model, H.weight[static_cast<size_t>(c)], &cf.weighted_correlation,
             &cf.weighted_relative_error);
   }

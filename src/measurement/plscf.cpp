@@ -95,7 +95,8 @@ void AddReduced(const ElementSums& e, int n, Eigen::MatrixXd* M) {
 
 double PlscfSamplingTime(const FrfMatrix& H) { return std::numbers::pi / H.omega.maxCoeff(); }
 
-std::vector<PlscfOrder> EstimatePolesPlscf(const FrfMatrix& H, int max_order) {
+std::vector<PlscfOrder> EstimatePolesPlscf(const FrfMatrix& H, int max_order,
+                                           const std::function<void()>& after_order) {
   const int m = H.num_references();
   const int l = H.num_outputs();
   const int N = max_order;
@@ -104,6 +105,7 @@ std::vector<PlscfOrder> EstimatePolesPlscf(const FrfMatrix& H, int max_order) {
 
   std::vector<PlscfOrder> orders;
   for (int n = 1; n <= N; ++n) {
+    if (n > 1 && after_order) after_order();
     PlscfOrder result;
     result.order = n;
     const int size = (n + 1) * m;
@@ -174,6 +176,7 @@ std::vector<PlscfOrder> EstimatePolesPlscf(const FrfMatrix& H, int max_order) {
     }
     orders.push_back(std::move(result));
   }
+  if (after_order) after_order();
   return orders;
 }
 

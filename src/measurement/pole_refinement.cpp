@@ -42,7 +42,8 @@ class VarproFunctor {
     Update(x);
     const int L = H_.num_lines();
     fjac.resize(values(), inputs());
-    Eigen::MatrixXd V(2 * L, inputs());
+    V_.resize(2 * L, inputs());
+    Eigen::MatrixXd& V = V_;
     for (int c = 0; c < H_.num_channels(); ++c) {
       const Eigen::VectorXd& w = H_.weight[static_cast<size_t>(c)];
       const Eigen::VectorXd& lin = linear_[static_cast<size_t>(c)];
@@ -80,7 +81,8 @@ class VarproFunctor {
     qr_.resize(static_cast<size_t>(C));
     a_.resize(static_cast<size_t>(C));
     linear_.resize(static_cast<size_t>(C));
-    Eigen::MatrixXcd B(L, cols_);
+    B_.resize(L, cols_);  // buffers kept between calls: these are large for fine line spacings
+    Eigen::MatrixXcd& B = B_;
     for (int k = 0; k < L; ++k) {
       const cd iw(0.0, H_.omega[k]);
       for (int j = 0; j < P_; ++j) {
@@ -93,19 +95,17 @@ class VarproFunctor {
       if (upper_) B(k, col++) = 1.0;
       if (lower_) B(k, col++) = -1.0 / (H_.omega[k] * H_.omega[k]);
     }
-    Eigen::MatrixXd A(2 * L, cols_);
     Eigen::VectorXd y(2 * L);
     for (int c = 0; c < C; ++c) {
       const Eigen::VectorXd& w = H_.weight[static_cast<size_t>(c)];
-      for (int k = 0; k < L; ++k) {
-        A.row(k) = w[k] * B.row(k).real();
-        A.row(L + k) = w[k] * B.row(k).imag();
-        y[k] = w[k] * H_.H[static_cast<size_t>(c)][k].real();
-        y[L + k] = w[k] * H_.H[static_cast<size_t>(c)][k].imag();
-      }
-      const Eigen::VectorXd scale = A.colwise().norm().transpose().cwiseMax(1e-300).cwiseInverse();
       Eigen::MatrixXd& As = a_[static_cast<size_t>(c)];
-      As = A * scale.asDiagonal();
+      As.resize(2 * L, cols_);
+      As.topRows(L).noalias() = w.asDiagonal() * B.real();
+      As.bottomRows(L).noalias() = w.asDiagonal() * B.imag();
+      y.head(L) = w.cwiseProduct(H_.H[static_cast<size_t>(c)].real());
+      y.tail(L) = w.cwiseProduct(H_.H[static_cast<size_t>(c)].imag());
+      const Eigen::VectorXd scale = As.colwise().norm().transpose().cwiseMax(1e-300).cwiseInverse();
+      As *= scale.asDiagonal();
       Eigen::HouseholderQR<Eigen::MatrixXd>& qr = qr_[static_cast<size_t>(c)];
       qr.compute(As);
       const Eigen::VectorXd xs = qr.solve(y);
@@ -133,6 +133,8 @@ class VarproFunctor {
   Eigen::VectorXd residual_;
   std::vector<Eigen::HouseholderQR<Eigen::MatrixXd>> qr_;
   std::vector<Eigen::MatrixXd> a_;
+  Eigen::MatrixXcd B_;
+  Eigen::MatrixXd V_;
   std::vector<Eigen::VectorXd> linear_;
 };
 
@@ -177,7 +179,7 @@ PoleRefinement RefinePoles(const FrfMatrix& H, const Eigen::VectorXcd& initial, 
         cost = c;
         lambda = std::max(lambda / 3.0, 1e-12);
         accepted = true;
-        if (decrease < 1e-10 || step.norm() < 1e-10 * (1.0 + x.norm())) evaluations = max_evaluations;
+        if (decrease < 1e-7 || step.norm() < 1e-9 * (1.0 + x.norm())) evaluations = max_evaluations;  // converged
         break;
       }
       lambda *= 4.0;

@@ -25,7 +25,8 @@ struct Cmif {
 };
 
 /// The CMIF of the receptance matrix `H`. Peaks: local maxima of each curve whose prominence is at
-/// least `min_prominence` (a ratio; 2 = 6 dB).
+/// least `min_prominence` (a ratio; 2 = 6 dB) and whose rise above the higher valley is at least 10
+/// times the curve's line-to-line jitter nearby (the median over 51 lines), which noise peaks lack.
 Cmif ComputeCmif(const FrfMatrix& H, double min_prominence = 2.0);
 
 }  // namespace identify

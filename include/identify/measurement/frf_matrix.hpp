@@ -19,8 +19,9 @@ struct FrfMatrix {
   /// Receptance [m/N] of each channel (FrfData order) on the band lines.
   std::vector<Eigen::VectorXcd> H;
   /// 1 / sigma per channel and line [N/m]: sigma^2 = |H|^2 (1 - g^2) / g^2 from the coherence g^2
-  /// (the variance of the H1 estimate, up to the number of averages), floored at 1e-3 of the
-  /// channel's RMS; without coherence, noise of the same level on every line in the file's own
+  /// (the variance of the H1 estimate, up to the number of averages), averaged over the line and
+  /// its two neighbours on each side (so that the weights do not follow the noise of each line),
+  /// floored at 1e-3 of the channel's RMS; without coherence, noise of the same level on every line in the file's own
   /// quantity (so accelerance noise is not amplified 1/w^2 times by the conversion), scaled to the
   /// channel's RMS. Every channel is thus weighted relative to its own level.
   std::vector<Eigen::VectorXd> weight;

@@ -28,6 +28,7 @@
 
 #include <Eigen/Core>
 #include <complex>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -64,6 +65,9 @@ struct ModalEstimationOptions {
   /// physical mode's is rank one (R = psi L^T); a pole fitting noise is not. Only with >= 2 x 2.
   double max_residue_rank_ratio = 0.12;
   double band_edge_margin = 0.01;       ///< modes within this fraction of the band edges are dropped
+
+  /// Called after each pLSCF order of each diagram with (done, total), for a progress bar.
+  std::function<void(int, int)> progress;
 
   /// Empty if valid, else which option breaks which rule.
   std::string Validate() const;
@@ -106,7 +110,8 @@ struct ChannelFit {
   double upper_residual = 0.0;  ///< UR_c [m/N]
   double lower_residual = 0.0;  ///< LR_c [m/N rad^2/s^2]
   /// On the band lines, in the file's own quantity: |sum conj(H_m) H_s|^2 / (sum|H_m|^2 sum|H_s|^2)
-  /// (1 = same shape) and ||H_s - H_m|| / ||H_m||.
+  /// (1 = same shape) and ||H_s - H_m|| / ||H_m||; lines whose coherence is below 0.5 (noise
+  /// dominated) are left out when the file has coherence.
   double correlation = 0.0;
   double relative_error = 0.0;
   /// The same with each line weighted by FrfMatrix::weight (coherence), where noise counts less.

@@ -16,6 +16,7 @@
 
 #include <Eigen/Core>
 #include <complex>
+#include <functional>
 #include <vector>
 
 #include "identify/measurement/frf_matrix.hpp"
@@ -30,8 +31,9 @@ struct PlscfOrder {
 };
 
 /// Runs the estimator for every order 1..max_order on `H`. Never throws; an order whose normal
-/// equations are singular is returned with no poles.
-std::vector<PlscfOrder> EstimatePolesPlscf(const FrfMatrix& H, int max_order);
+/// equations are singular is returned with no poles. `after_order`, if set, is called after each.
+std::vector<PlscfOrder> EstimatePolesPlscf(const FrfMatrix& H, int max_order,
+                                           const std::function<void()>& after_order = {});
 
 /// The sampling time dt = pi / w_max of the z-domain basis used for `H` [s].
 double PlscfSamplingTime(const FrfMatrix& H);

@@ -1,0 +1,114 @@
+// identify modal FRF_FILE [--band LO:HI] [--max-order N] [--stab FILE] [--json]: the modes a
+// measurement holds (pLSCF stabilisation diagrams, automatic selection, refined poles, LSFD
+// residues), the fit of the synthesised FRFs and the CMIF. See measurement/modal_estimation.hpp.
+#include <fmt/format.h>
+
+#include <filesystem>
+
+#include "cli/command.hpp"
+#include "identify/cli/cli.hpp"
+#include "identify/common/atomic_file.hpp"
+#include "identify/common/progress.hpp"
+#include "identify/measurement/frf_file.hpp"
+#include "identify/measurement/modal_estimate_io.hpp"
+#include "identify/measurement/modal_estimation.hpp"
+#include "measurement/text_numbers.hpp"
+
+namespace identify::cli {
+namespace {
+
+// "LO:HI" in Hz, both finite, 0 <= LO < HI.
+bool ParseBand(const std::string& text, double* lo, double* hi) {
+  const size_t colon = text.find(':');
+  if (colon == std::string::npos) return false;
+  using measurement_detail::NumberStatus;
+  using measurement_detail::ParseDouble;
+  using measurement_detail::Trim;
+  return ParseDouble(Trim(std::string_view(text).substr(0, colon)), lo) == NumberStatus::kOk &&
+         ParseDouble(Trim(std::string_view(text).substr(colon + 1)), hi) == NumberStatus::kOk && *lo >= 0.0 &&
+         *hi > *lo;
+}
+
+class ModalCommand : public Command {
+ public:
+  std::string name() const override { return "modal"; }
+  std::string summary() const override {
+    return "modes of measured FRFs: pLSCF stabilisation, f, zeta, residues, fit quality, CMIF";
+  }
+  void AddOptions(CLI::App& app) override {
+    app.add_option("FRF_FILE", frf_path_, "Measured FRFs (frf-csv/1 or universal file 58/58b)")->required();
+    app.add_option("--band", band_, "Band of lines used, LO:HI in Hz (default: every line of the file)");
+    app.add_option("--max-order", max_order_, "Highest pLSCF model order (default 40)");
+    app.add_option("--stab", stab_path_,
+                   "Write the stabilisation diagram to FILE: CSV (band,band_lo_hz,band_hi_hz,order,f_hz,zeta,re_s,"
+                   "im_s,label,physical,mode), or JSON if FILE ends in .json");
+  }
+
+  int Run(CliIo& io) override {
+    Diagnostics diagnostics;
+    auto read = ReadFrfFile(frf_path_, &diagnostics);
+    const FrfData data = ValueOrThrow(std::move(read), diagnostics);
+    if (!io.json)
+      for (const auto& d : diagnostics.items()) io.err << d.ToString() << "\n";
+
+    ModalEstimationOptions options;
+    options.max_order = max_order_;
+    if (!band_.empty() && !ParseBand(band_, &options.band_lo_hz, &options.band_hi_hz))
+      throw InputError("", 0, "--band",
+                       fmt::format("\"{}\" is not LO:HI in Hz with 0 <= LO < HI (for example 20:200)", band_));
+    if (const std::string problem = options.Validate(); !problem.empty())
+      throw InputError("", 0, problem.find("max_order") != std::string::npos ? "--max-order" : "--band", problem);
+    int lines = 0;
+    for (int l = 0; l < data.num_lines(); ++l)
+      lines += (band_.empty() || (data.freq_hz[l] >= options.band_lo_hz && data.freq_hz[l] <= options.band_hi_hz));
+    const int needed = 4 * options.max_order;
+    if (lines < needed)
+      throw InputError(frf_path_, 0, "--band",
+                       fmt::format("the band holds {} line{} of the file ({:.6g} to {:.6g} Hz); the estimator needs "
+                                   "at least {} (4 x --max-order {})",
+                                   lines, lines == 1 ? "" : "s", data.freq_hz[0], data.freq_hz[data.num_lines() - 1],
+                                   needed, options.max_order));
+    if (!stab_path_.empty()) RefuseOverwritingInputs(stab_path_, {frf_path_}, "--stab");
+
+    Progress progress(io.interactive);
+    int last = 0;
+    options.progress = [&](int done, int total) {
+      if (last == 0) progress.Start("pLSCF stabilisation", total);
+      progress.Step(done - last);
+      last = done;
+    };
+    const ModalEstimate estimate = EstimateModes(data, options);
+    progress.Finish();
+
+    if (!stab_path_.empty()) {
+      const bool json = std::filesystem::path(stab_path_).extension() == ".json";
+      WriteFileAtomically(stab_path_, json ? StabilisationJson(estimate).dump(1) + "\n" : FormatStabilisationCsv(estimate));
+    }
+    const int status = estimate.ok() ? kExitSuccess : kExitNumericalFailure;
+    if (io.json) {
+      nlohmann::json j = ModalEstimateJson(estimate);
+      j["file"] = frf_path_;
+      j["quantity"] = ToString(data.quantity);
+      j["stabilisation_file"] = stab_path_.empty() ? nlohmann::json(nullptr) : nlohmann::json(stab_path_);
+      io.PrintJson(j);
+      return status;
+    }
+    io.out << fmt::format("{}: {} channel{} of {}, {} lines {:.6g} to {:.6g} Hz\n", frf_path_, data.num_channels(),
+                          data.num_channels() == 1 ? "" : "s", ToString(data.quantity), data.num_lines(),
+                          data.freq_hz[0], data.freq_hz[data.num_lines() - 1]);
+    io.out << FormatModalEstimate(estimate);
+    if (!stab_path_.empty()) io.out << "stabilisation diagram written to " << stab_path_ << "\n";
+    if (!estimate.ok()) io.err << "identify modal: " << ToString(estimate.status) << ": " << estimate.message << "\n";
+    return status;
+  }
+
+ private:
+  std::string frf_path_, band_, stab_path_;
+  int max_order_ = 40;
+};
+
+}  // namespace
+
+std::unique_ptr<Command> MakeModalCommand() { return std::make_unique<ModalCommand>(); }
+
+}  // namespace identify::cli
