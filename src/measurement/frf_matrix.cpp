@@ -123,6 +123,27 @@ FrfMatrix BuildFrfMatrix(const FrfData& data, double lo_hz, double hi_hz, bool u
   return m;
 }
 
+std::pair<double, double> CoherentBand(const FrfData& data, double min_coherence) {
+  const int n = data.num_lines();
+  std::pair<double, double> band{data.freq_hz[0], data.freq_hz[n - 1]};
+  Eigen::VectorXd best = Eigen::VectorXd::Constant(n, -1.0);
+  for (const auto& ch : data.channels) {
+    if (ch.coherence.size() != n) continue;
+    for (int l = 0; l < n; ++l) {
+      const int a = std::max(0, l - 5), b = std::min(n - 1, l + 5);
+      best[l] = std::max(best[l], ch.coherence.segment(a, b - a + 1).mean());
+    }
+  }
+  int first = -1, last = -1;
+  for (int l = 0; l < n; ++l)
+    if (best[l] >= min_coherence) {
+      if (first < 0) first = l;
+      last = l;
+    }
+  if (first >= 0 && last > first) band = {data.freq_hz[first], data.freq_hz[last]};
+  return band;
+}
+
 FrfMatrix SubBand(const FrfMatrix& H, double lo_hz, double hi_hz) {
   FrfMatrix s = H;
   std::vector<int> keep;

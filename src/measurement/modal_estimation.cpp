@@ -7,6 +7,7 @@
 #include <cmath>
 #include <numbers>
 #include <numeric>
+#include <tuple>
 
 #include "identify/measurement/lsfd.hpp"
 #include "identify/measurement/plscf.hpp"
@@ -258,7 +259,10 @@ bool AnalyseBand(const FrfMatrix& H, int band, double lo, double hi, const Modal
 
 ModalEstimate EstimateModes(const FrfData& data, const ModalEstimationOptions& options) {
   ModalEstimate est;
-  est.matrix = BuildFrfMatrix(data, options.band_lo_hz, options.band_hi_hz, options.use_coherence);
+  double band_lo = options.band_lo_hz, band_hi = options.band_hi_hz;
+  if (band_lo == 0.0 && band_hi == 0.0 && options.use_coherence)
+    std::tie(band_lo, band_hi) = CoherentBand(data, options.auto_band_coherence);
+  est.matrix = BuildFrfMatrix(data, band_lo, band_hi, options.use_coherence);
   const FrfMatrix& H = est.matrix;
   est.band_lo_hz = H.freq_hz[0];
   est.band_hi_hz = H.freq_hz[H.num_lines() - 1];

@@ -5,6 +5,7 @@
 
 #include <Eigen/Core>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "identify/measurement/frf_data.hpp"
@@ -45,6 +46,11 @@ struct FrfMatrix {
 /// mobility and accelerance to receptance. `use_coherence` false ignores the coherence columns.
 /// Precondition: the band holds at least one line (callers check).
 FrfMatrix BuildFrfMatrix(const FrfData& data, double lo_hz, double hi_hz, bool use_coherence = true);
+
+/// The band a measurement holds response in: from the first to the last line where the best
+/// channel's coherence, averaged over that line and 5 on each side, is at least `min_coherence`.
+/// The whole file if it has no coherence (or no line qualifies). [Hz]
+std::pair<double, double> CoherentBand(const FrfData& data, double min_coherence = 0.9);
 
 /// The lines lo_hz <= f <= hi_hz of `H`, with their weights unchanged.
 FrfMatrix SubBand(const FrfMatrix& H, double lo_hz, double hi_hz);

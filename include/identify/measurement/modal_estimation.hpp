@@ -39,8 +39,12 @@
 namespace identify {
 
 struct ModalEstimationOptions {
-  double band_lo_hz = 0.0;  ///< band of lines used [Hz]; 0 and 0 = every line of the file
+  /// Band of lines used [Hz]. 0 and 0: CoherentBand() of the file (from the first to the last
+  /// line where some channel's coherence reaches auto_band_coherence; the whole file without
+  /// coherence).
+  double band_lo_hz = 0.0;
   double band_hi_hz = 0.0;
+  double auto_band_coherence = 0.9;
   int max_order = 40;       ///< highest pLSCF order n (each order gives n * references poles)
   int min_order = 2;        ///< lowest order in the stabilisation diagram
   bool use_coherence = true;
