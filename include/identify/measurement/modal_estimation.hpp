@@ -56,7 +56,7 @@ struct ModalEstimationOptions {
   double stable_mac = 0.98;        ///< MAC of the participation vectors (with 2 or more references)
   // Selection.
   double max_damping_ratio = 0.3;     ///< above: overdamped or a noise pole
-  double min_stable_fraction = 0.35;  ///< of the orders min_order..max_order
+  double min_stable_fraction = 0.25;  ///< of the orders min_order..max_order
   double cluster_frequency = 0.02;    ///< |f - f_cluster| / f_cluster to join a cluster
   double cluster_damping = 0.5;       ///< |zeta - zeta_cluster| / zeta_cluster to join a cluster
   bool refine_poles = true;           ///< weighted nonlinear least-squares refinement of the poles

@@ -1,0 +1,56 @@
+#include "identify/measurement/lsfd.hpp"
+
+#include <gtest/gtest.h>
+
+#include "measurement/synthetic_frf.hpp"
+
+namespace identify {
+namespace {
+
+Eigen::VectorXcd Poles(const std::vector<testing::SyntheticMode>& modes) {
+  Eigen::VectorXcd s(static_cast<Eigen::Index>(modes.size()));
+  for (size_t j = 0; j < modes.size(); ++j) s[static_cast<Eigen::Index>(j)] = testing::PoleOf(modes[j]);
+  return s;
+}
+
+TEST(Lsfd, RecoversExactResiduesAndResidualTerms) {
+  const auto modes = testing::ReferenceMachineModes();
+  const double upper = 1e-10, lower = 2e-5;
+  const FrfData data = testing::MakePointFrf(modes, testing::AnalyserLines(), 0.0, 1, upper, lower);
+  const FrfMatrix H = BuildFrfMatrix(data, 0, 0);
+  const ResidueFit fit = FitResidues(H, Poles(modes), true, true);
+  for (int c = 0; c < H.num_channels(); ++c) {
+    const auto& ch = data.channels[static_cast<size_t>(c)];
+    for (size_t j = 0; j < modes.size(); ++j) {
+      const auto R = testing::ResidueOf(modes[j], ch.response - 'x', ch.excitation - 'x');
+      EXPECT_LT(std::abs(fit.residues(c, static_cast<Eigen::Index>(j)) - R), 1e-9 * std::abs(testing::ResidueOf(modes[j], 0, 0)))
+          << ch.name << " mode " << j;
+    }
+    EXPECT_NEAR(fit.upper[c], upper, 1e-8 * upper);
+    EXPECT_NEAR(fit.lower[c], lower, 1e-8 * lower);
+    EXPECT_LT(fit.weighted_rss[c], 1e-15);
+    // The model rebuilds the data.
+    const Eigen::VectorXcd model =
+        SynthesiseReceptance(Poles(modes), fit.residues.row(c).transpose(), fit.upper[c], fit.lower[c], H.omega);
+    EXPECT_LT((model - H.H[static_cast<size_t>(c)]).norm(), 1e-9 * H.H[static_cast<size_t>(c)].norm());
+  }
+}
+
+TEST(Lsfd, MisfitWithoutAPoleIsThatOfTheFitWithoutIt) {
+  const auto modes = testing::ReferenceMachineModes();
+  const FrfData data = testing::MakePointFrf(modes, testing::AnalyserLines(), 0.01, 4);
+  const FrfMatrix H = BuildFrfMatrix(data, 0, 0);
+  const Eigen::VectorXcd s = Poles(modes);
+  const Eigen::MatrixXd without = MisfitWithoutEachPole(H, s, true, true);
+  for (int j = 0; j < 5; ++j) {
+    Eigen::VectorXcd rest(4);
+    for (int q = 0, i = 0; q < 5; ++q)
+      if (q != j) rest[i++] = s[q];
+    const ResidueFit fit = FitResidues(H, rest, true, true);
+    for (int c = 0; c < H.num_channels(); ++c)
+      EXPECT_NEAR(without(c, j), fit.weighted_rss[c], 1e-6 * fit.weighted_rss[c]) << c << " " << j;
+  }
+}
+
+}  // namespace
+}  // namespace identify
