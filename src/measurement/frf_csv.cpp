@@ -170,7 +170,6 @@ bool CsvParser::ParseColumnRow(const Line& row) {
                  fmt::format("column {} is not <name>_re, <name>_im or coh_<name> (each channel is a pair "
                              "<name>_re,<name>_im)",
                              Quoted(n)));
-      if (n.size() > 3 && n.compare(n.size() - 3, 3, "_im") == 0) continue;
       continue;
     }
     const std::string channel = n.substr(0, n.size() - 3);

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <fmt/format.h>
+
 #include <numbers>
 
 #include "measurement/synthetic_frf.hpp"
@@ -15,7 +17,7 @@ FrfData Channels(const std::vector<std::pair<std::string, std::string>>& dofs, F
   d.freq_hz = Eigen::VectorXd::LinSpaced(10, 1.0, 10.0);
   for (size_t c = 0; c < dofs.size(); ++c) {
     FrfChannel ch;
-    ch.name = "c" + std::to_string(c);
+    ch.name = fmt::format("c{}", c);  // ("c" + std::to_string(c) trips GCC 12's -Wrestrict false positive)
     ch.response_dof = dofs[c].first;
     ch.excitation_dof = dofs[c].second;
     ch.values = Eigen::VectorXcd::Constant(10, std::complex<double>(1.0 + c, 0.5));
