@@ -5,7 +5,9 @@
 
 #include <Eigen/Core>
 #include <complex>
+#include <optional>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -18,12 +20,25 @@ enum class FrfQuantity {
 };
 
 const char* ToString(FrfQuantity q);  ///< "receptance", "mobility", "accelerance"
+/// The quantity named by `text` ("receptance", "mobility", "accelerance"), or nullopt.
+std::optional<FrfQuantity> QuantityFromString(std::string_view text);
+/// The SI units of a quantity as this project writes them: "m/N", "(m/s)/N", "(m/s^2)/N".
+const char* SiUnits(FrfQuantity q);
+/// True if `units` states the SI units of `q`: its first word, with spaces removed and '²'
+/// (UTF-8 or ISO-8859-1) read as ^2, is one of the usual spellings ("(m/s^2)/N", "m/s^2/N",
+/// "m/(N*s^2)", ...). Text after the first word ("(m/s^2)/N as labelled by ...") is a comment.
+bool UnitsMatchQuantity(FrfQuantity q, std::string_view units);
 
 /// One FRF H_ab over all lines: response along a per force along b.
 struct FrfChannel {
   std::string name;         ///< "Hxx".."Hzy" in the point layout; the file's channel name otherwise
   char response = 0;        ///< 'x', 'y', 'z' in the machine frame, or 0 if not known
   char excitation = 0;      ///< 'x', 'y', 'z', or 0 if not known
+  /// Response and excitation degrees of freedom as the source labels them, "node:direction"
+  /// ("1:+X" from a universal file, "P:x" in the point layout); empty if the source does not say.
+  /// Channels with the same label share that DOF (the estimator builds its FRF matrix from them).
+  std::string response_dof;
+  std::string excitation_dof;
   std::string description;  ///< `# channel_<name>:` text, if any
   Eigen::VectorXcd values;  ///< H at each line, in FrfData::quantity, exp(+i w t) convention
   Eigen::VectorXd coherence;  ///< ordinary coherence 0..1 per line; empty if the file has none
