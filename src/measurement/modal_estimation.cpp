@@ -262,6 +262,15 @@ ModalEstimate EstimateModes(const FrfData& data, const ModalEstimationOptions& o
   double band_lo = options.band_lo_hz, band_hi = options.band_hi_hz;
   if (band_lo == 0.0 && band_hi == 0.0 && options.use_coherence)
     std::tie(band_lo, band_hi) = CoherentBand(data, options.auto_band_coherence);
+  int band_lines = 0;
+  for (int l = 0; l < data.num_lines(); ++l)
+    band_lines += (band_lo == 0.0 && band_hi == 0.0) || (data.freq_hz[l] >= band_lo && data.freq_hz[l] <= band_hi);
+  if (band_lines < 2 * options.max_order + 2 || data.num_channels() == 0) {
+    est.status = EstimationStatus::kNumericalIssue;
+    est.message = fmt::format("the band holds {} lines of {} channels: too few for order {}", band_lines,
+                              data.num_channels(), options.max_order);
+    return est;
+  }
   est.matrix = BuildFrfMatrix(data, band_lo, band_hi, options.use_coherence);
   const FrfMatrix& H = est.matrix;
   est.band_lo_hz = H.freq_hz[0];

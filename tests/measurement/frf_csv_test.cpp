@@ -342,3 +342,26 @@ TEST(FrfCsv, ReadsTheModelabBeamFromShared) {
 
 }  // namespace
 }  // namespace identify
+
+namespace identify {
+namespace {
+
+TEST(FrfCsv, NeverCrashesOnTruncatedOrCorruptedFiles) {
+  const std::string text = kPointHeader + kRow1 + kRow2;
+  for (size_t cut = 0; cut < text.size(); ++cut) {
+    Diagnostics d;
+    const auto data = ParseFrfCsv(text.substr(0, cut), "cut.csv", &d);
+    EXPECT_EQ(data.has_value(), !d.has_errors());
+  }
+  std::mt19937 rng(3);
+  for (int trial = 0; trial < 500; ++trial) {
+    std::string bad = text;
+    for (int k = 0; k < 2; ++k) bad[rng() % bad.size()] = static_cast<char>(rng() % 256);
+    Diagnostics d;
+    const auto data = ParseFrfCsv(bad, "bad.csv", &d);
+    EXPECT_EQ(data.has_value(), !d.has_errors());
+  }
+}
+
+}  // namespace
+}  // namespace identify

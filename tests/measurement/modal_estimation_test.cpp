@@ -94,6 +94,19 @@ TEST(ModalEstimation, ReportsNoModesInPureNoise) {
   EXPECT_TRUE(est.modes.empty());
 }
 
+TEST(ModalEstimation, RefusesABandWithTooFewLines) {
+  const FrfData data = MakePointFrf(testing::ReferenceMachineModes(), testing::AnalyserLines());
+  ModalEstimationOptions o;
+  o.band_lo_hz = 40;
+  o.band_hi_hz = 50;
+  const ModalEstimate est = EstimateModes(data, o);
+  EXPECT_EQ(est.status, EstimationStatus::kNumericalIssue);
+  EXPECT_EQ(est.message, "the band holds 17 lines of 6 channels: too few for order 40");
+  o.band_lo_hz = 600;
+  o.band_hi_hz = 700;
+  EXPECT_EQ(EstimateModes(data, o).message, "the band holds 0 lines of 6 channels: too few for order 40");
+}
+
 TEST(ModalEstimation, ValidatesItsOptions) {
   ModalEstimationOptions o;
   EXPECT_EQ(o.Validate(), "");

@@ -292,3 +292,35 @@ TEST(Uff58, CsvToUffToCsvRoundTripOfDroopRein) {
 
 }  // namespace
 }  // namespace identify
+
+namespace identify {
+namespace {
+
+// Every prefix and many corruptions of a real file: an answer or an error, never a crash.
+TEST(Uff58, NeverCrashesOnTruncatedOrCorruptedFiles) {
+  Diagnostics d0;
+  const auto csv = ReadFrfFile(IDENTIFY_SOURCE_DIR "/measurements/real/pyuff_beam/frf.csv", &d0);
+  ASSERT_TRUE(csv);
+  FrfData small = *csv;
+  small.freq_hz = small.freq_hz.head(20).eval();
+  for (auto& ch : small.channels) ch.values = ch.values.head(20).eval();
+  for (auto encoding : {Uff58Encoding::kAscii, Uff58Encoding::kBinary}) {
+    const std::string text = FormatUff58(small, encoding);
+    for (size_t cut = 0; cut < text.size(); cut += 7) {
+      Diagnostics d;
+      const auto data = ParseFrfFile(text.substr(0, cut), "cut.uff", &d);
+      EXPECT_EQ(data.has_value(), !d.has_errors());
+    }
+    std::mt19937 rng(11);
+    for (int trial = 0; trial < 300; ++trial) {
+      std::string bad = text;
+      for (int k = 0; k < 3; ++k) bad[rng() % bad.size()] = static_cast<char>(rng() % 256);
+      Diagnostics d;
+      const auto data = ParseFrfFile(bad, "bad.uff", &d);
+      EXPECT_EQ(data.has_value(), !d.has_errors());
+    }
+  }
+}
+
+}  // namespace
+}  // namespace identify

@@ -151,8 +151,8 @@ struct ModalEstimate {
 
 /// Estimates the modes of `data` (any quantity: mobility and accelerance are converted to
 /// receptance; without coherence the noise is taken as uniform in the file's own quantity).
-/// Preconditions: options.Validate() is empty, the band holds at least 2 * max_order lines.
-/// Never throws; the outcome is in `status`.
+/// Precondition: options.Validate() is empty. A band with fewer than 2 max_order + 2 lines gives
+/// kNumericalIssue (identify modal asks for 4 max_order). Never throws; the outcome is in `status`.
 ModalEstimate EstimateModes(const FrfData& data, const ModalEstimationOptions& options);
 
 }  // namespace identify
