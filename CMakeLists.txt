@@ -23,7 +23,9 @@ option(IDENTIFY_BUILD_TESTS "Build the unit tests" ON)
 option(IDENTIFY_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(IDENTIFY_BUILD_FUZZERS "Build the libFuzzer targets (needs clang)" OFF)
 # The tool is built where it runs: let the compiler use the machine's vector units (the
-# receptance sums over lines vectorise).
+# receptance sums over lines vectorise). No fused multiply-add contraction: results then do not
+# depend on whether the CPU has FMA (the pLSCF normal equations at high orders are sensitive to
+# the last bit).
 option(IDENTIFY_NATIVE "Optimise for the building machine's CPU (-march=native)" ON)
 
 if(IDENTIFY_SANITIZE)
@@ -35,7 +37,7 @@ if(IDENTIFY_NATIVE AND NOT IDENTIFY_SANITIZE)
   include(CheckCXXCompilerFlag)
   check_cxx_compiler_flag(-march=native IDENTIFY_HAS_MARCH_NATIVE)
   if(IDENTIFY_HAS_MARCH_NATIVE)
-    add_compile_options(-march=native)
+    add_compile_options(-march=native -ffp-contract=off)
   endif()
 endif()
 

@@ -1,25 +1,165 @@
-// identify MODEL.json FRF_FILE: the main job. (Placeholder until the fit stage lands.)
+// identify MODEL.json FRF_FILE [-o OUT_DIR] [--starts N] [--seed S] [--json]: the main job. Fits
+// every free stiffness and damping of the model to the measured FRFs and writes the fitted model,
+// the FRF overlays and the report.
+#include <fmt/format.h>
+
+#include <filesystem>
+
 #include "cli/command.hpp"
-#include "identify/common/diagnostics.hpp"
+#include "cli/options.hpp"
+#include "identify/cli/cli.hpp"
+#include "identify/common/atomic_file.hpp"
+#include "identify/common/progress.hpp"
+#include "identify/fit/fit.hpp"
+#include "identify/measurement/frf_file.hpp"
+#include "identify/measurement/modal_estimation.hpp"
+#include "identify/model/model_io.hpp"
+#include "identify/report/fit_report.hpp"
+#include "identify/report/html_report.hpp"
 
 namespace identify::cli {
 namespace {
+
+namespace fs = std::filesystem;
+
 class FitCommand : public Command {
  public:
   std::string name() const override { return "fit"; }
-  std::string summary() const override { return "fit joint stiffness and damping to measured FRFs (main job)"; }
+  std::string summary() const override { return "fit joint stiffness and damping to measured FRFs (the main job)"; }
   void AddOptions(CLI::App& app) override {
-    app.add_option("MODEL", model_path_, "Model file")->required();
-    app.add_option("FRF_FILE", frf_path_, "Measured FRFs (frf-csv/1 or UFF 58)")->required();
+    app.add_option("MODEL", model_path_, "Model file (identify-model/1 JSON; a fitted model works too)")->required();
+    app.add_option("FRF_FILE", frf_path_, "Measured FRFs (frf-csv/1 or universal file 58/58b)")->required();
+    app.add_option("-o,--out", out_dir_, "Output folder: fitted_model.json, frf_fit.csv, report.html")
+        ->capture_default_str();
+    app.add_option("--starts", options_.starts, "Number of starts of the multistart simplex")->capture_default_str()
+        ->check(CLI::Range(1, 100000));
+    app.add_option("--seed", options_.seed, "Seed of the space-filling start design")->capture_default_str();
+    app.add_option("--spread", options_.start_spread_decades,
+                   "Spread of the starts around the model's start values, decades each side (0: the whole box of "
+                   "the bounds)")
+        ->capture_default_str()
+        ->check(CLI::Range(0.0, 20.0));
+    app.add_option("--band", band_, "Fitted band LO:HI in Hz (default: the model's fit.band_hz, else from the coherence)");
+    app.add_option("--weights", weights_,
+                   "Objective weights a1,a2,a3,a4 of frequency, damping, receptance and residue terms (default: the "
+                   "model's fit.weights)");
+    app.add_option("--channel-weight", channel_weights_, "Channel weight rho_w as NAME=VALUE, e.g. Hzx=0 (repeatable)");
+    app.add_option("--threads", options_.threads, "Worker threads (0: all cores)")->capture_default_str();
+    app.add_option("--report", report_path_, "HTML report path (default OUT_DIR/report.html)");
+    app.add_flag("--no-report", no_report_, "Do not write the HTML report");
   }
+
   int Run(CliIo& io) override {
-    io.err << "the fit is not built yet\n";
-    return 1;
+    // Inputs first: a bad file or option costs nothing.
+    Diagnostics diagnostics;
+    auto loaded_model = LoadChainModel(model_path_, &diagnostics);
+    const ChainModel model = ValueOrThrow(std::move(loaded_model), diagnostics);
+    Diagnostics frf_diagnostics;
+    auto read = ReadFrfFile(frf_path_, &frf_diagnostics);
+    const FrfData measured = ToReceptance(ValueOrThrow(std::move(read), frf_diagnostics));
+    if (!io.json) {
+      for (const auto& d : diagnostics.items()) io.err << d.ToString() << "\n";
+      for (const auto& d : frf_diagnostics.items())
+        if (d.severity != Severity::kNote) io.err << d.ToString() << "\n";
+    }
+    FitDataOptions data_options;
+    if (!band_.empty()) std::tie(data_options.band_lo_hz, data_options.band_hi_hz) = ParseBand(band_, "--band");
+    for (const auto& cw : channel_weights_) data_options.channel_weights.push_back(ParseNamedValue(cw, "--channel-weight"));
+    if (!weights_.empty()) {
+      const auto w = ParseWeights(weights_, "--weights");
+      options_.weights = ObjectiveWeights{w[0], w[1], w[2], w[3]};
+    }
+    const fs::path out(out_dir_);
+    const fs::path fitted_path = out / "fitted_model.json", csv_path = out / "frf_fit.csv";
+    const fs::path report_path = report_path_.empty() ? out / "report.html" : fs::path(report_path_);
+    const bool want_report = !no_report_;
+    if (want_report && !report_path_.empty() && !HtmlReportAvailable())
+      throw InputError("", 0, "--report", HtmlReportUnavailableMessage());
+    for (const auto& [path, option] :
+         {std::pair{fitted_path, std::string("-o")}, {csv_path, std::string("-o")}, {report_path, std::string("--report")}})
+      RefuseOverwritingInputs(path, {model_path_, frf_path_}, option);
+    {
+      const std::string problem = CheckMbk(model, AssembleMbk(model, ListParameters(model), StartValues(ListParameters(model))));
+      if (!problem.empty()) throw InputError(model_path_, 0, "", problem);
+    }
+
+    Diagnostics fit_diagnostics;
+    auto prepared = PrepareFitData(measured, model, data_options, &fit_diagnostics);
+    FitData data = ValueOrThrow(std::move(prepared), fit_diagnostics);
+
+    // The measured modes: the rational-fraction (pLSCF + LSFD) estimate of the same FRFs.
+    Progress progress(io.interactive);
+    ModalEstimationOptions estimation;
+    estimation.band_lo_hz = data.band_lo_hz;
+    estimation.band_hi_hz = data.band_hi_hz;
+    int last = 0;
+    estimation.progress = [&](int done, int total) {
+      if (last == 0) progress.Start("modal estimation", total);
+      progress.Step(done - last);
+      last = done;
+    };
+    const ModalEstimate estimate = EstimateModes(measured, estimation);
+    progress.Finish();
+    if (!estimate.ok())
+      data.notes.push_back("modal estimation: " + estimate.message + "; the fit uses the receptances alone");
+    else
+      AttachMeasuredModes(estimate, &data);
+
+    const FitResult result = Identify(model, data, options_, &progress);
+
+    FitRun run;
+    run.model_path = model_path_;
+    run.frf_path = frf_path_;
+    run.command = "identify " + model_path_ + " " + frf_path_;
+    run.model = &model;
+    run.measured = &measured;
+    run.data = &data;
+    run.estimate = &estimate;
+    run.result = &result;
+    run.options = options_;
+
+    std::vector<std::string> written, notes;
+    if (result.ok) {
+      WriteFileAtomically(fitted_path, FittedModelJson(run).dump(2) + "\n");
+      written.push_back(fitted_path.string());
+      WriteFileAtomically(csv_path, FitFrfCsv(run));
+      written.push_back(csv_path.string());
+      if (want_report) {
+        if (HtmlReportAvailable()) {
+          WriteHtmlReport(report_path.string(), FitReportDocument(run));
+          written.push_back(report_path.string());
+        } else {
+          notes.push_back("no HTML report: " + HtmlReportUnavailableMessage());
+        }
+      }
+    }
+    if (io.json) {
+      nlohmann::json j = FitResultJson(run);
+      j["written"] = written;
+      j["notes"] = notes;
+      io.PrintJson(j);
+    } else {
+      io.out << FitResultText(run);
+      if (!written.empty()) {
+        io.out << "wrote:";
+        for (const auto& w : written) io.out << " " << w;
+        io.out << "\n";
+      }
+      for (const auto& n : notes) io.err << "note: " << n << "\n";
+    }
+    if (!result.ok) return kExitNumericalFailure;
+    return result.converged ? kExitSuccess : kExitNumericalFailure;
   }
 
  private:
-  std::string model_path_, frf_path_;
+  std::string model_path_, frf_path_, out_dir_ = "identify_out", band_, weights_, report_path_;
+  std::vector<std::string> channel_weights_;
+  bool no_report_ = false;
+  FitOptions options_;
 };
+
 }  // namespace
+
 std::unique_ptr<Command> MakeFitCommand() { return std::make_unique<FitCommand>(); }
+
 }  // namespace identify::cli

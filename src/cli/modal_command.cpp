@@ -6,28 +6,16 @@
 #include <filesystem>
 
 #include "cli/command.hpp"
+#include "cli/options.hpp"
 #include "identify/cli/cli.hpp"
 #include "identify/common/atomic_file.hpp"
 #include "identify/common/progress.hpp"
 #include "identify/measurement/frf_file.hpp"
 #include "identify/measurement/modal_estimate_io.hpp"
 #include "identify/measurement/modal_estimation.hpp"
-#include "measurement/text_numbers.hpp"
 
 namespace identify::cli {
 namespace {
-
-// "LO:HI" in Hz, both finite, 0 <= LO < HI.
-bool ParseBand(const std::string& text, double* lo, double* hi) {
-  const size_t colon = text.find(':');
-  if (colon == std::string::npos) return false;
-  using measurement_detail::NumberStatus;
-  using measurement_detail::ParseDouble;
-  using measurement_detail::Trim;
-  return ParseDouble(Trim(std::string_view(text).substr(0, colon)), lo) == NumberStatus::kOk &&
-         ParseDouble(Trim(std::string_view(text).substr(colon + 1)), hi) == NumberStatus::kOk && *lo >= 0.0 &&
-         *hi > *lo;
-}
 
 class ModalCommand : public Command {
  public:
@@ -53,9 +41,7 @@ class ModalCommand : public Command {
 
     ModalEstimationOptions options;
     options.max_order = max_order_;
-    if (!band_.empty() && !ParseBand(band_, &options.band_lo_hz, &options.band_hi_hz))
-      throw InputError("", 0, "--band",
-                       fmt::format("\"{}\" is not LO:HI in Hz with 0 <= LO < HI (for example 20:200)", band_));
+    if (!band_.empty()) std::tie(options.band_lo_hz, options.band_hi_hz) = ParseBand(band_, "--band");
     if (const std::string problem = options.Validate(); !problem.empty())
       throw InputError("", 0, problem.find("max_order") != std::string::npos ? "--max-order" : "--band", problem);
     int lines = 0;

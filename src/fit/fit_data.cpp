@@ -150,4 +150,23 @@ std::optional<FitData> PrepareFitData(const FrfData& data, const ChainModel& mod
   return fit;
 }
 
+void AttachMeasuredModes(const ModalEstimate& estimate, FitData* data) {
+  data->modes.clear();
+  for (const EstimatedMode& em : estimate.modes) {
+    if (em.f_hz < data->band_lo_hz || em.f_hz > data->band_hi_hz) continue;
+    MeasuredMode m;
+    m.pole = em.pole;
+    m.f_hz = em.f_hz;
+    m.zeta = em.zeta;
+    m.f_hz_std = em.f_hz_std;
+    m.zeta_std = em.zeta_std;
+    m.residues = Eigen::VectorXcd::Zero(data->num_channels());
+    for (int c = 0; c < data->num_channels(); ++c)
+      for (size_t e = 0; e < estimate.channel_names.size(); ++e)
+        if (estimate.channel_names[e] == data->channels[static_cast<size_t>(c)].name)
+          m.residues[c] = em.residues[static_cast<Eigen::Index>(e)];
+    data->modes.push_back(m);
+  }
+}
+
 }  // namespace identify

@@ -654,7 +654,7 @@ json FrfOverlaySection(const std::string& id, const std::string& title, const Ei
   return s;
 }
 
-json StabilisationSection(const std::string& id, const std::string& title, const std::vector<StabilisationPole>& poles,
+json StabilisationSection(const std::string& id, const std::string& title, const std::vector<StabilisationPoint>& poles,
                           const std::vector<SelectedPole>& selected, const Eigen::VectorXd& cmif_freq_hz,
                           const std::vector<Eigen::VectorXd>& cmif_curves) {
   json s = Section("stabilisation", id, title);

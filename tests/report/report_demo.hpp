@@ -126,7 +126,7 @@ inline nlohmann::json GalleryDocument() {
   doc["sections"].push_back(TableSection("table", "A table", {"name", "value", "flag"},
                                          {{"a", 1.23456789, true}, {"b", 2.5e11, false}, {"c", nullptr, "text"}}));
   // Stabilisation: three physical poles that stabilise with the order, plus noise poles.
-  std::vector<StabilisationPole> poles;
+  std::vector<StabilisationPoint> poles;
   const double f0[] = {23.0, 61.0, 140.0};
   for (int order = 2; order <= 20; order += 2) {
     for (int k = 0; k < 3 && k < order / 2; ++k) {

@@ -10,6 +10,7 @@
 
 #include "identify/common/diagnostics.hpp"
 #include "identify/measurement/frf_data.hpp"
+#include "identify/measurement/modal_estimation.hpp"
 #include "identify/model/chain_model.hpp"
 
 namespace identify {
@@ -65,6 +66,10 @@ struct FitDataOptions {
 /// (give it weight 0 to leave it out). Returns nullopt with diagnostics on error.
 std::optional<FitData> PrepareFitData(const FrfData& receptance, const ChainModel& model, const FitDataOptions& options,
                                       Diagnostics* diagnostics);
+
+/// Takes the estimator's modes that lie in the fitted band as the measured modes, with their
+/// residues reordered to the fit's channels (a channel the estimate lacks gets residue 0).
+void AttachMeasuredModes(const ModalEstimate& estimate, FitData* data);
 
 /// The lowest frequency from which the driving-point coherence stays high (>= 0.8 over most of
 /// the following lines): below it the data are noise-dominated (low-frequency hammer tests).

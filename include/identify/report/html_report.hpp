@@ -209,7 +209,7 @@ nlohmann::json FrfOverlaySection(const std::string& id, const std::string& title
                                  std::pair<double, double> band_hz = {0.0, 0.0});
 
 /// One pole of a stabilisation diagram.
-struct StabilisationPole {
+struct StabilisationPoint {
   int order = 0;
   double f_hz = 0.0;  ///< [Hz]
   double zeta = 0.0;  ///< [-]
@@ -221,7 +221,7 @@ struct SelectedPole {
 };
 /// cmif_curves: singular values per line of cmif_freq_hz, largest first (may be empty).
 nlohmann::json StabilisationSection(const std::string& id, const std::string& title,
-                                    const std::vector<StabilisationPole>& poles,
+                                    const std::vector<StabilisationPoint>& poles,
                                     const std::vector<SelectedPole>& selected, const Eigen::VectorXd& cmif_freq_hz,
                                     const std::vector<Eigen::VectorXd>& cmif_curves);
 

@@ -1,0 +1,19 @@
+// Option values shared by several commands, parsed with the message a user needs.
+#pragma once
+
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace identify::cli {
+
+/// "LO:HI" in Hz, both finite, 0 <= LO < HI. Throws InputError naming `option` otherwise.
+std::pair<double, double> ParseBand(const std::string& text, const std::string& option);
+
+/// "a1,a2,a3,a4" (frequency, damping, receptance, residue), each >= 0.
+std::vector<double> ParseWeights(const std::string& text, const std::string& option);
+
+/// "NAME=VALUE" pairs, e.g. channel weights "Hzx=0".
+std::pair<std::string, double> ParseNamedValue(const std::string& text, const std::string& option);
+
+}  // namespace identify::cli
