@@ -9,46 +9,90 @@
 
 namespace identify {
 
-Eigen::MatrixXd MassMatrix(const ChainModel& model) {
-  const int n = model.num_dofs();
-  Eigen::MatrixXd M = Eigen::MatrixXd::Zero(n, n);
-  for (int b = 0; b < model.num_bodies(); ++b) {
-    const RigidBody& body = model.bodies[static_cast<size_t>(b)];
-    const Eigen::MatrixXd J = BodyJacobian(model, b);
-    const auto Jv = J.topRows(3);
-    const auto Jw = J.bottomRows(3);
-    M.noalias() += body.mass * Jv.transpose() * Jv + Jw.transpose() * body.inertia * Jw;
-  }
-  return 0.5 * (M + M.transpose());  // exact symmetry for the symmetric eigen-solvers downstream
+namespace {
+
+// Masses and COGs of the bodies, as the parameters currently set them.
+struct BodyState {
+  std::vector<double> mass;
+  std::vector<Eigen::Vector3d> cog;
+};
+
+BodyState NominalBodies(const ChainModel& model) {
+  BodyState st;
+  for (const auto& b : model.bodies) st.mass.push_back(b.mass), st.cog.push_back(b.cog);
+  return st;
 }
 
-Eigen::MatrixXd GravityStiffness(const ChainModel& model) {
+// Contribution of one body to M: m Jv^T Jv + Jw^T I Jw, I scaled with the mass.
+Eigen::MatrixXd BodyMass(const ChainModel& model, int b, double mass, const Eigen::Vector3d& cog) {
+  const RigidBody& body = model.bodies[static_cast<size_t>(b)];
+  const Eigen::MatrixXd Jv = LinearDisplacementMap(model, b, cog);
+  Eigen::MatrixXd Jw = BodyJacobian(model, b).bottomRows(3);
+  const Eigen::Matrix3d I = body.inertia * (mass / body.mass);
+  return mass * Jv.transpose() * Jv + Jw.transpose() * I * Jw;
+}
+
+// Contribution of one body to Kp (linear in its mass and in its COG).
+Eigen::MatrixXd BodyGravityStiffness(const ChainModel& model, int b, double mass, const Eigen::Vector3d& cog) {
   const int n = model.num_dofs();
   Eigen::MatrixXd Kp = Eigen::MatrixXd::Zero(n, n);
+  const double weight = mass * model.gravity.g;
   const Eigen::Vector3d gdir = model.gravity.direction;
-  for (int b = 0; b < model.num_bodies(); ++b) {
-    const RigidBody& body = model.bodies[static_cast<size_t>(b)];
-    const double weight = body.mass * model.gravity.g;
-    for (int i = 0; i < n; ++i) {
-      if (!model.Carries(i, b)) continue;
-      for (int j = 0; j < n; ++j) {
-        if (!model.Carries(j, b) || !model.Precedes(i, j)) continue;
-        const CompliantDof& di = model.dofs[static_cast<size_t>(i)];
-        const CompliantDof& dj = model.dofs[static_cast<size_t>(j)];
-        if (di.kind != DofKind::kRotation) continue;  // an outer translation has no second derivative
-        Eigen::Vector3d d2r;
-        if (dj.kind == DofKind::kRotation)
-          d2r = di.axis.cross(dj.axis.cross(body.cog - dj.pivot));
-        else
-          d2r = di.axis.cross(dj.axis);
-        const double h = -weight * gdir.dot(d2r);  // V = -sum m g (dir . r)
-        Kp(i, j) += h;
-        if (i != j) Kp(j, i) += h;
-      }
+  for (int i = 0; i < n; ++i) {
+    if (!model.Carries(i, b)) continue;
+    for (int j = 0; j < n; ++j) {
+      if (!model.Carries(j, b) || !model.Precedes(i, j)) continue;
+      const CompliantDof& di = model.dofs[static_cast<size_t>(i)];
+      const CompliantDof& dj = model.dofs[static_cast<size_t>(j)];
+      if (di.kind != DofKind::kRotation) continue;  // an outer translation has no second derivative
+      const Eigen::Vector3d d2r =
+          dj.kind == DofKind::kRotation ? Eigen::Vector3d(di.axis.cross(dj.axis.cross(cog - dj.pivot)))
+                                        : Eigen::Vector3d(di.axis.cross(dj.axis));
+      const double h = -weight * gdir.dot(d2r);  // V = -sum m g (dir . r)
+      Kp(i, j) += h;
+      if (i != j) Kp(j, i) += h;
     }
   }
   return Kp;
 }
+
+Eigen::MatrixXd MassMatrixOf(const ChainModel& model, const BodyState& st) {
+  const int n = model.num_dofs();
+  Eigen::MatrixXd M = Eigen::MatrixXd::Zero(n, n);
+  for (int b = 0; b < model.num_bodies(); ++b) M += BodyMass(model, b, st.mass[static_cast<size_t>(b)], st.cog[static_cast<size_t>(b)]);
+  return 0.5 * (M + M.transpose());  // exact symmetry for the symmetric eigen-solvers downstream
+}
+
+Eigen::MatrixXd GravityStiffnessOf(const ChainModel& model, const BodyState& st) {
+  const int n = model.num_dofs();
+  Eigen::MatrixXd Kp = Eigen::MatrixXd::Zero(n, n);
+  for (int b = 0; b < model.num_bodies(); ++b)
+    Kp += BodyGravityStiffness(model, b, st.mass[static_cast<size_t>(b)], st.cog[static_cast<size_t>(b)]);
+  return Kp;
+}
+
+bool HasBodyParameters(const std::vector<ParameterInfo>& params) {
+  for (const auto& p : params)
+    if (p.kind == ParameterKind::kBodyMass || p.kind == ParameterKind::kBodyCog) return true;
+  return false;
+}
+
+BodyState BodiesAt(const ChainModel& model, const std::vector<ParameterInfo>& params, const Eigen::VectorXd& values) {
+  BodyState st = NominalBodies(model);
+  for (size_t p = 0; p < params.size(); ++p) {
+    const double v = values[static_cast<Eigen::Index>(p)];
+    if (params[p].kind == ParameterKind::kBodyMass) st.mass[static_cast<size_t>(params[p].target)] = v;
+    if (params[p].kind == ParameterKind::kBodyCog)
+      st.cog[static_cast<size_t>(params[p].target / 3)][params[p].target % 3] = v;
+  }
+  return st;
+}
+
+}  // namespace
+
+Eigen::MatrixXd MassMatrix(const ChainModel& model) { return MassMatrixOf(model, NominalBodies(model)); }
+
+Eigen::MatrixXd GravityStiffness(const ChainModel& model) { return GravityStiffnessOf(model, NominalBodies(model)); }
 
 Eigen::Matrix3d SensorRotation(double ax, double ay, double az) {
   return (Eigen::AngleAxisd(az, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(ay, Eigen::Vector3d::UnitY()) *
@@ -63,6 +107,11 @@ void UpdateMbk(const ChainModel& model, const std::vector<ParameterInfo>& params
   Eigen::VectorXd coupling = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(model.couplings.size()));
   double angle[3] = {0, 0, 0};
   mbk->window_decay = 0.0;
+  if (HasBodyParameters(params)) {  // M and Kp follow the fitted masses and COGs
+    const BodyState st = BodiesAt(model, params, values);
+    mbk->M = MassMatrixOf(model, st);
+    mbk->Kp = GravityStiffnessOf(model, st);
+  }
   for (size_t p = 0; p < params.size(); ++p) {
     const double v = values[static_cast<Eigen::Index>(p)];
     const int t = params[p].target;
@@ -73,6 +122,8 @@ void UpdateMbk(const ChainModel& model, const std::vector<ParameterInfo>& params
       case ParameterKind::kCoupling: coupling[t] = v; break;
       case ParameterKind::kSensorAngle: angle[t] = v; break;
       case ParameterKind::kWindowDecay: mbk->window_decay = v; break;
+      case ParameterKind::kBodyMass:
+      case ParameterKind::kBodyCog: break;  // above
     }
   }
   mbk->K = k.asDiagonal();
@@ -109,10 +160,11 @@ std::vector<MbkDerivative> MbkDerivatives(const ChainModel& model, const std::ve
     if (params[p].kind == ParameterKind::kLossFactor) eta[params[p].target] = v;
     if (params[p].kind == ParameterKind::kCoupling) coupling[params[p].target] = v;
   }
+  const BodyState st = BodiesAt(model, params, values);
   std::vector<MbkDerivative> out(params.size());
   for (size_t p = 0; p < params.size(); ++p) {
     MbkDerivative& d = out[p];
-    d.dK = d.dK_loss = d.dB = Eigen::MatrixXd::Zero(n, n);
+    d.dK = d.dK_loss = d.dB = d.dM = Eigen::MatrixXd::Zero(n, n);
     const int t = params[p].target;
     switch (params[p].kind) {
       case ParameterKind::kStiffness:
@@ -145,11 +197,37 @@ std::vector<MbkDerivative> MbkDerivatives(const ChainModel& model, const std::ve
       }
       case ParameterKind::kSensorAngle:
       case ParameterKind::kWindowDecay: break;
+      case ParameterKind::kBodyMass: {
+        // M and Kp are linear in a body's mass.
+        d.zero = false;
+        d.dM = BodyMass(model, t, 1.0, st.cog[static_cast<size_t>(t)]);
+        if (model.gravity.include_stiffness) d.dK = BodyGravityStiffness(model, t, 1.0, st.cog[static_cast<size_t>(t)]);
+        break;
+      }
+      case ParameterKind::kBodyCog: {
+        // d(m Jv^T Jv)/dg_a with dJv/dg_a = columns n_i x e_a (rotations carrying the body);
+        // Kp is linear in the COG, so its difference quotient over a unit step is exact.
+        d.zero = false;
+        const int b = t / 3, a = t % 3;
+        const double m = st.mass[static_cast<size_t>(b)];
+        const Eigen::MatrixXd Jv = LinearDisplacementMap(model, b, st.cog[static_cast<size_t>(b)]);
+        Eigen::MatrixXd dJ = Eigen::MatrixXd::Zero(3, n);
+        for (int i = 0; i < n; ++i) {
+          const CompliantDof& dof = model.dofs[static_cast<size_t>(i)];
+          if (model.Carries(i, b) && dof.kind == DofKind::kRotation) dJ.col(i) = dof.axis.cross(Eigen::Vector3d::Unit(a));
+        }
+        d.dM = m * (dJ.transpose() * Jv + Jv.transpose() * dJ);
+        if (model.gravity.include_stiffness) {
+          const Eigen::Vector3d g1 = st.cog[static_cast<size_t>(b)] + Eigen::Vector3d::Unit(a);
+          d.dK = BodyGravityStiffness(model, b, m, g1) - BodyGravityStiffness(model, b, m, st.cog[static_cast<size_t>(b)]);
+        }
+        break;
+      }
     }
     for (int r = 0; r < n; ++r)
       for (int c = 0; c < n; ++c)
-        if (d.dK(r, c) != 0 || d.dK_loss(r, c) != 0 || d.dB(r, c) != 0)
-          d.entries.push_back({r, c, d.dK(r, c), d.dK_loss(r, c), d.dB(r, c)});
+        if (d.dK(r, c) != 0 || d.dK_loss(r, c) != 0 || d.dB(r, c) != 0 || d.dM(r, c) != 0)
+          d.entries.push_back({r, c, d.dK(r, c), d.dK_loss(r, c), d.dB(r, c), d.dM(r, c)});
   }
   return out;
 }

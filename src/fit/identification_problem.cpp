@@ -334,7 +334,7 @@ void IdentificationProblem::ReceptanceResiduals(const FitWorkspace& ws, double* 
           }
       } else {
         for (const auto& e : entries) {
-          const cd z = cd(e.dk, e.dk_loss) + s[l] * e.db;
+          const cd z = cd(e.dk, e.dk_loss) + s[l] * e.db + s[l] * s[l] * e.dm;
           dH.noalias() -= z * (Xl.row(e.row).transpose() * Xl.row(e.col));
         }
       }

@@ -14,7 +14,8 @@ Eigen::MatrixXcd PoleDerivatives(const Mbk& mbk, const ModalSolution& sol, const
     if (d.zero) continue;
     for (int j = 0; j < sol.num_poles(); ++j) {
       cd form = 0;  // U_j^T dZ(s_j) U_j
-      for (const auto& e : d.entries) form += sol.U(e.row, j) * (cd(e.dk, e.dk_loss) + sol.s[j] * e.db) * sol.U(e.col, j);
+      for (const auto& e : d.entries)
+        form += sol.U(e.row, j) * (cd(e.dk, e.dk_loss) + sol.s[j] * e.db + sol.s[j] * sol.s[j] * e.dm) * sol.U(e.col, j);
       ds(j, p) = -form / sol.a[j];
     }
   }
@@ -40,17 +41,17 @@ std::vector<Eigen::Matrix3cd> ResidueDerivatives(const Mbk& mbk, const ModalSolu
     if (d.zero) continue;
     // w = dZ(s_j) u_j; then U_k^T w for every k at once.
     Eigen::VectorXcd w = Eigen::VectorXcd::Zero(uj.size());
-    cd zdAz = 0;  // z^T dA z = u^T dB u
+    cd zdAz = 0;  // z^T dA z = 2 s u^T dM u + u^T dB u
     for (const auto& e : d.entries) {
-      w[e.row] += (cd(e.dk, e.dk_loss) + sj * e.db) * uj[e.col];
-      zdAz += uj[e.row] * e.db * uj[e.col];
+      w[e.row] += (cd(e.dk, e.dk_loss) + sj * e.db + sj * sj * e.dm) * uj[e.col];
+      zdAz += uj[e.row] * (e.db + 2.0 * sj * e.dm) * uj[e.col];
     }
     const Eigen::VectorXcd forms = sol.U.transpose() * w;
     const Eigen::VectorXcd c = -(forms.array() * inv_gap.array()).matrix();
     const Eigen::VectorXcd du = sol.U * c;
     const cd dsj = -forms[j] / aj;
     // a_j = z^T A z with z = [s u; u], A = [[0, M], [M, B]]; with the u_j component of dz left
-    // out, da = 2 z^T A dz + z^T dA z, dz = [ds u + s du; du], dA = [0 0; 0 dB].
+    // out, da = 2 z^T A dz + z^T dA z, dz = [ds u + s du; du], dA = [0 dM; dM dB].
     const cd zAdz = sj * cd(Muj.transpose() * du) + cd(Muj.transpose() * (dsj * uj + sj * du)) + cd(Buj.transpose() * du);
     const cd da = 2.0 * zAdz + zdAz;
     const Eigen::Vector3cd dpsi = mbk.G.cast<cd>() * du;
@@ -67,10 +68,10 @@ std::vector<ReceptanceMatrix> ReceptanceDerivatives(const Mbk& mbk, const ModalS
   for (size_t p = 0; p < dZ.size(); ++p) {
     if (dZ[p].zero) continue;
     const Eigen::MatrixXcd dK = dZ[p].dK.cast<cd>() + cd(0, 1) * dZ[p].dK_loss.cast<cd>();
-    const Eigen::MatrixXcd dB = dZ[p].dB.cast<cd>();
+    const Eigen::MatrixXcd dB = dZ[p].dB.cast<cd>(), dM = dZ[p].dM.cast<cd>();
     for (Eigen::Index l = 0; l < s.size(); ++l) {
       const Eigen::MatrixXcd& Xl = X[static_cast<size_t>(l)];
-      const Eigen::Matrix3cd dH = -Xl.transpose() * (dK + s[l] * dB) * Xl;
+      const Eigen::Matrix3cd dH = -Xl.transpose() * (dK + s[l] * dB + s[l] * s[l] * dM) * Xl;
       for (int a = 0; a < 3; ++a)
         for (int b = 0; b < 3; ++b) out[p](l, 3 * a + b) = dH(a, b);
     }

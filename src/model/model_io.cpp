@@ -20,13 +20,8 @@ std::string Num(double x) { return fmt::format("{:.6g}", x); }
 std::string Index(const std::string& path, size_t i) { return path + "[" + std::to_string(i) + "]"; }
 
 // {"start": s, "lower": lo, "upper": hi} | {"value": v} | {"value": v, "fixed": true}
-std::optional<ParameterSpec> ReadParameter(JsonObject& parent, const std::string& key, bool required,
-                                           bool positive, const char* unit) {
-  const json* v = parent.Get(key, required);
-  if (!v) return std::nullopt;
-  const std::string path = parent.PathOf(key);
-  Diagnostics* d = parent.diagnostics();
-  const std::string& file = parent.file();
+std::optional<ParameterSpec> ReadParameterValue(const json* v, const std::string& path, const std::string& file,
+                                                Diagnostics* d, bool positive, const char* unit) {
   ParameterSpec spec;
   if (v->is_number()) {  // a bare number is a fixed value
     auto x = JsonToFinite(*v, path, file, d);
@@ -79,6 +74,13 @@ std::optional<ParameterSpec> ReadParameter(JsonObject& parent, const std::string
     }
   }
   return spec;
+}
+
+std::optional<ParameterSpec> ReadParameter(JsonObject& parent, const std::string& key, bool required,
+                                           bool positive, const char* unit) {
+  const json* v = parent.Get(key, required);
+  if (!v) return std::nullopt;
+  return ReadParameterValue(v, parent.PathOf(key), parent.file(), parent.diagnostics(), positive, unit);
 }
 
 json ParameterToJson(const ParameterSpec& p) {
@@ -185,12 +187,35 @@ std::optional<ChainModel> ParseChainModel(const std::string& text, const std::st
         rb.body.name = o.GetString("name", true).value_or("");
         rb.body.description = o.GetString("description", false).value_or("");
         rb.carried_by = o.GetString("carried_by", true).value_or("");
-        if (auto mass = o.GetNumber("mass", true, "a mass in kg")) {
-          if (*mass <= 0.0)
-            o.Error("mass", "expected a mass > 0 kg, found " + Num(*mass));
+        // mass: a number, or a parameter to fit ({"start", "lower", "upper"}).
+        if (o.Has("mass") && o.Get("mass", true)->is_object()) {
+          if (auto spec = ReadParameter(o, "mass", true, true, "in kg")) {
+            if (spec->start <= 0.0) o.Error("mass", "expected a mass > 0 kg, found " + Num(spec->start));
+            rb.body.mass = spec->start;
+            rb.body.mass_spec = *spec;
+          }
+        } else if (auto mass = o.GetNumber("mass", true, "a mass in kg")) {
+          if (*mass <= 0.0) o.Error("mass", "expected a mass > 0 kg, found " + Num(*mass));
           rb.body.mass = *mass;
         }
-        if (auto c = o.GetVector3("cog", true, "[x, y, z] of the centre of gravity in m")) rb.body.cog = *c;
+        // cog: [x, y, z], each a number or a parameter to fit.
+        if (const json* c = o.Get("cog", true)) {
+          if (!c->is_array() || c->size() != 3) {
+            o.Error("cog", "expected three numbers [x, y, z] of the centre of gravity in m");
+          } else {
+            for (size_t a = 0; a < 3; ++a) {
+              const std::string path = o.PathOf("cog") + "[" + std::to_string(a) + "]";
+              if ((*c)[a].is_object()) {
+                if (auto spec = ReadParameterValue(&(*c)[a], path, file, d, false, "in m")) {
+                  rb.body.cog[static_cast<Eigen::Index>(a)] = spec->start;
+                  rb.body.cog_spec[a] = *spec;
+                }
+              } else if (auto x = JsonToFinite((*c)[a], path, file, d, "a coordinate in m")) {
+                rb.body.cog[static_cast<Eigen::Index>(a)] = *x;
+              }
+            }
+          }
+        }
         if (auto I = ReadInertia(o, d)) rb.body.inertia = *I;
         o.Finish();
         if (rb.body.name.empty()) {
@@ -532,8 +557,10 @@ json ChainModelToJson(const ChainModel& m) {
   for (const auto& b : m.bodies) {
     json jb{{"name", b.name},
             {"carried_by", b.parent >= 0 ? m.bodies[static_cast<size_t>(b.parent)].name : "ground"},
-            {"mass", b.mass},
-            {"cog", VecToJson(b.cog)},
+            {"mass", b.mass_spec.fixed ? json(b.mass) : ParameterToJson(b.mass_spec)},
+            {"cog", json::array({b.cog_spec[0].fixed ? json(b.cog.x()) : ParameterToJson(b.cog_spec[0]),
+                                 b.cog_spec[1].fixed ? json(b.cog.y()) : ParameterToJson(b.cog_spec[1]),
+                                 b.cog_spec[2].fixed ? json(b.cog.z()) : ParameterToJson(b.cog_spec[2])})},
             {"inertia", InertiaToJson(b.inertia)}};
     if (!b.description.empty()) jb["description"] = b.description;
     bodies.push_back(jb);

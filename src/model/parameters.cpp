@@ -24,6 +24,14 @@ std::vector<ParameterInfo> ListParameters(const ChainModel& model) {
                        model.dofs[static_cast<size_t>(cp.dof_j)].name,
                    ParameterKind::kCoupling, static_cast<int>(c), cp.coefficient, false, "-"});
   }
+  for (int b = 0; b < model.num_bodies(); ++b) {
+    const RigidBody& body = model.bodies[static_cast<size_t>(b)];
+    if (!body.mass_spec.fixed) out.push_back({"m_" + body.name, ParameterKind::kBodyMass, b, body.mass_spec, true, "kg"});
+    for (int a = 0; a < 3; ++a)
+      if (!body.cog_spec[a].fixed)
+        out.push_back({std::string("cog_") + "xyz"[a] + "_" + body.name, ParameterKind::kBodyCog, 3 * b + a,
+                       body.cog_spec[a], false, "m"});
+  }
   if (model.observation.active) {
     const ParameterSpec* angles[3] = {&model.observation.sensor_angle_x, &model.observation.sensor_angle_y,
                                       &model.observation.sensor_angle_z};
@@ -66,10 +74,19 @@ ChainModel WithParameterValues(const ChainModel& model, const std::vector<Parame
                                : &out.observation.sensor_angle_z;
         break;
       case ParameterKind::kWindowDecay: spec = &out.observation.window_decay; break;
+      case ParameterKind::kBodyMass: spec = &out.bodies[static_cast<size_t>(p.target)].mass_spec; break;
+      case ParameterKind::kBodyCog: spec = &out.bodies[static_cast<size_t>(p.target / 3)].cog_spec[p.target % 3]; break;
     }
     const double v = values[static_cast<Eigen::Index>(i)];
     spec->start = spec->fixed ? v : std::clamp(v, spec->lower, spec->upper);
     if (spec->fixed) spec->lower = spec->upper = v;
+    // Keep the body's nominal values in step with its fitted ones.
+    if (p.kind == ParameterKind::kBodyMass) {
+      RigidBody& b = out.bodies[static_cast<size_t>(p.target)];
+      b.inertia *= spec->start / b.mass;
+      b.mass = spec->start;
+    }
+    if (p.kind == ParameterKind::kBodyCog) out.bodies[static_cast<size_t>(p.target / 3)].cog[p.target % 3] = spec->start;
   }
   return out;
 }

@@ -26,6 +26,17 @@ std::vector<ChainModel> Models() {
   o.observation.sensor_angle_z = {0.05, -0.2, 0.2, false};
   o.observation.window_decay = {1.5, 0.0, 10.0, false};
   out.push_back(o);
+  ChainModel mass = testing::DroopRein();
+  RigidBody extra;
+  extra.name = "added";
+  extra.mass = 850;
+  extra.cog = Eigen::Vector3d(1.9, -0.3, 7.6);
+  extra.inertia = Eigen::Vector3d(60, 60, 35).asDiagonal();
+  extra.parent = mass.FindBody("saddle");
+  extra.mass_spec = {850, 10, 5000, false};
+  extra.cog_spec[2] = {7.6, 4, 10, false};
+  mass.bodies.push_back(extra);
+  out.push_back(mass);
   return out;
 }
 

@@ -22,6 +22,20 @@ std::vector<ChainModel> Models() {
   h.dofs[4].loss_factor = {0.15, 0.01, 1.0, false};
   h.dofs[4].damping = {0, 0, 0, true};
   out.push_back(h);
+  // A mass of unknown size and place on the saddle (and gravity stiffness on): M and Kp depend
+  // on the parameters.
+  ChainModel mass = testing::DroopRein();
+  RigidBody extra;
+  extra.name = "added";
+  extra.mass = 850;
+  extra.cog = Eigen::Vector3d(1.9, -0.3, 7.6);
+  extra.inertia = Eigen::Vector3d(60, 60, 35).asDiagonal();
+  extra.parent = mass.FindBody("saddle");
+  extra.mass_spec = {850, 10, 5000, false};
+  for (int a = 0; a < 3; ++a) extra.cog_spec[a] = {extra.cog[a], extra.cog[a] - 3, extra.cog[a] + 3, false};
+  mass.bodies.push_back(extra);
+  mass.gravity.include_stiffness = true;
+  out.push_back(mass);
   return out;
 }
 
@@ -34,7 +48,7 @@ struct Perturbed {
 };
 Perturbed Perturb(const ChainModel& m, const std::vector<ParameterInfo>& params, const Eigen::VectorXd& v, size_t p) {
   Perturbed out;
-  out.p = std::abs(v[static_cast<Eigen::Index>(p)]);
+  out.p = std::max(std::abs(v[static_cast<Eigen::Index>(p)]), 1.0);  // a COG coordinate may be ~0
   out.h = 1e-5 * out.p;
   Eigen::VectorXd vp = v, vm = v;
   vp[static_cast<Eigen::Index>(p)] += out.h;

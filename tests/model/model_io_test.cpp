@@ -166,6 +166,27 @@ TEST(ModelIo, UnknownPivotPoint) {
   EXPECT_NE(ParseError(text).find("field 'dofs[0].pivot': no point named \"Q\""), std::string::npos);
 }
 
+TEST(ModelIo, MassAndCogMayBeFitted) {
+  const std::string bodies = R"([{"name": "b1", "carried_by": "ground",
+      "mass": {"start": 10, "lower": 1, "upper": 100},
+      "cog": [0, {"start": 0.5, "lower": -1, "upper": 2}, 1], "inertia": {"xx": 1, "yy": 1, "zz": 1}}])";
+  const ChainModel m = ParseOk(Model(bodies, kDof));
+  EXPECT_FALSE(m.bodies[0].mass_spec.fixed);
+  EXPECT_EQ(m.bodies[0].mass, 10);
+  EXPECT_FALSE(m.bodies[0].cog_spec[1].fixed);
+  EXPECT_TRUE(m.bodies[0].cog_spec[0].fixed);
+  EXPECT_EQ(m.bodies[0].cog.y(), 0.5);
+  const auto params = ListParameters(m);
+  EXPECT_GE(FindParameter(params, "m_b1"), 0);
+  EXPECT_GE(FindParameter(params, "cog_y_b1"), 0);
+  // Round trip keeps them parameters.
+  Diagnostics d;
+  auto again = ParseChainModel(ChainModelToJson(m).dump(), "rt.json", &d);
+  ASSERT_TRUE(again) << d.ToString();
+  EXPECT_FALSE(again->bodies[0].mass_spec.fixed);
+  EXPECT_EQ(ChainModelToJson(*again), ChainModelToJson(m));
+}
+
 TEST(ModelIo, MissingFileIsAnError) {
   Diagnostics d;
   EXPECT_FALSE(LoadChainModel("/nonexistent/model.json", &d));

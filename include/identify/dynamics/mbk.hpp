@@ -51,14 +51,14 @@ void UpdateMbk(const ChainModel& model, const std::vector<ParameterInfo>& params
                Mbk* mbk);
 
 /// The derivative of Z(s) = s^2 M + s B + K (+ i K_loss) with respect to one parameter:
-/// dZ = dK + i dK_loss + s dB (M does not depend on any parameter). Observation parameters
-/// have all zero (they act on the measurement, not on the machine).
+/// dZ = dK + i dK_loss + s dB + s^2 dM (dM only for a body's mass or COG). Observation
+/// parameters have all zero (they act on the measurement, not on the machine).
 struct MbkDerivative {
-  Eigen::MatrixXd dK, dK_loss, dB;
+  Eigen::MatrixXd dK, dK_loss, dB, dM;
   /// The same as the list of its nonzero entries (most derivatives have one or two).
   struct Entry {
     int row, col;
-    double dk, dk_loss, db;
+    double dk, dk_loss, db, dm;
   };
   std::vector<Entry> entries;
   bool zero = true;  ///< an observation parameter

@@ -2,7 +2,8 @@
 // parameters, from the mode shapes (the fit's Jacobians; checked against central finite
 // differences in tests/modal/sensitivity_test.cpp).
 //
-// With Z(s) = s^2 M + s B + K (+ i K_loss) and dZ its derivative for one parameter:
+// With Z(s) = s^2 M + s B + K (+ i K_loss) and dZ = s^2 dM + s dB + dK (+ i dK_loss) its derivative for
+// one parameter:
 //   ds_j = -U_j^T dZ(s_j) U_j / a_j                                  (first-order perturbation)
 //   dH(s) = -X(s)^T dZ(s) X(s),  X = Z^-1 G^T                        (dH/dp = -H dZ/dp H)
 //   dU_j = sum_{k != j} c_k U_k,  c_k = -U_k^T dZ(s_j) U_j / (a_k (s_j - s_k))

@@ -38,6 +38,11 @@ struct RigidBody {
   Eigen::Vector3d cog = Eigen::Vector3d::Zero();       ///< centre of gravity [m], global frame
   Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();   ///< I about the COG, global axes [kg m^2]
   int parent = -1;  ///< index of the body that carries this one; -1: the ground (rigid)
+  /// The mass and the COG's coordinates may be fitted (a mass missing from a model, say):
+  /// fixed at `mass` and `cog` unless given with bounds. A fitted mass scales the inertia
+  /// tensor with it (`inertia` is that of `mass`).
+  ParameterSpec mass_spec{0, 0, 0, true};
+  ParameterSpec cog_spec[3] = {{0, 0, 0, true}, {0, 0, 0, true}, {0, 0, 0, true}};
 };
 
 /// A compliant degree of freedom: a small rotation about `axis` through `pivot`, or a small

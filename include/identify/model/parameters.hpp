@@ -18,6 +18,8 @@ enum class ParameterKind {
   kCoupling,     ///< c of coupling `target` [-]
   kSensorAngle,  ///< accelerometer frame rotation about axis `target` (0 x, 1 y, 2 z) [rad]
   kWindowDecay,  ///< exponential-window decay left in the data, sigma [1/s]
+  kBodyMass,     ///< mass of body `target` [kg] (its inertia scales with it)
+  kBodyCog,      ///< COG coordinate `target % 3` (x, y, z) of body `target / 3` [m]
 };
 
 struct ParameterInfo {
