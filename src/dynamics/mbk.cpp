@@ -106,6 +106,7 @@ void UpdateMbk(const ChainModel& model, const std::vector<ParameterInfo>& params
   Eigen::VectorXd k = Eigen::VectorXd::Zero(n), b = Eigen::VectorXd::Zero(n), eta = Eigen::VectorXd::Zero(n);
   Eigen::VectorXd coupling = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(model.couplings.size()));
   double angle[3] = {0, 0, 0};
+  double kp_scale = model.gravity.stiffness_scale.start;
   mbk->window_decay = 0.0;
   if (HasBodyParameters(params)) {  // M and Kp follow the fitted masses and COGs
     const BodyState st = BodiesAt(model, params, values);
@@ -124,6 +125,7 @@ void UpdateMbk(const ChainModel& model, const std::vector<ParameterInfo>& params
       case ParameterKind::kWindowDecay: mbk->window_decay = v; break;
       case ParameterKind::kBodyMass:
       case ParameterKind::kBodyCog: break;  // above
+      case ParameterKind::kGravityScale: kp_scale = v; break;
     }
   }
   mbk->K = k.asDiagonal();
@@ -133,7 +135,7 @@ void UpdateMbk(const ChainModel& model, const std::vector<ParameterInfo>& params
     mbk->K(i, j) += kij;
     mbk->K(j, i) += kij;
   }
-  if (model.gravity.include_stiffness) mbk->K += mbk->Kp;
+  if (model.gravity.include_stiffness) mbk->K += kp_scale * mbk->Kp;
   mbk->B = b.asDiagonal();
   mbk->K_loss = (eta.array() * k.array()).matrix().asDiagonal();
   mbk->hysteretic = (eta.array() != 0.0).any();
@@ -161,6 +163,9 @@ std::vector<MbkDerivative> MbkDerivatives(const ChainModel& model, const std::ve
     if (params[p].kind == ParameterKind::kCoupling) coupling[params[p].target] = v;
   }
   const BodyState st = BodiesAt(model, params, values);
+  double kp_scale = model.gravity.stiffness_scale.start;
+  for (size_t p = 0; p < params.size(); ++p)
+    if (params[p].kind == ParameterKind::kGravityScale) kp_scale = values[static_cast<Eigen::Index>(p)];
   std::vector<MbkDerivative> out(params.size());
   for (size_t p = 0; p < params.size(); ++p) {
     MbkDerivative& d = out[p];
@@ -197,11 +202,16 @@ std::vector<MbkDerivative> MbkDerivatives(const ChainModel& model, const std::ve
       }
       case ParameterKind::kSensorAngle:
       case ParameterKind::kWindowDecay: break;
+      case ParameterKind::kGravityScale:
+        d.zero = false;
+        d.dK = GravityStiffnessOf(model, st);
+        break;
       case ParameterKind::kBodyMass: {
         // M and Kp are linear in a body's mass.
         d.zero = false;
         d.dM = BodyMass(model, t, 1.0, st.cog[static_cast<size_t>(t)]);
-        if (model.gravity.include_stiffness) d.dK = BodyGravityStiffness(model, t, 1.0, st.cog[static_cast<size_t>(t)]);
+        if (model.gravity.include_stiffness)
+          d.dK = kp_scale * BodyGravityStiffness(model, t, 1.0, st.cog[static_cast<size_t>(t)]);
         break;
       }
       case ParameterKind::kBodyCog: {
@@ -219,7 +229,8 @@ std::vector<MbkDerivative> MbkDerivatives(const ChainModel& model, const std::ve
         d.dM = m * (dJ.transpose() * Jv + Jv.transpose() * dJ);
         if (model.gravity.include_stiffness) {
           const Eigen::Vector3d g1 = st.cog[static_cast<size_t>(b)] + Eigen::Vector3d::Unit(a);
-          d.dK = BodyGravityStiffness(model, b, m, g1) - BodyGravityStiffness(model, b, m, st.cog[static_cast<size_t>(b)]);
+          d.dK = kp_scale * (BodyGravityStiffness(model, b, m, g1) -
+                             BodyGravityStiffness(model, b, m, st.cog[static_cast<size_t>(b)]));
         }
         break;
       }

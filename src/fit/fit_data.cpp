@@ -65,6 +65,23 @@ std::optional<FitData> PrepareFitData(const FrfData& data, const ChainModel& mod
     fit.averages = 1;
   }
 
+  // What the analyser did: an exponential window left uncorrected adds 1/tau to every decay rate.
+  {
+    const std::string corr = data.HeaderValue("exp_window_correction");
+    const std::string tau = data.HeaderValue("exp_window_tau_s");
+    if (corr.rfind("none", 0) == 0 && !tau.empty()) {
+      try {
+        const double t = std::stod(tau);
+        if (t > 0 && std::isfinite(t)) {
+          fit.header_window_decay = 1.0 / t;
+          fit.notes.push_back(fmt::format("the header says the exponential window (tau = {} s) is not corrected: the data "
+                                          "carry {:.4g} 1/s of extra decay on every pole",
+                                          tau, 1.0 / t));
+        }
+      } catch (...) {
+      }
+    }
+  }
   // Band: option, else model, else automatic.
   double lo = options.band_lo_hz > 0 ? options.band_lo_hz : model.fit.band_lo_hz;
   double hi = options.band_hi_hz > 0 ? options.band_hi_hz : model.fit.band_hi_hz;
@@ -142,12 +159,51 @@ std::optional<FitData> PrepareFitData(const FrfData& data, const ChainModel& mod
     fc.sigma = ((smooth.array() + floor) / (2.0 * fit.averages)).sqrt();
     fit.channels.push_back(std::move(fc));
   }
+  // The hammer's scatter of direction leaks the other excitation columns (same response) into
+  // each channel: sigma^2 += theta^2 |H_a,b'|^2 / (4 n), |H_a,b'|^2 smoothed like the noise.
+  if (options.impact_scatter_deg > 0) {
+    const double theta = options.impact_scatter_deg * M_PI / 180.0;
+    std::vector<Eigen::VectorXd> leak(fit.channels.size(), Eigen::VectorXd::Zero(L));
+    for (size_t c = 0; c < fit.channels.size(); ++c)
+      for (size_t o = 0; o < fit.channels.size(); ++o)
+        if (o != c && fit.channels[o].response == fit.channels[c].response &&
+            fit.channels[o].excitation != fit.channels[c].excitation)
+          leak[c] += RunningMedian(fit.channels[o].H.cwiseAbs2(), 8);
+    for (size_t c = 0; c < fit.channels.size(); ++c)
+      fit.channels[c].sigma =
+          (fit.channels[c].sigma.array().square() + theta * theta * leak[c].array() / (4.0 * fit.averages)).sqrt();
+  }
   if (diagnostics->has_errors()) return std::nullopt;
   if (fit.channels.empty()) {
     diagnostics->Error(data.file, 0, "", "no channel left to fit");
     return std::nullopt;
   }
   return fit;
+}
+
+FitData SelectLines(const FitData& data, const std::vector<int>& lines, bool keep_modes) {
+  FitData out = data;
+  const Eigen::Index L = static_cast<Eigen::Index>(lines.size());
+  out.f_hz.resize(L);
+  out.omega.resize(L);
+  for (Eigen::Index i = 0; i < L; ++i) {
+    out.f_hz[i] = data.f_hz[lines[static_cast<size_t>(i)]];
+    out.omega[i] = data.omega[lines[static_cast<size_t>(i)]];
+  }
+  for (size_t c = 0; c < data.channels.size(); ++c) {
+    FitChannel& ch = out.channels[c];
+    ch.H.resize(L);
+    ch.sigma.resize(L);
+    ch.coherence.resize(L);
+    for (Eigen::Index i = 0; i < L; ++i) {
+      const int l = lines[static_cast<size_t>(i)];
+      ch.H[i] = data.channels[c].H[l];
+      ch.sigma[i] = data.channels[c].sigma[l];
+      ch.coherence[i] = data.channels[c].coherence[l];
+    }
+  }
+  if (!keep_modes) out.modes.clear();
+  return out;
 }
 
 void AttachMeasuredModes(const ModalEstimate& estimate, FitData* data) {

@@ -44,8 +44,9 @@ IdentificationProblem::IdentificationProblem(const ChainModel& model, const FitD
                                              ModalUncertaintyFloor floors)
     : model_(model), data_(data), weights_(weights), floors_(floors), params_(ListParameters(model)) {
   fixed_values_ = StartValues(params_);
+  // A parameter whose bounds leave it no room is fixed, whatever its flag says.
   for (size_t p = 0; p < params_.size(); ++p)
-    if (!params_[p].spec.fixed) free_.push_back(static_cast<int>(p));
+    if (!params_[p].spec.fixed && params_[p].spec.upper > params_[p].spec.lower) free_.push_back(static_cast<int>(p));
   lower_x_.resize(num_free());
   upper_x_.resize(num_free());
   for (int q = 0; q < num_free(); ++q) {
@@ -300,18 +301,28 @@ void IdentificationProblem::ReceptanceResiduals(const FitWorkspace& ws, double* 
   if (!J) return;
   J->setZero(num_receptance_residuals(), nq);
 
-  // X(s) = Z(s)^-1 G^T (n x 3) per line, by modal superposition: sum_j U_j psi_j^T / (a_j (s - s_j)).
-  std::vector<Eigen::Matrix<cd, Eigen::Dynamic, 3>> X(static_cast<size_t>(L), Eigen::Matrix<cd, Eigen::Dynamic, 3>::Zero(n, 3));
+  // X(s) = Z(s)^-1 G^T (n x 3) per line, by modal superposition: sum_j U_j psi_j^T / (a_j (s - s_j)),
+  // stored as a (3 n) x L matrix (entry q * 3 + b: DOF q, force direction b), built as one
+  // rank-one update per pole.
+  Eigen::MatrixXcd X = Eigen::MatrixXcd::Zero(3 * n, L);
+  Eigen::RowVectorXcd inv(L);
   for (int j = 0; j < ws.solution.num_poles(); ++j) {
-    const Eigen::Matrix<cd, Eigen::Dynamic, 3> coef =
-        ws.solution.U.col(j) * ws.solution.psi.col(j).transpose() / ws.solution.a[j];
-    for (int l = 0; l < L; ++l) X[static_cast<size_t>(l)] += coef / (s[l] - ws.solution.s[j]);
+    Eigen::VectorXcd coef(3 * n);
+    for (int q = 0; q < n; ++q)
+      for (int b = 0; b < 3; ++b) coef[3 * q + b] = ws.solution.U(q, j) * ws.solution.psi(b, j) / ws.solution.a[j];
+    for (int l = 0; l < L; ++l) inv[l] = 1.0 / (s[l] - ws.solution.s[j]);
+    X.noalias() += coef * inv;
   }
   const std::vector<MbkDerivative> dZ = MbkDerivatives(model_, params_, ws.values);
   const Eigen::VectorXd dpdx = ValueDerivative(XOf(ws.values));
   double angle[3] = {0, 0, 0};
   SensorAngles(ws.values, angle);
-  const Eigen::MatrixXcd Mc = ws.mbk.M.cast<cd>(), Bc = ws.mbk.B.cast<cd>();
+  // The machine-frame entries each channel needs: all three responses when the sensor is rotated.
+  std::vector<double> scale(static_cast<size_t>(C * L));
+  for (int c = 0; c < C; ++c)
+    for (int l = 0; l < L; ++l)
+      scale[static_cast<size_t>(c * L + l)] =
+          std::sqrt(weights_.receptance * data_.channels[static_cast<size_t>(c)].weight) / data_.channels[static_cast<size_t>(c)].sigma[l];
 
   for (int q = 0; q < nq; ++q) {
     const int p = free_[static_cast<size_t>(q)];
@@ -320,34 +331,36 @@ void IdentificationProblem::ReceptanceResiduals(const FitWorkspace& ws, double* 
     const Eigen::Matrix3d dRot =
         info.kind == ParameterKind::kSensorAngle ? SensorRotationDerivative(angle, info.target) : Eigen::Matrix3d::Zero();
     for (int l = 0; l < L; ++l) {
-      const auto& Xl = X[static_cast<size_t>(l)];
-      Eigen::Matrix3cd dH = Eigen::Matrix3cd::Zero();  // d H (machine frame) / dp, or dH_obs for angles
-      if (info.kind == ParameterKind::kWindowDecay) {
-        // dH/dsigma = dH/ds = -X^T (2 s M + B) X
-        dH = -Xl.transpose() * ((2.0 * s[l]) * Mc + Bc) * Xl;
-      } else if (info.kind == ParameterKind::kSensorAngle) {
-        for (int a = 0; a < 3; ++a)
-          for (int b = 0; b < 3; ++b) {
-            cd v = 0;
-            for (int k = 0; k < 3; ++k) v += dRot(k, a) * H(l, 3 * k + b);
-            dH(a, b) = v;
-          }
-      } else {
-        for (const auto& e : entries) {
-          const cd z = cd(e.dk, e.dk_loss) + s[l] * e.db + s[l] * s[l] * e.dm;
-          dH.noalias() -= z * (Xl.row(e.row).transpose() * Xl.row(e.col));
+      const cd sl = s[l];
+      // dH_kb / dp (machine frame) for the (k, b) the channels need.
+      auto dH = [&](int k, int b) -> cd {
+        if (info.kind == ParameterKind::kWindowDecay) {
+          // dH/dsigma = dH/ds = -X^T (2 s M + B) X
+          cd v = 0;
+          for (int r = 0; r < n; ++r)
+            for (int c2 = 0; c2 < n; ++c2) {
+              const double m = ws.mbk.M(r, c2), bb = ws.mbk.B(r, c2);
+              if (m != 0 || bb != 0) v -= X(3 * r + k, l) * (2.0 * sl * m + bb) * X(3 * c2 + b, l);
+            }
+          return v;
         }
-      }
+        if (info.kind == ParameterKind::kSensorAngle) return 0;  // handled below
+        cd v = 0;
+        for (const auto& e : entries)
+          v -= (cd(e.dk, e.dk_loss) + sl * e.db + sl * sl * e.dm) * X(3 * e.row + k, l) * X(3 * e.col + b, l);
+        return v;
+      };
       for (int c = 0; c < C; ++c) {
         const FitChannel& ch = data_.channels[static_cast<size_t>(c)];
-        cd d;
+        cd d = 0;
         if (info.kind == ParameterKind::kSensorAngle) {
-          d = dH(ch.response, ch.excitation);
-        } else {
-          d = 0;
+          for (int k = 0; k < 3; ++k) d += dRot(k, ch.response) * H(l, 3 * k + ch.excitation);
+        } else if (rotated) {
           for (int k = 0; k < 3; ++k) d += R(k, ch.response) * dH(k, ch.excitation);
+        } else {
+          d = dH(ch.response, ch.excitation);
         }
-        d *= std::sqrt(weights_.receptance * ch.weight) / ch.sigma[l] * dpdx[q];
+        d *= scale[static_cast<size_t>(c * L + l)] * dpdx[q];
         (*J)(2 * (c * L + l), q) = d.real();
         (*J)(2 * (c * L + l) + 1, q) = d.imag();
       }

@@ -88,7 +88,9 @@ LocalResult LevenbergMarquardt(const IdentificationProblem& problem, const Eigen
     cp.SetParameterUpperBound(x, i, problem.UpperX()[i]);
   }
   ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_QR;
+  // Few parameters, many residuals: the normal equations are 10 x 10, far cheaper than a QR of
+  // the 10^4 x 10 Jacobian, and well enough conditioned in log p.
+  so.linear_solver_type = with_receptance ? ceres::DENSE_NORMAL_CHOLESKY : ceres::DENSE_QR;
   so.max_num_iterations = max_iterations;
   so.function_tolerance = 1e-10;
   so.parameter_tolerance = 1e-10;

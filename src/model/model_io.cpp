@@ -328,6 +328,8 @@ std::optional<ChainModel> ParseChainModel(const std::string& text, const std::st
           m.gravity.direction = dir->normalized();
       }
       m.gravity.include_stiffness = o.GetBool("include_stiffness", true).value_or(false);
+      if (o.Has("stiffness_scale"))
+        if (auto sc = ReadParameter(o, "stiffness_scale", false, false, "(factor on Kp)")) m.gravity.stiffness_scale = *sc;
       o.Finish();
     }
   }
@@ -544,6 +546,8 @@ json ChainModelToJson(const ChainModel& m) {
   if (!m.description.empty()) j["description"] = m.description;
   j["gravity"] = {{"g", m.gravity.g}, {"direction", VecToJson(m.gravity.direction)},
                   {"include_stiffness", m.gravity.include_stiffness}};
+  if (!(m.gravity.stiffness_scale.fixed && m.gravity.stiffness_scale.start == 1.0))
+    j["gravity"]["stiffness_scale"] = ParameterToJson(m.gravity.stiffness_scale);
   j["measurement_point"] = m.measurement_point >= 0 ? m.point(m.measurement_point).name : "";
   json points = json::array();
   for (const auto& p : m.points) {

@@ -32,6 +32,8 @@ std::vector<ParameterInfo> ListParameters(const ChainModel& model) {
         out.push_back({std::string("cog_") + "xyz"[a] + "_" + body.name, ParameterKind::kBodyCog, 3 * b + a,
                        body.cog_spec[a], false, "m"});
   }
+  if (model.gravity.include_stiffness && !model.gravity.stiffness_scale.fixed)
+    out.push_back({"kp_scale", ParameterKind::kGravityScale, 0, model.gravity.stiffness_scale, false, "-"});
   if (model.observation.active) {
     const ParameterSpec* angles[3] = {&model.observation.sensor_angle_x, &model.observation.sensor_angle_y,
                                       &model.observation.sensor_angle_z};
@@ -76,6 +78,7 @@ ChainModel WithParameterValues(const ChainModel& model, const std::vector<Parame
       case ParameterKind::kWindowDecay: spec = &out.observation.window_decay; break;
       case ParameterKind::kBodyMass: spec = &out.bodies[static_cast<size_t>(p.target)].mass_spec; break;
       case ParameterKind::kBodyCog: spec = &out.bodies[static_cast<size_t>(p.target / 3)].cog_spec[p.target % 3]; break;
+      case ParameterKind::kGravityScale: spec = &out.gravity.stiffness_scale; break;
     }
     const double v = values[static_cast<Eigen::Index>(i)];
     spec->start = spec->fixed ? v : std::clamp(v, spec->lower, spec->upper);

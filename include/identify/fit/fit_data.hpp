@@ -24,7 +24,9 @@ struct FitChannel {
   Eigen::VectorXcd H;   ///< measured receptance on the fitted lines [m/N]
   /// Standard deviation of the measured H at each line [m/N], from the coherence: the noise
   /// power |H|^2 (1 - g^2) / g^2 (noise-to-force spectral ratio, smooth in frequency) smoothed
-  /// over neighbouring lines, over 2 n_averages (the H1 estimator's random error).
+  /// over neighbouring lines, over 2 n_averages (the H1 estimator's random error); plus the
+  /// leakage of the other excitation columns by the scatter of the hammer's direction
+  /// (FitDataOptions::impact_scatter_deg).
   Eigen::VectorXd sigma;
   Eigen::VectorXd coherence;  ///< as measured (1 where the file has none)
 };
@@ -46,6 +48,9 @@ struct FitData {
   std::vector<FitChannel> channels;
   std::vector<MeasuredMode> modes;
   int averages = 1;
+  /// Exponential-window damping the file's header says is left in the data: 1 / tau when the
+  /// header has exp_window_tau_s and exp_window_correction "none ..." [1/s]; 0 otherwise.
+  double header_window_decay = 0.0;
   double band_lo_hz = 0, band_hi_hz = 0;
   std::vector<std::string> notes;  ///< what was decided on reading (band, channels left out)
 
@@ -58,6 +63,11 @@ struct FitDataOptions {
   double band_hi_hz = 0;  ///< 0: model's, else the last line
   /// Channel weights rho_w by name, overriding the model's fit.channel_weights.
   std::vector<std::pair<std::string, double>> channel_weights;
+  /// RMS angle between a hammer blow and its nominal direction [deg]. Averaging n blows leaves
+  /// a mean deviation of that size / sqrt(n) that leaks the other excitation columns into each
+  /// FRF (H_yx gets a share of H_yy): invisible in the coherence, it is added to each line's
+  /// uncertainty, sigma^2 += theta^2 |H_a,other|^2 / (4 n). Hammer tests by hand: about 1 deg.
+  double impact_scatter_deg = 1.0;
 };
 
 /// Selects the channels and lines to fit and their noise levels. The measurement must be a
@@ -70,6 +80,10 @@ std::optional<FitData> PrepareFitData(const FrfData& receptance, const ChainMode
 /// Takes the estimator's modes that lie in the fitted band as the measured modes, with their
 /// residues reordered to the fit's channels (a channel the estimate lacks gets residue 0).
 void AttachMeasuredModes(const ModalEstimate& estimate, FitData* data);
+
+/// The same data on a subset of its lines (indices into f_hz), for held-out fits; the measured
+/// modes are dropped unless `keep_modes` (they summarise every line).
+FitData SelectLines(const FitData& data, const std::vector<int>& lines, bool keep_modes);
 
 /// The lowest frequency from which the driving-point coherence stays high (>= 0.8 over most of
 /// the following lines): below it the data are noise-dominated (low-frequency hammer tests).

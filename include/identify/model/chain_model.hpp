@@ -78,13 +78,17 @@ struct Gravity {
   double g = 9.81;                                      ///< [m/s^2]
   Eigen::Vector3d direction = -Eigen::Vector3d::UnitZ();  ///< unit vector
   bool include_stiffness = false;  ///< K = diag(k) + Kp (paper eq. 6) when true
+  /// K = diag(k) + scale Kp when included: 1 is physics; a fitted scale tells how much stiffer
+  /// or softer than gravity the data say the geometric term is.
+  ParameterSpec stiffness_scale{1.0, 1.0, 1.0, true};
 };
 
 /// How the measurement sees the machine, beyond the machine itself (both zero for a perfect
 /// test): a rotated accelerometer and exponential-window damping left in the data.
 struct Observation {
-  ParameterSpec sensor_angle_x, sensor_angle_y, sensor_angle_z;  ///< [rad]; R = Rz Ry Rx
-  ParameterSpec window_decay;  ///< sigma [1/s]: the data equal H(i w + sigma)
+  ParameterSpec sensor_angle_x{0, 0, 0, true}, sensor_angle_y{0, 0, 0, true},
+      sensor_angle_z{0, 0, 0, true};  ///< [rad]; R = Rz Ry Rx
+  ParameterSpec window_decay{0, 0, 0, true};  ///< sigma [1/s]: the data equal H(i w + sigma)
   bool active = false;         ///< any of the above present in the model file
 };
 

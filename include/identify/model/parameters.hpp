@@ -20,6 +20,7 @@ enum class ParameterKind {
   kWindowDecay,  ///< exponential-window decay left in the data, sigma [1/s]
   kBodyMass,     ///< mass of body `target` [kg] (its inertia scales with it)
   kBodyCog,      ///< COG coordinate `target % 3` (x, y, z) of body `target / 3` [m]
+  kGravityScale, ///< factor on the gravity stiffness Kp in K [-]
 };
 
 struct ParameterInfo {

@@ -1,0 +1,114 @@
+// The sim-to-real gap of a fitted model: where the misfit lies, which unmodelled effect explains
+// it, how far it shrinks once that effect is added.
+//
+// The gap is the part of the fitted model's misfit that a data-driven description of the same
+// FRFs explains: the modal estimate (pLSCF poles, LSFD residues per channel with residual
+// terms) fits every channel with free residues, so its standardised misfit is what noise and
+// the test leave; the physical model's misfit beyond it is structure the model lacks:
+//   gap = sum_lines,channels ( |H_model - H_meas|^2 - |H_modal - H_meas|^2 ) / sigma^2.
+//
+// Each candidate effect (diagnose/effects.hpp) is refitted from the current fit and scored by
+// its held-out misfit: the lines are cut into blocks of 8 (5 Hz) that alternate between two
+// folds; the model is fitted on one fold and predicts the other, both ways, on the receptance
+// alone. Extra parameters that only fit noise do not predict the other fold, so flexibility
+// alone never wins; an effect is significant when its held-out gain over the model without it
+// exceeds the noise of the held-out misfit by a margin per added parameter.
+#pragma once
+
+#include <Eigen/Core>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "identify/common/progress.hpp"
+#include "identify/diagnose/effects.hpp"
+#include "identify/fit/fit.hpp"
+#include "identify/measurement/modal_estimation.hpp"
+
+namespace identify {
+
+struct GapBand {
+  double f_lo_hz = 0, f_hi_hz = 0;
+  std::string label;   ///< "mode 1 (36.0 Hz)", "31.2-45.1 Hz (between modes)"
+  int mode = -1;       ///< measured mode the band is around, or -1 between modes
+  double share = 0;    ///< of the total gap
+};
+
+struct GapMode {
+  std::string status;  ///< "matched", "missing" (measured, no model mode), "extra" (model only)
+  int measured = -1, model_pole = -1;
+  double f_measured = 0, f_model = 0, zeta_measured = 0, zeta_model = 0;
+  double amplitude_error = 0;  ///< |R_model| / |R_measured| - 1 over the channels
+  double mac = 0;              ///< of the residue patterns (direction at P)
+  double share = 0;            ///< of the gap, in the mode's band
+};
+
+struct GapBreakdown {
+  double total = 0;           ///< the gap (standardised sum, >= 0)
+  double model_chi2 = 0;      ///< the model's standardised misfit
+  double reference_chi2 = 0;  ///< the modal estimate's
+  int residuals = 0;          ///< number of standardised residuals (2 per line and channel)
+  std::vector<std::string> channel_names;
+  std::vector<double> channel_share;  ///< per channel
+  std::vector<GapBand> bands;         ///< in frequency order
+  Eigen::MatrixXd map;                ///< channels x bands: share of the gap
+  std::vector<GapMode> modes;         ///< by frequency
+};
+
+/// The gap of the model at x (receptance of every fit channel) against the modal estimate.
+GapBreakdown AnalyseGap(const IdentificationProblem& problem, const Eigen::VectorXd& x, const ModalEstimate& estimate);
+
+/// One candidate effect after its refit.
+struct EffectScore {
+  EffectKind kind = EffectKind::kExtraRotation;
+  std::string location;
+  int extra_parameters = 0;
+  double gap_before = 0, gap_after = 0;
+  double reduction = 0;          ///< (gap_before - gap_after) / gap_before
+  double heldout = 0;            ///< held-out misfit (standardised, both folds)
+  double heldout_gain = 0;       ///< held-out misfit of the model without the effect minus this one
+  double threshold = 0;          ///< the gain it needs to be significant
+  double score = 0;              ///< heldout_gain - threshold (ranking)
+  bool significant = false;
+  std::string evidence;          ///< "header" for an effect the measurement declares
+  std::vector<std::string> new_parameters;
+  std::vector<ParameterEstimate> size;  ///< the effect's own parameters, with 95 % intervals (best ones only)
+  ChainModel fitted;             ///< the extended model at its fitted values
+  Eigen::VectorXd x;
+  bool ok = false;
+};
+
+struct DiagnosisOptions {
+  FitOptions fit;                 ///< for the base fit
+  std::vector<EffectKind> kinds;  ///< effects to try; empty: all
+  /// An effect is significant if its held-out gain exceeds `significance` times the held-out
+  /// misfit's noise scale (its mean square per residual) times (1 + extra parameters), and
+  /// removes at least `min_reduction` of the gap. Calibrated by `identify blindtest` (false
+  /// alarms on data without effect).
+  double significance = 40.0;
+  double min_reduction = 0.2;
+  /// The gap is significant (verdict not "none") if it exceeds this fraction of the reference
+  /// misfit and the significance margin of one parameter.
+  double gap_fraction = 0.05;
+  int second_candidates = 4;      ///< best effects tried again on top of the best one
+  int threads = 0;
+};
+
+struct Diagnosis {
+  FitResult base;
+  GapBreakdown gap;        ///< of the base fit
+  std::vector<EffectScore> effects;  ///< every candidate, best first
+  std::optional<EffectScore> best_two;  ///< the best effect plus the best second one
+  GapBreakdown gap_after;  ///< where the rest lies, after the accepted effect(s)
+  std::string verdict;     ///< "effect", "none", "unexplained"
+  std::string sentence;    ///< the verdict in plain words
+  double heldout_base = 0;
+  double seconds = 0;
+};
+
+/// Fits `model` to `data` (measured modes attached), then diagnoses the gap. `estimate` is the
+/// modal estimate of the same measurement.
+Diagnosis Diagnose(const ChainModel& model, const FitData& data, const ModalEstimate& estimate,
+                   const DiagnosisOptions& options, Progress* progress);
+
+}  // namespace identify

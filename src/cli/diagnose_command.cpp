@@ -1,0 +1,130 @@
+// identify diagnose MODEL.json FRF_FILE [-o OUT_DIR] [--json]: where the fitted model misses the
+// measurement, which unmodelled effect explains it, how far the gap shrinks once it is added.
+#include <fmt/format.h>
+
+#include <filesystem>
+#include <sstream>
+
+#include "cli/command.hpp"
+#include "cli/options.hpp"
+#include "identify/cli/cli.hpp"
+#include "identify/common/atomic_file.hpp"
+#include "identify/common/progress.hpp"
+#include "identify/diagnose/diagnose.hpp"
+#include "identify/measurement/frf_file.hpp"
+#include "identify/model/model_io.hpp"
+#include "identify/report/diagnose_report.hpp"
+#include "identify/report/html_report.hpp"
+
+namespace identify::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+class DiagnoseCommand : public Command {
+ public:
+  std::string name() const override { return "diagnose"; }
+  std::string summary() const override {
+    return "the sim-to-real gap: where the misfit lies, which unmodelled effect explains it";
+  }
+  void AddOptions(CLI::App& app) override {
+    app.add_option("MODEL", model_path_, "Model file (identify-model/1 JSON)")->required();
+    app.add_option("FRF_FILE", frf_path_, "Measured FRFs (frf-csv/1 or universal file 58/58b)")->required();
+    app.add_option("-o,--out", out_dir_, "Output folder: diagnosis.json, the extended model, report.html")
+        ->capture_default_str();
+    app.add_option("--starts", options_.fit.starts, "Starts of the base fit's multistart")->capture_default_str();
+    app.add_option("--seed", options_.fit.seed, "Seed of the start design")->capture_default_str();
+    app.add_option("--band", band_, "Fitted band LO:HI in Hz");
+    app.add_option("--effects", effects_, "Only these effects, comma separated (default: all)");
+    app.add_option("--significance", options_.significance,
+                   "Held-out gain an effect needs, in noise units per parameter")
+        ->capture_default_str();
+    app.add_option("--threads", options_.threads, "Worker threads (0: all cores)")->capture_default_str();
+    app.add_option("--report", report_path_, "HTML report path (default OUT_DIR/report.html)");
+    app.add_flag("--no-report", no_report_, "Do not write the HTML report");
+  }
+
+  int Run(CliIo& io) override {
+    Diagnostics diagnostics;
+    auto loaded = LoadChainModel(model_path_, &diagnostics);
+    const ChainModel model = ValueOrThrow(std::move(loaded), diagnostics);
+    Diagnostics frf_diagnostics;
+    auto read = ReadFrfFile(frf_path_, &frf_diagnostics);
+    const FrfData measured = ToReceptance(ValueOrThrow(std::move(read), frf_diagnostics));
+    FitDataOptions data_options;
+    if (!band_.empty()) std::tie(data_options.band_lo_hz, data_options.band_hi_hz) = ParseBand(band_, "--band");
+    if (!effects_.empty()) {
+      std::string item;
+      std::stringstream ss(effects_);
+      while (std::getline(ss, item, ',')) {
+        EffectKind k;
+        if (!EffectFromName(item, &k)) {
+          std::string names;
+          for (EffectKind e : AllEffectKinds()) names += std::string(" ") + EffectName(e);
+          throw InputError("", 0, "--effects", "unknown effect \"" + item + "\"; expected one of:" + names);
+        }
+        options_.kinds.push_back(k);
+      }
+    }
+    const fs::path out(out_dir_);
+    const fs::path json_path = out / "diagnosis.json", model_out = out / "model_with_effect.json";
+    const fs::path report_path = report_path_.empty() ? out / "report.html" : fs::path(report_path_);
+    if (!no_report_ && !report_path_.empty() && !HtmlReportAvailable())
+      throw InputError("", 0, "--report", HtmlReportUnavailableMessage());
+    for (const auto& p : {json_path, model_out, report_path}) RefuseOverwritingInputs(p, {model_path_, frf_path_}, "-o");
+
+    Diagnostics fit_diagnostics;
+    auto prepared = PrepareFitData(measured, model, data_options, &fit_diagnostics);
+    FitData data = ValueOrThrow(std::move(prepared), fit_diagnostics);
+    Progress progress(io.interactive);
+    ModalEstimationOptions estimation;
+    estimation.band_lo_hz = data.band_lo_hz;
+    estimation.band_hi_hz = data.band_hi_hz;
+    const ModalEstimate estimate = EstimateModes(measured, estimation);
+    if (estimate.ok()) AttachMeasuredModes(estimate, &data);
+    const Diagnosis diagnosis = Diagnose(model, data, estimate, options_, &progress);
+
+    DiagnoseRun run{model_path_, frf_path_, "identify diagnose " + model_path_ + " " + frf_path_, &model, &measured,
+                    &data, &estimate, &diagnosis};
+    std::vector<std::string> written, notes;
+    const nlohmann::json j = DiagnosisJson(run);
+    WriteFileAtomically(json_path, j.dump(2) + "\n");
+    written.push_back(json_path.string());
+    if (diagnosis.verdict == "effect") {
+      const ChainModel& m = diagnosis.best_two ? diagnosis.best_two->fitted : diagnosis.effects.front().fitted;
+      WriteFileAtomically(model_out, ChainModelToJson(m).dump(2) + "\n");
+      written.push_back(model_out.string());
+    }
+    if (!no_report_) {
+      if (HtmlReportAvailable()) {
+        WriteHtmlReport(report_path.string(), DiagnoseReportDocument(run));
+        written.push_back(report_path.string());
+      } else {
+        notes.push_back("no HTML report: " + HtmlReportUnavailableMessage());
+      }
+    }
+    if (io.json) {
+      nlohmann::json jj = j;
+      jj["written"] = written;
+      io.PrintJson(jj);
+    } else {
+      io.out << DiagnosisText(run);
+      io.out << "wrote:";
+      for (const auto& w : written) io.out << " " << w;
+      io.out << "\n";
+      for (const auto& n : notes) io.err << "note: " << n << "\n";
+    }
+    return diagnosis.base.ok ? kExitSuccess : kExitNumericalFailure;
+  }
+
+ private:
+  std::string model_path_, frf_path_, out_dir_ = "identify_diagnosis", band_, effects_, report_path_;
+  bool no_report_ = false;
+  DiagnosisOptions options_;
+};
+
+}  // namespace
+
+std::unique_ptr<Command> MakeDiagnoseCommand() { return std::make_unique<DiagnoseCommand>(); }
+
+}  // namespace identify::cli

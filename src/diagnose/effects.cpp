@@ -1,0 +1,442 @@
+#include "identify/diagnose/effects.hpp"
+
+#include <cmath>
+#include <fmt/format.h>
+#include <numbers>
+#include <set>
+#include <sstream>
+
+#include "identify/dynamics/mbk.hpp"
+
+namespace identify {
+namespace {
+
+constexpr double kTwoPi = 2.0 * std::numbers::pi;
+const char* kAxisName[3] = {"x", "y", "z"};
+
+std::string PlaceName(const ChainModel& m, const Eigen::Vector3d& r) {
+  for (const auto& p : m.points)
+    if ((p.position - r).norm() < 1e-9) return p.name;
+  return fmt::format("({:.3g}, {:.3g}, {:.3g})", r.x(), r.y(), r.z());
+}
+
+int RootBody(const ChainModel& m) {
+  for (int b = 0; b < m.num_bodies(); ++b)
+    if (m.bodies[static_cast<size_t>(b)].parent < 0) {
+      for (const auto& d : m.dofs)
+        if (d.body == b) return b;
+    }
+  return m.num_bodies() > 0 ? 0 : -1;
+}
+
+// The DOFs on body b itself (its joint with its carrier).
+std::vector<int> DofsOn(const ChainModel& m, int b) {
+  std::vector<int> out;
+  for (int i = 0; i < m.num_dofs(); ++i)
+    if (m.dofs[static_cast<size_t>(i)].body == b) out.push_back(i);
+  return out;
+}
+
+// Where body b's joint is: the pivot of its first rotation, else its COG.
+Eigen::Vector3d JointPoint(const ChainModel& m, int b) {
+  for (int i : DofsOn(m, b))
+    if (m.dofs[static_cast<size_t>(i)].kind == DofKind::kRotation) return m.dofs[static_cast<size_t>(i)].pivot;
+  return m.bodies[static_cast<size_t>(b)].cog;
+}
+
+bool HasDof(const ChainModel& m, int b, DofKind kind, const Eigen::Vector3d& axis) {
+  for (int i : DofsOn(m, b)) {
+    const auto& d = m.dofs[static_cast<size_t>(i)];
+    if (d.kind == kind && std::abs(std::abs(d.axis.dot(axis)) - 1.0) < 1e-9) return true;
+  }
+  return false;
+}
+
+std::string UniqueDofName(const ChainModel& m, const std::string& base) {
+  std::string name = base;
+  for (int k = 2; m.FindDof(name) >= 0; ++k) name = base + std::to_string(k);
+  return name;
+}
+
+// Start value and bounds of a new DOF from its own inertia: k = M_ii (2 pi f)^2 for f in the
+// hints and a coarse grid, b for a damping ratio of 5 %; bounds for 3 Hz .. 5 kHz and damping
+// ratios 0.1 % .. 100 %.
+void SetNewDofParameters(ChainModel* m, int dof, const EffectHints& hints, EffectCandidate* c,
+                         const std::vector<double>& grid = {40.0, 120.0, 360.0}) {
+  const Eigen::MatrixXd M = MassMatrix(*m);
+  const double Mii = std::max(M(dof, dof), 1e-12);
+  auto k_of = [&](double f) { return Mii * std::pow(kTwoPi * f, 2); };
+  auto b_of = [&](double k, double zeta) { return 2.0 * zeta * std::sqrt(k * Mii); };
+  CompliantDof& d = m->dofs[static_cast<size_t>(dof)];
+  const double klo = k_of(3.0), khi = k_of(5000.0);
+  const double k0 = k_of(hints.band_hi_hz > 0 ? std::sqrt(std::max(hints.band_lo_hz, 5.0) * hints.band_hi_hz) : 100.0);
+  d.stiffness = {k0, klo, khi, false};
+  d.damping = {b_of(k0, 0.05), b_of(klo, 0.001), b_of(khi, 1.0), false};
+  std::vector<double> freqs = hints.frequencies_hz;
+  for (double f : grid) freqs.push_back(f);
+  std::set<long> seen;
+  for (double f : freqs) {
+    if (!(f > 3.0 && f < 5000.0)) continue;
+    if (!seen.insert(std::lround(10 * std::log(f))).second) continue;  // ~10 % apart
+    const double k = k_of(f);
+    c->start_sets.push_back({{"k_" + d.name, k}, {"b_" + d.name, b_of(k, 0.05)}});
+  }
+  c->new_parameters.push_back("k_" + d.name);
+  c->new_parameters.push_back("b_" + d.name);
+  c->extra_parameters += 2;
+}
+
+// Cartesian product of start sets (for effects with several new DOFs).
+void CombineStartSets(std::vector<std::vector<std::pair<std::string, double>>> a,
+                      const std::vector<std::vector<std::pair<std::string, double>>>& b, size_t limit,
+                      std::vector<std::vector<std::pair<std::string, double>>>* out) {
+  out->clear();
+  if (a.empty()) a.push_back({});
+  for (const auto& x : a)
+    for (const auto& y : b) {
+      auto z = x;
+      z.insert(z.end(), y.begin(), y.end());
+      out->push_back(z);
+      if (out->size() >= limit) return;
+    }
+  if (b.empty()) *out = a;
+}
+
+bool ExtraRotation(const ChainModel& base, const EffectHints& hints, int b, int axis, EffectCandidate* c) {
+  const Eigen::Vector3d n = Eigen::Vector3d::Unit(axis);
+  if (base.bodies[static_cast<size_t>(b)].parent < 0 || DofsOn(base, b).empty()) return false;
+  if (HasDof(base, b, DofKind::kRotation, n)) return false;
+  c->kind = EffectKind::kExtraRotation;
+  c->model = base;
+  const Eigen::Vector3d pivot = JointPoint(base, b);
+  CompliantDof d;
+  d.name = UniqueDofName(base, base.bodies[static_cast<size_t>(b)].name + "_r" + kAxisName[axis]);
+  d.description = "added by the diagnosis: compliant rotation";
+  d.kind = DofKind::kRotation;
+  d.axis = n;
+  d.pivot = pivot;
+  d.body = b;
+  c->model.dofs.push_back(d);
+  c->location = fmt::format("{} about {} at {}", base.bodies[static_cast<size_t>(b)].name, kAxisName[axis],
+                            PlaceName(base, pivot));
+  SetNewDofParameters(&c->model, c->model.num_dofs() - 1, hints, c);
+  return true;
+}
+
+bool ExtraTranslation(const ChainModel& base, const EffectHints& hints, int b, int axis, EffectCandidate* c) {
+  const Eigen::Vector3d n = Eigen::Vector3d::Unit(axis);
+  if (base.bodies[static_cast<size_t>(b)].parent < 0 || DofsOn(base, b).empty()) return false;
+  if (HasDof(base, b, DofKind::kTranslation, n)) return false;
+  c->kind = EffectKind::kExtraTranslation;
+  c->model = base;
+  CompliantDof d;
+  d.name = UniqueDofName(base, base.bodies[static_cast<size_t>(b)].name + "_t" + kAxisName[axis]);
+  d.description = "added by the diagnosis: compliant translation";
+  d.kind = DofKind::kTranslation;
+  d.axis = n;
+  d.body = b;
+  c->model.dofs.push_back(d);
+  c->location = fmt::format("{} along {}", base.bodies[static_cast<size_t>(b)].name, kAxisName[axis]);
+  SetNewDofParameters(&c->model, c->model.num_dofs() - 1, hints, c);
+  return true;
+}
+
+// Mounts under the root body: "tx", "ty", "tz" translations, "rx", "ry", "rz" rotations at the
+// root's joint, outside every DOF of the model; `mounts` like "ty+rx+tz".
+bool Foundation(const ChainModel& base, const EffectHints& hints, const std::string& mounts, EffectCandidate* c) {
+  const int root = RootBody(base);
+  if (root < 0) return false;
+  c->kind = EffectKind::kFoundation;
+  c->model = base;
+  c->location = "mounts " + mounts;
+  const Eigen::Vector3d pivot = JointPoint(base, root);
+  std::vector<CompliantDof> added;
+  std::stringstream ss(mounts);
+  std::string m;
+  while (std::getline(ss, m, '+')) {
+    if (m.size() != 2 || (m[0] != 't' && m[0] != 'r') || m[1] < 'x' || m[1] > 'z') return false;
+    const int axis = m[1] - 'x';
+    const Eigen::Vector3d n = Eigen::Vector3d::Unit(axis);
+    const DofKind kind = m[0] == 't' ? DofKind::kTranslation : DofKind::kRotation;
+    if (HasDof(base, root, kind, n)) return false;
+    CompliantDof d;
+    d.name = UniqueDofName(base, "mount_" + m);
+    d.description = "added by the diagnosis: foundation mount";
+    d.kind = kind;
+    d.axis = n;
+    d.pivot = pivot;
+    d.body = root;
+    added.push_back(d);
+  }
+  if (added.empty()) return false;
+  // Outermost: listed before the model's own DOFs of the root body.
+  c->model.dofs.insert(c->model.dofs.begin(), added.begin(), added.end());
+  std::vector<std::vector<std::pair<std::string, double>>> sets;
+  for (size_t i = 0; i < added.size(); ++i) {
+    EffectCandidate one;
+    SetNewDofParameters(&c->model, static_cast<int>(i), hints, &one, {20.0, 60.0});
+    c->new_parameters.insert(c->new_parameters.end(), one.new_parameters.begin(), one.new_parameters.end());
+    c->extra_parameters += one.extra_parameters;
+    std::vector<std::vector<std::pair<std::string, double>>> combined;
+    CombineStartSets(sets, one.start_sets, 8, &combined);
+    sets = combined;
+  }
+  c->start_sets = sets;
+  return true;
+}
+
+bool MissingMass(const ChainModel& base, int b, EffectCandidate* c) {
+  const RigidBody& host = base.bodies[static_cast<size_t>(b)];
+  bool moved = false;
+  for (int i = 0; i < base.num_dofs(); ++i) moved = moved || base.Carries(i, b);
+  if (!moved) return false;
+  c->kind = EffectKind::kMissingMass;
+  c->model = base;
+  c->location = "on " + host.name;
+  RigidBody m;
+  m.name = "missing_mass_on_" + host.name;
+  m.description = "added by the diagnosis: lumped mass";
+  m.parent = b;
+  m.mass = 0.05 * host.mass;
+  m.cog = host.cog;
+  // A compact lump (a 0.4 m cube of the same mass): its own inertia is small against the
+  // parallel-axis term, and scales with the fitted mass.
+  m.inertia = Eigen::Matrix3d::Identity() * m.mass * 0.4 * 0.4 / 6.0;
+  m.mass_spec = {m.mass, 1e-3 * host.mass, 1.0 * host.mass, false};
+  // The lump may sit anywhere within 3 m of the machine's points.
+  Eigen::Vector3d lo = host.cog, hi = host.cog;
+  for (const auto& p : base.points) lo = lo.cwiseMin(p.position), hi = hi.cwiseMax(p.position);
+  for (const auto& bb : base.bodies) lo = lo.cwiseMin(bb.cog), hi = hi.cwiseMax(bb.cog);
+  for (int a = 0; a < 3; ++a) m.cog_spec[a] = {host.cog[a], lo[a] - 3.0, hi[a] + 3.0, false};
+  c->model.bodies.push_back(m);
+  const std::string mn = "m_" + m.name;
+  c->new_parameters = {mn, "cog_x_" + m.name, "cog_y_" + m.name, "cog_z_" + m.name};
+  c->extra_parameters = 4;
+  for (double frac : {0.05, 0.15})
+    for (double dz : {0.0, 1.5, -1.5})
+      c->start_sets.push_back({{mn, frac * host.mass},
+                               {"cog_x_" + m.name, host.cog.x()},
+                               {"cog_y_" + m.name, host.cog.y()},
+                               {"cog_z_" + m.name, host.cog.z() + dz}});
+  return true;
+}
+
+bool Hysteretic(const ChainModel& base, int dof, EffectCandidate* c) {
+  const CompliantDof& d = base.dofs[static_cast<size_t>(dof)];
+  if (d.damping_model == DampingModel::kHysteretic || d.damping.fixed || d.stiffness.fixed) return false;
+  c->kind = EffectKind::kHystereticDamping;
+  c->model = base;
+  c->location = "joint " + d.name;
+  CompliantDof& h = c->model.dofs[static_cast<size_t>(dof)];
+  // The same dissipation per cycle at the DOF's own natural frequency: eta = b w / k.
+  const double Mii = MassMatrix(base)(dof, dof);
+  const double w = std::sqrt(d.stiffness.start / Mii);
+  const double eta = std::clamp(d.damping.start * w / d.stiffness.start, 1e-3, 1.0);
+  h.damping_model = DampingModel::kHysteretic;
+  h.loss_factor = {eta, 1e-4, 2.0, false};
+  h.damping = {0.0, 0.0, 0.0, true};
+  c->new_parameters = {"eta_" + d.name};
+  c->extra_parameters = 0;  // eta replaces b
+  c->start_sets = {{{"eta_" + d.name, eta}}, {{"eta_" + d.name, std::clamp(2.0 * eta, 1e-3, 1.0)}}};
+  return true;
+}
+
+bool ToolMode(const ChainModel& base, const EffectHints& hints, EffectCandidate* c) {
+  if (base.measurement_point < 0) return false;
+  const NamedPoint& P = base.point(base.measurement_point);
+  if (P.body < 0) return false;
+  const RigidBody& host = base.bodies[static_cast<size_t>(P.body)];
+  c->kind = EffectKind::kToolMode;
+  c->model = base;
+  c->location = "at " + P.name;
+  RigidBody tool;
+  tool.name = "tool";
+  for (int k = 2; base.FindBody(tool.name) >= 0; ++k) tool.name = "tool" + std::to_string(k);
+  tool.description = "added by the diagnosis: tool and holder on local springs";
+  tool.parent = P.body;
+  tool.mass = 0.02 * host.mass;
+  tool.cog = P.position;
+  tool.inertia = Eigen::Matrix3d::Zero();
+  tool.mass_spec = {tool.mass, 1e-3 * host.mass, 0.5 * host.mass, false};
+  c->model.bodies.push_back(tool);
+  const int tb = c->model.num_bodies() - 1;
+  std::vector<std::vector<std::pair<std::string, double>>> sets;
+  // High modes are where a local tool mode shows: start its springs at the hinted frequencies
+  // above the model's band middle, or at a few hundred Hz.
+  EffectHints high = hints;
+  high.frequencies_hz.clear();
+  for (double f : hints.frequencies_hz)
+    if (f > 0.5 * hints.band_hi_hz) high.frequencies_hz.push_back(f);
+  for (int axis = 0; axis < 2; ++axis) {
+    CompliantDof d;
+    d.name = UniqueDofName(c->model, tool.name + "_" + kAxisName[axis]);
+    d.description = "added by the diagnosis: tool mode";
+    d.kind = DofKind::kTranslation;
+    d.axis = Eigen::Vector3d::Unit(axis);
+    d.body = tb;
+    c->model.dofs.push_back(d);
+    EffectCandidate one;
+    SetNewDofParameters(&c->model, c->model.num_dofs() - 1, high, &one, {0.7 * hints.band_hi_hz});
+    c->new_parameters.insert(c->new_parameters.end(), one.new_parameters.begin(), one.new_parameters.end());
+    std::vector<std::vector<std::pair<std::string, double>>> combined;
+    CombineStartSets(sets, one.start_sets, 9, &combined);
+    sets = combined;
+  }
+  c->new_parameters.push_back("m_" + tool.name);
+  c->extra_parameters = 5;
+  c->start_sets = sets;
+  return true;
+}
+
+bool SensorMisalignment(const ChainModel& base, EffectCandidate* c) {
+  if (base.observation.active && !base.observation.sensor_angle_z.fixed) return false;
+  c->kind = EffectKind::kSensorMisalignment;
+  c->model = base;
+  c->location = "accelerometer at " + (base.measurement_point >= 0 ? base.point(base.measurement_point).name : "P");
+  c->model.observation.active = true;
+  c->model.observation.sensor_angle_x = {0.0, -0.3, 0.3, false};
+  c->model.observation.sensor_angle_y = {0.0, -0.3, 0.3, false};
+  c->model.observation.sensor_angle_z = {0.0, -0.3, 0.3, false};
+  c->new_parameters = {"sensor_angle_x", "sensor_angle_y", "sensor_angle_z"};
+  c->extra_parameters = 3;
+  return true;
+}
+
+bool WindowBias(const ChainModel& base, const EffectHints& hints, EffectCandidate* c) {
+  if (base.observation.active && !base.observation.window_decay.fixed) return false;
+  c->kind = EffectKind::kWindowBias;
+  c->model = base;
+  c->location = "data";
+  c->model.observation.active = true;
+  const ParameterSpec zero{0.0, 0.0, 0.0, true};
+  if (!base.observation.active) {
+    c->model.observation.sensor_angle_x = c->model.observation.sensor_angle_y = c->model.observation.sensor_angle_z = zero;
+  }
+  if (hints.header_window_decay > 0) {
+    // Known from the measurement's header: not fitted. (The joint dampings absorb a uniform
+    // decay-rate shift almost exactly, so the FRFs alone can hardly tell it from damping.)
+    const double sigma = hints.header_window_decay;
+    c->model.observation.window_decay = {sigma, sigma, sigma, true};
+    c->location = fmt::format("header: exponential window tau = {:.4g} s not corrected", 1.0 / sigma);
+    c->extra_parameters = 0;
+    c->evidence = "header";
+    return true;
+  }
+  c->model.observation.window_decay = {0.5, 0.0, 30.0, false};
+  c->new_parameters = {"window_decay"};
+  c->extra_parameters = 1;
+  c->start_sets = {{{"window_decay", 0.5}}, {{"window_decay", 3.0}}};
+  return true;
+}
+
+bool Coupling(const ChainModel& base, int i, int j, EffectCandidate* c) {
+  for (const auto& cp : base.couplings)
+    if ((cp.dof_i == i && cp.dof_j == j) || (cp.dof_i == j && cp.dof_j == i)) return false;
+  c->kind = EffectKind::kJointCoupling;
+  c->model = base;
+  c->location = base.dofs[static_cast<size_t>(i)].name + "-" + base.dofs[static_cast<size_t>(j)].name;
+  c->model.couplings.push_back({i, j, {0.0, -0.9, 0.9, false}});
+  const std::string name = "kc_" + base.dofs[static_cast<size_t>(i)].name + "_" + base.dofs[static_cast<size_t>(j)].name;
+  c->new_parameters = {name};
+  c->extra_parameters = 1;
+  c->start_sets = {{{name, 0.2}}, {{name, -0.2}}};
+  return true;
+}
+
+// Switched on, Kp gets a fitted factor (1 is gravity; a factor far from 1 says the geometric
+// stiffness the data show is not gravity's alone); switched off, nothing is added.
+bool GravityEffect(const ChainModel& base, EffectCandidate* c) {
+  c->kind = EffectKind::kGravityStiffness;
+  c->model = base;
+  c->model.gravity.include_stiffness = !base.gravity.include_stiffness;
+  if (c->model.gravity.include_stiffness) {
+    c->location = "Kp included";
+    c->model.gravity.stiffness_scale = {1.0, -1e4, 1e4, false};
+    c->new_parameters = {"kp_scale"};
+    c->extra_parameters = 1;
+    c->start_sets = {{{"kp_scale", 1.0}}, {{"kp_scale", 100.0}}, {{"kp_scale", 1000.0}}};
+  } else {
+    c->location = "Kp left out";
+    c->extra_parameters = 0;
+  }
+  return true;
+}
+
+}  // namespace
+
+const char* EffectName(EffectKind kind) {
+  switch (kind) {
+    case EffectKind::kExtraRotation: return "extra_rotation";
+    case EffectKind::kExtraTranslation: return "extra_translation";
+    case EffectKind::kFoundation: return "foundation";
+    case EffectKind::kGravityStiffness: return "gravity_stiffness";
+    case EffectKind::kMissingMass: return "missing_mass";
+    case EffectKind::kHystereticDamping: return "hysteretic_damping";
+    case EffectKind::kToolMode: return "tool_mode";
+    case EffectKind::kSensorMisalignment: return "sensor_misalignment";
+    case EffectKind::kJointCoupling: return "joint_coupling";
+    case EffectKind::kWindowBias: return "window_bias";
+  }
+  return "?";
+}
+
+bool EffectFromName(const std::string& name, EffectKind* kind) {
+  for (EffectKind k : AllEffectKinds())
+    if (name == EffectName(k)) {
+      *kind = k;
+      return true;
+    }
+  return false;
+}
+
+std::vector<EffectKind> AllEffectKinds() {
+  return {EffectKind::kExtraRotation,     EffectKind::kExtraTranslation, EffectKind::kFoundation,
+          EffectKind::kGravityStiffness,  EffectKind::kMissingMass,      EffectKind::kHystereticDamping,
+          EffectKind::kToolMode,          EffectKind::kSensorMisalignment, EffectKind::kJointCoupling,
+          EffectKind::kWindowBias};
+}
+
+std::vector<EffectCandidate> EnumerateEffects(const ChainModel& model, const EffectHints& hints,
+                                              const std::vector<EffectKind>& kinds_in) {
+  const std::vector<EffectKind> kinds = kinds_in.empty() ? AllEffectKinds() : kinds_in;
+  std::vector<EffectCandidate> out;
+  auto want = [&](EffectKind k) { return std::find(kinds.begin(), kinds.end(), k) != kinds.end(); };
+  EffectCandidate c;
+  for (int b = 0; b < model.num_bodies(); ++b)
+    for (int a = 0; a < 3; ++a) {
+      if (want(EffectKind::kExtraRotation) && ExtraRotation(model, hints, b, a, &(c = {}))) out.push_back(c);
+      if (want(EffectKind::kExtraTranslation) && ExtraTranslation(model, hints, b, a, &(c = {}))) out.push_back(c);
+    }
+  if (want(EffectKind::kFoundation))
+    for (const char* m : {"tx", "ty", "tz", "rx", "ry", "rz"})
+      if (Foundation(model, hints, m, &(c = {}))) out.push_back(c);
+  if (want(EffectKind::kGravityStiffness) && GravityEffect(model, &(c = {}))) out.push_back(c);
+  if (want(EffectKind::kMissingMass))
+    for (int b = 0; b < model.num_bodies(); ++b)
+      if (MissingMass(model, b, &(c = {}))) out.push_back(c);
+  if (want(EffectKind::kHystereticDamping))
+    for (int i = 0; i < model.num_dofs(); ++i)
+      if (Hysteretic(model, i, &(c = {}))) out.push_back(c);
+  if (want(EffectKind::kToolMode) && ToolMode(model, hints, &(c = {}))) out.push_back(c);
+  if (want(EffectKind::kSensorMisalignment) && SensorMisalignment(model, &(c = {}))) out.push_back(c);
+  if (want(EffectKind::kJointCoupling))
+    for (int i = 0; i < model.num_dofs(); ++i)
+      for (int j = i + 1; j < model.num_dofs(); ++j)
+        if (Coupling(model, i, j, &(c = {}))) out.push_back(c);
+  if (want(EffectKind::kWindowBias) && WindowBias(model, hints, &(c = {}))) out.push_back(c);
+  return out;
+}
+
+bool MakeEffect(const ChainModel& model, const EffectHints& hints, EffectKind kind, const std::string& location,
+                EffectCandidate* out) {
+  if (kind == EffectKind::kFoundation && location.rfind("mounts ", 0) == 0)
+    return Foundation(model, hints, location.substr(7), out);
+  for (const auto& c : EnumerateEffects(model, hints, {kind}))
+    if (c.location == location) {
+      *out = c;
+      return true;
+    }
+  return false;
+}
+
+}  // namespace identify

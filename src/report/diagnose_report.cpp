@@ -1,0 +1,222 @@
+#include "identify/report/diagnose_report.hpp"
+
+#include <cmath>
+#include <fmt/format.h>
+#include <numbers>
+
+#include "identify/report/html_report.hpp"
+
+namespace identify {
+namespace {
+
+nlohmann::json GapJson(const GapBreakdown& g) {
+  nlohmann::json channels = nlohmann::json::object();
+  for (size_t c = 0; c < g.channel_names.size(); ++c) channels[g.channel_names[c]] = g.channel_share[c];
+  nlohmann::json bands = nlohmann::json::array();
+  for (const auto& b : g.bands)
+    bands.push_back({{"f_lo", b.f_lo_hz}, {"f_hi", b.f_hi_hz}, {"label", b.label}, {"share", b.share},
+                     {"mode", b.mode >= 0 ? nlohmann::json(b.mode) : nlohmann::json(nullptr)}});
+  return {{"total", g.total}, {"model_chi2", g.model_chi2}, {"reference_chi2", g.reference_chi2},
+          {"residuals", g.residuals}, {"channels", channels}, {"bands", bands}};
+}
+
+nlohmann::json ModesJson(const GapBreakdown& g) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const auto& m : g.modes) {
+    nlohmann::json j{{"status", m.status}};
+    if (m.measured >= 0) j["f_hz_measured"] = m.f_measured, j["zeta_measured"] = m.zeta_measured;
+    if (m.model_pole >= 0) j["f_hz_model"] = m.f_model, j["zeta_model"] = m.zeta_model;
+    if (m.status == "matched") {
+      j["f_error"] = m.f_model / m.f_measured - 1;
+      j["zeta_error"] = m.zeta_model / m.zeta_measured - 1;
+      j["residue_amplitude_error"] = m.amplitude_error;
+      j["residue_mac"] = m.mac;
+    }
+    j["share"] = m.share;
+    out.push_back(j);
+  }
+  return out;
+}
+
+nlohmann::json EffectJson(const EffectScore& e) {
+  nlohmann::json size = nlohmann::json::object();
+  for (const auto& p : e.size)
+    size[p.name] = {{"value", p.value}, {"ci95", {p.ci95_lo, p.ci95_hi}}, {"unit", p.unit}};
+  return {{"effect", EffectName(e.kind)},
+          {"location", e.location},
+          {"extra_parameters", e.extra_parameters},
+          {"gap_before", e.gap_before},
+          {"gap_after", e.gap_after},
+          {"reduction", e.reduction},
+          {"heldout", e.heldout},
+          {"heldout_gain", e.heldout_gain},
+          {"threshold", e.threshold},
+          {"significant", e.significant},
+          {"fitted", e.ok},
+          {"size", size}};
+}
+
+std::string GapText(const GapBreakdown& g, int max_bands) {
+  std::string o;
+  o += fmt::format("  gap {:.4g} (model misfit {:.4g} against the modal estimate's {:.4g}, {} residuals)\n", g.total,
+                   g.model_chi2, g.reference_chi2, g.residuals);
+  std::vector<size_t> order(g.channel_names.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return g.channel_share[a] > g.channel_share[b]; });
+  o += "  by channel:";
+  for (size_t i : order) o += fmt::format(" {} {:.0f} %", g.channel_names[i], 100 * g.channel_share[i]);
+  o += "\n  by band:";
+  std::vector<GapBand> bands = g.bands;
+  std::sort(bands.begin(), bands.end(), [](const GapBand& a, const GapBand& b) { return a.share > b.share; });
+  for (int i = 0; i < static_cast<int>(bands.size()) && i < max_bands; ++i)
+    if (bands[static_cast<size_t>(i)].share >= 0.005)
+      o += fmt::format("\n    {:<34} {:>5.1f} %", bands[static_cast<size_t>(i)].label, 100 * bands[static_cast<size_t>(i)].share);
+  return o + "\n";
+}
+
+}  // namespace
+
+std::string DiagnosisText(const DiagnoseRun& run) {
+  const Diagnosis& d = *run.diagnosis;
+  std::string o;
+  o += fmt::format("identify diagnose: {} ({}) against {}\n", run.model->name, run.model_path, run.frf_path);
+  o += fmt::format("base fit: misfit {:.2f} % (relative RMS), {} of {} starts at the best optimum\n\n",
+                   100 * d.base.misfit_total, d.base.starts_reached_best, d.base.starts_total);
+  o += "1. where the gap lies (largest shares first):\n" + GapText(d.gap, 6);
+  o += "  by mode:\n";
+  o += fmt::format("    {:<8} {:>9} {:>9} {:>8} {:>8} {:>9} {:>6} {:>6}\n", "status", "f meas", "f model", "df [%]",
+                   "dzeta[%]", "|R| [%]", "MAC", "share");
+  for (const auto& m : d.gap.modes) {
+    if (m.status == "matched")
+      o += fmt::format("    {:<8} {:>9.2f} {:>9.2f} {:>+8.2f} {:>+8.1f} {:>+9.1f} {:>6.3f} {:>5.0f}%\n", m.status, m.f_measured,
+                       m.f_model, 100 * (m.f_model / m.f_measured - 1), 100 * (m.zeta_model / m.zeta_measured - 1),
+                       100 * m.amplitude_error, m.mac, 100 * m.share);
+    else if (m.status == "missing")
+      o += fmt::format("    {:<8} {:>9.2f} {:>9} {:>8} {:>8} {:>9} {:>6} {:>5.0f}%\n", m.status, m.f_measured, "-", "", "", "",
+                       "", 100 * m.share);
+    else
+      o += fmt::format("    {:<8} {:>9} {:>9.2f}\n", m.status, "-", m.f_model);
+  }
+  o += "\n2. which effect (refitted from the fit, scored on held-out lines):\n";
+  o += fmt::format("    {:<20} {:<28} {:>4} {:>10} {:>10} {:>10} {}\n", "effect", "location", "+par", "gap after",
+                   "reduction", "gain/need", "");
+  int shown = 0;
+  for (const auto& e : d.effects) {
+    if (!e.ok || shown >= 12) continue;
+    ++shown;
+    o += fmt::format("    {:<20} {:<28} {:>4} {:>10.4g} {:>9.1f}% {:>10.3g} {}\n", EffectName(e.kind), e.location,
+                     e.extra_parameters, e.gap_after, 100 * e.reduction, e.threshold > 0 ? e.heldout_gain / e.threshold : 0.0,
+                     e.significant ? "significant" : "");
+  }
+  o += fmt::format("    ({} candidates tried; gain/need: held-out gain over the significance margin)\n", d.effects.size());
+  if (!d.effects.empty() && d.effects.front().significant) {
+    const EffectScore& b = d.effects.front();
+    o += "\n3. how far it shrinks:\n";
+    o += fmt::format("  gap {:.4g} -> {:.4g} with {} ({}): {:.0f} % removed\n", b.gap_before, b.gap_after,
+                     EffectName(b.kind), b.location, 100 * b.reduction);
+    if (d.best_two)
+      o += fmt::format("  gap {:.4g} -> {:.4g} adding {} ({}) too: {:.0f} % removed\n", d.best_two->gap_before,
+                       d.best_two->gap_after, EffectName(d.best_two->kind), d.best_two->location, 100 * d.best_two->reduction);
+    o += "  size of the effect (95 % interval):\n";
+    for (const auto& p : b.size)
+      o += fmt::format("    {:<28} {:>12.5g} [{:.4g}, {:.4g}] {}\n", p.name, p.value, p.ci95_lo, p.ci95_hi, p.unit);
+    o += "  where the rest lies:\n" + GapText(d.gap_after, 3);
+  }
+  o += fmt::format("\n4. verdict: {}\n  {}\n", d.verdict, d.sentence);
+  o += fmt::format("time: {:.2f} s\n", d.seconds);
+  return o;
+}
+
+nlohmann::json DiagnosisJson(const DiagnoseRun& run) {
+  const Diagnosis& d = *run.diagnosis;
+  nlohmann::json j;
+  j["model"] = run.model_path;
+  j["measurement"] = run.frf_path;
+  j["verdict"] = d.verdict;
+  j["sentence"] = d.sentence;
+  j["effects"] = nlohmann::json::array();
+  for (const auto& e : d.effects)
+    if (e.ok) j["effects"].push_back(EffectJson(e));
+  if (d.best_two) j["best_two"] = EffectJson(*d.best_two);
+  j["gap"] = GapJson(d.gap);
+  j["gap_after"] = GapJson(d.gap_after);
+  j["modes"] = ModesJson(d.gap);
+  j["base_fit"] = {{"misfit", d.base.misfit_total},
+                   {"starts", {{"total", d.base.starts_total}, {"reached_best", d.base.starts_reached_best}}}};
+  j["heldout_base"] = d.heldout_base;
+  j["seconds"] = d.seconds;
+  return j;
+}
+
+nlohmann::json DiagnoseReportDocument(const DiagnoseRun& run) {
+  const Diagnosis& d = *run.diagnosis;
+  nlohmann::json doc = NewReportDocument("Diagnosis of " + run.model->name, run.command,
+                                         {{"model", run.model_path}, {"measurement", run.frf_path}, {"verdict", d.verdict}});
+  std::vector<SummaryItem> items;
+  items.push_back({"verdict", d.verdict, "", d.verdict == "none" ? "ok" : "warning", d.sentence});
+  items.push_back({"gap", d.gap.total, "", "", "standardised misfit beyond the modal estimate's"});
+  if (!d.effects.empty() && d.effects.front().significant)
+    items.push_back({"gap removed", 100 * d.effects.front().reduction, "%", "ok", EffectName(d.effects.front().kind)});
+  items.push_back({"time", d.seconds, "s", "", ""});
+  doc["sections"].push_back(SummarySection("summary", "Summary", items));
+  doc["sections"].push_back(TextSection("verdict", "Verdict", {d.sentence}));
+
+  // The gap map: channel x band.
+  std::vector<std::string> band_labels;
+  for (const auto& b : d.gap.bands) band_labels.push_back(b.label);
+  doc["sections"].push_back(HeatmapSection("gap-map", "Where the gap lies: share per channel and band",
+                                           d.gap.channel_names, band_labels, 100.0 * d.gap.map, "sequential", true));
+  // Candidates ranked by gap removed.
+  std::vector<std::string> labels;
+  std::vector<double> removed, gain;
+  for (const auto& e : d.effects) {
+    if (!e.ok || labels.size() >= 20) continue;
+    labels.push_back(std::string(EffectName(e.kind)) + " " + e.location);
+    removed.push_back(100 * e.reduction);
+    gain.push_back(e.threshold > 0 ? e.heldout_gain / e.threshold : 0.0);
+  }
+  doc["sections"].push_back(BarsSection("effects", "Candidate effects: gap removed [%]", labels, {{"gap removed", removed, {}}},
+                                        "gap removed [%]", labels.empty() ? -1 : 0, true));
+  doc["sections"].push_back(BarsSection("significance", "Held-out gain over the significance margin (>1: significant)",
+                                        labels, {{"gain / margin", gain, {}}}, "gain / margin", labels.empty() ? -1 : 0, true));
+
+  // FRFs before and after the winning effect.
+  if (!d.effects.empty() && d.effects.front().ok) {
+    const EffectScore& b = d.best_two ? *d.best_two : d.effects.front();
+    const IdentificationProblem before(d.base.fitted_model, *run.data, {});
+    const IdentificationProblem after(b.fitted, *run.data, {});
+    FitWorkspace wb = before.MakeWorkspace(), wa = after.MakeWorkspace();
+    const Eigen::VectorXd omega = 2.0 * std::numbers::pi * run.measured->freq_hz;
+    if (before.Evaluate(before.StartX(), &wb) && after.Evaluate(after.StartX(), &wa)) {
+      const Eigen::MatrixXcd Hb = before.ModelReceptanceAt(wb, omega), Ha = after.ModelReceptanceAt(wa, omega);
+      std::vector<FrfOverlayChannel> channels;
+      for (int k = 0; k < run.data->num_channels(); ++k) {
+        const int idx = run.measured->FindChannel(run.data->channels[static_cast<size_t>(k)].name);
+        FrfOverlayChannel ch;
+        ch.name = run.data->channels[static_cast<size_t>(k)].name;
+        ch.curves.push_back({"measured", "measured", run.measured->channels[static_cast<size_t>(idx)].values, {}});
+        ch.curves.push_back({"fitted model", "before", Hb.col(k), {}});
+        ch.curves.push_back({std::string("with ") + EffectName(b.kind), "after", Ha.col(k), {}});
+        ch.coherence = run.measured->channels[static_cast<size_t>(idx)].coherence;
+        channels.push_back(ch);
+      }
+      doc["sections"].push_back(FrfOverlaySection("frf", std::string("Receptance before and after adding ") + EffectName(b.kind),
+                                                  run.measured->freq_hz, channels, "m/N",
+                                                  {run.data->band_lo_hz, run.data->band_hi_hz}));
+    }
+  }
+  std::vector<std::vector<nlohmann::json>> rows;
+  for (const auto& m : d.gap.modes)
+    rows.push_back({m.status, m.measured >= 0 ? nlohmann::json(m.f_measured) : nlohmann::json(nullptr),
+                    m.model_pole >= 0 ? nlohmann::json(m.f_model) : nlohmann::json(nullptr),
+                    m.status == "matched" ? nlohmann::json(100 * (m.f_model / m.f_measured - 1)) : nlohmann::json(nullptr),
+                    m.status == "matched" ? nlohmann::json(100 * m.amplitude_error) : nlohmann::json(nullptr),
+                    m.status == "matched" ? nlohmann::json(m.mac) : nlohmann::json(nullptr), 100 * m.share});
+  doc["sections"].push_back(TableSection("modes", "Modes: matched, missing, extra",
+                                         {"status", "f measured [Hz]", "f model [Hz]", "df [%]", "|R| error [%]", "MAC",
+                                          "gap share [%]"},
+                                         rows));
+  return doc;
+}
+
+}  // namespace identify
