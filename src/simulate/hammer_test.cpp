@@ -1,0 +1,426 @@
+#include "identify/simulate/hammer_test.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <complex>
+#include <fmt/format.h>
+#include <numbers>
+#include <random>
+#include <unsupported/Eigen/FFT>
+#include <unsupported/Eigen/MatrixFunctions>
+
+#include "identify/common/diagnostics.hpp"
+#include "identify/model/parameters.hpp"
+
+namespace identify {
+namespace {
+
+using cd = std::complex<double>;
+constexpr double kPi = std::numbers::pi;
+
+// SplitMix64 (Steele, Lea, Flood 2014): turns (seed, direction, average) into independent seeds.
+std::uint64_t SplitMix64(std::uint64_t x) {
+  x += 0x9E3779B97F4A7C15ULL;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBULL;
+  return x ^ (x >> 31);
+}
+
+// Standard normal deviates by Box-Muller on std::mt19937_64 (whose output the standard fixes;
+// std::normal_distribution's is implementation-defined, which would break determinism across
+// platforms).
+class Gaussian {
+ public:
+  explicit Gaussian(std::uint64_t seed) : engine_(seed) {}
+  double Uniform() { return (static_cast<double>(engine_() >> 11) + 0.5) * 0x1.0p-53; }  // (0, 1)
+  double Next() {
+    if (has_spare_) {
+      has_spare_ = false;
+      return spare_;
+    }
+    const double r = std::sqrt(-2.0 * std::log(Uniform())), phi = 2.0 * kPi * Uniform();
+    spare_ = r * std::sin(phi);
+    has_spare_ = true;
+    return r * std::cos(phi);
+  }
+
+ private:
+  std::mt19937_64 engine_;
+  bool has_spare_ = false;
+  double spare_ = 0.0;
+};
+
+double BesselI0(double x) {  // power series; converges fast for the Kaiser betas used here
+  double sum = 1.0, term = 1.0;
+  for (int k = 1; k < 200; ++k) {
+    term *= (x / (2.0 * k)) * (x / (2.0 * k));
+    sum += term;
+    if (term < 1e-17 * sum) break;
+  }
+  return sum;
+}
+
+int DirectionIndex(char c) { return c == 'x' ? 0 : c == 'y' ? 1 : 2; }
+
+// Everything that depends on the model and the options but not on the impact.
+struct Rig {
+  const HammerTestOptions* o = nullptr;
+  StateSpaceModel ss;
+  Eigen::MatrixXd Ca, Da;         // accelerometer rows (sensor axes) of C and D
+  Eigen::MatrixXd Cf;             // Ca filtered over the FIR window of a free response
+  Eigen::MatrixXd Phi_fine, Phi_coarse;
+  Eigen::VectorXd taps;           // 2H + 1
+  int H = 0, q = 0, N = 0;
+  double dt = 0, delta = 0;
+};
+
+// One impact, noise-free: analyser samples of the load cell and the accelerometer.
+void SimulateImpact(const Rig& rig, double t0, double T, double P, const Eigen::Vector3d& d, Eigen::VectorXd* force,
+                    Eigen::MatrixXd* response) {
+  const int ns = rig.ss.num_states(), q = rig.q, H = rig.H, N = rig.N;
+  const double delta = rig.delta;
+  const double omega = kPi / T;
+  // The state plus a harmonic oscillator (w1, w2) = (sin, cos) of the pulse: force = P w1 d.
+  Eigen::MatrixXd Aaug = Eigen::MatrixXd::Zero(ns + 2, ns + 2);
+  Aaug.topLeftCorner(ns, ns) = rig.ss.A;
+  Aaug.block(0, ns, ns, 1) = rig.ss.B * (P * d);
+  Aaug(ns, ns + 1) = omega;
+  Aaug(ns + 1, ns) = -omega;
+  const double te = t0 + T;
+  const int ia = static_cast<int>(std::ceil(t0 / delta - 1e-9));
+  const int ib = static_cast<int>(std::floor(te / delta + 1e-9));
+  const int kstar = (ib + 1 + H + q - 1) / q;  // first coarse sample whose FIR window follows the pulse
+  const int ihi = std::max((kstar - 1) * q + H, kstar * q - H);
+  const int nf = ihi - ia + 1;
+  Eigen::MatrixXd y(3, nf);
+  Eigen::VectorXd p(nf);
+  Eigen::VectorXd xs = Eigen::VectorXd::Zero(ns);  // state at fine index kstar q - H
+
+  Eigen::VectorXd z = Eigen::VectorXd::Zero(ns + 2);
+  z[ns + 1] = 1.0;
+  z = (Aaug * (ia * delta - t0)).exp() * z;
+  const Eigen::MatrixXd Eaug = (Aaug * delta).exp();
+  Eigen::VectorXd x;
+  for (int i = ia; i <= ihi; ++i) {
+    double w1 = 0.0;
+    if (i <= ib) {
+      x = z.head(ns);
+      w1 = z[ns];
+    }
+    y.col(i - ia) = rig.Ca * x + rig.Da * (P * w1 * d);
+    p[i - ia] = P * w1;
+    if (i == kstar * q - H) xs = x;
+    if (i < ib) {
+      z = Eaug * z;
+    } else if (i == ib) {  // to the pulse's end exactly, then free to the next grid point
+      const Eigen::VectorXd ze = (Aaug * (te - ib * delta)).exp() * z;
+      x = (rig.ss.A * ((ib + 1) * delta - te)).exp() * ze.head(ns);
+    } else {
+      x = rig.Phi_fine * x;
+    }
+  }
+
+  force->setZero(N);
+  response->setZero(N, 3);
+  for (int k = 0; k < std::min(kstar, N); ++k) {
+    const int c = k * q;  // fine index of the sample
+    if (c + H < ia) continue;
+    Eigen::Vector3d acc = Eigen::Vector3d::Zero();
+    double f = 0.0;
+    for (int m = -H; m <= H; ++m) {
+      const int i = c - m;
+      if (i < ia || i > ihi) continue;
+      acc += rig.taps[m + H] * y.col(i - ia);
+      f += rig.taps[m + H] * p[i - ia];
+    }
+    (*force)[k] = f;
+    response->row(k) = acc.transpose();
+  }
+  for (int k = kstar; k < N; ++k) {
+    response->row(k) = (rig.Cf * xs).transpose();
+    xs = rig.Phi_coarse * xs;
+  }
+}
+
+}  // namespace
+
+std::string HammerTestOptions::Validate() const {
+  auto bad = [](const char* field, double v, const char* rule) { return fmt::format("{} = {} violates {}", field, v, rule); };
+  if (impacts.empty()) return "impacts is empty; expected one or more of x, y, z";
+  for (size_t i = 0; i < impacts.size(); ++i) {
+    if (impacts[i] != 'x' && impacts[i] != 'y' && impacts[i] != 'z')
+      return fmt::format("impacts[{}] = '{}' violates impacts in {{x, y, z}}", i, impacts[i]);
+    for (size_t j = 0; j < i; ++j)
+      if (impacts[j] == impacts[i]) return fmt::format("impacts lists '{}' twice", impacts[i]);
+  }
+  if (averages < 1 || averages > 10000) return bad("averages", averages, "1 <= averages <= 10000");
+  if (!(sample_rate_hz > 0) || !std::isfinite(sample_rate_hz)) return bad("sample_rate_hz", sample_rate_hz, "sample_rate_hz > 0");
+  if (block_size < 16 || block_size % 2 != 0 || block_size > (1 << 22))
+    return bad("block_size", block_size, "block_size even, 16 <= block_size <= 4194304");
+  if (lines < 1 || 2 * lines >= block_size)
+    return bad("lines", lines, "1 <= lines < block_size / 2 (room for the anti-aliasing filter's transition)");
+  if (oversampling < 2 || oversampling > 256) return bad("oversampling", oversampling, "2 <= oversampling <= 256");
+  const double record = block_size / sample_rate_hz;
+  if (!(trigger_delay_s >= 0) || trigger_delay_s > 0.5 * record)
+    return bad("trigger_delay_s", trigger_delay_s, "0 <= trigger_delay_s <= half the record");
+  if (!(peak_force_n > 0) || !std::isfinite(peak_force_n)) return bad("peak_force_n", peak_force_n, "peak_force_n > 0");
+  if (!(peak_force_spread >= 0 && peak_force_spread <= 0.5))
+    return bad("peak_force_spread", peak_force_spread, "0 <= peak_force_spread <= 0.5");
+  const double fine = 1.0 / (sample_rate_hz * oversampling);
+  if (!(pulse_duration_s >= 10 * fine) || pulse_duration_s > 0.1 * record)
+    return bad("pulse_duration_s", pulse_duration_s,
+               "10 fine steps (10 / (sample_rate_hz oversampling)) <= pulse_duration_s <= a tenth of the record");
+  if (!(pulse_duration_spread >= 0 && pulse_duration_spread <= 0.3))
+    return bad("pulse_duration_spread", pulse_duration_spread, "0 <= pulse_duration_spread <= 0.3");
+  if (!(blow_deviation_deg >= 0 && blow_deviation_deg <= 30))
+    return bad("blow_deviation_deg", blow_deviation_deg, "0 <= blow_deviation_deg <= 30");
+  if (!(force_noise_n >= 0) || !std::isfinite(force_noise_n)) return bad("force_noise_n", force_noise_n, "force_noise_n >= 0");
+  if (!(accel_noise >= 0) || !std::isfinite(accel_noise)) return bad("accel_noise", accel_noise, "accel_noise >= 0");
+  if (!(force_window_pre_s >= 0) || !(force_window_post_s > 0) || !(force_window_taper_s >= 0) ||
+      2 * force_window_taper_s > force_window_pre_s + force_window_post_s)
+    return fmt::format(
+        "force window (pre {} s, post {} s, taper {} s) violates pre >= 0, post > 0, 0 <= 2 taper <= pre + post",
+        force_window_pre_s, force_window_post_s, force_window_taper_s);
+  if (force_window_post_s < pulse_duration_s * (1 + 3 * pulse_duration_spread))
+    return bad("force_window_post_s", force_window_post_s, "force_window_post_s > the longest pulse");
+  if (!(exp_window_tau_s >= 0) || !std::isfinite(exp_window_tau_s))
+    return bad("exp_window_tau_s", exp_window_tau_s, "exp_window_tau_s >= 0 (0: no exponential window)");
+  if (std::string h = hysteresis.Validate(); !h.empty()) return h;
+  return {};
+}
+
+Eigen::VectorXd AntiAliasingFilter(double fine_rate_hz, double pass_hz, double stop_hz, double attenuation_db) {
+  const double dw = 2.0 * kPi * (stop_hz - pass_hz) / fine_rate_hz;
+  const double A = attenuation_db;
+  const double beta = A > 50 ? 0.1102 * (A - 8.7) : A >= 21 ? 0.5842 * std::pow(A - 21, 0.4) + 0.07886 * (A - 21) : 0.0;
+  const int H = static_cast<int>(std::ceil((A - 8.0) / (2.285 * dw) / 2.0));
+  const double fc = 0.5 * (pass_hz + stop_hz) / fine_rate_hz;  // cycles per fine sample
+  Eigen::VectorXd h(2 * H + 1);
+  const double i0 = BesselI0(beta);
+  for (int m = -H; m <= H; ++m) {
+    const double r = static_cast<double>(m) / H;
+    const double window = BesselI0(beta * std::sqrt(std::max(0.0, 1.0 - r * r))) / i0;
+    const double sinc = m == 0 ? 2.0 * fc : std::sin(2.0 * kPi * fc * m) / (kPi * m);
+    h[m + H] = sinc * window;
+  }
+  return h / h.sum();
+}
+
+FrfData SimulateHammerTest(const ChainModel& model, const HammerTestOptions& options,
+                           std::vector<ImpactRecord>* records) {
+  const auto params = ListParameters(model);
+  return SimulateHammerTest(model, AssembleMbk(model, params, StartValues(params)), options, records);
+}
+
+FrfData SimulateHammerTest(const ChainModel& model, const Mbk& mbk, const HammerTestOptions& o,
+                           std::vector<ImpactRecord>* records) {
+  if (std::string e = o.Validate(); !e.empty()) throw InputError("", 0, "options", e);
+  if (std::string e = CheckMbk(model, mbk); !e.empty()) throw InputError(model.source_file, 0, "", e);
+  if (!(mbk.window_decay >= 0))
+    throw InputError(model.source_file, 0, "observation.window_decay",
+                     fmt::format("window decay {} 1/s < 0 cannot be made by an exponential window", mbk.window_decay));
+
+  Rig rig;
+  rig.o = &o;
+  rig.ss = RealiseStateSpace(model, mbk, o.hysteresis);
+  rig.q = o.oversampling;
+  rig.N = o.block_size;
+  rig.dt = 1.0 / o.sample_rate_hz;
+  rig.delta = rig.dt / rig.q;
+  const double df = o.frequency_resolution_hz();
+  const double pass = o.lines * df, stop = o.sample_rate_hz - pass;
+  constexpr double kAttenuationDb = 90.0;
+  rig.taps = AntiAliasingFilter(o.sample_rate_hz * rig.q, pass, stop, kAttenuationDb);
+  rig.H = static_cast<int>(rig.taps.size() - 1) / 2;
+  const Eigen::Matrix3d Rt = mbk.R_sensor.transpose();
+  rig.Ca = Rt * rig.ss.C.middleRows(kAccelerationRow, 3);
+  rig.Da = Rt * rig.ss.D.middleRows(kAccelerationRow, 3);
+  rig.Phi_fine = (rig.ss.A * rig.delta).exp();
+  rig.Phi_coarse = (rig.ss.A * rig.dt).exp();
+  rig.Cf = Eigen::MatrixXd::Zero(3, rig.ss.num_states());
+  Eigen::MatrixXd CP = rig.Ca;
+  for (int j = 0; j <= 2 * rig.H; ++j) {  // z(t_k) = sum_j h_j Ca Phi^j x(t_k - H delta), h symmetric
+    rig.Cf += rig.taps[j] * CP;
+    CP = CP * rig.Phi_fine;
+  }
+
+  // Windows. A window decay in the model is a test whose exponential window is not corrected.
+  const bool model_decay = mbk.window_decay > 0;
+  const double tau = model_decay ? 1.0 / mbk.window_decay : o.exp_window_tau_s;
+  const bool correct = !model_decay && tau > 0 && o.exp_window_correction;
+  const int N = rig.N;
+  Eigen::VectorXd w_exp(N), w_force(N);
+  const double t0 = o.trigger_delay_s;
+  const double open = t0 - o.force_window_pre_s, close = t0 + o.force_window_post_s, taper = o.force_window_taper_s;
+  for (int n = 0; n < N; ++n) {
+    const double t = n * rig.dt;
+    w_exp[n] = tau > 0 ? std::exp(-t / tau) : 1.0;
+    double w = 0.0;
+    if (t >= open && t <= close) {
+      w = 1.0;
+      if (taper > 0 && t < open + taper) w = 0.5 * (1.0 - std::cos(kPi * (t - open) / taper));
+      if (taper > 0 && t > close - taper) w = 0.5 * (1.0 - std::cos(kPi * (close - t) / taper));
+    }
+    w_force[n] = w;
+  }
+
+  const int nd = static_cast<int>(o.impacts.size());
+  const int bins = N / 2 + 1;
+  Eigen::FFT<double> fft;
+  fft.SetFlag(Eigen::FFT<double>::HalfSpectrum);
+  std::vector<double> buffer(static_cast<size_t>(N));
+  std::vector<cd> spectrum;
+  auto forward = [&](const Eigen::VectorXd& v, Eigen::VectorXcd* out) {
+    for (int n = 0; n < N; ++n) buffer[static_cast<size_t>(n)] = v[n];
+    fft.fwd(spectrum, buffer);
+    *out = Eigen::Map<Eigen::VectorXcd>(spectrum.data(), bins);
+  };
+
+  FrfData data;
+  data.quantity = FrfQuantity::kReceptance;
+  data.units = "m/N";
+  data.freq_hz = Eigen::VectorXd::LinSpaced(o.lines, df, df * o.lines);
+  const double deviation_rms = o.blow_deviation_deg * kPi / 180.0;
+  if (records) records->clear();
+
+  for (int e = 0; e < nd; ++e) {
+    const char dir = o.impacts[static_cast<size_t>(e)];
+    const Eigen::Vector3d nominal = Eigen::Vector3d::Unit(DirectionIndex(dir));
+    const Eigen::Vector3d e1 = Eigen::Vector3d::Unit((DirectionIndex(dir) + 1) % 3);
+    const Eigen::Vector3d e2 = nominal.cross(e1);
+    Eigen::VectorXd Sff = Eigen::VectorXd::Zero(bins);
+    Eigen::MatrixXcd Sfa = Eigen::MatrixXcd::Zero(bins, 3);
+    Eigen::MatrixXd Saa = Eigen::MatrixXd::Zero(bins, 3);
+    for (int avg = 0; avg < o.averages; ++avg) {
+      Gaussian g(SplitMix64(o.seed ^ SplitMix64(static_cast<std::uint64_t>(dir) * 1000003ULL + avg)));
+      const double P = o.peak_force_n * std::max(0.1, 1.0 + o.peak_force_spread * g.Next());
+      const double T = o.pulse_duration_s * std::clamp(1.0 + o.pulse_duration_spread * g.Next(), 0.2, 1.0 + 3 * o.pulse_duration_spread);
+      // Rayleigh angle with E[theta^2] = deviation_rms^2, uniform azimuth.
+      const double theta = deviation_rms / std::sqrt(2.0) * std::sqrt(-2.0 * std::log(g.Uniform()));
+      const double phi = 2.0 * kPi * g.Uniform();
+      const Eigen::Vector3d d =
+          (std::cos(theta) * nominal + std::sin(theta) * (std::cos(phi) * e1 + std::sin(phi) * e2)).normalized();
+      Eigen::VectorXd force;
+      Eigen::MatrixXd resp;
+      SimulateImpact(rig, t0, T, P, d, &force, &resp);
+      for (int n = 0; n < N; ++n) force[n] += o.force_noise_n * g.Next();
+      for (int c = 0; c < 3; ++c)
+        for (int n = 0; n < N; ++n) resp(n, c) += o.accel_noise * g.Next();
+      if (records) records->push_back({dir, d, P, T, force, resp});
+
+      Eigen::VectorXcd F, A;
+      forward(force.cwiseProduct(w_force).cwiseProduct(w_exp), &F);
+      Sff += F.cwiseAbs2();
+      for (int c = 0; c < 3; ++c) {
+        forward(resp.col(c).cwiseProduct(w_exp), &A);
+        Sfa.col(c) += F.conjugate().cwiseProduct(A);
+        Saa.col(c) += A.cwiseAbs2();
+      }
+    }
+    for (int c = 0; c < 3; ++c) {
+      Eigen::VectorXcd H1 = Sfa.col(c).cwiseQuotient(Sff.cast<cd>());
+      if (correct) {  // impulse response times exp(+lag / tau); the last trigger_delay are lags < 0
+        std::vector<cd> half(H1.data(), H1.data() + bins);
+        std::vector<double> h;
+        fft.inv(h, half);
+        const int negative = static_cast<int>(std::lround(o.trigger_delay_s * o.sample_rate_hz));
+        for (int n = 0; n < N; ++n) {
+          const double lag = (n < N - negative ? n : n - N) * rig.dt;
+          h[static_cast<size_t>(n)] *= std::exp(lag / tau);
+        }
+        fft.fwd(spectrum, h);
+        H1 = Eigen::Map<Eigen::VectorXcd>(spectrum.data(), bins);
+      }
+      FrfChannel ch;
+      const char resp_dir = "xyz"[c];
+      ch.name = std::string("H") + resp_dir + dir;
+      ch.response = resp_dir;
+      ch.excitation = dir;
+      ch.values.resize(o.lines);
+      ch.coherence.resize(o.lines);
+      for (int l = 0; l < o.lines; ++l) {
+        const double w = 2.0 * kPi * df * (l + 1);
+        ch.values[l] = H1[l + 1] / (-w * w);
+        const double den = Sff[l + 1] * Saa(l + 1, c);
+        ch.coherence[l] = den > 0 ? std::clamp(std::norm(Sfa(l + 1, c)) / den, 0.0, 1.0) : 0.0;
+      }
+      data.channels.push_back(std::move(ch));
+    }
+  }
+  data.point_layout = o.impacts == std::vector<char>{'x', 'y'};
+
+  // Header: the keys of shared/data/droop_rein/frf.csv, then how the data were made.
+  std::string excitation_dirs, observation;
+  for (int e = 0; e < nd; ++e) excitation_dirs += (e ? " " : "") + std::string(1, o.impacts[static_cast<size_t>(e)]);
+  const Eigen::Vector3d P = model.point(model.measurement_point).position;
+  auto& h = data.header;
+  h = {{"format", "frf-csv/1"},
+       {"machine", model.name},
+       {"point", model.point(model.measurement_point).name + " (force and acceleration both at this point)"},
+       {"point_xyz_m", fmt::format("{:.3f} {:.3f} {:.3f}", P.x(), P.y(), P.z())},
+       {"quantity", "receptance"},
+       {"units", "m/N"},
+       {"convention", "H_ab = displacement along a / force along b; exp(+i w t) time dependence"},
+       {"excitation_directions", excitation_dirs},
+       {"response_directions", "x y z"},
+       {"estimator", "H1"},
+       {"averages", std::to_string(o.averages)},
+       {"excitation", fmt::format("impact hammer, half-sine pulse {:.3g} ms (spread {:.3g} %), peak {:.4g} N (spread "
+                                  "{:.3g} %), blow {:.3g} deg RMS off its nominal direction",
+                                  1e3 * o.pulse_duration_s, 100 * o.pulse_duration_spread, o.peak_force_n,
+                                  100 * o.peak_force_spread, o.blow_deviation_deg)},
+       {"window", fmt::format("force: rectangular {:.4g} ms before to {:.4g} ms after the trigger, {:.3g} ms cosine "
+                              "taper; {}",
+                              1e3 * o.force_window_pre_s, 1e3 * o.force_window_post_s, 1e3 * o.force_window_taper_s,
+                              tau > 0 ? "exponential exp(-t/tau) on force and response from the record start"
+                                      : "no exponential window")}};
+  if (tau > 0) {
+    h.emplace_back("exp_window_tau_s", fmt::format("{:.6g}", tau));
+    if (correct)
+      h.emplace_back("exp_window_correction",
+                     "applied (H1 impulse response multiplied by exp(+t/tau) before the FFT; the last trigger delay "
+                     "of the block taken as negative lags)");
+    else
+      h.emplace_back("exp_window_correction",
+                     fmt::format("none (every pole's decay rate is increased by 1/tau = {:.6g} 1/s{})", 1.0 / tau,
+                                 model_decay ? ": the model's observation.window_decay" : ""));
+  }
+  h.emplace_back("trigger_delay_s", fmt::format("{:.6g}", o.trigger_delay_s));
+  h.emplace_back("sample_rate_hz", fmt::format("{:.6g}", o.sample_rate_hz));
+  h.emplace_back("block_size", std::to_string(o.block_size));
+  h.emplace_back("frequency_resolution_hz", fmt::format("{:.6g}", df));
+  h.emplace_back("lines", std::to_string(o.lines));
+  h.emplace_back("frequency_range_hz", fmt::format("{:.6g} {:.6g}", df, df * o.lines));
+  h.emplace_back("conversion", "accelerance / -(2 pi f)^2");
+  h.emplace_back("coherence", "ordinary coherence force -> response channel, windowed spectra over the averages");
+  h.emplace_back("source", fmt::format("synthetic virtual hammer test (identify simulate: exact state-space response of "
+                                       "model '{}', anti-aliasing, sensor noise, seed {})",
+                                       model.name, o.seed));
+  h.emplace_back("simulation_model", model.source_file.empty() ? model.name : model.source_file);
+  h.emplace_back("simulation_seed", std::to_string(o.seed));
+  h.emplace_back("simulation_noise", fmt::format("white Gaussian per analyser sample: force {:.4g} N RMS, each "
+                                                 "acceleration channel {:.4g} m/s^2 RMS",
+                                                 o.force_noise_n, o.accel_noise));
+  h.emplace_back("simulation_anti_aliasing",
+                 fmt::format("linear-phase Kaiser FIR ({} taps) on the {:.6g} Hz simulation grid, flat to {:.6g} Hz, "
+                             "-{:.0f} dB from {:.6g} Hz, same on force and response",
+                             rig.taps.size(), o.sample_rate_hz * rig.q, pass, kAttenuationDb, stop));
+  const Eigen::Vector3d ang = Eigen::Vector3d(model.observation.sensor_angle_x.start,
+                                              model.observation.sensor_angle_y.start,
+                                              model.observation.sensor_angle_z.start);
+  if (!mbk.R_sensor.isIdentity(0.0))
+    h.emplace_back("simulation_sensor_rotation",
+                   fmt::format("accelerometer axes rotated R = Rz Ry Rx, angles ({:.6g}, {:.6g}, {:.6g}) rad: the "
+                               "response channels are R^T a",
+                               ang.x(), ang.y(), ang.z()));
+  for (const auto& L : rig.ss.ladders)
+    h.emplace_back("simulation_hysteresis_" + model.dofs[static_cast<size_t>(L.dof)].name,
+                   fmt::format("k(1 + i eta), eta = {:.4g}, realised as a static spring + {} Maxwell elements: "
+                               "constant loss factor within {:.2g} % on {:.6g}-{:.6g} Hz, storage stiffness = k at "
+                               "{:.4g} Hz, rising as (f/f_ref)^{:.4g}",
+                               L.loss_factor, L.k.size(), 100 * L.max_loss_factor_error, L.band_lo_hz, L.band_hi_hz,
+                               L.reference_hz, 2.0 / kPi * std::atan(L.loss_factor)));
+  return data;
+}
+
+}  // namespace identify
