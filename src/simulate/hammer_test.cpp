@@ -62,59 +62,125 @@ double BesselI0(double x) {  // power series; converges fast for the Kaiser beta
 
 int DirectionIndex(char c) { return c == 'x' ? 0 : c == 'y' ? 1 : 2; }
 
-// Everything that depends on the model and the options but not on the impact.
+// Everything that depends on the model and the options but not on the impact. The "analog"
+// world is the model's state plus the analog anti-aliasing pre-filters of the four channels
+// (load cell, accelerometer x, y, z): Butterworth of order 4 at a quarter of the fine grid's
+// Nyquist frequency, the same on every channel, so that the fine grid's samples carry no alias
+// of the pulse's kinks; the linear-phase FIR then decimates to the analyser rate.
 struct Rig {
-  const HammerTestOptions* o = nullptr;
   StateSpaceModel ss;
+  int ns = 0;                     // model states
+  int nz = 0;                     // model + 16 filter states
+  Eigen::MatrixXd A_free;         // nz x nz, force zero
   Eigen::MatrixXd Ca, Da;         // accelerometer rows (sensor axes) of C and D
-  Eigen::MatrixXd Cf;             // Ca filtered over the FIR window of a free response
+  Eigen::Vector4d e_in;           // filter input vector
+  Eigen::MatrixXd C_meas;         // 4 x nz: the filtered channels (force, a_1, a_2, a_3)
+  Eigen::MatrixXd Cf;             // C_meas through the FIR window of a free response
   Eigen::MatrixXd Phi_fine, Phi_coarse;
   Eigen::VectorXd taps;           // 2H + 1
   int H = 0, q = 0, N = 0;
   double dt = 0, delta = 0;
+  double state_scale = 1.0;       // the model's states are carried as state_scale x
 };
+
+// Fourth-order Butterworth low-pass at w [rad/s] as two biquads, in states scaled so that every
+// entry is of order w (the matrix exponential's scaling and squaring stays accurate):
+// s1' = w r1, r1' = w (u - s1) - (w / Q1) r1, then the same with (s3, r2) driven by s1; unit gain
+// at DC; the output is s3. The input vector is (0, w, 0, 0).
+Eigen::Matrix4d PreFilter(double w) {
+  const double Q1 = 0.54119610014619701, Q2 = 1.3065629648763766;  // 1 / (2 cos(k pi / 8)), k = 1, 3
+  Eigen::Matrix4d F = Eigen::Matrix4d::Zero();
+  F(0, 1) = w;
+  F(1, 0) = -w;
+  F(1, 1) = -w / Q1;
+  F(2, 3) = w;
+  F(3, 2) = -w;
+  F(3, 3) = -w / Q2;
+  F(3, 0) = w;
+  return F;
+}
+
+Rig MakeRig(const ChainModel& model, const Mbk& mbk, const HammerTestOptions& o, double pass, double stop,
+            double attenuation_db) {
+  Rig rig;
+  rig.ss = RealiseStateSpace(model, mbk, o.hysteresis);
+  rig.ns = rig.ss.num_states();
+  rig.nz = rig.ns + 16;
+  rig.q = o.oversampling;
+  rig.N = o.block_size;
+  rig.dt = 1.0 / o.sample_rate_hz;
+  rig.delta = rig.dt / rig.q;
+  rig.taps = AntiAliasingFilter(o.sample_rate_hz * rig.q, pass, stop, attenuation_db);
+  rig.H = static_cast<int>(rig.taps.size() - 1) / 2;
+  const Eigen::Matrix3d Rt = mbk.R_sensor.transpose();
+  rig.Ca = Rt * rig.ss.C.middleRows(kAccelerationRow, 3);
+  rig.Da = Rt * rig.ss.D.middleRows(kAccelerationRow, 3);
+  const double w_filter = 2.0 * kPi * o.sample_rate_hz * rig.q / 8.0;
+  const Eigen::Matrix4d F = PreFilter(w_filter);
+  rig.e_in = Eigen::Vector4d(0, w_filter, 0, 0);
+  const int ns = rig.ns;
+  // The model's states enter the analog world scaled by c (x' = c x), so that the accelerometer
+  // filters' coupling Ca / c is of order one like everything else in the block matrix.
+  rig.state_scale = std::max(1e-300, rig.Ca.cwiseAbs().maxCoeff());
+  rig.A_free = Eigen::MatrixXd::Zero(rig.nz, rig.nz);
+  rig.A_free.topLeftCorner(ns, ns) = rig.ss.A;
+  rig.C_meas = Eigen::MatrixXd::Zero(4, rig.nz);
+  for (int c = 0; c < 4; ++c) {  // channel 0: load cell (input p, zero here), 1-3: accelerometer
+    const int at = ns + 4 * c;
+    rig.A_free.block(at, at, 4, 4) = F;
+    if (c > 0) rig.A_free.block(at, 0, 4, ns) = rig.e_in * rig.Ca.row(c - 1) / rig.state_scale;
+    rig.C_meas(c, at + 2) = 1.0;
+  }
+  rig.Phi_fine = (rig.A_free * rig.delta).exp();
+  rig.Phi_coarse = (rig.A_free * rig.dt).exp();
+  rig.Cf = Eigen::MatrixXd::Zero(4, rig.nz);
+  Eigen::MatrixXd CP = rig.C_meas;
+  for (int j = 0; j <= 2 * rig.H; ++j) {  // z(t_k) = sum_j h_j C Phi^j z(t_k - H delta), h symmetric
+    rig.Cf += rig.taps[j] * CP;
+    CP = CP * rig.Phi_fine;
+  }
+  return rig;
+}
 
 // One impact, noise-free: analyser samples of the load cell and the accelerometer.
 void SimulateImpact(const Rig& rig, double t0, double T, double P, const Eigen::Vector3d& d, Eigen::VectorXd* force,
                     Eigen::MatrixXd* response) {
-  const int ns = rig.ss.num_states(), q = rig.q, H = rig.H, N = rig.N;
+  const int ns = rig.ns, nz = rig.nz, q = rig.q, H = rig.H, N = rig.N;
   const double delta = rig.delta;
   const double omega = kPi / T;
-  // The state plus a harmonic oscillator (w1, w2) = (sin, cos) of the pulse: force = P w1 d.
-  Eigen::MatrixXd Aaug = Eigen::MatrixXd::Zero(ns + 2, ns + 2);
-  Aaug.topLeftCorner(ns, ns) = rig.ss.A;
-  Aaug.block(0, ns, ns, 1) = rig.ss.B * (P * d);
-  Aaug(ns, ns + 1) = omega;
-  Aaug(ns + 1, ns) = -omega;
+  // The analog world plus a harmonic oscillator (w1, w2) = (sin, cos) of the pulse: the force
+  // at P is P w1 d, the load cell reads P w1.
+  Eigen::MatrixXd Aaug = Eigen::MatrixXd::Zero(nz + 2, nz + 2);
+  Aaug.topLeftCorner(nz, nz) = rig.A_free;
+  Aaug.block(0, nz, ns, 1) = rig.ss.B * (P * rig.state_scale * d);
+  Aaug.block(ns, nz, 4, 1) = rig.e_in * P;
+  const Eigen::Vector3d direct = rig.Da * (P * d);
+  for (int c = 1; c < 4; ++c) Aaug.block(ns + 4 * c, nz, 4, 1) = rig.e_in * direct[c - 1];
+  Aaug(nz, nz + 1) = omega;
+  Aaug(nz + 1, nz) = -omega;
   const double te = t0 + T;
   const int ia = static_cast<int>(std::ceil(t0 / delta - 1e-9));
   const int ib = static_cast<int>(std::floor(te / delta + 1e-9));
   const int kstar = (ib + 1 + H + q - 1) / q;  // first coarse sample whose FIR window follows the pulse
   const int ihi = std::max((kstar - 1) * q + H, kstar * q - H);
   const int nf = ihi - ia + 1;
-  Eigen::MatrixXd y(3, nf);
-  Eigen::VectorXd p(nf);
-  Eigen::VectorXd xs = Eigen::VectorXd::Zero(ns);  // state at fine index kstar q - H
+  Eigen::MatrixXd y(4, nf);
+  Eigen::VectorXd zs = Eigen::VectorXd::Zero(nz);  // state at fine index kstar q - H
 
-  Eigen::VectorXd z = Eigen::VectorXd::Zero(ns + 2);
-  z[ns + 1] = 1.0;
+  Eigen::VectorXd z = Eigen::VectorXd::Zero(nz + 2);
+  z[nz + 1] = 1.0;
   z = (Aaug * (ia * delta - t0)).exp() * z;
   const Eigen::MatrixXd Eaug = (Aaug * delta).exp();
-  Eigen::VectorXd x;
+  Eigen::VectorXd x;  // the analog world after the pulse
   for (int i = ia; i <= ihi; ++i) {
-    double w1 = 0.0;
-    if (i <= ib) {
-      x = z.head(ns);
-      w1 = z[ns];
-    }
-    y.col(i - ia) = rig.Ca * x + rig.Da * (P * w1 * d);
-    p[i - ia] = P * w1;
-    if (i == kstar * q - H) xs = x;
+    if (i <= ib) x = z.head(nz);
+    y.col(i - ia) = rig.C_meas * x;
+    if (i == kstar * q - H) zs = x;
     if (i < ib) {
       z = Eaug * z;
-    } else if (i == ib) {  // to the pulse's end exactly, then free to the next grid point
+    } else if (i == ib) {  // to the pulse's end exactly, where the oscillator stops, then free
       const Eigen::VectorXd ze = (Aaug * (te - ib * delta)).exp() * z;
-      x = (rig.ss.A * ((ib + 1) * delta - te)).exp() * ze.head(ns);
+      x = (rig.A_free * ((ib + 1) * delta - te)).exp() * ze.head(nz);
     } else {
       x = rig.Phi_fine * x;
     }
@@ -125,20 +191,20 @@ void SimulateImpact(const Rig& rig, double t0, double T, double P, const Eigen::
   for (int k = 0; k < std::min(kstar, N); ++k) {
     const int c = k * q;  // fine index of the sample
     if (c + H < ia) continue;
-    Eigen::Vector3d acc = Eigen::Vector3d::Zero();
-    double f = 0.0;
+    Eigen::Vector4d acc = Eigen::Vector4d::Zero();
     for (int m = -H; m <= H; ++m) {
       const int i = c - m;
       if (i < ia || i > ihi) continue;
       acc += rig.taps[m + H] * y.col(i - ia);
-      f += rig.taps[m + H] * p[i - ia];
     }
-    (*force)[k] = f;
-    response->row(k) = acc.transpose();
+    (*force)[k] = acc[0];
+    response->row(k) = acc.tail(3).transpose();
   }
   for (int k = kstar; k < N; ++k) {
-    response->row(k) = (rig.Cf * xs).transpose();
-    xs = rig.Phi_coarse * xs;
+    const Eigen::Vector4d v = rig.Cf * zs;
+    (*force)[k] = v[0];
+    response->row(k) = v.tail(3).transpose();
+    zs = rig.Phi_coarse * zs;
   }
 }
 
@@ -220,29 +286,10 @@ FrfData SimulateHammerTest(const ChainModel& model, const Mbk& mbk, const Hammer
     throw InputError(model.source_file, 0, "observation.window_decay",
                      fmt::format("window decay {} 1/s < 0 cannot be made by an exponential window", mbk.window_decay));
 
-  Rig rig;
-  rig.o = &o;
-  rig.ss = RealiseStateSpace(model, mbk, o.hysteresis);
-  rig.q = o.oversampling;
-  rig.N = o.block_size;
-  rig.dt = 1.0 / o.sample_rate_hz;
-  rig.delta = rig.dt / rig.q;
   const double df = o.frequency_resolution_hz();
   const double pass = o.lines * df, stop = o.sample_rate_hz - pass;
   constexpr double kAttenuationDb = 90.0;
-  rig.taps = AntiAliasingFilter(o.sample_rate_hz * rig.q, pass, stop, kAttenuationDb);
-  rig.H = static_cast<int>(rig.taps.size() - 1) / 2;
-  const Eigen::Matrix3d Rt = mbk.R_sensor.transpose();
-  rig.Ca = Rt * rig.ss.C.middleRows(kAccelerationRow, 3);
-  rig.Da = Rt * rig.ss.D.middleRows(kAccelerationRow, 3);
-  rig.Phi_fine = (rig.ss.A * rig.delta).exp();
-  rig.Phi_coarse = (rig.ss.A * rig.dt).exp();
-  rig.Cf = Eigen::MatrixXd::Zero(3, rig.ss.num_states());
-  Eigen::MatrixXd CP = rig.Ca;
-  for (int j = 0; j <= 2 * rig.H; ++j) {  // z(t_k) = sum_j h_j Ca Phi^j x(t_k - H delta), h symmetric
-    rig.Cf += rig.taps[j] * CP;
-    CP = CP * rig.Phi_fine;
-  }
+  const Rig rig = MakeRig(model, mbk, o, pass, stop, kAttenuationDb);
 
   // Windows. A window decay in the model is a test whose exponential window is not corrected.
   const bool model_decay = mbk.window_decay > 0;
@@ -255,12 +302,13 @@ FrfData SimulateHammerTest(const ChainModel& model, const Mbk& mbk, const Hammer
   for (int n = 0; n < N; ++n) {
     const double t = n * rig.dt;
     w_exp[n] = tau > 0 ? std::exp(-t / tau) : 1.0;
-    double w = 0.0;
-    if (t >= open && t <= close) {
+    double w = 0.0;  // flat on [open, close], half-cosine tapers outside
+    if (t >= open && t <= close)
       w = 1.0;
-      if (taper > 0 && t < open + taper) w = 0.5 * (1.0 - std::cos(kPi * (t - open) / taper));
-      if (taper > 0 && t > close - taper) w = 0.5 * (1.0 - std::cos(kPi * (close - t) / taper));
-    }
+    else if (taper > 0 && t < open && t > open - taper)
+      w = 0.5 * (1.0 + std::cos(kPi * (open - t) / taper));
+    else if (taper > 0 && t > close && t < close + taper)
+      w = 0.5 * (1.0 + std::cos(kPi * (t - close) / taper));
     w_force[n] = w;
   }
 
@@ -319,11 +367,16 @@ FrfData SimulateHammerTest(const ChainModel& model, const Mbk& mbk, const Hammer
     }
     for (int c = 0; c < 3; ++c) {
       Eigen::VectorXcd H1 = Sfa.col(c).cwiseQuotient(Sff.cast<cd>());
-      if (correct) {  // impulse response times exp(+lag / tau); the last trigger_delay are lags < 0
+      if (correct) {
+        // The impulse response times exp(+lag / tau). The last quarter of the block is taken as
+        // negative lags (there a causal response has nothing but the acausal ringing of the
+        // band-limited H1 and noise, which exp(+t / tau) at t near the block's end would amplify
+        // up to e^(T / tau) times); the true response beyond 3/4 of the block, damped by the
+        // window, is below 1e-6 of its start for any mode with decay rate above 3 / T.
         std::vector<cd> half(H1.data(), H1.data() + bins);
         std::vector<double> h;
         fft.inv(h, half);
-        const int negative = static_cast<int>(std::lround(o.trigger_delay_s * o.sample_rate_hz));
+        const int negative = N / 4;
         for (int n = 0; n < N; ++n) {
           const double lag = (n < N - negative ? n : n - N) * rig.dt;
           h[static_cast<size_t>(n)] *= std::exp(lag / tau);
@@ -370,7 +423,7 @@ FrfData SimulateHammerTest(const ChainModel& model, const Mbk& mbk, const Hammer
                                   1e3 * o.pulse_duration_s, 100 * o.pulse_duration_spread, o.peak_force_n,
                                   100 * o.peak_force_spread, o.blow_deviation_deg)},
        {"window", fmt::format("force: rectangular {:.4g} ms before to {:.4g} ms after the trigger, {:.3g} ms cosine "
-                              "taper; {}",
+                              "taper outside each edge; {}",
                               1e3 * o.force_window_pre_s, 1e3 * o.force_window_post_s, 1e3 * o.force_window_taper_s,
                               tau > 0 ? "exponential exp(-t/tau) on force and response from the record start"
                                       : "no exponential window")}};
@@ -378,7 +431,7 @@ FrfData SimulateHammerTest(const ChainModel& model, const Mbk& mbk, const Hammer
     h.emplace_back("exp_window_tau_s", fmt::format("{:.6g}", tau));
     if (correct)
       h.emplace_back("exp_window_correction",
-                     "applied (H1 impulse response multiplied by exp(+t/tau) before the FFT; the last trigger delay "
+                     "applied (H1 impulse response multiplied by exp(+t/tau) before the FFT, t the lag; the last quarter "
                      "of the block taken as negative lags)");
     else
       h.emplace_back("exp_window_correction",
@@ -392,7 +445,19 @@ FrfData SimulateHammerTest(const ChainModel& model, const Mbk& mbk, const Hammer
   h.emplace_back("lines", std::to_string(o.lines));
   h.emplace_back("frequency_range_hz", fmt::format("{:.6g} {:.6g}", df, df * o.lines));
   h.emplace_back("conversion", "accelerance / -(2 pi f)^2");
-  h.emplace_back("coherence", "ordinary coherence force -> response channel, windowed spectra over the averages");
+  if (correct) {
+    // Multiplying the impulse response by exp(+t/tau) undoes the window on the noise as well:
+    // the corrected FRF's random error exceeds the one the windowed coherence implies by
+    // sqrt(positive lags / sum_n exp(-2 t_n / tau)).
+    double sum = 0;
+    for (int n = 0; n < N; ++n) sum += w_exp[n] * w_exp[n];
+    h.emplace_back("coherence", fmt::format("ordinary coherence force -> response channel, windowed spectra over the "
+                                            "averages (before the exponential-window correction, which raises the "
+                                            "random error {:.3g} times above what the coherence implies)",
+                                            std::sqrt(0.75 * N / sum)));
+  } else {
+    h.emplace_back("coherence", "ordinary coherence force -> response channel, windowed spectra over the averages");
+  }
   h.emplace_back("source", fmt::format("synthetic virtual hammer test (identify simulate: exact state-space response of "
                                        "model '{}', anti-aliasing, sensor noise, seed {})",
                                        model.name, o.seed));
@@ -402,9 +467,9 @@ FrfData SimulateHammerTest(const ChainModel& model, const Mbk& mbk, const Hammer
                                                  "acceleration channel {:.4g} m/s^2 RMS",
                                                  o.force_noise_n, o.accel_noise));
   h.emplace_back("simulation_anti_aliasing",
-                 fmt::format("linear-phase Kaiser FIR ({} taps) on the {:.6g} Hz simulation grid, flat to {:.6g} Hz, "
-                             "-{:.0f} dB from {:.6g} Hz, same on force and response",
-                             rig.taps.size(), o.sample_rate_hz * rig.q, pass, kAttenuationDb, stop));
+                 fmt::format("analog 4th-order Butterworth at {:.6g} Hz, then a linear-phase Kaiser FIR ({} taps) on the {:.6g} Hz "
+                             "simulation grid, flat to {:.6g} Hz, -{:.0f} dB from {:.6g} Hz; the same on force and response",
+                             o.sample_rate_hz * rig.q / 8.0, rig.taps.size(), o.sample_rate_hz * rig.q, pass, kAttenuationDb, stop));
   const Eigen::Vector3d ang = Eigen::Vector3d(model.observation.sensor_angle_x.start,
                                               model.observation.sensor_angle_y.start,
                                               model.observation.sensor_angle_z.start);

@@ -20,8 +20,10 @@
 //     the exponential window exp(-t / tau) from the record start on force and responses;
 // then H1 = S_fa / S_ff and the ordinary coherence |S_fa|^2 / (S_ff S_aa) over the averages
 // (windowed spectra), the exponential-window correction (the H1 accelerance's impulse response
-// multiplied by exp(+t / tau), t the lag; the last trigger_delay of the block taken as negative
-// lags), and conversion to receptance: accelerance / -(2 pi f)^2.
+// multiplied by exp(+t / tau), t the lag; the last quarter of the block taken as negative lags),
+// and conversion to receptance: accelerance / -(2 pi f)^2. The correction undoes the window on
+// the noise too: the corrected FRF's random error is sqrt(3N/4 / sum_n exp(-2 t_n / tau)) (2.45
+// at the defaults) times what the windowed coherence implies; the header says so.
 //
 // The observation of the model is simulated, not assumed: the sensor rotation rotates the
 // accelerometer, and a window decay sigma > 0 in the model means a test whose exponential window
@@ -64,14 +66,19 @@ struct HammerTestOptions {
   double blow_deviation_deg = 1.0;    ///< RMS angle between the blow and its nominal direction [deg]
 
   // Sensor noise: standard deviation per analyser sample (white over 0 .. sample_rate / 2).
-  // Calibrated against the coherence of shared/data/droop_rein/frf.csv (see simulate_command).
-  double force_noise_n = 0.5;    ///< [N]
-  double accel_noise = 2.0e-4;   ///< [m/s^2], each response channel
+  // Calibrated against the coherence of shared/data/droop_rein/frf.csv: with the model
+  // tests/simulate/data/droop_rein_calibration.json (the reference machine, k and b fitted to
+  // that file), the median coherence of each FRF in 8 bands from 1 to 500 Hz matches the file
+  // best (mean difference 0.073 over 48 channel-bands and 8 seeds, against 0.091 at 0.015 and
+  // 0.083 at 0.03 m/s^2); the force noise is inside the force window only and changes nothing
+  // measurable. Test: HammerTest.DefaultNoiseReproducesTheShippedCoherence.
+  double force_noise_n = 1.0;    ///< [N] (inside the force window only: hardly matters)
+  double accel_noise = 0.022;    ///< [m/s^2], each response channel
 
   // Windows.
   double force_window_pre_s = 0.010;     ///< force window opens this long before the trigger [s]
   double force_window_post_s = 0.0324;   ///< and closes this long after it [s]
-  double force_window_taper_s = 0.004;   ///< cosine taper inside each edge [s]
+  double force_window_taper_s = 0.004;   ///< half-cosine taper outside each edge [s]
   double exp_window_tau_s = 0.4;         ///< exponential window exp(-t / tau) [s]; 0: none
   bool exp_window_correction = true;     ///< remove the window's damping from H1
 
