@@ -10,7 +10,7 @@
 #include "identify/modal/receptance.hpp"
 #include "identify/model/model_io.hpp"
 #include "identify/model/parameters.hpp"
-#include "reference/single_dof.hpp"
+#include "reference/single_dof_time_response.hpp"
 #include "support/synthetic_chain.hpp"
 
 namespace identify {
@@ -83,7 +83,7 @@ TEST(StateSpace, SerialChainWithTranslationsCouplingsAndGravity) {
 }
 
 TEST(StateSpace, SingleDofHasTheTextbookMatrices) {
-  const reference::SingleDofOscillator osc(2.0, 800.0, 4.0);
+  const reference::SingleDofTimeResponse osc{{2.0, 4.0, 800.0}};  // m, b, k
   const StateSpaceModel ss = RealiseStateSpace(osc.AsChainModel());
   ASSERT_EQ(ss.num_states(), 2);
   EXPECT_DOUBLE_EQ(ss.A(0, 1), 1.0);
