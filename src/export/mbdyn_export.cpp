@@ -1,0 +1,233 @@
+#include "identify/export/mbdyn_export.hpp"
+
+#include <fmt/format.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <numbers>
+
+#include "identify/export/export_metadata.hpp"
+
+namespace identify {
+namespace {
+
+constexpr int kGroundNode = 1000, kClampLabel = 1000, kTotalJointBase = 100, kDeformableBase = 200;
+
+std::string Num(double v) { return fmt::format("{}", v); }  // shortest text that reads back exactly
+std::string Vec(const Eigen::Vector3d& v) { return Num(v.x()) + ", " + Num(v.y()) + ", " + Num(v.z()); }
+std::string Matr(const Eigen::Matrix3d& R) {  // MBDyn matrices are read row by row
+  std::string s = "matr";
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) s += ", " + Num(R(r, c));
+  return s;
+}
+
+// The joint of one body: where, in which frame, and which components are free.
+struct Connection {
+  int body = -1;
+  int parent_node = kGroundNode;
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d frame = Eigen::Matrix3d::Identity();  // columns: the joint axes
+  bool free[6] = {false, false, false, false, false, false};  // displacement 1-3, rotation 4-6
+  Eigen::Matrix<double, 6, 6> K = Eigen::Matrix<double, 6, 6>::Zero(), C = Eigen::Matrix<double, 6, 6>::Zero();
+  std::vector<std::string> notes;
+};
+
+}  // namespace
+
+std::optional<std::string> FormatMbdyn(const ChainModel& model, const Mbk& mbk, const StateSpaceModel& ss,
+                                       Diagnostics* d) {
+  const std::string file = model.source_file;
+  const int n = model.num_dofs();
+  // DOF -> (connection index, component, sign).
+  std::vector<int> conn_of(static_cast<size_t>(n), -1), comp_of(static_cast<size_t>(n), -1);
+  std::vector<double> sign_of(static_cast<size_t>(n), 1.0);
+  std::vector<Connection> conns;
+  for (int b = 0; b < model.num_bodies(); ++b) {
+    std::vector<int> dofs;
+    for (int i = 0; i < n; ++i)
+      if (model.dofs[static_cast<size_t>(i)].body == b) dofs.push_back(i);
+    if (dofs.empty()) continue;
+    Connection c;
+    c.body = b;
+    const int parent = model.bodies[static_cast<size_t>(b)].parent;
+    c.parent_node = parent >= 0 ? parent + 1 : kGroundNode;
+    c.point = model.bodies[static_cast<size_t>(b)].cog;
+    bool have_pivot = false;
+    std::vector<Eigen::Vector3d> axes;
+    for (int i : dofs) {
+      const CompliantDof& dof = model.dofs[static_cast<size_t>(i)];
+      if (dof.kind == DofKind::kRotation) {
+        if (have_pivot && (dof.pivot - c.point).norm() > 1e-9 * std::max(1.0, c.point.norm())) {
+          d->Error(file, 0, "dofs." + dof.name,
+                   "MBDyn export: the rotations of body \"" + model.bodies[static_cast<size_t>(b)].name +
+                       "\" have different pivots; one MBDyn joint per body needs one pivot");
+          return std::nullopt;
+        }
+        c.point = dof.pivot;
+        have_pivot = true;
+      }
+      bool found = false;
+      for (const auto& a : axes) found = found || std::abs(std::abs(a.dot(dof.axis)) - 1.0) < 1e-9;
+      if (!found) {
+        for (const auto& a : axes)
+          if (std::abs(a.dot(dof.axis)) > 1e-9) {
+            d->Error(file, 0, "dofs." + dof.name,
+                     "MBDyn export: the axis of DOF \"" + dof.name +
+                         "\" is neither parallel nor orthogonal to another DOF axis of the same body");
+            return std::nullopt;
+          }
+        axes.push_back(dof.axis);
+      }
+    }
+    // Joint frame: the global axes if every DOF axis is one of them, else the DOF axes completed
+    // to a right-handed orthonormal frame.
+    bool global_axes = true;
+    for (const auto& a : axes) global_axes = global_axes && std::abs(a.cwiseAbs().maxCoeff() - 1.0) < 1e-12;
+    Eigen::Matrix3d F;
+    F.col(0) = axes[0];
+    if (axes.size() >= 2) {
+      F.col(1) = axes[1];
+    } else {
+      const Eigen::Vector3d t = std::abs(axes[0].x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
+      F.col(1) = axes[0].cross(t).normalized();
+    }
+    F.col(2) = F.col(0).cross(F.col(1));
+    if (global_axes) F.setIdentity();
+    c.frame = F;
+    for (int i : dofs) {
+      const CompliantDof& dof = model.dofs[static_cast<size_t>(i)];
+      int col = 0;
+      for (int k = 0; k < 3; ++k)
+        if (std::abs(std::abs(F.col(k).dot(dof.axis)) - 1.0) < 1e-9) col = k;
+      const int comp = (dof.kind == DofKind::kRotation ? 3 : 0) + col;
+      if (c.free[comp]) {
+        d->Error(file, 0, "dofs." + dof.name,
+                 "MBDyn export: DOF \"" + dof.name + "\" repeats the motion of another DOF of the same body");
+        return std::nullopt;
+      }
+      c.free[comp] = true;
+      conn_of[static_cast<size_t>(i)] = static_cast<int>(conns.size());
+      comp_of[static_cast<size_t>(i)] = comp;
+      sign_of[static_cast<size_t>(i)] = F.col(col).dot(dof.axis) > 0 ? 1.0 : -1.0;
+    }
+    conns.push_back(c);
+  }
+  // Stiffness and damping: the model's K (without Kp: MBDyn's gravity element makes that) and B
+  // restricted to each connection; a coupling across connections cannot be written.
+  Eigen::MatrixXd K = mbk.K - (model.gravity.include_stiffness ? mbk.Kp : Eigen::MatrixXd::Zero(n, n));
+  Eigen::MatrixXd B = mbk.B;
+  std::vector<std::string> hysteresis_notes;
+  for (const auto& L : ss.ladders) {
+    const double w = 2 * std::numbers::pi * L.reference_hz;
+    B(L.dof, L.dof) += L.loss_factor * L.stiffness / w;
+    hysteresis_notes.push_back(fmt::format(
+        "DOF {}: hysteretic joint (loss factor {:.6g}) written as the viscous damper b = eta k / w_ref = {:.6g} at "
+        "f_ref = {:.6g} Hz",
+        model.dofs[static_cast<size_t>(L.dof)].name, L.loss_factor, L.loss_factor * L.stiffness / w, L.reference_hz));
+  }
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) {
+      if (K(i, j) == 0.0 && B(i, j) == 0.0) continue;
+      const int ci = conn_of[static_cast<size_t>(i)], cj = conn_of[static_cast<size_t>(j)];
+      if (ci != cj) {
+        d->Error(file, 0, "couplings",
+                 "MBDyn export: the coupling between DOFs \"" + model.dofs[static_cast<size_t>(i)].name + "\" and \"" +
+                     model.dofs[static_cast<size_t>(j)].name +
+                     "\" joins two different joints; MBDyn's deformable joints cannot carry it");
+        return std::nullopt;
+      }
+      const double s = sign_of[static_cast<size_t>(i)] * sign_of[static_cast<size_t>(j)];
+      conns[static_cast<size_t>(ci)].K(comp_of[static_cast<size_t>(i)], comp_of[static_cast<size_t>(j)]) = s * K(i, j);
+      conns[static_cast<size_t>(ci)].C(comp_of[static_cast<size_t>(i)], comp_of[static_cast<size_t>(j)]) = s * B(i, j);
+    }
+
+  // --- the file -----------------------------------------------------------------------------
+  std::string o;
+  o += "# MBDyn input file (initial-value problem) written by identify export --format mbdyn\n";
+  for (const auto& line : ModelMetadataLines(model)) o += "# " + line + "\n";
+  o += "# units: SI (m, kg, s, N, rad); global frame = the model's machine frame\n";
+  o += "# bodies: one dynamic node per body at its centre of gravity (global orientation), inertia about the COG\n";
+  o += "# joints: per compliant connection a total joint (frees the model's DOFs) and a deformable joint\n";
+  o += "#   (linear viscoelastic generic, 6x6 in the joint frame: displacement 1-3, rotation 4-6)\n";
+  for (const auto& note : hysteresis_notes) o += "# " + note + "\n";
+  o += "\nbegin: data;\n  problem: initial value;\nend: data;\n\n";
+  o += "begin: initial value;\n  initial time: 0.;\n  final time: 1.6;\n  time step: 1.e-4;\n"
+       "  max iterations: 20;\n  tolerance: 1.e-6;\n  method: ms, 0.6;\nend: initial value;\n\n";
+  const bool gravity = model.gravity.include_stiffness;
+  o += "begin: control data;\n";
+  o += fmt::format("  structural nodes: {};\n", model.num_bodies() + 1);
+  o += fmt::format("  rigid bodies: {};\n", model.num_bodies());
+  o += fmt::format("  joints: {};\n", 1 + 2 * conns.size());
+  o += "  forces: 1;\n";
+  if (gravity) o += "  gravity;\n";
+  o += "end: control data;\n\n";
+
+  o += "begin: nodes;\n";
+  o += fmt::format("  structural: {}, static, null, eye, null, null;  # ground\n", kGroundNode);
+  for (int b = 0; b < model.num_bodies(); ++b) {
+    const RigidBody& body = model.bodies[static_cast<size_t>(b)];
+    o += fmt::format("  structural: {}, dynamic, {}, eye, null, null;  # {} (at its centre of gravity)\n", b + 1,
+                     Vec(body.cog), body.name);
+  }
+  o += "end: nodes;\n\nbegin: elements;\n";
+  o += fmt::format("  joint: {}, clamp, {}, node, node;  # ground\n", kClampLabel, kGroundNode);
+  for (int b = 0; b < model.num_bodies(); ++b) {
+    const RigidBody& body = model.bodies[static_cast<size_t>(b)];
+    const Eigen::Matrix3d& I = body.inertia;
+    o += fmt::format("  body: {}, {}, {}, null, sym, {}, {}, {}, {}, {}, {};  # {} [kg, kg m^2 about the COG]\n", b + 1,
+                     b + 1, Num(body.mass), Num(I(0, 0)), Num(I(0, 1)), Num(I(0, 2)), Num(I(1, 1)), Num(I(1, 2)),
+                     Num(I(2, 2)), body.name);
+  }
+  for (size_t k = 0; k < conns.size(); ++k) {
+    const Connection& c = conns[k];
+    const int child = c.body + 1;
+    std::string names;
+    for (int i = 0; i < n; ++i)
+      if (conn_of[static_cast<size_t>(i)] == static_cast<int>(k))
+        names += (names.empty() ? "" : ", ") + model.dofs[static_cast<size_t>(i)].name + " (" +
+                 ToString(model.dofs[static_cast<size_t>(i)].kind) + ", component " +
+                 std::to_string(comp_of[static_cast<size_t>(i)] + 1) + ")";
+    const std::string where = "position, reference, global, " + Vec(c.point);
+    const std::string frame = "reference, global, " + Matr(c.frame);
+    auto status = [&](int from) {
+      std::string s;
+      for (int q = from; q < from + 3; ++q) s += std::string(c.free[q] ? "inactive" : "active") + ", ";
+      return s;
+    };
+    o += fmt::format("  # {} on {}: {}\n", model.bodies[static_cast<size_t>(c.body)].name,
+                     c.parent_node == kGroundNode ? "ground" : model.bodies[static_cast<size_t>(c.parent_node - 1)].name,
+                     names);
+    o += fmt::format("  joint: {}, total joint,\n", kTotalJointBase + child);
+    for (int node : {c.parent_node, child})
+      o += fmt::format("    {},\n      {},\n      position orientation, {},\n      rotation orientation, {},\n", node,
+                       where, frame, frame);
+    o += "    position constraint, " + status(0) + "null,\n";
+    o += "    orientation constraint, " + status(3) + "null;\n";
+    o += fmt::format("  joint: {}, deformable joint,\n", kDeformableBase + child);
+    for (int node : {c.parent_node, child})
+      o += fmt::format("    {},\n      {},\n      orientation, {},\n", node, where, frame);
+    auto matrix6 = [](const Eigen::Matrix<double, 6, 6>& A) {
+      std::string s = "matr,";
+      for (int r = 0; r < 6; ++r) {
+        s += "\n       ";
+        for (int q = 0; q < 6; ++q) s += " " + Num(A(r, q)) + (r == 5 && q == 5 ? "" : ",");
+      }
+      return s;
+    };
+    o += "    linear viscoelastic generic,\n      " + matrix6(c.K) + ",\n      " + matrix6(c.C) + ";\n";
+  }
+  const NamedPoint& P = model.point(model.measurement_point);
+  const int p_node = P.body >= 0 ? P.body + 1 : kGroundNode;
+  o += fmt::format("  # hammer blow at {}: half-sine 3 kN, 2 ms, along x\n", P.name);
+  o += fmt::format(
+      "  force: 1, absolute, {}, position, reference, global, {}, 1., 0., 0.,\n"
+      "    string, \"(Time <= 0.002) * 3000. * sin(pi * Time / 0.002)\";\n",
+      p_node, Vec(P.position));
+  if (gravity)
+    o += fmt::format("  gravity: uniform, {}, const, {};\n", Vec(model.gravity.direction), Num(model.gravity.g));
+  o += "end: elements;\n";
+  return o;
+}
+
+}  // namespace identify

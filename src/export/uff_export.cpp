@@ -1,0 +1,93 @@
+#include "identify/export/uff_export.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+
+#include "identify/model/kinematics.hpp"
+
+namespace identify {
+namespace {
+
+using cd = std::complex<double>;
+
+std::string Delimiter() { return "    -1\n"; }
+
+// An 80-column ID record.
+std::string IdLine(const std::string& text) {
+  std::string s = text.substr(0, 80);
+  for (char& c : s)
+    if (c == '\n' || c == '\r') c = ' ';
+  return s + "\n";
+}
+
+// Fortran 1PE13.5 / E13.5: "  1.23456E+00" (13 columns, 5 decimals).
+std::string E13(double v) { return fmt::format("{:13.5E}", v); }
+
+}  // namespace
+
+PointModeShapes ModeShapesAtPoints(const ChainModel& model, const ModalSolution& sol) {
+  PointModeShapes out;
+  const int np = static_cast<int>(model.points.size());
+  std::vector<Eigen::MatrixXd> L;
+  for (const auto& p : model.points)
+    L.push_back(p.body >= 0 ? LinearDisplacementMap(model, p.body, p.position)
+                            : Eigen::MatrixXd::Zero(3, model.num_dofs()));
+  for (int j : sol.modes) {
+    if (!(sol.s[j].imag() > 0)) continue;
+    const Eigen::VectorXcd u = sol.U.col(j) / std::sqrt(sol.a[j]);
+    Eigen::MatrixX3cd shape(np, 3);
+    for (int p = 0; p < np; ++p) shape.row(p) = (L[static_cast<size_t>(p)].cast<cd>() * u).transpose();
+    out.s.push_back(sol.s[j]);
+    out.shapes.push_back(shape);
+  }
+  return out;
+}
+
+std::string FormatUff15(const ChainModel& model) {
+  std::string s = Delimiter() + "    15\n";
+  for (size_t i = 0; i < model.points.size(); ++i) {
+    const Eigen::Vector3d& x = model.points[i].position;
+    s += fmt::format("{:10d}{:10d}{:10d}{:10d}{}{}{}\n", i + 1, 0, 0, 8, E13(x.x()), E13(x.y()), E13(x.z()));
+  }
+  return s + Delimiter();
+}
+
+std::string FormatUff82(const ChainModel& model) {
+  std::string s = Delimiter() + "    82\n";
+  const size_t n = model.points.size();
+  s += fmt::format("{:10d}{:10d}{:10d}\n", 1, n, 2);
+  s += IdLine("points of " + model.name + " in file order");
+  for (size_t i = 0; i < n; ++i) {
+    s += fmt::format("{:10d}", i + 1);
+    if (i % 8 == 7 || i + 1 == n) s += "\n";
+  }
+  return s + Delimiter();
+}
+
+std::string FormatUff55(const ChainModel& model, const PointModeShapes& modes) {
+  std::string s;
+  for (size_t m = 0; m < modes.s.size(); ++m) {
+    const cd sj = modes.s[m];
+    s += Delimiter() + "    55\n";
+    s += IdLine("complex mode " + std::to_string(m + 1) + " of " + model.name);
+    s += IdLine(fmt::format("f = {:.6g} Hz, zeta = {:.6g}, pole s = {:.9g} {:+.9g} i rad/s", NaturalFrequencyHz(sj),
+                            DampingRatio(sj), sj.real(), sj.imag()));
+    s += IdLine("displacement per unit modal A (u = L U / sqrt(a)); m, N, s; machine frame");
+    s += IdLine("model file: " + model.source_file);
+    s += IdLine("identify export --format uff");
+    s += fmt::format("{:10d}{:10d}{:10d}{:10d}{:10d}{:10d}\n", 1, 3, 2, 8, 5, 3);
+    s += fmt::format("{:10d}{:10d}{:10d}{:10d}\n", 2, 6, 1, m + 1);
+    s += E13(sj.real()) + E13(sj.imag()) + E13(1.0) + E13(0.0) + E13(-sj.real()) + E13(-sj.imag()) + "\n";
+    const auto& shape = modes.shapes[m];
+    for (Eigen::Index p = 0; p < shape.rows(); ++p) {
+      s += fmt::format("{:10d}\n", p + 1);
+      for (int a = 0; a < 3; ++a) s += E13(shape(p, a).real()) + E13(shape(p, a).imag());
+      s += "\n";
+    }
+    s += Delimiter();
+  }
+  return s;
+}
+
+}  // namespace identify
