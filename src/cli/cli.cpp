@@ -20,6 +20,8 @@ const std::vector<Factory>& Factories() {
   static const std::vector<Factory> factories = {
       &cli::MakeFitCommand,
       &cli::MakeCheckCommand,
+      &cli::MakeSimulateCommand,
+      &cli::MakeExportCommand,
   };
   return factories;
 }

@@ -4,7 +4,13 @@
 
 #include <cmath>
 
+#include "identify/modal/receptance.hpp"
 #include "identify/model/kinematics.hpp"
+#include "identify/model/parameters.hpp"
+#if __has_include("identify/measurement/uff58.hpp")  // TEMPORARY until main has the writer
+#include "identify/measurement/uff58.hpp"
+#define IDENTIFY_HAVE_UFF58 1
+#endif
 
 namespace identify {
 namespace {
@@ -66,6 +72,19 @@ std::string FormatUff82(const ChainModel& model) {
 }
 
 std::string FormatUff55(const ChainModel& model, const PointModeShapes& modes) {
+  // The parameters, in two 80-column lines ("..." if they do not fit).
+  std::vector<std::string> parameters(1, "parameters:");
+  for (const auto& p : ListParameters(model)) {
+    const std::string item = fmt::format(" {}={:.6g}", p.name, p.spec.start);
+    if (parameters.back().size() + item.size() > 80) {
+      if (parameters.size() == 2) {
+        parameters.back() = parameters.back().substr(0, 76) + " ...";
+        break;
+      }
+      parameters.emplace_back(" ");
+    }
+    parameters.back() += item;
+  }
   std::string s;
   for (size_t m = 0; m < modes.s.size(); ++m) {
     const cd sj = modes.s[m];
@@ -74,8 +93,8 @@ std::string FormatUff55(const ChainModel& model, const PointModeShapes& modes) {
     s += IdLine(fmt::format("f = {:.6g} Hz, zeta = {:.6g}, pole s = {:.9g} {:+.9g} i rad/s", NaturalFrequencyHz(sj),
                             DampingRatio(sj), sj.real(), sj.imag()));
     s += IdLine("displacement per unit modal A (u = L U / sqrt(a)); m, N, s; machine frame");
-    s += IdLine("model file: " + model.source_file);
-    s += IdLine("identify export --format uff");
+    s += IdLine(parameters.size() > 0 ? parameters[0] : "model file: " + model.source_file);
+    s += IdLine(parameters.size() > 1 ? parameters[1] : "identify export --format uff");
     s += fmt::format("{:10d}{:10d}{:10d}{:10d}{:10d}{:10d}\n", 1, 3, 2, 8, 5, 3);
     s += fmt::format("{:10d}{:10d}{:10d}{:10d}\n", 2, 6, 1, m + 1);
     s += E13(sj.real()) + E13(sj.imag()) + E13(1.0) + E13(0.0) + E13(-sj.real()) + E13(-sj.imag()) + "\n";
@@ -87,6 +106,57 @@ std::string FormatUff55(const ChainModel& model, const PointModeShapes& modes) {
     }
     s += Delimiter();
   }
+  return s;
+}
+
+std::string FormatUff151(const ChainModel& model) {
+  std::string s = Delimiter() + "   151\n";
+  s += IdLine(model.source_file.empty() ? model.name : model.source_file);
+  s += IdLine(model.name + ": lumped multibody model, receptance at " + model.point(model.measurement_point).name);
+  s += IdLine("identify export --format uff");
+  s += IdLine("");
+  s += IdLine("");
+  s += IdLine("identify export");
+  s += IdLine("");
+  return s + Delimiter();
+}
+
+std::string FormatUff164() {
+  // Units code 1: SI (meter, newton); factors to SI are 1; temperature offset 273.15.
+  return Delimiter() + "   164\n" + fmt::format("{:10d}{:<20}{:10d}\n", 1, "SI: m, N, s", 2) +
+         fmt::format("{:25.16E}{:25.16E}{:25.16E}\n", 1.0, 1.0, 1.0) + fmt::format("{:25.16E}\n", 273.15) +
+         Delimiter();
+}
+
+std::string FormatModelUff(const ChainModel& model, const Mbk& mbk, const ModalSolution& solution,
+                           const Eigen::VectorXd& freq_hz) {
+  std::string s = FormatUff151(model) + FormatUff164() + FormatUff15(model) + FormatUff82(model) +
+                  FormatUff55(model, ModeShapesAtPoints(model, solution));
+#ifdef IDENTIFY_HAVE_UFF58
+  FrfData frf;
+  frf.quantity = FrfQuantity::kReceptance;
+  frf.units = "m/N";
+  frf.freq_hz = freq_hz;
+  const ReceptanceMatrix H = DirectReceptance(mbk, AngularFrequencies(freq_hz));
+  const int node = model.measurement_point + 1;
+  const char* dirs[3] = {"+X", "+Y", "+Z"};
+  for (int b = 0; b < 3; ++b)
+    for (int a = 0; a < 3; ++a) {
+      FrfChannel ch;
+      ch.name = std::string("H") + "xyz"[a] + "xyz"[b];
+      ch.response = "xyz"[a];
+      ch.excitation = "xyz"[b];
+      ch.description = "receptance of model " + model.name + " (m/N)";
+      ch.response_dof = std::to_string(node) + ":" + dirs[a];
+      ch.excitation_dof = std::to_string(node) + ":" + dirs[b];
+      ch.values = H.col(3 * a + b).matrix();
+      frf.channels.push_back(ch);
+    }
+  s += FormatUff58(frf, Uff58Encoding::kAscii);
+#else
+  (void)mbk;
+  (void)freq_hz;
+#endif
   return s;
 }
 

@@ -10,8 +10,9 @@
 //               residue between two nodes is u_i u_k^T; record 8 holds s_j (eigenvalue) in rad/s;
 //   dataset 58  the model's 3 x 3 receptance at the measurement point (written by the measurement
 //               stage's UFF 58 writer), 9 FRFs on the analyser's lines.
-// The ID lines of every dataset name the model and its units; the 58 datasets' ID lines carry the
-// parameters.
+// Metadata: dataset 151 names the model and the program, 164 the units (SI: m, N, s); the ID
+// lines of each 55 name the model, its units and its parameters (as many as fit in two lines);
+// each 58's ID lines name its channel.
 #pragma once
 
 #include <Eigen/Core>
@@ -33,6 +34,13 @@ struct PointModeShapes {
 };
 PointModeShapes ModeShapesAtPoints(const ChainModel& model, const ModalSolution& solution);
 
+/// The whole file: 151 (header: model, program), 164 (units: SI), 15, 82, 55 and the 9 FRFs of the
+/// model's receptance H_ab at the measurement point (machine frame, m/N) on `freq_hz` as 58.
+std::string FormatModelUff(const ChainModel& model, const Mbk& mbk, const ModalSolution& solution,
+                           const Eigen::VectorXd& freq_hz);
+
+std::string FormatUff151(const ChainModel& model);
+std::string FormatUff164();
 std::string FormatUff15(const ChainModel& model);
 std::string FormatUff82(const ChainModel& model);
 std::string FormatUff55(const ChainModel& model, const PointModeShapes& modes);

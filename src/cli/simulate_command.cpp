@@ -1,0 +1,163 @@
+// identify simulate MODEL.json -o frf.csv [options]: the virtual hammer test of the model
+// (simulate/hammer_test.hpp), written as frf-csv/1 (or UFF 58 for a .uff/.unv output);
+// identify simulate MODEL.json --force force.csv -o response.csv: the response at the
+// measurement point to a force history (simulate/force_history.hpp), by exact discretisation.
+#include <fmt/format.h>
+
+#include <chrono>
+
+#include "cli/command.hpp"
+#include "identify/cli/cli.hpp"
+#include "identify/common/atomic_file.hpp"
+#if __has_include("identify/measurement/frf_csv.hpp")  // TEMPORARY until main has the writers
+#include "identify/measurement/frf_csv.hpp"
+#include "identify/measurement/uff58.hpp"
+#define IDENTIFY_HAVE_WRITERS 1
+#endif
+#include "identify/model/model_io.hpp"
+#include "identify/model/parameters.hpp"
+#include "identify/simulate/force_history.hpp"
+#include "identify/simulate/hammer_test.hpp"
+#include "identify/simulate/time_response.hpp"
+
+namespace identify::cli {
+namespace {
+
+bool EndsWith(const std::string& s, const std::string& suffix) {
+  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+class SimulateCommand : public Command {
+ public:
+  std::string name() const override { return "simulate"; }
+  std::string summary() const override {
+    return "virtual hammer test of a model (FRFs as measured), or its response to a force history";
+  }
+  void AddOptions(CLI::App& app) override {
+    app.add_option("MODEL", model_path_, "Model file (identify-model/1 JSON)")->required();
+    app.add_option("-o,--output", output_, "Output: frf-csv/1 (.uff or .unv: universal file 58), or with --force "
+                                           "the response history CSV")
+        ->required();
+    app.add_option("--force", force_path_, "Force history CSV (time_s,F_x,F_y,F_z): simulate the response to it");
+    app.add_option("--impacts", impacts_, "Impact directions, comma separated (x,y,z)")->delimiter(',');
+    app.add_option("--averages", options_.averages, "Impacts per direction")->capture_default_str();
+    app.add_option("--seed", options_.seed, "Random seed (same seed, same data)")->capture_default_str();
+    app.add_option("--noise", noise_scale_,
+                   "Scale of the default sensor noise (1: as the shipped data, 0: noise-free)")
+        ->capture_default_str();
+    app.add_option("--accel-noise", accel_noise_, "Acceleration noise per sample [m/s^2 RMS] (default 0.022)");
+    app.add_option("--force-noise", force_noise_, "Force noise per sample [N RMS] (default 1)");
+    app.add_option("--blow-deviation", options_.blow_deviation_deg, "RMS deviation of the blow [deg]")
+        ->capture_default_str();
+    app.add_option("--peak-force", options_.peak_force_n, "Nominal peak force [N]")->capture_default_str();
+    app.add_option("--pulse", options_.pulse_duration_s, "Nominal half-sine duration [s]")->capture_default_str();
+    app.add_option("--exp-tau", options_.exp_window_tau_s, "Exponential window time constant [s] (0: none)")
+        ->capture_default_str();
+    app.add_flag("--no-exp-correction", no_correction_, "Leave the exponential window's damping in the data");
+    app.add_option("--sample-rate", options_.sample_rate_hz, "Analyser sample rate [Hz]")->capture_default_str();
+    app.add_option("--block-size", options_.block_size, "Samples per record")->capture_default_str();
+    app.add_option("--lines", options_.lines, "Lines kept")->capture_default_str();
+    app.add_option("--hysteresis-band", band_, "Band of the hysteretic joints' flat loss factor LO,HI [Hz]")
+        ->delimiter(',')
+        ->expected(2);
+    app.add_option("--hysteresis-reference", options_.hysteresis.reference_hz,
+                   "Frequency where a hysteretic joint's storage stiffness is k [Hz] (0: the mode straining it most)");
+  }
+
+  int Run(CliIo& io) override {
+    const auto started = std::chrono::steady_clock::now();
+    std::vector<std::filesystem::path> inputs = {model_path_};
+    if (!force_path_.empty()) inputs.push_back(force_path_);
+    RefuseOverwritingInputs(output_, inputs, "--output");
+    Diagnostics diagnostics;
+    const ChainModel model = ValueOrThrow(LoadChainModel(model_path_, &diagnostics), diagnostics);
+    if (!io.json)
+      for (const auto& d : diagnostics.items()) io.err << d.ToString() << "\n";
+    if (band_.size() == 2) options_.hysteresis.band_lo_hz = band_[0], options_.hysteresis.band_hi_hz = band_[1];
+    if (std::string e = options_.hysteresis.Validate(); !e.empty()) throw InputError("", 0, "--hysteresis-*", e);
+    const auto params = ListParameters(model);
+    const Mbk mbk = AssembleMbk(model, params, StartValues(params));
+    if (std::string e = CheckMbk(model, mbk); !e.empty()) throw InputError(model_path_, 0, "", e);
+    nlohmann::json summary{{"model", model_path_}, {"output", output_}};
+
+    if (!force_path_.empty()) {
+      Diagnostics d;
+      const ForceHistory force =
+          ValueOrThrow(ParseForceHistory(ReadFileToString(force_path_), force_path_, &d), d);
+      const StateSpaceModel ss = RealiseStateSpace(model, mbk, options_.hysteresis);
+      const Eigen::MatrixXd y = SimulateForceHistory(ss, force.force, force.dt);
+      WriteFileAtomically(output_, FormatResponseHistory(model, ss, force, y));
+      summary["mode"] = "force history";
+      summary["samples"] = y.rows();
+      summary["dt_s"] = force.dt;
+      summary["states"] = ss.num_states();
+      summary["peak_displacement_m"] = y.leftCols(3).cwiseAbs().maxCoeff();
+    } else {
+      if (!impacts_.empty()) {
+        options_.impacts.clear();
+        for (const auto& s : impacts_) {
+          if (s.size() != 1) throw InputError("", 0, "--impacts", "expected directions x, y or z, found \"" + s + "\"");
+          options_.impacts.push_back(s[0]);
+        }
+      }
+      const HammerTestOptions defaults;
+      options_.accel_noise = accel_noise_.value_or(defaults.accel_noise * noise_scale_);
+      options_.force_noise_n = force_noise_.value_or(defaults.force_noise_n * noise_scale_);
+      if (!(noise_scale_ >= 0)) throw InputError("", 0, "--noise", fmt::format("--noise = {} violates >= 0", noise_scale_));
+      options_.exp_window_correction = !no_correction_;
+      if (std::string e = options_.Validate(); !e.empty()) throw InputError("", 0, "options", e);
+      if (mbk.window_decay > 0 && (no_correction_ || options_.exp_window_tau_s != defaults.exp_window_tau_s) &&
+          std::abs(options_.exp_window_tau_s * mbk.window_decay - 1.0) > 1e-9)
+        throw InputError(model_path_, 0, "observation.window_decay",
+                         fmt::format("the model's window decay {} 1/s already sets the exponential window (tau = {} "
+                                     "s, not corrected); --exp-tau {} contradicts it",
+                                     mbk.window_decay, 1.0 / mbk.window_decay, options_.exp_window_tau_s));
+      const FrfData data = SimulateHammerTest(model, mbk, options_);
+#ifdef IDENTIFY_HAVE_WRITERS
+      if (EndsWith(output_, ".uff") || EndsWith(output_, ".unv"))
+        WriteUff58(output_, data, Uff58Encoding::kAscii);
+      else
+        WriteFrfCsv(output_, data);
+#else
+      throw InputError("", 0, "", "the frf-csv writer is not built yet");
+#endif
+      summary["mode"] = "hammer test";
+      summary["lines"] = data.num_lines();
+      summary["channels"] = nlohmann::json::array();
+      for (const auto& ch : data.channels) summary["channels"].push_back(ch.name);
+      summary["seed"] = options_.seed;
+      summary["averages"] = options_.averages;
+      summary["accel_noise_m_s2"] = options_.accel_noise;
+      summary["force_noise_n"] = options_.force_noise_n;
+      summary["exp_window_correction"] = data.HeaderValue("exp_window_correction", "no exponential window");
+    }
+    summary["elapsed_ms"] =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
+    if (io.json) {
+      io.PrintJson(summary);
+    } else if (summary["mode"] == "hammer test") {
+      io.out << fmt::format("{}: virtual hammer test of {} ({} impacts x {} directions, seed {}), {} lines, {}\n",
+                            output_, model.name, options_.averages, options_.impacts.size(), options_.seed,
+                            summary["lines"].get<int>(), summary["exp_window_correction"].get<std::string>());
+    } else {
+      io.out << fmt::format("{}: response of {} to {} force samples (dt {} s)\n", output_, model.name,
+                            summary["samples"].get<int>(), summary["dt_s"].get<double>());
+    }
+    return kExitSuccess;
+  }
+
+ private:
+  std::string model_path_, output_, force_path_;
+  std::vector<std::string> impacts_;
+  std::vector<double> band_;
+  double noise_scale_ = 1.0;
+  std::optional<double> accel_noise_, force_noise_;
+  bool no_correction_ = false;
+  HammerTestOptions options_;
+};
+
+}  // namespace
+
+std::unique_ptr<Command> MakeSimulateCommand() { return std::make_unique<SimulateCommand>(); }
+
+}  // namespace identify::cli
