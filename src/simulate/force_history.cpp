@@ -104,7 +104,7 @@ std::optional<ForceHistory> ParseForceHistory(std::string_view text, const std::
     }
     if (!ok) continue;
     if (times.size() == 1 && !(t > times[0])) {
-      d->Error(file, line_no, "time_s", fmt::format("= {} is not after the first sample's {}", t, times[0]));
+      d->Error(file, line_no, "time_s", fmt::format("value {} is not after the first sample's {}", t, times[0]));
       return std::nullopt;
     }
     if (times.size() >= 2) {
@@ -112,7 +112,7 @@ std::optional<ForceHistory> ParseForceHistory(std::string_view text, const std::
       const double expected = times[0] + static_cast<double>(times.size()) * dt;
       if (std::abs(t - expected) > 1e-6 * dt) {
         d->Error(file, line_no, "time_s",
-                 fmt::format("= {} breaks the uniform sampling: expected {} (t_0 + k dt, dt = {} s)", t, expected, dt));
+                 fmt::format("value {} breaks the uniform sampling: expected {} (t_0 + k dt, dt = {} s)", t, expected, dt));
         return std::nullopt;
       }
     }
@@ -126,7 +126,7 @@ std::optional<ForceHistory> ParseForceHistory(std::string_view text, const std::
     return std::nullopt;
   }
   if (times.size() < 2) {
-    d->Error(file, line_no, "", "expected at least two samples");
+    d->Error(file, 0, "", "expected at least two samples");
     return std::nullopt;
   }
   ForceHistory h;
