@@ -51,8 +51,9 @@ class SimulateCommand : public Command {
         ->capture_default_str();
     app.add_option("--peak-force", options_.peak_force_n, "Nominal peak force [N]")->capture_default_str();
     app.add_option("--pulse", options_.pulse_duration_s, "Nominal half-sine duration [s]")->capture_default_str();
-    app.add_option("--exp-tau", options_.exp_window_tau_s, "Exponential window time constant [s] (0: none)")
-        ->capture_default_str();
+    exp_tau_option_ =
+        app.add_option("--exp-tau", options_.exp_window_tau_s, "Exponential window time constant [s] (0: none)")
+            ->capture_default_str();
     app.add_flag("--no-exp-correction", no_correction_, "Leave the exponential window's damping in the data");
     app.add_option("--sample-rate", options_.sample_rate_hz, "Analyser sample rate [Hz]")->capture_default_str();
     app.add_option("--block-size", options_.block_size, "Samples per record")->capture_default_str();
@@ -106,7 +107,7 @@ class SimulateCommand : public Command {
       if (!(noise_scale_ >= 0)) throw InputError("", 0, "--noise", fmt::format("--noise = {} violates >= 0", noise_scale_));
       options_.exp_window_correction = !no_correction_;
       if (std::string e = options_.Validate(); !e.empty()) throw InputError("", 0, "options", e);
-      if (mbk.window_decay > 0 && (no_correction_ || options_.exp_window_tau_s != defaults.exp_window_tau_s) &&
+      if (mbk.window_decay > 0 && exp_tau_option_->count() > 0 &&
           std::abs(options_.exp_window_tau_s * mbk.window_decay - 1.0) > 1e-9)
         throw InputError(model_path_, 0, "observation.window_decay",
                          fmt::format("the model's window decay {} 1/s already sets the exponential window (tau = {} "
@@ -153,6 +154,7 @@ class SimulateCommand : public Command {
   double noise_scale_ = 1.0;
   std::optional<double> accel_noise_, force_noise_;
   bool no_correction_ = false;
+  CLI::Option* exp_tau_option_ = nullptr;
   HammerTestOptions options_;
 };
 
