@@ -129,6 +129,11 @@ TEST(MaxwellLadder, RealisationIsExactForTheLadderAndNearTheHystereticModel) {
   ASSERT_EQ(ss.ladders.size(), 1u);
   const MaxwellLadder& L = ss.ladders[0];
   EXPECT_EQ(L.dof, 4);
+  // The automatic reference is the natural frequency of one of the frequency-domain model's modes.
+  const ModalSolution sol = ComputePoles(mbk);
+  double nearest = 1e9;
+  for (int j : sol.modes) nearest = std::min(nearest, std::abs(NaturalFrequencyHz(sol.s[j]) - L.reference_hz));
+  EXPECT_LT(nearest, 1e-9 * L.reference_hz);
   EXPECT_EQ(ss.num_states(), 10 + static_cast<int>(L.k.size()));
   const Eigen::VectorXcd s = Lines();
   // 1. The state space is the ladder exactly.
