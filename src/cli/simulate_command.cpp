@@ -9,11 +9,8 @@
 #include "cli/command.hpp"
 #include "identify/cli/cli.hpp"
 #include "identify/common/atomic_file.hpp"
-#if __has_include("identify/measurement/frf_csv.hpp")  // TEMPORARY until main has the writers
 #include "identify/measurement/frf_csv.hpp"
 #include "identify/measurement/uff58.hpp"
-#define IDENTIFY_HAVE_WRITERS 1
-#endif
 #include "identify/model/model_io.hpp"
 #include "identify/model/parameters.hpp"
 #include "identify/simulate/force_history.hpp"
@@ -114,14 +111,10 @@ class SimulateCommand : public Command {
                                      "s, not corrected); --exp-tau {} contradicts it",
                                      mbk.window_decay, 1.0 / mbk.window_decay, options_.exp_window_tau_s));
       const FrfData data = SimulateHammerTest(model, mbk, options_);
-#ifdef IDENTIFY_HAVE_WRITERS
       if (EndsWith(output_, ".uff") || EndsWith(output_, ".unv"))
         WriteUff58(output_, data, Uff58Encoding::kAscii);
       else
         WriteFrfCsv(output_, data);
-#else
-      throw InputError("", 0, "", "the frf-csv writer is not built yet");
-#endif
       summary["mode"] = "hammer test";
       summary["lines"] = data.num_lines();
       summary["channels"] = nlohmann::json::array();
@@ -137,9 +130,13 @@ class SimulateCommand : public Command {
     if (io.json) {
       io.PrintJson(summary);
     } else if (summary["mode"] == "hammer test") {
+      const std::string window = summary["exp_window_correction"].get<std::string>();
       io.out << fmt::format("{}: virtual hammer test of {} ({} impacts x {} directions, seed {}), {} lines, {}\n",
                             output_, model.name, options_.averages, options_.impacts.size(), options_.seed,
-                            summary["lines"].get<int>(), summary["exp_window_correction"].get<std::string>());
+                            summary["lines"].get<int>(),
+                            window.rfind("applied", 0) == 0 ? "exponential window corrected"
+                            : window.rfind("none", 0) == 0  ? "exponential window left in the data"
+                                                            : "no exponential window");
     } else {
       io.out << fmt::format("{}: response of {} to {} force samples (dt {} s)\n", output_, model.name,
                             summary["samples"].get<int>(), summary["dt_s"].get<double>());

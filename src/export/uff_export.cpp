@@ -7,10 +7,7 @@
 #include "identify/modal/receptance.hpp"
 #include "identify/model/kinematics.hpp"
 #include "identify/model/parameters.hpp"
-#if __has_include("identify/measurement/uff58.hpp")  // TEMPORARY until main has the writer
 #include "identify/measurement/uff58.hpp"
-#define IDENTIFY_HAVE_UFF58 1
-#endif
 
 namespace identify {
 namespace {
@@ -132,7 +129,6 @@ std::string FormatModelUff(const ChainModel& model, const Mbk& mbk, const ModalS
                            const Eigen::VectorXd& freq_hz) {
   std::string s = FormatUff151(model) + FormatUff164() + FormatUff15(model) + FormatUff82(model) +
                   FormatUff55(model, ModeShapesAtPoints(model, solution));
-#ifdef IDENTIFY_HAVE_UFF58
   FrfData frf;
   frf.quantity = FrfQuantity::kReceptance;
   frf.units = "m/N";
@@ -153,10 +149,6 @@ std::string FormatModelUff(const ChainModel& model, const Mbk& mbk, const ModalS
       frf.channels.push_back(ch);
     }
   s += FormatUff58(frf, Uff58Encoding::kAscii);
-#else
-  (void)mbk;
-  (void)freq_hz;
-#endif
   return s;
 }
 

@@ -389,6 +389,8 @@ FrfData SimulateHammerTest(const ChainModel& model, const Mbk& mbk, const Hammer
       ch.name = std::string("H") + resp_dir + dir;
       ch.response = resp_dir;
       ch.excitation = dir;
+      ch.response_dof = model.point(model.measurement_point).name + ":" + resp_dir;
+      ch.excitation_dof = model.point(model.measurement_point).name + ":" + dir;
       ch.values.resize(o.lines);
       ch.coherence.resize(o.lines);
       for (int l = 0; l < o.lines; ++l) {

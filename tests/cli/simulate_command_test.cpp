@@ -70,3 +70,35 @@ TEST(SimulateCommand, BadForceFileAndOptionsExitTwo) {
 
 }  // namespace
 }  // namespace identify
+
+#include "identify/measurement/frf_csv.hpp"
+#include "identify/model/model_io.hpp"
+#include "identify/simulate/hammer_test.hpp"
+
+namespace identify {
+namespace {
+
+TEST(SimulateCommand, HammerTestWritesTheLibrarysDataAsFrfCsv) {
+  const std::string model = testing::SourcePath("models/droop_rein.json");
+  const std::string out = Temp("frf.csv");
+  const auto r = RunIdentify({"simulate", model, "-o", out, "--seed", "3"});
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("exponential window corrected"), std::string::npos) << r.out;
+  Diagnostics d;
+  const auto read = ReadFrfCsv(out, &d);
+  ASSERT_TRUE(read) << d.ToString();
+  EXPECT_TRUE(read->point_layout);
+  EXPECT_EQ(read->HeaderValue("source").rfind("synthetic", 0), 0u);
+  EXPECT_EQ(read->HeaderValue("simulation_seed"), "3");
+  HammerTestOptions o;
+  o.seed = 3;
+  const FrfData direct = SimulateHammerTest(LoadChainModelOrThrow(model), o);
+  ASSERT_EQ(read->num_channels(), 6);
+  for (int c = 0; c < 6; ++c) {
+    EXPECT_EQ(read->channels[static_cast<size_t>(c)].values, direct.channels[static_cast<size_t>(c)].values);
+    EXPECT_EQ(read->channels[static_cast<size_t>(c)].coherence, direct.channels[static_cast<size_t>(c)].coherence);
+  }
+}
+
+}  // namespace
+}  // namespace identify

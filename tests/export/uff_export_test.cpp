@@ -95,3 +95,35 @@ TEST(UffExport, ModeShapesReadBackAndGiveTheResidueAtP) {
 
 }  // namespace
 }  // namespace identify
+
+#include "identify/measurement/uff58.hpp"
+#include "identify/modal/receptance.hpp"
+
+namespace identify {
+namespace {
+
+TEST(UffExport, WholeFileFrfsReadBackAsTheReceptance) {
+  const ChainModel model = testing::DroopRein();
+  const Mbk mbk = testing::StartMbk(model);
+  const Eigen::VectorXd f = Eigen::VectorXd::LinSpaced(800, 0.625, 500);
+  const std::string text = FormatModelUff(model, mbk, ComputePoles(mbk), f);
+  std::vector<int> numbers;
+  for (const auto& d : SplitDatasets(text)) numbers.push_back(d.number);
+  EXPECT_EQ(numbers.size(), 4u + 5u + 9u);
+  EXPECT_EQ(std::vector<int>(numbers.begin(), numbers.begin() + 5), (std::vector<int>{151, 164, 15, 82, 55}));
+  Diagnostics d;
+  const auto frf = ParseUff58(text, "model.uff", &d);
+  ASSERT_TRUE(frf) << d.ToString();
+  ASSERT_EQ(frf->num_channels(), 9);
+  EXPECT_EQ(frf->quantity, FrfQuantity::kReceptance);
+  const ReceptanceMatrix H = DirectReceptance(mbk, AngularFrequencies(f));
+  for (const auto& ch : frf->channels) {
+    const int col = ReceptanceColumn(ch.response - 'x', ch.excitation - 'x');
+    const double peak = H.col(col).abs().maxCoeff();
+    EXPECT_LT((ch.values - H.col(col).matrix()).cwiseAbs().maxCoeff(), 1e-12 * peak) << ch.name;  // E20.12
+    EXPECT_EQ(ch.response_dof, "5:+" + std::string(1, static_cast<char>(std::toupper(ch.response))));
+  }
+}
+
+}  // namespace
+}  // namespace identify
