@@ -8,8 +8,8 @@
 //     azimuth); the load cell measures p(t) (along its own axis d);
 //  2. the response: the state-space model's acceleration at P (the accelerometer reads R^T a, R
 //     the model's sensor rotation, columns = sensor axes), passed with the load cell's signal
-//     through the same analog anti-aliasing pre-filter (4th-order Butterworth at a sixteenth of
-//     the fine grid's rate), all as one linear system sampled exactly on a fine grid (sample
+//     through the same analog anti-aliasing pre-filter (4th-order Butterworth at an eighth of the
+//     fine grid's rate, 2560 Hz by default), all as one linear system sampled exactly on a fine grid (sample
 //     rate x oversampling): the half-sine comes from a harmonic oscillator appended to the state,
 //     so the pulse is propagated by matrix exponentials with no discretisation error, and so is
 //     the free response after it;
