@@ -4,6 +4,7 @@
 #include <matio.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <memory>
 
 #include "identify/common/atomic_file.hpp"
@@ -101,8 +102,11 @@ nlohmann::json StateSpaceToJson(const ChainModel& model, const StateSpaceModel& 
 }
 
 void WriteStateSpaceMat(const std::filesystem::path& path, const ChainModel& model, const StateSpaceModel& ss) {
-  const std::filesystem::path tmp =
-      std::filesystem::temp_directory_path() / fmt::format("identify-export-{}.mat", static_cast<long>(::getpid()));
+  // matio writes to a path: a temporary file unique to this process and call (the blind test may
+  // export from several threads), read back and written in place atomically.
+  static std::atomic<int> counter{0};
+  const std::filesystem::path tmp = std::filesystem::temp_directory_path() /
+                                    fmt::format("identify-export-{}-{}.mat", static_cast<long>(::getpid()), counter++);
   mat_t* mat = Mat_CreateVer(tmp.c_str(), ("MATLAB 5.0 MAT-file, identify export statespace: " + model.name).c_str(),
                              MAT_FT_MAT5);
   if (!mat) throw InputError(path.string(), 0, "", "cannot create a temporary .mat file at " + tmp.string());
