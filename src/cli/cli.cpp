@@ -22,6 +22,8 @@ const std::vector<Factory>& Factories() {
       &cli::MakeCheckCommand,
       &cli::MakeModalCommand,
       &cli::MakeDiagnoseCommand,
+      &cli::MakeSimulateCommand,
+      &cli::MakeExportCommand,
   };
   return factories;
 }
