@@ -82,6 +82,12 @@ std::optional<FitData> PrepareFitData(const FrfData& data, const ChainModel& mod
       }
     }
   }
+  {
+    const std::string conversion = data.HeaderValue("conversion");
+    if (conversion.find("accelerance") != std::string::npos) fit.window_power = 2;
+    else if (conversion.find("mobility") != std::string::npos) fit.window_power = 1;
+    else if (!conversion.empty()) fit.window_power = 0;
+  }
   // Band: option, else model, else automatic.
   double lo = options.band_lo_hz > 0 ? options.band_lo_hz : model.fit.band_lo_hz;
   double hi = options.band_hi_hz > 0 ? options.band_hi_hz : model.fit.band_hi_hz;

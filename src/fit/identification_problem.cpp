@@ -280,6 +280,17 @@ void IdentificationProblem::ReceptanceResiduals(const FitWorkspace& ws, double* 
   ModalTransfer(ws.solution, s, &H);
   const Eigen::Matrix3d& R = ws.mbk.R_sensor;
   const bool rotated = !R.isIdentity(0.0);
+  // A window decay left in accelerance data shows in the receptance as (s / i w)^p H(s): the
+  // acceleration of the windowed response is s^2 H(s), divided by -(w^2) on conversion.
+  const int p = data_.window_power;
+  Eigen::VectorXcd factor = Eigen::VectorXcd::Ones(L), dfactor = Eigen::VectorXcd::Zero(L);  // and d/dsigma
+  if (sigma_decay != 0.0 && p > 0) {
+    for (int l = 0; l < L; ++l) {
+      const cd iw(0, data_.omega[l]);
+      factor[l] = std::pow(s[l] / iw, p);
+      dfactor[l] = static_cast<double>(p) * std::pow(s[l] / iw, p - 1) / iw;
+    }
+  }
   for (int c = 0; c < C; ++c) {
     const FitChannel& ch = data_.channels[static_cast<size_t>(c)];
     const double w = std::sqrt(weights_.receptance * ch.weight);
@@ -293,6 +304,7 @@ void IdentificationProblem::ReceptanceResiduals(const FitWorkspace& ws, double* 
       } else {
         h = H(l, col);
       }
+      h *= factor[l];
       const double scale = w / ch.sigma[l];
       rc[2 * l] = scale * (h.real() - ch.H[l].real());
       rc[2 * l + 1] = scale * (h.imag() - ch.H[l].imag());
@@ -360,6 +372,12 @@ void IdentificationProblem::ReceptanceResiduals(const FitWorkspace& ws, double* 
         } else {
           d = dH(ch.response, ch.excitation);
         }
+        d *= factor[l];
+        if (info.kind == ParameterKind::kWindowDecay && p > 0) {  // the factor's own derivative
+          cd h = 0;
+          for (int k = 0; k < 3; ++k) h += R(k, ch.response) * H(l, 3 * k + ch.excitation);
+          d += dfactor[l] * h;
+        }
         d *= scale[static_cast<size_t>(c * L + l)] * dpdx[q];
         (*J)(2 * (c * L + l), q) = d.real();
         (*J)(2 * (c * L + l) + 1, q) = d.imag();
@@ -383,7 +401,7 @@ double IdentificationProblem::Objective(const Eigen::VectorXd& x, bool with_rece
 }
 
 Eigen::MatrixXcd IdentificationProblem::ModelReceptanceAt(const FitWorkspace& ws, const Eigen::VectorXd& omega) const {
-  const ReceptanceMatrix H = ObservedReceptance(ws.mbk, ws.solution, omega);
+  const ReceptanceMatrix H = ObservedReceptance(ws.mbk, ws.solution, omega, data_.window_power);
   Eigen::MatrixXcd out(omega.size(), data_.num_channels());
   for (int c = 0; c < data_.num_channels(); ++c)
     out.col(c) = H.col(3 * data_.channels[static_cast<size_t>(c)].response + data_.channels[static_cast<size_t>(c)].excitation);

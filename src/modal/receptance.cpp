@@ -145,13 +145,16 @@ ReceptanceMatrix DirectReceptance(const Mbk& mbk, const Eigen::VectorXd& omega) 
   return DirectTransfer(mbk, (cd(0, 1) * omega.cast<cd>()).eval());
 }
 
-ReceptanceMatrix ObservedReceptance(const Mbk& mbk, const ModalSolution& solution, const Eigen::VectorXd& omega) {
+ReceptanceMatrix ObservedReceptance(const Mbk& mbk, const ModalSolution& solution, const Eigen::VectorXd& omega,
+                                    int window_power) {
   const Eigen::VectorXcd s = (cd(0, 1) * omega.cast<cd>()).array() + mbk.window_decay;
   ReceptanceMatrix H;
   if (solution.ok())
     ModalTransfer(solution, s, &H);
   else
     H = DirectTransfer(mbk, s);
+  if (mbk.window_decay != 0.0 && window_power > 0)
+    for (Eigen::Index l = 0; l < omega.size(); ++l) H.row(l) *= std::pow(s[l] / cd(0, omega[l]), window_power);
   if (!mbk.R_sensor.isIdentity(0.0)) {
     // Measured response along sensor axis a: R.col(a) . u, i.e. H_obs = R^T H.
     ReceptanceMatrix Ho = ReceptanceMatrix::Zero(H.rows(), 9);

@@ -127,6 +127,11 @@ TEST(HammerTest, WindowDecayInTheModelIsAnUncorrectedWindow) {
     H.row(l) *= std::pow((iw + 2.5) / iw, 2);
   }
   EXPECT_LT(WorstError(d, H, 2.0), 1e-5);
+  // The fit's observed receptance (window power 2, from the header's accelerance conversion)
+  // is the same thing.
+  const Mbk mbk = MbkOf(model);
+  const ReceptanceMatrix Hfit = ObservedReceptance(mbk, ComputePoles(mbk), AngularFrequencies(d.freq_hz), 2);
+  EXPECT_LT(WorstError(d, Hfit, 2.0), 1e-5);
 }
 
 TEST(HammerTest, HystereticJointIsTheLadderRealisation) {

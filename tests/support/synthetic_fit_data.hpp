@@ -25,7 +25,7 @@ inline FitData MakeSyntheticFitData(const ChainModel& truth, double relative_noi
   d.band_lo_hz = f.front();
   d.band_hi_hz = f.back();
   d.averages = 5;
-  const ReceptanceMatrix H = ObservedReceptance(mbk, sol, d.omega);
+  const ReceptanceMatrix H = ObservedReceptance(mbk, sol, d.omega, d.window_power);
   std::mt19937 rng(seed);
   std::normal_distribution<double> n01(0.0, 1.0);
   const char* names[6] = {"Hxx", "Hyx", "Hzx", "Hxy", "Hyy", "Hzy"};

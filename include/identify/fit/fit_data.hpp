@@ -51,6 +51,9 @@ struct FitData {
   /// Exponential-window damping the file's header says is left in the data: 1 / tau when the
   /// header has exp_window_tau_s and exp_window_correction "none ..." [1/s]; 0 otherwise.
   double header_window_decay = 0.0;
+  /// 2 if the receptance was converted from accelerance (header "conversion"), 1 from
+  /// mobility, 0 if measured as receptance: the power of (s / i w) a window decay leaves.
+  int window_power = 2;
   double band_lo_hz = 0, band_hi_hz = 0;
   std::vector<std::string> notes;  ///< what was decided on reading (band, channels left out)
 

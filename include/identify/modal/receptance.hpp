@@ -30,9 +30,11 @@ ReceptanceMatrix DirectTransfer(const Mbk& mbk, const Eigen::VectorXcd& s);
 ReceptanceMatrix DirectReceptance(const Mbk& mbk, const Eigen::VectorXd& omega);
 
 /// The receptance as the test sees it: R^T H(i w + sigma) (accelerometer frame R, window decay
-/// sigma of the Mbk's observation). Uses modal superposition when the solution is valid, else
-/// the direct solution.
-ReceptanceMatrix ObservedReceptance(const Mbk& mbk, const ModalSolution& solution, const Eigen::VectorXd& omega);
+/// sigma of the Mbk's observation), times (s / i w)^window_power: a decay left in data measured
+/// as accelerance (power 2) or mobility (1) and converted to receptance keeps that factor. Uses
+/// modal superposition when the solution is valid, else the direct solution.
+ReceptanceMatrix ObservedReceptance(const Mbk& mbk, const ModalSolution& solution, const Eigen::VectorXd& omega,
+                                    int window_power = 0);
 
 /// The responses of the DOFs to unit forces at P along x, y, z: X(s) = Z(s)^-1 G^T, n x 3 per
 /// line, stored as a vector of lines (used by the receptance derivatives dH = -X^T dZ X).
