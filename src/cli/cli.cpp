@@ -55,8 +55,12 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
   cli::CliIo io{out, err, json, !json && ::isatty(STDERR_FILENO)};
 
   auto report = [&](const Diagnostics& diagnostics, int status) {
-    if (json && diagnostics.has_errors()) {
-      io.PrintJson(ErrorJson(diagnostics.first_error()));
+    if (json) {
+      // One JSON document on stdout whatever went wrong (a finding without an error is a bug
+      // of a reader, still reported as an error object).
+      Diagnostic fallback;
+      fallback.message = status == kExitBadInput ? "invalid input" : "failure";
+      io.PrintJson(ErrorJson(diagnostics.has_errors() ? diagnostics.first_error() : fallback));
     } else {
       err << diagnostics.ToString();
     }

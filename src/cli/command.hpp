@@ -16,7 +16,11 @@ struct CliIo {
   std::ostream& err;
   bool json = false;        ///< --json: one JSON document on `out`, nothing else there
   bool interactive = true;  ///< progress bars allowed (stderr is a terminal and not --json)
-  void PrintJson(const nlohmann::json& j) const { out << j.dump(2) << "\n"; }
+  /// Bytes of an input that are not UTF-8 (a Latin-1 header, a corrupted field quoted in a
+  /// message) are printed as U+FFFD: JSON text must be UTF-8, and dump() would throw otherwise.
+  void PrintJson(const nlohmann::json& j) const {
+    out << j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
+  }
 };
 
 class Command {

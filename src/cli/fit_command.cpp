@@ -78,6 +78,16 @@ class FitCommand : public Command {
     for (const auto& [path, option] :
          {std::pair{fitted_path, std::string("-o")}, {csv_path, std::string("-o")}, {report_path, std::string("--report")}})
       RefuseOverwritingInputs(path, {model_path_, frf_path_}, option);
+    auto same_path = [](const fs::path& a, const fs::path& b) {
+      std::error_code ea, eb;
+      const fs::path ca = fs::weakly_canonical(a, ea), cb = fs::weakly_canonical(b, eb);
+      return ea || eb ? a.lexically_normal() == b.lexically_normal() : ca == cb;
+    };
+    for (const fs::path& other : {fitted_path, csv_path})
+      if (want_report && same_path(report_path, other))
+        throw InputError("", 0, "--report",
+                         "report path '" + report_path.string() + "' is where the fit writes '" +
+                             other.filename().string() + "'; choose another report path");
     {
       const std::string problem = CheckMbk(model, AssembleMbk(model, ListParameters(model), StartValues(ListParameters(model))));
       if (!problem.empty()) throw InputError(model_path_, 0, "", problem);
@@ -118,20 +128,26 @@ class FitCommand : public Command {
     run.result = &result;
     run.options = options_;
 
+    // The outputs are one batch: all of them replace the previous run's, or (a full disk, an
+    // interrupt) none does. The text is printed first, so that a failure to write does not lose
+    // the result of a long fit.
     std::vector<std::string> written, notes;
+    AtomicWriteBatch outputs;
+    if (!io.json) io.out << FitResultText(run) << std::flush;
     if (result.ok) {
-      WriteFileAtomically(fitted_path, FittedModelJson(run).dump(2) + "\n");
+      outputs.Add(fitted_path, FittedModelJson(run).dump(2) + "\n");
       written.push_back(fitted_path.string());
-      WriteFileAtomically(csv_path, FitFrfCsv(run));
+      outputs.Add(csv_path, FitFrfCsv(run));
       written.push_back(csv_path.string());
       if (want_report) {
         if (HtmlReportAvailable()) {
-          WriteHtmlReport(report_path.string(), FitReportDocument(run));
+          outputs.Add(report_path, RenderHtmlReport(FitReportDocument(run)));
           written.push_back(report_path.string());
         } else {
           notes.push_back("no HTML report: " + HtmlReportUnavailableMessage());
         }
       }
+      outputs.Commit();
     }
     if (io.json) {
       nlohmann::json j = FitResultJson(run);
@@ -139,7 +155,6 @@ class FitCommand : public Command {
       j["notes"] = notes;
       io.PrintJson(j);
     } else {
-      io.out << FitResultText(run);
       if (!written.empty()) {
         io.out << "wrote:";
         for (const auto& w : written) io.out << " " << w;

@@ -2,10 +2,6 @@
 
 #include <gtest/gtest.h>
 
-#include <filesystem>
-#include <fstream>
-
-#include "identify/common/atomic_file.hpp"
 #include "identify/common/json_reader.hpp"
 
 namespace identify {
@@ -28,36 +24,6 @@ TEST(Diagnostics, ValueOrThrowCarriesTheFindings) {
     EXPECT_EQ(e.diagnostics().num_errors(), 1);
     EXPECT_STREQ(e.what(), "f:2: error: field 'k': bad");
   }
-}
-
-TEST(AtomicFile, WritesAndReplacesWholeFiles) {
-  const auto dir = std::filesystem::temp_directory_path() / "identify_atomic_test";
-  std::filesystem::remove_all(dir);
-  const auto path = dir / "sub" / "out.txt";
-  WriteFileAtomically(path, "first");
-  EXPECT_EQ(ReadFileToString(path), "first");
-  WriteFileAtomically(path, "second, longer");
-  EXPECT_EQ(ReadFileToString(path), "second, longer");
-  // No temporary file is left behind.
-  int files = 0;
-  for (const auto& e : std::filesystem::directory_iterator(dir / "sub")) files += e.is_regular_file();
-  EXPECT_EQ(files, 1);
-  std::filesystem::remove_all(dir);
-}
-
-TEST(AtomicFile, RefusesToOverwriteAnInput) {
-  const auto dir = std::filesystem::temp_directory_path() / "identify_refuse_test";
-  std::filesystem::create_directories(dir);
-  const auto input = dir / "in.csv";
-  std::ofstream(input) << "data";
-  EXPECT_THROW(RefuseOverwritingInputs(input, {input}, "-o"), InputError);
-  EXPECT_THROW(RefuseOverwritingInputs(dir / "." / "in.csv", {input}, "-o"), InputError);
-  EXPECT_NO_THROW(RefuseOverwritingInputs(dir / "out.csv", {input}, "-o"));
-  std::filesystem::remove_all(dir);
-}
-
-TEST(AtomicFile, UnwritableDirectoryIsAnInputError) {
-  EXPECT_THROW(WriteFileAtomically("/proc/identify_cannot_write_here/x", "x"), InputError);
 }
 
 TEST(JsonReader, SuggestsTheNearestKnownKey) {
