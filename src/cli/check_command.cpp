@@ -41,8 +41,21 @@ class CheckCommand : public Command {
     const Mbk mbk = AssembleMbk(model, params, StartValues(params));
     const std::string problem = CheckMbk(model, mbk);
     if (!problem.empty()) throw InputError(model_path_, 0, "", problem);
+    const std::string mass_warning = MassMatrixWarning(model, mbk);
     const ModalSolution sol = ComputePoles(mbk);
     const auto table = ModalTable(sol);
+    // The poles at 0 (a DOF without stiffness: rigid-body motion) and on the imaginary axis (a
+    // mode no damper acts on: infinite receptance at resonance) are named as such.
+    const double smax = sol.s.size() ? sol.s.cwiseAbs().maxCoeff() : 0.0;
+    auto rigid = [&](const ModeSummary& m) { return std::abs(sol.s[m.pole]) <= 1e-10 * smax; };
+    auto undamped = [&](const ModeSummary& m) { return !rigid(m) && std::abs(m.zeta) <= 1e-9; };
+    std::vector<std::string> warnings;
+    if (!mass_warning.empty()) warnings.push_back(mass_warning);
+    for (const auto& m : table)
+      if (undamped(m))
+        warnings.push_back(fmt::format("the mode at {:.6g} Hz is undamped (no damper or loss factor acts on it): its "
+                                       "receptance is infinite at that frequency, and the fit cannot use this model",
+                                       m.f_hz));
 
     std::vector<std::string> dofs;
     for (const auto& d : model.dofs) dofs.push_back(d.name);
@@ -61,12 +74,16 @@ class CheckCommand : public Command {
       j["Kp"] = JsonMatrix(mbk.Kp);
       j["Kp_included"] = model.gravity.include_stiffness;
       j["modal_status"] = ToString(sol.status);
+      j["modal_message"] = sol.message;
+      j["warnings"] = warnings;
       j["modes"] = nlohmann::json::array();
       for (const auto& m : table)
         j["modes"].push_back({{"f_hz", m.f_hz},
-                              {"zeta", m.zeta},
+                              {"zeta", undamped(m) ? 0.0 : m.zeta},
                               {"dominant_direction", std::string(1, m.dominant_direction)},
                               {"overdamped", m.overdamped},
+                              {"rigid_body", rigid(m)},
+                              {"undamped", undamped(m)},
                               {"pole", {{"re", sol.s[m.pole].real()}, {"im", sol.s[m.pole].imag()}}}});
       io.PrintJson(j);
       return kExitCodeFor(sol);
@@ -103,10 +120,15 @@ class CheckCommand : public Command {
     o << "  mode     f [Hz]     zeta   moves P most along   (share x / y / z)\n";
     int i = 1;
     for (const auto& m : table)
-      o << fmt::format("  {:>4} {:>10.3f} {:>8.4f}   {:<18} ({:.2f} / {:.2f} / {:.2f}){}\n", i++, m.f_hz, m.zeta,
-                       std::string(1, m.dominant_direction), m.direction_share.x(), m.direction_share.y(),
-                       m.direction_share.z(), m.overdamped ? "  overdamped (real pole)" : "");
+      o << fmt::format("  {:>4} {:>10.3f} {:>8.4f}   {:<18} ({:.2f} / {:.2f} / {:.2f}){}\n", i++, m.f_hz,
+                       undamped(m) ? 0.0 : m.zeta, std::string(1, m.dominant_direction), m.direction_share.x(),
+                       m.direction_share.y(), m.direction_share.z(),
+                       rigid(m)        ? "  rigid-body motion (a DOF without stiffness)"
+                       : m.overdamped ? "  overdamped (real pole)"
+                       : undamped(m)  ? "  undamped"
+                                      : "");
     if (!sol.ok()) o << "note: " << sol.message << "\n";
+    for (const auto& w : warnings) io.err << model_path_ << ": warning: " << w << "\n";
     return kExitCodeFor(sol);
   }
 

@@ -33,6 +33,15 @@ class FitCommand : public Command {
         ->capture_default_str();
     app.add_option("--starts", options_.starts, "Number of starts of the multistart simplex")->capture_default_str()
         ->check(CLI::Range(1, 100000));
+    app.add_option("--max-evaluations", options_.simplex_max_evaluations,
+                   "Simplex evaluations per start (0: 30 per free parameter)")
+        ->capture_default_str()
+        ->check(CLI::Range(0, 100000000));
+    app.add_option("--max-iterations", options_.refine_max_iterations,
+                   "Levenberg-Marquardt iterations of the final refinement; the fit reports no convergence when "
+                   "they run out")
+        ->capture_default_str()
+        ->check(CLI::Range(1, 100000000));
     app.add_option("--seed", options_.seed, "Seed of the space-filling start design")->capture_default_str();
     app.add_option("--spread", options_.start_spread_decades,
                    "Spread of the starts around the model's start values, decades each side (0: the whole box of "
@@ -88,10 +97,15 @@ class FitCommand : public Command {
         throw InputError("", 0, "--report",
                          "report path '" + report_path.string() + "' is where the fit writes '" +
                              other.filename().string() + "'; choose another report path");
+    std::vector<std::string> model_warnings;
     {
-      const std::string problem = CheckMbk(model, AssembleMbk(model, ListParameters(model), StartValues(ListParameters(model))));
+      const Mbk start = AssembleMbk(model, ListParameters(model), StartValues(ListParameters(model)));
+      const std::string problem = CheckMbk(model, start);
       if (!problem.empty()) throw InputError(model_path_, 0, "", problem);
+      if (std::string w = MassMatrixWarning(model, start); !w.empty()) model_warnings.push_back(w);
     }
+    if (!io.json)
+      for (const auto& w : model_warnings) io.err << model_path_ << ": warning: " << w << "\n";
 
     Diagnostics fit_diagnostics;
     auto prepared = PrepareFitData(measured, model, data_options, &fit_diagnostics);
@@ -151,6 +165,7 @@ class FitCommand : public Command {
     }
     if (io.json) {
       nlohmann::json j = FitResultJson(run);
+      for (auto w = model_warnings.rbegin(); w != model_warnings.rend(); ++w) j["warnings"].insert(j["warnings"].begin(), *w);
       j["written"] = written;
       j["notes"] = notes;
       io.PrintJson(j);

@@ -167,16 +167,18 @@ void AtomicWriteBatch::Add(const fs::path& path, std::string_view contents) {
 }
 
 void AtomicWriteBatch::Commit() {
+  // Devices and pipes first: if one fails (/dev/full), no file of the batch has been replaced.
+  for (Pending& p : pending_) {
+    if (!p.is_direct) continue;
+    const int fd = ::open(p.target.c_str(), O_WRONLY | O_CLOEXEC);
+    if (fd < 0) throw WriteError(p.shown, "cannot write", errno);
+    const bool ok = WriteAll(fd, p.direct);
+    const int err = errno;
+    if (::close(fd) != 0 || !ok) throw WriteError(p.shown, "cannot write", ok ? errno : err);
+  }
   std::set<std::string> folders;
   for (Pending& p : pending_) {
-    if (p.is_direct) {
-      const int fd = ::open(p.target.c_str(), O_WRONLY | O_CLOEXEC);
-      if (fd < 0) throw WriteError(p.shown, "cannot write", errno);
-      const bool ok = WriteAll(fd, p.direct);
-      const int err = errno;
-      if (::close(fd) != 0 || !ok) throw WriteError(p.shown, "cannot write", ok ? errno : err);
-      continue;
-    }
+    if (p.is_direct) continue;
     if (p.fd >= 0) {
       p.temp = TemporaryName(p.target);
       p.slot = RegisterTemporary(p.temp);

@@ -38,7 +38,10 @@ const nlohmann::json* JsonObject::Get(const std::string& key, bool required) {
   if (!object_) return nullptr;
   auto it = object_->find(key);
   if (it == object_->end()) {
-    if (required) Error(key, "missing; this field is required");
+    if (required) {
+      missing_[key] = diagnostics_->items().size();
+      Error(key, "missing; this field is required");
+    }
     return nullptr;
   }
   return &*it;
@@ -150,8 +153,13 @@ void JsonObject::Finish(const std::set<std::string>& also_allowed) {
       if (d < best_d) best_d = d, best = k;
     }
     std::string msg = "unknown key";
-    if (!best.empty() && best_d <= std::max<int>(2, static_cast<int>(key.size()) / 3))
+    if (!best.empty() && best_d <= std::max<int>(2, static_cast<int>(key.size()) / 3)) {
       msg += "; did you mean '" + best + "'?";
+      // The key it misspells was reported missing first: say there what was found instead, so
+      // that the first error (the one --json shows) points at the typo.
+      if (auto m = missing_.find(best); m != missing_.end() && m->second < diagnostics_->items().size())
+        diagnostics_->mutable_item(m->second).message += " (found '" + key + "': a misspelling?)";
+    }
     else if (!known_.empty()) {
       msg += "; expected one of:";
       for (const auto& k : known_) msg += " " + k;

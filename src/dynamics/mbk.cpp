@@ -181,4 +181,24 @@ std::string CheckMbk(const ChainModel& model, const Mbk& mbk) {
   return {};
 }
 
+std::string MassMatrixWarning(const ChainModel& model, const Mbk& mbk) {
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(mbk.M);
+  if (es.info() != Eigen::Success) return {};
+  const double emin = es.eigenvalues().minCoeff(), emax = es.eigenvalues().maxCoeff();
+  if (!(emin > 0) || emin >= 1e-8 * emax) return {};
+  // The DOFs that make up the combination without inertia: the large entries of its vector.
+  const Eigen::VectorXd v = es.eigenvectors().col(0).cwiseAbs();
+  std::vector<std::string> names;
+  for (Eigen::Index i = 0; i < v.size(); ++i)
+    if (v[i] >= 0.25 * v.maxCoeff()) names.push_back("'" + model.dofs[static_cast<size_t>(i)].name + "'");
+  std::string who;
+  for (size_t i = 0; i < names.size(); ++i) who += (i == 0 ? "" : i + 1 == names.size() ? " and " : ", ") + names[i];
+  return fmt::format(
+      "mass matrix is nearly singular (smallest eigenvalue {:.3g}, largest {:.3g}): {} {}; expect a spurious, very "
+      "high mode and about {:.0f} digits lost in every result",
+      emin, emax, names.size() == 1 ? "DOF" : "DOFs", who +
+          (names.size() == 1 ? " moves almost no mass or inertia" : " move almost the same way (their difference moves almost no mass)"),
+      std::log10(emax / emin));
+}
+
 }  // namespace identify

@@ -99,6 +99,16 @@ FitResult EvaluateAt(const IdentificationProblem& problem, const Eigen::VectorXd
   res.receptance_objective = rh.squaredNorm();
   res.objective = res.modal_objective + res.receptance_objective;
   res.num_residuals = static_cast<int>(rh.size());
+  if (!std::isfinite(res.objective)) {
+    // NaN or infinity in the data or in the model's receptance (an undamped mode at a measured
+    // line): no estimate can be judged by it, and NaN must not reach the output silently.
+    res.ok = false;
+    res.warnings.push_back(fmt::format(
+        "the objective is not a finite number at these parameters (modal part {}, receptance part {}): a measured "
+        "value, its uncertainty or the model's receptance at a measured line is not finite",
+        res.modal_objective, res.receptance_objective));
+    return res;
+  }
 
   // Modal table: measured modes with their pair, then model modes in the band nobody claimed.
   std::vector<bool> claimed(static_cast<size_t>(ws.solution.num_poles()), false);
@@ -398,7 +408,15 @@ FitResult Identify(const ChainModel& model, const FitData& data, const FitOption
   result.starts_total = starts;
   if (centres.empty()) {
     result.free_names = problem.free_names();
-    result.warnings.push_back("no start gave a physical model (every evaluation failed); check the model's bounds");
+    // Say why: at the model's start values, the reason is usually the same everywhere.
+    FitWorkspace ws = problem.MakeWorkspace();
+    std::string why;
+    if (!problem.Evaluate(x_start, &ws))
+      why = ": at the start values, " + ws.failure;
+    else if (!std::isfinite(problem.Objective(x_start, true, &ws)))
+      why = ": the objective is not a finite number at the start values";
+    result.warnings.push_back("no start gave a physical model (every evaluation failed" + why +
+                              "); check the model's bounds");
     result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return result;
   }
@@ -411,7 +429,8 @@ FitResult Identify(const ChainModel& model, const FitData& data, const FitOption
     std::atomic<int> next_k{0};
     auto refine = [&] {
       for (int k; (k = next_k++) < K;) {
-        refined[static_cast<size_t>(k)] = internal::LevenbergMarquardt(problem, centres[static_cast<size_t>(k)], true, 200);
+        refined[static_cast<size_t>(k)] =
+            internal::LevenbergMarquardt(problem, centres[static_cast<size_t>(k)], true, std::max(1, options.refine_max_iterations));
         if (progress) progress->Step();
       }
     };

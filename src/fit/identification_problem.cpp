@@ -1,6 +1,8 @@
 #include "identify/fit/identification_problem.hpp"
 
 #include <Eigen/Geometry>
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -126,9 +128,23 @@ bool IdentificationProblem::Evaluate(const Eigen::VectorXd& x, FitWorkspace* ws)
     ws->failure = ws->solution.message.empty() ? ToString(ws->solution.status) : ws->solution.message;
     return false;
   }
+  // Every pole must decay, beyond rounding: the eigen-solver leaves an undamped mode's real
+  // part at +-1e-16 |s|, which must not decide between "stable" and "unstable". A pole at 0
+  // (a DOF without stiffness, with a damper) is a rigid-body motion: its receptance is finite
+  // for w > 0 and the pairing leaves it out (it is real).
+  const double smax = ws->solution.s.size() ? ws->solution.s.cwiseAbs().maxCoeff() : 0.0;
   for (int j : ws->solution.modes) {
-    if (!(ws->solution.s[j].real() < 0.0)) {
+    const std::complex<double> s = ws->solution.s[j];
+    if (std::abs(s) <= 1e-10 * smax) continue;
+    if (s.real() > 1e-9 * std::abs(s)) {
       ws->failure = "unstable pole (the stiffness matrix is not positive definite)";
+      return false;
+    }
+    if (!(-s.real() > 1e-9 * std::abs(s))) {
+      ws->failure = fmt::format(
+          "the mode at {:.6g} Hz is undamped (no damper or loss factor acts on it): its receptance is infinite at "
+          "that frequency and cannot be fitted to measured FRFs; give the DOFs it moves a damping to fit",
+          NaturalFrequencyHz(s));
       return false;
     }
   }

@@ -100,6 +100,8 @@ LocalResult LevenbergMarquardt(const IdentificationProblem& problem, const Eigen
   out.iterations = static_cast<int>(summary.iterations.size());
   out.converged = summary.termination_type == ceres::CONVERGENCE;
   if (summary.termination_type == ceres::FAILURE) out.message = summary.message;
+  if (summary.termination_type == ceres::NO_CONVERGENCE)
+    out.message = "Levenberg-Marquardt used its budget of " + std::to_string(max_iterations) + " iterations";
   out.cost = problem.Objective(out.x, with_receptance, &ws);
   return out;
 }

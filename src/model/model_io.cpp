@@ -170,6 +170,7 @@ std::optional<ChainModel> ParseChainModel(const std::string& text, const std::st
   struct RawBody {
     RigidBody body;
     std::string carried_by;
+    bool carrier_read = false;  // false: missing or not a string, already reported
     size_t index;
   };
   std::vector<RawBody> raw;
@@ -184,7 +185,9 @@ std::optional<ChainModel> ParseChainModel(const std::string& text, const std::st
         rb.index = i;
         rb.body.name = o.GetString("name", true).value_or("");
         rb.body.description = o.GetString("description", false).value_or("");
-        rb.carried_by = o.GetString("carried_by", true).value_or("");
+        const auto carried_by = o.GetString("carried_by", true);
+        rb.carried_by = carried_by.value_or("");
+        rb.carrier_read = carried_by.has_value();
         if (auto mass = o.GetNumber("mass", true, "a mass in kg")) {
           if (*mass <= 0.0)
             o.Error("mass", "expected a mass > 0 kg, found " + Num(*mass));
@@ -213,6 +216,10 @@ std::optional<ChainModel> ParseChainModel(const std::string& text, const std::st
     for (size_t i = 0; i < raw.size(); ++i) {
       const std::string path = Index("bodies", raw[i].index) + ".carried_by";
       if (raw[i].carried_by == "ground") continue;
+      if (!raw[i].carrier_read) {  // one error per defect
+        chain_ok = false;
+        continue;
+      }
       auto it = by_name.find(raw[i].carried_by);
       if (it == by_name.end()) {
         d->Error(file, 0, path,

@@ -59,7 +59,7 @@ std::string FitResultText(const FitRun& run) {
                    d.modes.size());
   for (const auto& n : d.notes) o += "  note: " + n + "\n";
   if (!r.ok) {
-    o += "\nno estimate: the fit found no physical model\n";
+    o += "\nno estimate: the fit found no usable optimum (the warnings say why)\n";
     for (const auto& w : r.warnings) o += "warning: " + w + "\n";
     return o;
   }

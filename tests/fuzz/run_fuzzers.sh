@@ -21,7 +21,7 @@ timeout=${IDENTIFY_FUZZ_TIMEOUT:-10}
 cmake --preset fuzz >/dev/null
 set --
 for t in $targets; do set -- "$@" "${t}_fuzzer"; done
-cmake --build --preset fuzz --target "$@"
+cmake --build --preset fuzz -j "${CMAKE_BUILD_PARALLEL_LEVEL:-2}" --target "$@"
 
 scratch=$(mktemp -d "${TMPDIR:-/tmp}/identify-fuzz.XXXXXX")
 trap 'rm -rf "$scratch"' EXIT
@@ -48,6 +48,7 @@ for t in $targets; do
     done
     exit 1
   fi
+  grep -E '^(INFO: seed corpus|#[0-9]+ *(INITED|DONE))|^stat::|^Done' "$scratch/$t/log" || true
   last=$(grep -E '^#[0-9]+' "$scratch/$t/log" | tail -n 1)
   execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$scratch/$t/log")
   rate=$(sed -n 's/^stat::average_exec_per_sec: *//p' "$scratch/$t/log")

@@ -40,6 +40,8 @@ class Diagnostics {
   bool has_errors() const;
   int num_errors() const;
   const std::vector<Diagnostic>& items() const { return items_; }
+  /// A finding already added, to complete its message with what was learnt later.
+  Diagnostic& mutable_item(size_t i) { return items_[i]; }
   /// First error, for the one-line JSON error object; requires has_errors().
   const Diagnostic& first_error() const;
   void Append(const Diagnostics& other);

@@ -5,6 +5,7 @@
 
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
+#include <map>
 #include <optional>
 #include <set>
 #include <string>
@@ -52,6 +53,7 @@ class JsonObject {
   std::string path_, file_;
   Diagnostics* diagnostics_;
   std::set<std::string> known_;
+  std::map<std::string, size_t> missing_;  ///< required keys found missing: index of their error
 };
 
 /// A JSON number or nullopt (with an error naming `path`) if it is not a finite number.

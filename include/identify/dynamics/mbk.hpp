@@ -70,4 +70,9 @@ std::vector<MbkDerivative> MbkDerivatives(const ChainModel& model, const std::ve
 /// positive semi-definite. Returns an empty string or a message naming the DOF involved.
 std::string CheckMbk(const ChainModel& model, const Mbk& mbk);
 
+/// A mass matrix that passes CheckMbk but is nearly singular (smallest / largest eigenvalue below
+/// 1e-8): some combination of DOFs moves almost no inertia, which gives a spurious, very high
+/// mode and costs digits everywhere. Returns an empty string or a warning naming the DOFs.
+std::string MassMatrixWarning(const ChainModel& model, const Mbk& mbk);
+
 }  // namespace identify

@@ -33,7 +33,8 @@ struct FitOptions {
   /// (clipped to the bounds); 0: the whole box of the bounds.
   double start_spread_decades = 0.0;
   int threads = 0;                  ///< 0: all cores
-  int simplex_max_evaluations = 0;  ///< per start; 0: 60 per free parameter
+  int simplex_max_evaluations = 0;  ///< per start; 0: 30 per free parameter
+  int refine_max_iterations = 200;  ///< Levenberg-Marquardt iterations of the final refinement
   int refine_candidates = 3;        ///< distinct optima refined on the whole objective
   std::optional<ObjectiveWeights> weights;  ///< default: the model's fit.weights
   bool assignment_moves = true;     ///< step 2's DOF exchanges (off: the plain multistart)
