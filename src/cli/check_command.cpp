@@ -49,7 +49,7 @@ class CheckCommand : public Command {
     const double smax = sol.s.size() ? sol.s.cwiseAbs().maxCoeff() : 0.0;
     auto rigid = [&](const ModeSummary& m) { return std::abs(sol.s[m.pole]) <= 1e-10 * smax; };
     auto undamped = [&](const ModeSummary& m) { return !rigid(m) && std::abs(m.zeta) <= 1e-9; };
-    std::vector<std::string> warnings;
+    std::vector<std::string> warnings = WarningTexts(diagnostics);
     if (!mass_warning.empty()) warnings.push_back(mass_warning);
     for (const auto& m : table)
       if (undamped(m))
@@ -128,7 +128,8 @@ class CheckCommand : public Command {
                        : undamped(m)  ? "  undamped"
                                       : "");
     if (!sol.ok()) o << "note: " << sol.message << "\n";
-    for (const auto& w : warnings) io.err << model_path_ << ": warning: " << w << "\n";
+    for (size_t w = WarningTexts(diagnostics).size(); w < warnings.size(); ++w)  // the reader's went out above
+      io.err << model_path_ << ": warning: " << warnings[w] << "\n";
     return kExitCodeFor(sol);
   }
 

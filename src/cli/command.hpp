@@ -7,6 +7,9 @@
 #include <nlohmann/json.hpp>
 #include <ostream>
 #include <string>
+#include <vector>
+
+#include "identify/common/diagnostics.hpp"
 
 namespace identify::cli {
 
@@ -22,6 +25,15 @@ struct CliIo {
     out << j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
   }
 };
+
+/// The warnings among a reader's findings, as text: with --json they go into the document's
+/// "warnings" (a script must see "truncated file?" too), without it to stderr with the notes.
+inline std::vector<std::string> WarningTexts(const Diagnostics& diagnostics) {
+  std::vector<std::string> out;
+  for (const auto& d : diagnostics.items())
+    if (d.severity == Severity::kWarning) out.push_back(d.ToString());
+  return out;
+}
 
 class Command {
  public:

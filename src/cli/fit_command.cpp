@@ -165,7 +165,10 @@ class FitCommand : public Command {
     }
     if (io.json) {
       nlohmann::json j = FitResultJson(run);
-      for (auto w = model_warnings.rbegin(); w != model_warnings.rend(); ++w) j["warnings"].insert(j["warnings"].begin(), *w);
+      std::vector<std::string> first = WarningTexts(diagnostics);  // the readers', then the model's
+      for (const auto& w : WarningTexts(frf_diagnostics)) first.push_back(w);
+      for (const auto& w : model_warnings) first.push_back(w);
+      for (auto w = first.rbegin(); w != first.rend(); ++w) j["warnings"].insert(j["warnings"].begin(), *w);
       j["written"] = written;
       j["notes"] = notes;
       io.PrintJson(j);

@@ -76,6 +76,7 @@ class ModalCommand : public Command {
       j["file"] = frf_path_;
       j["quantity"] = ToString(data.quantity);
       j["stabilisation_file"] = stab_path_.empty() ? nlohmann::json(nullptr) : nlohmann::json(stab_path_);
+      j["warnings"] = WarningTexts(diagnostics);
       io.PrintJson(j);
       return status;
     }

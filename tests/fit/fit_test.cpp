@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <limits>
+
 #include "support/synthetic_fit_data.hpp"
 #include "support/test_models.hpp"
 
@@ -55,6 +58,38 @@ TEST(Fit, IntervalsCoverTheTruthWithNoise) {
     EXPECT_TRUE(e.identifiable) << e.name;
   }
   EXPECT_GE(inside, 8);  // 95 % intervals: 10 of 10 expected, 8 allows for chance
+}
+
+// NaN in the objective (here a measured value that is not a number, which the readers never
+// let through) is reported, never hidden: no estimate, and a warning that says so.
+TEST(Fit, ANonFiniteObjectiveIsReportedNotHidden) {
+  FitData data = testing::MakeSyntheticFitData(Truth(), 0.0);
+  data.channels[0].H[10] = std::complex<double>(std::numeric_limits<double>::quiet_NaN(), 0.0);
+  FitOptions options;
+  options.starts = 2;
+  const FitResult r = Identify(testing::DroopRein(), data, options, nullptr);
+  EXPECT_FALSE(r.ok);
+  EXPECT_FALSE(r.converged);
+  bool warned = false;
+  for (const auto& w : r.warnings) warned = warned || w.rfind("the objective is not a finite number at these parameters", 0) == 0;
+  EXPECT_TRUE(warned) << ::testing::PrintToString(r.warnings);
+}
+
+// A budget too small to converge is said, with the budget.
+TEST(Fit, NoConvergenceWithinTheBudgetIsAWarning) {
+  const FitData data = testing::MakeSyntheticFitData(Truth(), 0.0);
+  FitOptions options;
+  options.starts = 1;
+  options.simplex_max_evaluations = 2;
+  options.refine_max_iterations = 1;
+  const FitResult r = Identify(testing::DroopRein(), data, options, nullptr);
+  ASSERT_TRUE(r.ok);
+  EXPECT_FALSE(r.converged);
+  EXPECT_NE(std::find(r.warnings.begin(), r.warnings.end(),
+                      "the refinement stopped before meeting its tolerance: Levenberg-Marquardt used its budget of 1 "
+                      "iterations"),
+            r.warnings.end())
+      << ::testing::PrintToString(r.warnings);
 }
 
 }  // namespace

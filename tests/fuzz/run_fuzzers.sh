@@ -48,7 +48,7 @@ for t in $targets; do
     done
     exit 1
   fi
-  grep -E '^(INFO: seed corpus|#[0-9]+ *(INITED|DONE))|^stat::|^Done' "$scratch/$t/log" || true
+  grep -E '^(INFO: seed corpus|#[0-9]+[[:space:]]+(INITED|DONE))|^stat::|^Done' "$scratch/$t/log" || true
   last=$(grep -E '^#[0-9]+' "$scratch/$t/log" | tail -n 1)
   execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$scratch/$t/log")
   rate=$(sed -n 's/^stat::average_exec_per_sec: *//p' "$scratch/$t/log")

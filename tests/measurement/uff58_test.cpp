@@ -164,6 +164,17 @@ TEST(Uff58, RejectsFrequenciesThatDoNotIncrease) {
                             "2 Hz: frequencies must be positive and strictly increasing\n");
 }
 
+// frf-csv/1 reads a column coh_<x> as coherence: such a record 1 is no channel name (found by
+// fuzzing: the channel was written to a CSV file that could not be read back).
+TEST(Uff58, ARecordOneStartingWithCohIsNotAChannelName) {
+  Diagnostics d;
+  const auto data = ParseUff58(Replace(kHeader, "H1 : #  2 / #  1", "coh_xy") + kData, "u.uff", &d);
+  ASSERT_TRUE(data) << d.ToString();
+  EXPECT_EQ(data->channels[0].name, "Hyx");
+  Diagnostics back;
+  EXPECT_TRUE(ParseFrfCsv(FormatFrfCsv(*data), "back.csv", &back)) << back.ToString();
+}
+
 TEST(Uff58, ReadsTheNonAsciiHeaderExport) {
   const std::filesystem::path path = IDENTIFY_SHARED_DIR "/data/real/pyuff_beam/non_ascii_header.uff";
   if (!std::filesystem::exists(path)) GTEST_SKIP() << "shared data not present: " << path;
