@@ -134,6 +134,13 @@ const char* DirectionCode(int dir) {
   }
 }
 
+// A node number in a channel name: digits, "m" for minus (a name is letters, digits and
+// underscores; found by fuzzing: node -1 gave "H-1y_1x", which frf-csv/1 cannot read back).
+std::string NodeForName(long long node) {
+  const std::string digits = std::to_string(node);
+  return node < 0 ? "m" + digits.substr(1) : digits;
+}
+
 std::string DirectionForName(int dir) {
   static const std::array<const char*, 7> pos = {"s", "x", "y", "z", "rx", "ry", "rz"};
   if (dir >= 0 && dir <= 6) return pos[static_cast<size_t>(dir)];
@@ -698,8 +705,8 @@ std::optional<FrfData> UffParser::Parse() {
     } else if (one_point) {
       ch.name = std::string("H") + DirectionChar(ds.response.dir) + DirectionChar(ds.reference.dir);
     } else {
-      ch.name = fmt::format("H{}{}_{}{}", ds.response.node, DirectionForName(ds.response.dir), ds.reference.node,
-                            DirectionForName(ds.reference.dir));
+      ch.name = fmt::format("H{}{}_{}{}", NodeForName(ds.response.node), DirectionForName(ds.response.dir),
+                            NodeForName(ds.reference.node), DirectionForName(ds.reference.dir));
     }
     const std::string base = ch.name;
     for (int k = 2; !names.insert(ch.name).second; ++k) ch.name = base + "_" + std::to_string(k);
