@@ -150,11 +150,11 @@ std::string DirectionForName(int dir) {
 
 char DirectionChar(int dir) { return dir == 1 ? 'x' : dir == 2 ? 'y' : dir == 3 ? 'z' : 0; }
 
-// Letters, digits and underscores, as frf-csv/1 has them; not "coh_...", which frf-csv/1 reads
-// as a coherence column (found by fuzzing: such a channel was written to a CSV file that could
-// not be read back).
+// Letters, digits and underscores, as frf-csv/1 has them; not "coh" or "coh_...", whose columns
+// <name>_re frf-csv/1 reads as coherence (found by fuzzing: such a channel was written to a CSV
+// file that could not be read back).
 bool IsChannelName(std::string_view name) {
-  if (name.empty() || name.substr(0, 4) == "coh_") return false;
+  if (name.empty() || name == "coh" || name.substr(0, 4) == "coh_") return false;
   for (char c : name)
     if (!std::isalnum(static_cast<unsigned char>(c)) && c != '_') return false;
   return true;

@@ -10,6 +10,7 @@
 
 #include "support/cli_files.hpp"
 #include "support/run_cli.hpp"
+#include "support/test_models.hpp"
 
 namespace identify {
 namespace {
