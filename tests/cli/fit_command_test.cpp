@@ -66,11 +66,13 @@ TEST_F(FitCommand, BoundsThatExcludeTheTruthAreReported) {
   EXPECT_NE(text.out.find("warning: k_tx = 3e+05 N/m is at a bound of its range"), std::string::npos) << text.out;
 }
 
-// One start, two simplex evaluations and one Levenberg-Marquardt iteration: no convergence,
-// said in the text and in --json, exit status 1.
+// One start, two simplex evaluations and one Levenberg-Marquardt iteration on the shipped
+// measurement (whose noise puts the whole objective's optimum away from the modal one, where the
+// refinement starts): no convergence, said in the text and in --json, exit status 1.
 TEST_F(FitCommand, ABudgetTooSmallIsNoConvergenceAndExitOne) {
-  const std::string model = Model(Range(5e5), Range(2e6));
-  const std::vector<std::string> args = {model, frf_, "-o", dir_ / "out", "--no-report", "--starts", "1",
+  const std::vector<std::string> args = {testing::SourcePath("models/droop_rein.json"),
+                                         testing::SourcePath("measurements/droop_rein/frf.csv"),
+                                         "-o", dir_ / "out", "--no-report", "--starts", "1",
                                          "--max-evaluations", "2", "--max-iterations", "1"};
   std::vector<std::string> json_args = args;
   json_args.push_back("--json");

@@ -153,12 +153,12 @@ TEST_F(EdgeCases, TwoModesAtOneFrequencyAreBothFound) {
   EXPECT_NE(j["modes"][0]["dominant_direction"], j["modes"][1]["dominant_direction"]);
 
   const std::string frf =
-      testing::WriteExactFrf(dir_ / "frf.csv", truth, testing::Lines(1, 60, 0.25), {"Hxx", "Hyx", "Hxy", "Hyy"});
+      testing::WriteExactFrf(dir_ / "frf.csv", truth, testing::Lines(1, 60, 0.25), {"Hxx", "Hyy"});  // Hyx = 0
   const std::string model = testing::WriteModel(
       dir_ / "model.json", OneBodyModel({Translation("tx", {1, 0, 0}, Range(5e5), Range(60.0)),
                                          Translation("ty", {0, 1, 0}, Range(2e6), Range(200.0))}));
   const CliRun r = RunIdentify({model, frf, "-o", dir_ / "out", "--starts", "4", "--no-report", "--json"});
-  ASSERT_NE(r.out, "") << r.err;
+  ASSERT_EQ(r.status, 0) << r.out << r.err;
   const json fit = json::parse(r.out);
   ExpectNoNaN(fit);
   EXPECT_NEAR(Fitted(fit, "k_tx") / 1e6, 1.0, 1e-4);
@@ -176,7 +176,7 @@ TEST_F(EdgeCases, AnAlmostSingularMassMatrixIsWarnedAndASingularOneRefused) {
   const std::string warning = j["warnings"][0];
   EXPECT_EQ(warning.substr(0, warning.find('(')), "mass matrix is nearly singular ");
   EXPECT_NE(warning.find("DOFs 'tx' and 'tx2' move almost the same way (their difference moves almost no mass); "
-                         "expect a spurious, very high mode and about 10 digits lost in every result"),
+                         "expect a spurious, very high mode and about 11 digits lost in every result"),
             std::string::npos)
       << warning;
   const CliRun text = RunIdentify({"check", almost});

@@ -75,9 +75,10 @@ TEST(Fit, ANonFiniteObjectiveIsReportedNotHidden) {
   EXPECT_TRUE(warned) << ::testing::PrintToString(r.warnings);
 }
 
-// A budget too small to converge is said, with the budget.
+// A budget too small to converge is said, with the budget. (Noisy data: exact data put the
+// modal optimum, where the refinement starts, on the whole objective's.)
 TEST(Fit, NoConvergenceWithinTheBudgetIsAWarning) {
-  const FitData data = testing::MakeSyntheticFitData(Truth(), 0.0);
+  const FitData data = testing::MakeSyntheticFitData(Truth(), 0.01, 7);
   FitOptions options;
   options.starts = 1;
   options.simplex_max_evaluations = 2;
