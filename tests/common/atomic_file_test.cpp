@@ -168,7 +168,7 @@ TEST_F(AtomicFile, RefusesToOverwriteAnInput) {
 
 // The signal handler: a registered temporary is removed, and the process dies of the signal.
 TEST_F(AtomicFile, AnInterruptRemovesTheRegisteredTemporaries) {
-  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  // The "fast" death test (fork without exec): the child shares this test's folder and paths.
   const auto temp = dir_ / ".out.txt.tmp-1-2-3";
   const auto kept = dir_ / "out.txt";
   Write(temp, "half a file");
