@@ -16,6 +16,24 @@ std::optional<nlohmann::json> ParseJson(const std::string& text, const std::stri
     const auto pos = what.find("syntax error");
     diagnostics->Error(file, line, "", "not valid JSON: " + (pos == std::string::npos ? what : what.substr(pos)));
     return std::nullopt;
+  } catch (const nlohmann::json::out_of_range& e) {
+    // A number beyond the range of a double ("1e400"; found by fuzzing, it escaped as an internal
+    // error). The message quotes the number but gives no offset: its first occurrence gives the line.
+    const std::string what = e.what();
+    const size_t open = what.find('\''), close = what.rfind('\'');
+    const std::string number = open != std::string::npos && close > open ? what.substr(open + 1, close - open - 1) : "";
+    const size_t at = number.empty() ? std::string::npos : text.find(number);
+    const int line = at == std::string::npos
+                         ? 0
+                         : 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<long>(at), '\n'));
+    diagnostics->Error(file, line, "",
+                       number.empty() ? "not valid JSON: " + what
+                                      : "not valid JSON: the number " + number +
+                                            " is beyond the range of a double (magnitude up to 1.8e308)");
+    return std::nullopt;
+  } catch (const nlohmann::json::exception& e) {
+    diagnostics->Error(file, 0, "", std::string("not valid JSON: ") + e.what());
+    return std::nullopt;
   }
 }
 

@@ -44,6 +44,8 @@ const BadInput kBadModels[] = {
     {"model_unknown_optional_key.json", 0, "bodies[3].descripton", "unknown key; did you mean 'description'?"},
     {"model_bounds_lower_above_upper.json", 0, "dofs[2].damping.lower",
      "lower bound 7.3e+06 is above upper bound 730"},
+    {"model_number_overflow.json", 23, "",
+     "not valid JSON: the number 7.8e400 is beyond the range of a double (magnitude up to 1.8e308)"},
     {"model_truncated.json", 32, "",
      "not valid JSON: syntax error while parsing object key - unexpected end of input; expected string literal"},
 };
