@@ -21,6 +21,9 @@ const std::vector<Factory>& Factories() {
       &cli::MakeFitCommand,
       &cli::MakeCheckCommand,
       &cli::MakeModalCommand,
+      &cli::MakeDiagnoseCommand,
+      &cli::MakeSimulateCommand,
+      &cli::MakeExportCommand,
   };
   return factories;
 }
