@@ -86,23 +86,26 @@ class DiagnoseCommand : public Command {
 
     DiagnoseRun run{model_path_, frf_path_, "identify diagnose " + model_path_ + " " + frf_path_, &model, &measured,
                     &data, &estimate, &diagnosis};
+    // One batch: all outputs replace the previous run's, or (a full disk, an interrupt) none does.
     std::vector<std::string> written, notes;
+    AtomicWriteBatch outputs;
     const nlohmann::json j = DiagnosisJson(run);
-    WriteFileAtomically(json_path, j.dump(2) + "\n");
+    outputs.Add(json_path, j.dump(2) + "\n");
     written.push_back(json_path.string());
     if (diagnosis.verdict == "effect") {
       const ChainModel& m = diagnosis.best_two ? diagnosis.best_two->fitted : diagnosis.effects.front().fitted;
-      WriteFileAtomically(model_out, ChainModelToJson(m).dump(2) + "\n");
+      outputs.Add(model_out, ChainModelToJson(m).dump(2) + "\n");
       written.push_back(model_out.string());
     }
     if (!no_report_) {
       if (HtmlReportAvailable()) {
-        WriteHtmlReport(report_path.string(), DiagnoseReportDocument(run));
+        outputs.Add(report_path, RenderHtmlReport(DiagnoseReportDocument(run)));
         written.push_back(report_path.string());
       } else {
         notes.push_back("no HTML report: " + HtmlReportUnavailableMessage());
       }
     }
+    outputs.Commit();
     if (io.json) {
       nlohmann::json jj = j;
       jj["written"] = written;
