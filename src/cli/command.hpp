@@ -7,6 +7,9 @@
 #include <nlohmann/json.hpp>
 #include <ostream>
 #include <string>
+#include <vector>
+
+#include "identify/common/diagnostics.hpp"
 
 namespace identify::cli {
 
@@ -16,8 +19,21 @@ struct CliIo {
   std::ostream& err;
   bool json = false;        ///< --json: one JSON document on `out`, nothing else there
   bool interactive = true;  ///< progress bars allowed (stderr is a terminal and not --json)
-  void PrintJson(const nlohmann::json& j) const { out << j.dump(2) << "\n"; }
+  /// Bytes of an input that are not UTF-8 (a Latin-1 header, a corrupted field quoted in a
+  /// message) are printed as U+FFFD: JSON text must be UTF-8, and dump() would throw otherwise.
+  void PrintJson(const nlohmann::json& j) const {
+    out << j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
+  }
 };
+
+/// The warnings among a reader's findings, as text: with --json they go into the document's
+/// "warnings" (a script must see "truncated file?" too), without it to stderr with the notes.
+inline std::vector<std::string> WarningTexts(const Diagnostics& diagnostics) {
+  std::vector<std::string> out;
+  for (const auto& d : diagnostics.items())
+    if (d.severity == Severity::kWarning) out.push_back(d.ToString());
+  return out;
+}
 
 class Command {
  public:

@@ -33,6 +33,15 @@ class FitCommand : public Command {
         ->capture_default_str();
     app.add_option("--starts", options_.starts, "Number of starts of the multistart simplex")->capture_default_str()
         ->check(CLI::Range(1, 100000));
+    app.add_option("--max-evaluations", options_.simplex_max_evaluations,
+                   "Simplex evaluations per start (0: 30 per free parameter)")
+        ->capture_default_str()
+        ->check(CLI::Range(0, 100000000));
+    app.add_option("--max-iterations", options_.refine_max_iterations,
+                   "Levenberg-Marquardt iterations of the final refinement; the fit reports no convergence when "
+                   "they run out")
+        ->capture_default_str()
+        ->check(CLI::Range(1, 100000000));
     app.add_option("--seed", options_.seed, "Seed of the space-filling start design")->capture_default_str();
     app.add_option("--spread", options_.start_spread_decades,
                    "Spread of the starts around the model's start values, decades each side (0: the whole box of "
@@ -78,10 +87,25 @@ class FitCommand : public Command {
     for (const auto& [path, option] :
          {std::pair{fitted_path, std::string("-o")}, {csv_path, std::string("-o")}, {report_path, std::string("--report")}})
       RefuseOverwritingInputs(path, {model_path_, frf_path_}, option);
+    auto same_path = [](const fs::path& a, const fs::path& b) {
+      std::error_code ea, eb;
+      const fs::path ca = fs::weakly_canonical(a, ea), cb = fs::weakly_canonical(b, eb);
+      return ea || eb ? a.lexically_normal() == b.lexically_normal() : ca == cb;
+    };
+    for (const fs::path& other : {fitted_path, csv_path})
+      if (want_report && same_path(report_path, other))
+        throw InputError("", 0, "--report",
+                         "report path '" + report_path.string() + "' is where the fit writes '" +
+                             other.filename().string() + "'; choose another report path");
+    std::vector<std::string> model_warnings;
     {
-      const std::string problem = CheckMbk(model, AssembleMbk(model, ListParameters(model), StartValues(ListParameters(model))));
+      const Mbk start = AssembleMbk(model, ListParameters(model), StartValues(ListParameters(model)));
+      const std::string problem = CheckMbk(model, start);
       if (!problem.empty()) throw InputError(model_path_, 0, "", problem);
+      if (std::string w = MassMatrixWarning(model, start); !w.empty()) model_warnings.push_back(w);
     }
+    if (!io.json)
+      for (const auto& w : model_warnings) io.err << model_path_ << ": warning: " << w << "\n";
 
     Diagnostics fit_diagnostics;
     auto prepared = PrepareFitData(measured, model, data_options, &fit_diagnostics);
@@ -118,28 +142,37 @@ class FitCommand : public Command {
     run.result = &result;
     run.options = options_;
 
+    // The outputs are one batch: all of them replace the previous run's, or (a full disk, an
+    // interrupt) none does. The text is printed first, so that a failure to write does not lose
+    // the result of a long fit.
     std::vector<std::string> written, notes;
+    AtomicWriteBatch outputs;
+    if (!io.json) io.out << FitResultText(run) << std::flush;
     if (result.ok) {
-      WriteFileAtomically(fitted_path, FittedModelJson(run).dump(2) + "\n");
+      outputs.Add(fitted_path, FittedModelJson(run).dump(2) + "\n");
       written.push_back(fitted_path.string());
-      WriteFileAtomically(csv_path, FitFrfCsv(run));
+      outputs.Add(csv_path, FitFrfCsv(run));
       written.push_back(csv_path.string());
       if (want_report) {
         if (HtmlReportAvailable()) {
-          WriteHtmlReport(report_path.string(), FitReportDocument(run));
+          outputs.Add(report_path, RenderHtmlReport(FitReportDocument(run)));
           written.push_back(report_path.string());
         } else {
           notes.push_back("no HTML report: " + HtmlReportUnavailableMessage());
         }
       }
+      outputs.Commit();
     }
     if (io.json) {
       nlohmann::json j = FitResultJson(run);
+      std::vector<std::string> first = WarningTexts(diagnostics);  // the readers', then the model's
+      for (const auto& w : WarningTexts(frf_diagnostics)) first.push_back(w);
+      for (const auto& w : model_warnings) first.push_back(w);
+      for (auto w = first.rbegin(); w != first.rend(); ++w) j["warnings"].insert(j["warnings"].begin(), *w);
       j["written"] = written;
       j["notes"] = notes;
       io.PrintJson(j);
     } else {
-      io.out << FitResultText(run);
       if (!written.empty()) {
         io.out << "wrote:";
         for (const auto& w : written) io.out << " " << w;

@@ -16,6 +16,24 @@ std::optional<nlohmann::json> ParseJson(const std::string& text, const std::stri
     const auto pos = what.find("syntax error");
     diagnostics->Error(file, line, "", "not valid JSON: " + (pos == std::string::npos ? what : what.substr(pos)));
     return std::nullopt;
+  } catch (const nlohmann::json::out_of_range& e) {
+    // A number beyond the range of a double ("1e400"; found by fuzzing, it escaped as an internal
+    // error). The message quotes the number but gives no offset: its first occurrence gives the line.
+    const std::string what = e.what();
+    const size_t open = what.find('\''), close = what.rfind('\'');
+    const std::string number = open != std::string::npos && close > open ? what.substr(open + 1, close - open - 1) : "";
+    const size_t at = number.empty() ? std::string::npos : text.find(number);
+    const int line = at == std::string::npos
+                         ? 0
+                         : 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<long>(at), '\n'));
+    diagnostics->Error(file, line, "",
+                       number.empty() ? "not valid JSON: " + what
+                                      : "not valid JSON: the number " + number +
+                                            " is beyond the range of a double (magnitude up to 1.8e308)");
+    return std::nullopt;
+  } catch (const nlohmann::json::exception& e) {
+    diagnostics->Error(file, 0, "", std::string("not valid JSON: ") + e.what());
+    return std::nullopt;
   }
 }
 
@@ -38,7 +56,10 @@ const nlohmann::json* JsonObject::Get(const std::string& key, bool required) {
   if (!object_) return nullptr;
   auto it = object_->find(key);
   if (it == object_->end()) {
-    if (required) Error(key, "missing; this field is required");
+    if (required) {
+      missing_[key] = diagnostics_->items().size();
+      Error(key, "missing; this field is required");
+    }
     return nullptr;
   }
   return &*it;
@@ -150,8 +171,13 @@ void JsonObject::Finish(const std::set<std::string>& also_allowed) {
       if (d < best_d) best_d = d, best = k;
     }
     std::string msg = "unknown key";
-    if (!best.empty() && best_d <= std::max<int>(2, static_cast<int>(key.size()) / 3))
+    if (!best.empty() && best_d <= std::max<int>(2, static_cast<int>(key.size()) / 3)) {
       msg += "; did you mean '" + best + "'?";
+      // The key it misspells was reported missing first: say there what was found instead, so
+      // that the first error (the one --json shows) points at the typo.
+      if (auto m = missing_.find(best); m != missing_.end() && m->second < diagnostics_->items().size())
+        diagnostics_->mutable_item(m->second).message += " (found '" + key + "': a misspelling?)";
+    }
     else if (!known_.empty()) {
       msg += "; expected one of:";
       for (const auto& k : known_) msg += " " + k;

@@ -172,6 +172,7 @@ std::optional<ChainModel> ParseChainModel(const std::string& text, const std::st
   struct RawBody {
     RigidBody body;
     std::string carried_by;
+    bool carrier_read = false;  // false: missing or not a string, already reported
     size_t index;
   };
   std::vector<RawBody> raw;
@@ -186,7 +187,9 @@ std::optional<ChainModel> ParseChainModel(const std::string& text, const std::st
         rb.index = i;
         rb.body.name = o.GetString("name", true).value_or("");
         rb.body.description = o.GetString("description", false).value_or("");
-        rb.carried_by = o.GetString("carried_by", true).value_or("");
+        const auto carried_by = o.GetString("carried_by", true);
+        rb.carried_by = carried_by.value_or("");
+        rb.carrier_read = carried_by.has_value();
         // mass: a number, or a parameter to fit ({"start", "lower", "upper"}).
         if (o.Has("mass") && o.Get("mass", true)->is_object()) {
           if (auto spec = ReadParameter(o, "mass", true, true, "in kg")) {
@@ -238,6 +241,10 @@ std::optional<ChainModel> ParseChainModel(const std::string& text, const std::st
     for (size_t i = 0; i < raw.size(); ++i) {
       const std::string path = Index("bodies", raw[i].index) + ".carried_by";
       if (raw[i].carried_by == "ground") continue;
+      if (!raw[i].carrier_read) {  // one error per defect
+        chain_ok = false;
+        continue;
+      }
       auto it = by_name.find(raw[i].carried_by);
       if (it == by_name.end()) {
         d->Error(file, 0, path,
