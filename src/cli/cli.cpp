@@ -21,6 +21,7 @@ const std::vector<Factory>& Factories() {
       &cli::MakeFitCommand,
       &cli::MakeCheckCommand,
       &cli::MakeModalCommand,
+      &cli::MakeCompareCommand,
   };
   return factories;
 }

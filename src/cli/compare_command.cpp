@@ -1,0 +1,209 @@
+// identify compare MODEL_A.json MODEL_B.json ... FRF_FILE [--json] [--report PATH.html]: fits each
+// kinematic chain to the same measurement and ranks them (issue 6; compare/compare.hpp), with the
+// paper's step (ii) (tip patterns) beside; --patterns-only gives step (ii) alone, without fits.
+#include <fmt/format.h>
+
+#include <filesystem>
+#include <set>
+
+#include "cli/command.hpp"
+#include "cli/options.hpp"
+#include "identify/cli/cli.hpp"
+#include "identify/common/atomic_file.hpp"
+#include "identify/common/progress.hpp"
+#include "identify/compare/compare.hpp"
+#include "identify/dynamics/mbk.hpp"
+#include "identify/measurement/frf_file.hpp"
+#include "identify/measurement/modal_estimation.hpp"
+#include "identify/model/model_io.hpp"
+#include "identify/model/parameters.hpp"
+#include "identify/report/compare_report.hpp"
+#include "identify/report/html_report.hpp"
+
+namespace identify::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Labels for the tables: the file stems, or the paths where two stems are the same.
+std::vector<std::string> Labels(const std::vector<std::string>& paths) {
+  std::vector<std::string> labels;
+  std::set<std::string> stems, repeated;
+  for (const auto& p : paths) {
+    const std::string s = fs::path(p).stem().string();
+    if (!stems.insert(s).second) repeated.insert(s);
+  }
+  for (const auto& p : paths) {
+    const std::string s = fs::path(p).stem().string();
+    labels.push_back(repeated.count(s) ? p : s);
+  }
+  return labels;
+}
+
+// Where two models describe different machines (bodies, masses, points), in words; empty if not.
+std::string MachineDifference(const ChainModel& a, const ChainModel& b) {
+  if (a.bodies.size() != b.bodies.size()) return fmt::format("{} bodies against {}", b.bodies.size(), a.bodies.size());
+  for (size_t i = 0; i < a.bodies.size(); ++i) {
+    const RigidBody &x = a.bodies[i], &y = b.bodies[i];
+    if (x.name != y.name || x.parent != y.parent) return "body " + y.name + " is not body " + x.name;
+    if (std::abs(x.mass - y.mass) > 1e-9 * x.mass || (x.cog - y.cog).norm() > 1e-9 ||
+        (x.inertia - y.inertia).norm() > 1e-9 * x.inertia.norm())
+      return "body " + y.name + " has another mass, centre of gravity or inertia";
+  }
+  return "";
+}
+
+class CompareCommand : public Command {
+ public:
+  std::string name() const override { return "compare"; }
+  std::string summary() const override { return "fit several kinematic chains to one measurement and rank them"; }
+  void AddOptions(CLI::App& app) override {
+    app.add_option("FILES", files_, "Two or more model files (identify-model/1 JSON), then the measured FRF file")
+        ->required();
+    app.add_option("--report", report_path_, "Write the HTML report to PATH");
+    app.add_option("--starts", options_.fit.starts, "Starts of each chain's multistart fit")->capture_default_str()
+        ->check(CLI::Range(1, 100000));
+    app.add_option("--seed", options_.fit.seed, "Seed of the start design")->capture_default_str();
+    app.add_option("--threads", options_.fit.threads, "Worker threads of the whole comparison (0: all cores)")
+        ->capture_default_str()
+        ->check(CLI::Range(0, 1024));
+    app.add_option("--band", band_, "Fitted band LO:HI in Hz (default: the first model's fit.band_hz, else from the coherence)");
+    app.add_option("--channel-weight", channel_weights_, "Channel weight rho_w as NAME=VALUE, e.g. Hzx=0 (repeatable)");
+    app.add_option("--folds", options_.max_band_folds, "Most frequency-band folds of the held-out test (0: none)")
+        ->capture_default_str()
+        ->check(CLI::Range(0, 64));
+    app.add_option("--alpha", options_.alpha, "One-sided significance level of the held-out test")
+        ->capture_default_str()
+        ->check(CLI::Range(1e-6, 0.49));
+    app.add_flag("--no-heldout", no_heldout_, "No held-out fits (in-sample statistics only; faster)");
+    app.add_flag("--patterns-only", patterns_only_, "Step (ii) alone: the tip patterns, no fits");
+  }
+
+  int Run(CliIo& io) override {
+    if (files_.size() < 3)
+      throw InputError("", 0, "FILES",
+                       fmt::format("expected two or more model files and then the FRF file, found {} file{}",
+                                   files_.size(), files_.size() == 1 ? "" : "s"));
+    const std::vector<std::string> model_paths(files_.begin(), files_.end() - 1);
+    const std::string frf_path = files_.back();
+    if (!no_heldout_ && options_.max_band_folds == 1)
+      throw InputError("", 0, "--folds", "--folds 1 leaves nothing to fit: expected 0 (no band folds) or at least 2");
+    options_.heldout = !no_heldout_;
+    if (const std::string problem = options_.Validate(); !problem.empty()) throw InputError("", 0, "", problem);
+    if (!report_path_.empty()) {
+      if (!HtmlReportAvailable()) throw InputError("", 0, "--report", HtmlReportUnavailableMessage());
+      std::vector<fs::path> inputs(files_.begin(), files_.end());
+      RefuseOverwritingInputs(report_path_, inputs, "--report");
+    }
+
+    // Inputs first: a bad file costs nothing.
+    Diagnostics diagnostics;
+    std::vector<ChainModel> models;
+    for (const auto& p : model_paths) {
+      auto m = LoadChainModel(p, &diagnostics);
+      if (m) models.push_back(std::move(*m));
+    }
+    if (diagnostics.has_errors() || models.size() != model_paths.size()) throw InputError(diagnostics);
+    for (size_t i = 0; i < models.size(); ++i) {
+      const ChainModel& m = models[i];
+      const std::string problem = CheckMbk(m, AssembleMbk(m, ListParameters(m), StartValues(ListParameters(m))));
+      if (!problem.empty()) throw InputError(model_paths[i], 0, "", problem);
+      const Eigen::Vector3d p0 = models[0].point(models[0].measurement_point).position;
+      const Eigen::Vector3d pi = m.point(m.measurement_point).position;
+      if ((p0 - pi).norm() > 1e-9)
+        throw InputError(model_paths[i], 0, "measurement_point",
+                         fmt::format("the measurement point is at ({:g}, {:g}, {:g}) m, but in {} at ({:g}, {:g}, "
+                                     "{:g}) m: the chains must describe the same measurement",
+                                     pi.x(), pi.y(), pi.z(), model_paths[0], p0.x(), p0.y(), p0.z()));
+    }
+    Diagnostics frf_diagnostics;
+    auto read = ReadFrfFile(frf_path, &frf_diagnostics);
+    const FrfData measured = ToReceptance(ValueOrThrow(std::move(read), frf_diagnostics));
+    if (!io.json) {
+      for (const auto& d : diagnostics.items()) io.err << d.ToString() << "\n";
+      for (const auto& d : frf_diagnostics.items())
+        if (d.severity != Severity::kNote) io.err << d.ToString() << "\n";
+    }
+    FitDataOptions data_options;
+    if (!band_.empty()) std::tie(data_options.band_lo_hz, data_options.band_hi_hz) = ParseBand(band_, "--band");
+    for (const auto& cw : channel_weights_) data_options.channel_weights.push_back(ParseNamedValue(cw, "--channel-weight"));
+    // One data set for every chain (the first model's band and channel weights): a comparison on
+    // different data would compare the data.
+    Diagnostics fit_diagnostics;
+    auto prepared = PrepareFitData(measured, models[0], data_options, &fit_diagnostics);
+    FitData data = ValueOrThrow(std::move(prepared), fit_diagnostics);
+
+    Progress progress(io.interactive);
+    ModalEstimationOptions estimation;
+    estimation.band_lo_hz = data.band_lo_hz;
+    estimation.band_hi_hz = data.band_hi_hz;
+    int last = 0;
+    estimation.progress = [&](int done, int total) {
+      if (last == 0) progress.Start("modal estimation", total);
+      progress.Step(done - last);
+      last = done;
+    };
+    const ModalEstimate estimate = EstimateModes(measured, estimation);
+    progress.Finish();
+    if (!estimate.ok())
+      data.notes.push_back("modal estimation: " + estimate.message + "; the fits use the receptances alone");
+    else
+      AttachMeasuredModes(estimate, &data);
+
+    const std::vector<std::string> labels = Labels(model_paths);
+    Comparison comparison = patterns_only_ ? CompareTipPatterns(models, labels, data)
+                                           : CompareModels(models, labels, data, options_, &progress);
+    for (size_t i = 1; i < models.size(); ++i) {
+      const std::string diff = MachineDifference(models[0], models[i]);
+      if (!diff.empty())
+        comparison.notes.push_back(fmt::format("{} describes another machine than {} ({}): the comparison is of the "
+                                               "models, not only of the chains",
+                                               labels[i], labels[0], diff));
+      const FitSettings &a = models[0].fit, &b = models[i].fit;
+      if (a.band_lo_hz != b.band_lo_hz || a.band_hi_hz != b.band_hi_hz || a.channel_weights != b.channel_weights)
+        comparison.notes.push_back(fmt::format("{} asks for another band or channel weights than {}: every chain is "
+                                               "fitted on the data of the first",
+                                               labels[i], labels[0]));
+    }
+
+    CompareRun run;
+    run.model_paths = model_paths;
+    run.frf_path = frf_path;
+    run.command = "identify compare";
+    for (const auto& f : files_) run.command += " " + f;
+    run.data = &data;
+    run.comparison = &comparison;
+    run.options = options_;
+    run.patterns_only = patterns_only_;
+
+    std::vector<std::string> written;
+    if (!report_path_.empty()) {
+      WriteHtmlReport(report_path_, CompareReportDocument(run));
+      written.push_back(report_path_);
+    }
+    if (io.json) {
+      nlohmann::json j = CompareResultJson(run);
+      j["written"] = written;
+      io.PrintJson(j);
+    } else {
+      io.out << CompareResultText(run);
+      if (!written.empty()) io.out << "wrote: " << written.front() << "\n";
+    }
+    if (patterns_only_) return kExitSuccess;
+    const bool any = !comparison.ranking.order.empty() &&
+                     comparison.models[static_cast<size_t>(comparison.ranking.order.front().index)].fit.ok;
+    return any ? kExitSuccess : kExitNumericalFailure;
+  }
+
+ private:
+  std::vector<std::string> files_, channel_weights_;
+  std::string report_path_, band_;
+  bool no_heldout_ = false, patterns_only_ = false;
+  CompareOptions options_;
+};
+
+}  // namespace
+
+std::unique_ptr<Command> MakeCompareCommand() { return std::make_unique<CompareCommand>(); }
+
+}  // namespace identify::cli

@@ -1,0 +1,366 @@
+#include "identify/compare/compare.hpp"
+
+#include <algorithm>
+#include <cassert>
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <deque>
+#include <fmt/format.h>
+#include <functional>
+#include <limits>
+#include <mutex>
+#include <thread>
+
+#include "identify/compare/nested.hpp"
+#include "identify/fit/refine.hpp"
+#include "identify/model/parameters.hpp"
+
+namespace identify {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double Seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
+
+// What one held-out fit predicts, before it is summed over the cuts.
+struct Prediction {
+  bool ok = false, converged = false;
+  double num = 0, den = 0;  // coherence-weighted |H_fit - H|^2 and |H|^2 (ChannelMisfit's)
+  double sum_e2 = 0;
+  long count = 0;           // predicted channel-lines
+  double seconds = 0;
+};
+
+Prediction Predict(const ChainModel& model, const FitData& data, const DataSplit& split, const Eigen::VectorXd& values) {
+  Prediction p;
+  const Eigen::MatrixXcd e = StandardisedResiduals(model, data, values);
+  if (e.size() == 0) return p;
+  p.ok = true;
+  for (int c : split.predict_channels) {
+    const FitChannel& ch = data.channels[static_cast<size_t>(c)];
+    if (!(ch.weight > 0)) continue;
+    for (int l : split.predict_lines) {
+      const double e2 = std::norm(e(l, c));
+      p.sum_e2 += e2;
+      ++p.count;
+      const double g2 = ch.coherence[l];
+      p.num += ch.weight * g2 * e2 * ch.sigma[l] * ch.sigma[l];
+      p.den += ch.weight * g2 * std::norm(ch.H[l]);
+    }
+  }
+  return p;
+}
+
+// A pool of workers over a queue of tasks that may queue more tasks.
+class TaskPool {
+ public:
+  using Task = std::function<void(TaskPool*)>;
+  void Push(Task t) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    queue_.push_back(std::move(t));
+    ++outstanding_;
+    cv_.notify_one();
+  }
+  void Run(int workers) {
+    std::vector<std::thread> pool;
+    for (int w = 0; w < workers; ++w) pool.emplace_back([this] { Work(); });
+    for (auto& t : pool) t.join();
+  }
+
+ private:
+  void Work() {
+    for (;;) {
+      Task task;
+      {
+        std::unique_lock<std::mutex> lock(mutex_);
+        cv_.wait(lock, [this] { return !queue_.empty() || outstanding_ == 0; });
+        if (queue_.empty()) return;
+        task = std::move(queue_.front());
+        queue_.pop_front();
+      }
+      task(this);  // may Push() more
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (--outstanding_ == 0) cv_.notify_all();
+    }
+  }
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  std::deque<Task> queue_;
+  int outstanding_ = 0;
+};
+
+void Summarise(const FitData& data, ModelComparison* m) {
+  const FitResult& f = m->fit;
+  m->parameters = static_cast<int>(f.parameters.size());
+  m->unpaired_modes = 0;
+  for (const auto& mc : f.modes) m->unpaired_modes += mc.measured >= 0 && mc.model_pole < 0;
+  m->identifiable = f.ok;
+  m->worst_factor = 0;
+  for (const ParameterEstimate& p : f.parameters) {
+    if (!p.identifiable || p.at_bound) {
+      m->identifiable = false;
+      m->not_identifiable.push_back(p.name);
+    }
+    double factor = std::numeric_limits<double>::quiet_NaN();
+    if (p.at_bound || !std::isfinite(p.std_x))
+      factor = std::numeric_limits<double>::infinity();
+    else if (p.log_scale)
+      factor = std::exp(1.96 * p.std_x);
+    if (std::isfinite(factor) ? factor > m->worst_factor : std::isinf(factor) && !std::isinf(m->worst_factor)) {
+      m->worst_factor = factor;
+      m->worst_parameter = p.name;
+    }
+  }
+  m->start_share = f.starts_total > 0 ? static_cast<double>(f.starts_reached_best) / f.starts_total : 0.0;
+  (void)data;
+}
+
+// Phase 2 of CompareModels for chain b: refit from the best nested smaller chain's optimum where
+// the multistart ended worse than that chain. `snapshot` holds every chain's full fit as phase 1
+// left it (read only here, so that the tasks of the phase do not race).
+void RefineFromNested(const std::vector<FitResult>& snapshot, const FitData& data, const FitOptions& options,
+                      std::vector<ModelComparison>* models, int b) {
+  ModelComparison& outer = (*models)[static_cast<size_t>(b)];
+  const FitResult& own = snapshot[static_cast<size_t>(b)];
+  int best = -1;
+  for (size_t a = 0; a < snapshot.size(); ++a) {
+    const FitResult& inner = snapshot[a];
+    if (static_cast<int>(a) == b || !inner.ok || (own.ok && !(inner.objective < own.objective))) continue;
+    if (!IsNested((*models)[a].model, outer.model)) continue;
+    if (best < 0 || inner.objective < snapshot[static_cast<size_t>(best)].objective) best = static_cast<int>(a);
+  }
+  if (best < 0) return;
+  const ModelComparison& inner = (*models)[static_cast<size_t>(best)];
+  const auto t0 = Clock::now();
+  FitResult r = RefineFit(outer.model, data, NestedValues(inner.model, snapshot[static_cast<size_t>(best)].values, outer.model),
+                          options);
+  outer.seconds += Seconds(t0, Clock::now());
+  if (!r.ok || (own.ok && !(r.objective < own.objective))) return;
+  r.warnings.insert(r.warnings.begin(),
+                    own.ok ? fmt::format("the multistart ended {:.3g} % above the optimum of the nested chain {}; refined "
+                                         "from that optimum with the extra DOFs rigid",
+                                         100.0 * (own.objective / snapshot[static_cast<size_t>(best)].objective - 1.0),
+                                         inner.label)
+                           : fmt::format("the multistart found no physical model; refined from the optimum of the nested "
+                                         "chain {} with the extra DOFs rigid",
+                                         inner.label));
+  // The starts that reached the best optimum: those of the multistart if it was within 1 %.
+  r.starts_total = own.starts_total;
+  r.starts_reached_best = own.ok && own.objective <= 1.01 * r.objective ? own.starts_reached_best : 0;
+  r.start_costs = own.start_costs;
+  r.start_values = own.start_values;
+  r.start_reached_best.assign(own.start_reached_best.size(), false);
+  r.seconds += own.seconds;
+  outer.fit = std::move(r);
+}
+
+}  // namespace
+
+std::string CompareOptions::Validate() const {
+  if (fit.starts < 1) return fmt::format("fit.starts = {}: expected at least 1", fit.starts);
+  if (max_band_folds < 0 || max_band_folds == 1)
+    return fmt::format("max_band_folds = {}: expected 0 (none) or at least 2", max_band_folds);
+  if (heldout_iterations < 1) return fmt::format("heldout_iterations = {}: expected at least 1", heldout_iterations);
+  if (!(alpha > 0 && alpha < 0.5)) return fmt::format("alpha = {}: expected a significance level in (0, 0.5)", alpha);
+  if (fit.threads < 0) return fmt::format("fit.threads = {}: expected 0 (all cores) or more", fit.threads);
+  return "";
+}
+
+Eigen::MatrixXcd StandardisedResiduals(const ChainModel& model, const FitData& data, const Eigen::VectorXd& values) {
+  const IdentificationProblem problem(model, data, {});
+  FitWorkspace ws = problem.MakeWorkspace();
+  if (!problem.Evaluate(problem.XOf(values), &ws)) return {};
+  const Eigen::MatrixXcd H = problem.ModelReceptance(ws);
+  Eigen::MatrixXcd e(data.num_lines(), data.num_channels());
+  for (int c = 0; c < data.num_channels(); ++c) {
+    const FitChannel& ch = data.channels[static_cast<size_t>(c)];
+    e.col(c) = (H.col(c) - ch.H).cwiseQuotient(ch.sigma.cast<std::complex<double>>());
+  }
+  return e;
+}
+
+Comparison CompareTipPatterns(const std::vector<ChainModel>& models, const std::vector<std::string>& labels,
+                              const FitData& data) {
+  assert(models.size() == labels.size());
+  Comparison out;
+  out.patterns = MeasuredTipPatterns(data);
+  for (size_t i = 0; i < models.size(); ++i) {
+    ModelComparison m;
+    m.label = labels[i];
+    m.model = models[i];
+    const std::vector<ParameterInfo> params = ListParameters(models[i]);
+    m.parameters = static_cast<int>(
+        std::count_if(params.begin(), params.end(), [](const ParameterInfo& p) { return !p.spec.fixed; }));
+    m.tip = ReproduceTipPatterns(models[i], out.patterns);
+    out.models.push_back(std::move(m));
+  }
+  return out;
+}
+
+Comparison CompareModels(const std::vector<ChainModel>& models, const std::vector<std::string>& labels,
+                         const FitData& data, const CompareOptions& options, Progress* progress) {
+  assert(options.Validate().empty());
+  assert(models.size() == labels.size() && !models.empty());
+  const auto t0 = Clock::now();
+  Comparison out = CompareTipPatterns(models, labels, data);
+  const int n = static_cast<int>(models.size());
+  out.threads = options.fit.threads > 0 ? options.fit.threads
+                                        : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+
+  // The cuts, and what each one's fit sees (shared by every chain).
+  if (options.heldout) {
+    if (options.excitation_splits)
+      for (auto& s : ExcitationSplits(data)) out.splits.push_back(s);
+    if (options.max_band_folds >= 2)
+      for (auto& s : BandFolds(data, options.max_band_folds)) out.splits.push_back(s);
+    if (out.splits.empty())
+      out.notes.push_back("no held-out fits: the data have one excitation direction and too few lines for band folds");
+  }
+  const int S = static_cast<int>(out.splits.size());
+  std::vector<FitData> training;
+  for (const auto& s : out.splits) training.push_back(TrainingData(data, s));
+
+  // Phase 1, the full fits, on the pool; the richest chains first: they take longest, and the
+  // pool should not wait for one at the end. Each fit gets its share of the threads.
+  std::vector<int> order(static_cast<size_t>(n));
+  for (int i = 0; i < n; ++i) order[static_cast<size_t>(i)] = i;
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+    return out.models[static_cast<size_t>(a)].parameters > out.models[static_cast<size_t>(b)].parameters;
+  });
+  FitOptions fit_options = options.fit;
+  fit_options.threads = std::max(1, out.threads / n);
+  if (progress) progress->Start("compare", n * (1 + S));
+  {
+    TaskPool pool;
+    for (int i : order)
+      pool.Push([&, i](TaskPool*) {
+        ModelComparison& m = out.models[static_cast<size_t>(i)];
+        m.fit = Identify(m.model, data, fit_options, nullptr);
+        m.seconds += m.fit.seconds;
+        if (progress) progress->Step();
+      });
+    pool.Run(std::min(out.threads, n));
+  }
+
+  // Phase 2: a chain that contains another (nested.hpp) can fit no worse than it; where its
+  // multistart ended worse, it is refined from the smaller chain's optimum, its extra DOFs rigid.
+  {
+    std::vector<FitResult> snapshot;
+    for (const auto& m : out.models) snapshot.push_back(m.fit);
+    TaskPool pool;
+    for (int b = 0; b < n; ++b)
+      pool.Push([&, b](TaskPool*) { RefineFromNested(snapshot, data, options.fit, &out.models, b); });
+    pool.Run(std::min(out.threads, n));
+  }
+
+  // Phase 3: the held-out fits, each warm-started from its chain's full fit.
+  std::vector<std::vector<Prediction>> predictions(static_cast<size_t>(n), std::vector<Prediction>(static_cast<size_t>(S)));
+  {
+    TaskPool pool;
+    for (int i : order) {
+      if (!out.models[static_cast<size_t>(i)].fit.ok) {
+        if (progress) progress->Step(S);
+        continue;
+      }
+      for (int s = 0; s < S; ++s)
+        pool.Push([&, i, s](TaskPool*) {
+          const auto ts = Clock::now();
+          const ModelComparison& m = out.models[static_cast<size_t>(i)];
+          RefineOptions ro;
+          ro.max_iterations = options.heldout_iterations;
+          ro.with_covariance = false;
+          const FitResult r = RefineFit(m.model, training[static_cast<size_t>(s)], m.fit.values, options.fit, ro);
+          Prediction pr = Predict(m.model, data, out.splits[static_cast<size_t>(s)], r.ok ? r.values : m.fit.values);
+          pr.ok = pr.ok && r.ok;
+          pr.converged = r.converged;
+          pr.seconds = Seconds(ts, Clock::now());
+          predictions[static_cast<size_t>(i)][static_cast<size_t>(s)] = std::move(pr);
+          if (progress) progress->Step();
+        });
+    }
+    pool.Run(out.threads);
+  }
+  if (progress) progress->Finish();
+
+  // Held-out summaries.
+  for (int i = 0; i < n; ++i) {
+    ModelComparison& m = out.models[static_cast<size_t>(i)];
+    Summarise(data, &m);
+    if (!m.fit.ok || S == 0) continue;
+    double num = 0, den = 0, log_loss = 0;
+    bool all_ok = true;
+    for (int s = 0; s < S; ++s) {
+      const Prediction& p = predictions[static_cast<size_t>(i)][static_cast<size_t>(s)];
+      HeldOutFit h;
+      h.split = s;
+      h.ok = p.ok;
+      h.converged = p.converged;
+      h.misfit = p.den > 0 ? std::sqrt(p.num / p.den) : 0.0;
+      h.chi2 = p.count > 0 ? p.sum_e2 / (2.0 * p.count) : 0.0;
+      h.seconds = p.seconds;
+      m.heldout.push_back(h);
+      m.seconds += p.seconds;
+      all_ok = all_ok && p.ok && h.chi2 > 0;
+      num += p.num;
+      den += p.den;
+      log_loss += std::log(std::max(h.chi2, 1e-300));
+    }
+    if (!all_ok)
+      m.fit.warnings.push_back("a held-out fit failed; its cut is predicted from the full fit (not held out)");
+    m.heldout_misfit = den > 0 ? std::sqrt(num / den) : 0.0;
+    m.heldout_loss = std::exp(log_loss / S);
+  }
+
+  // Correlation of the residuals, from the best in-sample fit; then the likelihood of each.
+  std::vector<Eigen::MatrixXcd> residuals(static_cast<size_t>(n));
+  std::vector<int> used;
+  for (int c = 0; c < data.num_channels(); ++c)
+    if (data.channels[static_cast<size_t>(c)].weight > 0) used.push_back(c);
+  double best_rss = std::numeric_limits<double>::infinity();
+  std::vector<double> rss(static_cast<size_t>(n), std::numeric_limits<double>::quiet_NaN());
+  for (int i = 0; i < n; ++i) {
+    const ModelComparison& m = out.models[static_cast<size_t>(i)];
+    if (!m.fit.ok) continue;
+    const Eigen::MatrixXcd e = StandardisedResiduals(m.model, data, m.fit.values);
+    if (e.size() == 0) continue;
+    Eigen::MatrixXcd eu(e.rows(), static_cast<Eigen::Index>(used.size()));
+    for (size_t k = 0; k < used.size(); ++k) eu.col(static_cast<Eigen::Index>(k)) = e.col(used[k]);
+    rss[static_cast<size_t>(i)] = eu.squaredNorm();
+    if (rss[static_cast<size_t>(i)] < best_rss) best_rss = rss[static_cast<size_t>(i)], out.correlation_model = i;
+    residuals[static_cast<size_t>(i)] = std::move(eu);
+  }
+  if (out.correlation_model >= 0) {
+    out.correlation = EstimateResidualCorrelation(residuals[static_cast<size_t>(out.correlation_model)]);
+    for (int i = 0; i < n; ++i) {
+      ModelComparison& m = out.models[static_cast<size_t>(i)];
+      const double r = rss[static_cast<size_t>(i)];
+      if (std::isfinite(r) && r > 0)
+        m.criteria = ComputeInformationCriteria(r, out.correlation.n, out.correlation.n_eff, m.parameters);
+    }
+  }
+
+  std::vector<RankingCandidate> candidates;
+  for (const ModelComparison& m : out.models) {
+    RankingCandidate c;
+    c.label = m.label;
+    c.parameters = m.parameters;
+    c.ok = m.fit.ok && m.criteria.rss > 0;
+    c.misfit = m.fit.misfit_total;
+    c.heldout_misfit = m.heldout_misfit;
+    c.heldout_loss = m.heldout_loss;
+    for (const HeldOutFit& h : m.heldout) c.heldout_cut_loss.push_back(h.chi2);
+    c.bic = m.criteria.bic;
+    c.identifiable = m.identifiable;
+    c.not_identifiable = m.not_identifiable;
+    c.unpaired_modes = m.unpaired_modes;
+    candidates.push_back(std::move(c));
+  }
+  RankingOptions ro;
+  ro.alpha = options.alpha;
+  out.ranking = RankModels(candidates, ro);
+  out.seconds = Seconds(t0, Clock::now());
+  return out;
+}
+
+}  // namespace identify

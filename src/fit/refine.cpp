@@ -1,0 +1,46 @@
+#include "identify/fit/refine.hpp"
+
+#include <cassert>
+#include <chrono>
+#include <cmath>
+
+#include "fit/local_solvers.hpp"
+#include "identify/model/parameters.hpp"
+
+namespace identify {
+
+FitResult RefineFit(const ChainModel& model, const FitData& data, const Eigen::VectorXd& values,
+                    const FitOptions& fit_options, const RefineOptions& options) {
+  const auto t0 = std::chrono::steady_clock::now();
+  ObjectiveWeights weights;
+  if (fit_options.weights) {
+    weights = *fit_options.weights;
+  } else {
+    weights.frequency = model.fit.weight_frequency;
+    weights.damping = model.fit.weight_damping;
+    weights.receptance = model.fit.weight_receptance;
+    weights.residue = model.fit.weight_residue;
+  }
+  const IdentificationProblem problem(model, data, weights);
+  assert(values.size() == static_cast<Eigen::Index>(problem.parameters().size()));
+  const internal::LocalResult r =
+      internal::LevenbergMarquardt(problem, problem.XOf(values), true, options.max_iterations);
+  FitResult result;
+  if (std::isfinite(r.cost)) {
+    result = EvaluateAt(problem, r.x, options.with_covariance, fit_options);
+    result.converged = r.converged;
+    if (!r.converged)
+      result.warnings.push_back("the refinement stopped before meeting its tolerance" +
+                                (r.message.empty() ? std::string() : ": " + r.message));
+  } else {
+    result.free_names = problem.free_names();
+    result.warnings.push_back(r.message.empty() ? std::string("the start is not a physical model") : r.message);
+  }
+  result.starts_total = 1;
+  result.starts_reached_best = result.ok ? 1 : 0;
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  result.stage_seconds = {{"refinement", result.seconds}};
+  return result;
+}
+
+}  // namespace identify
