@@ -12,6 +12,8 @@
 #include <mutex>
 #include <thread>
 
+#include <sys/resource.h>
+
 #include "identify/compare/nested.hpp"
 #include "identify/fit/refine.hpp"
 #include "identify/model/parameters.hpp"
@@ -22,6 +24,13 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 double Seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
+
+// CPU time of the whole process so far (user + system, every thread) [s].
+double ProcessCpuSeconds() {
+  rusage u{};
+  if (getrusage(RUSAGE_SELF, &u) != 0) return 0.0;
+  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
 
 // What one held-out fit predicts, before it is summed over the cuts.
 struct Prediction {
@@ -126,7 +135,9 @@ void RefineFromNested(const std::vector<FitResult>& snapshot, const FitData& dat
   int best = -1;
   for (size_t a = 0; a < snapshot.size(); ++a) {
     const FitResult& inner = snapshot[a];
-    if (static_cast<int>(a) == b || !inner.ok || (own.ok && !(inner.objective < own.objective))) continue;
+    // Worse by more than the 1 % within which the fit counts optima as the same (fit.hpp): a
+    // multistart that missed the optimum, not the bounds keeping an extra DOF from being rigid.
+    if (static_cast<int>(a) == b || !inner.ok || (own.ok && !(1.01 * inner.objective < own.objective))) continue;
     if (!IsNested((*models)[a].model, outer.model)) continue;
     if (best < 0 || inner.objective < snapshot[static_cast<size_t>(best)].objective) best = static_cast<int>(a);
   }
@@ -203,6 +214,7 @@ Comparison CompareModels(const std::vector<ChainModel>& models, const std::vecto
   assert(options.Validate().empty());
   assert(models.size() == labels.size() && !models.empty());
   const auto t0 = Clock::now();
+  const double cpu0 = ProcessCpuSeconds();
   Comparison out = CompareTipPatterns(models, labels, data);
   const int n = static_cast<int>(models.size());
   out.threads = options.fit.threads > 0 ? options.fit.threads
@@ -221,66 +233,83 @@ Comparison CompareModels(const std::vector<ChainModel>& models, const std::vecto
   std::vector<FitData> training;
   for (const auto& s : out.splits) training.push_back(TrainingData(data, s));
 
-  // Phase 1, the full fits, on the pool; the richest chains first: they take longest, and the
-  // pool should not wait for one at the end. Each fit gets its share of the threads.
+  // One pool for all the work, in three kinds of task:
+  //  1. the full fit of a chain; the richest chains first: they take longest, and the pool should
+  //     not wait for one at the end. Each fit gets its share of the threads.
+  //  2. once a chain's fit and the fits of every chain nested in it are done: the nested check (a
+  //     chain that contains another can fit no worse than it; where its multistart ended more than
+  //     1 % worse, it is refined from the smaller chain's optimum, its extra DOFs rigid), then
+  //  3. its held-out fits, each warm-started from its full fit.
+  // So the held-out fits of early chains fill the cores while the last full fits run.
   std::vector<int> order(static_cast<size_t>(n));
   for (int i = 0; i < n; ++i) order[static_cast<size_t>(i)] = i;
   std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
     return out.models[static_cast<size_t>(a)].parameters > out.models[static_cast<size_t>(b)].parameters;
   });
+  std::vector<std::vector<int>> inner(static_cast<size_t>(n));
+  for (int b = 0; b < n; ++b)
+    for (int a = 0; a < n; ++a)
+      if (a != b && IsNested(models[static_cast<size_t>(a)], models[static_cast<size_t>(b)])) inner[static_cast<size_t>(b)].push_back(a);
   FitOptions fit_options = options.fit;
   fit_options.threads = std::max(1, out.threads / n);
-  if (progress) progress->Start("compare", n * (1 + S));
-  {
-    TaskPool pool;
-    for (int i : order)
-      pool.Push([&, i](TaskPool*) {
-        ModelComparison& m = out.models[static_cast<size_t>(i)];
-        m.fit = Identify(m.model, data, fit_options, nullptr);
-        m.seconds += m.fit.seconds;
-        if (progress) progress->Step();
-      });
-    pool.Run(std::min(out.threads, n));
-  }
-
-  // Phase 2: a chain that contains another (nested.hpp) can fit no worse than it; where its
-  // multistart ended worse, it is refined from the smaller chain's optimum, its extra DOFs rigid.
-  {
-    std::vector<FitResult> snapshot;
-    for (const auto& m : out.models) snapshot.push_back(m.fit);
-    TaskPool pool;
-    for (int b = 0; b < n; ++b)
-      pool.Push([&, b](TaskPool*) { RefineFromNested(snapshot, data, options.fit, &out.models, b); });
-    pool.Run(std::min(out.threads, n));
-  }
-
-  // Phase 3: the held-out fits, each warm-started from its chain's full fit.
+  std::vector<FitResult> phase1(static_cast<size_t>(n));  // each fit as the multistart left it
+  std::vector<bool> fitted(static_cast<size_t>(n), false), released(static_cast<size_t>(n), false);
+  std::mutex mutex;
   std::vector<std::vector<Prediction>> predictions(static_cast<size_t>(n), std::vector<Prediction>(static_cast<size_t>(S)));
-  {
-    TaskPool pool;
-    for (int i : order) {
-      if (!out.models[static_cast<size_t>(i)].fit.ok) {
+  if (progress) progress->Start("compare", n * (1 + S));
+
+  auto heldout_task = [&](int i, int s) {
+    return [&, i, s](TaskPool*) {
+      const auto ts = Clock::now();
+      const ModelComparison& m = out.models[static_cast<size_t>(i)];
+      RefineOptions ro;
+      ro.max_iterations = options.heldout_iterations;
+      ro.with_covariance = false;
+      const FitResult r = RefineFit(m.model, training[static_cast<size_t>(s)], m.fit.values, options.fit, ro);
+      Prediction pr = Predict(m.model, data, out.splits[static_cast<size_t>(s)], r.ok ? r.values : m.fit.values);
+      pr.ok = pr.ok && r.ok;
+      pr.converged = r.converged;
+      pr.seconds = Seconds(ts, Clock::now());
+      predictions[static_cast<size_t>(i)][static_cast<size_t>(s)] = std::move(pr);
+      if (progress) progress->Step();
+    };
+  };
+  auto finish_task = [&](int b, std::vector<FitResult> snapshot) {
+    return [&, b, snapshot = std::move(snapshot)](TaskPool* pool) {
+      RefineFromNested(snapshot, data, options.fit, &out.models, b);
+      if (!out.models[static_cast<size_t>(b)].fit.ok) {
         if (progress) progress->Step(S);
-        continue;
+        return;
       }
-      for (int s = 0; s < S; ++s)
-        pool.Push([&, i, s](TaskPool*) {
-          const auto ts = Clock::now();
-          const ModelComparison& m = out.models[static_cast<size_t>(i)];
-          RefineOptions ro;
-          ro.max_iterations = options.heldout_iterations;
-          ro.with_covariance = false;
-          const FitResult r = RefineFit(m.model, training[static_cast<size_t>(s)], m.fit.values, options.fit, ro);
-          Prediction pr = Predict(m.model, data, out.splits[static_cast<size_t>(s)], r.ok ? r.values : m.fit.values);
-          pr.ok = pr.ok && r.ok;
-          pr.converged = r.converged;
-          pr.seconds = Seconds(ts, Clock::now());
-          predictions[static_cast<size_t>(i)][static_cast<size_t>(s)] = std::move(pr);
-          if (progress) progress->Step();
-        });
-    }
-    pool.Run(out.threads);
-  }
+      for (int s = 0; s < S; ++s) pool->Push(heldout_task(b, s));
+    };
+  };
+  TaskPool pool;
+  for (int i : order)
+    pool.Push([&, i](TaskPool* p) {
+      ModelComparison& m = out.models[static_cast<size_t>(i)];
+      FitResult fit = Identify(m.model, data, fit_options, nullptr);
+      if (progress) progress->Step();
+      std::lock_guard<std::mutex> lock(mutex);
+      m.seconds += fit.seconds;
+      m.fit = fit;
+      phase1[static_cast<size_t>(i)] = std::move(fit);
+      fitted[static_cast<size_t>(i)] = true;
+      // Release every chain whose own fit and whose nested chains' fits are now done; it reads
+      // the phase-1 fits only (copied here, under the lock), never another chain's final fit.
+      for (int b = 0; b < n; ++b) {
+        if (released[static_cast<size_t>(b)] || !fitted[static_cast<size_t>(b)]) continue;
+        bool ready = true;
+        for (int a : inner[static_cast<size_t>(b)]) ready = ready && fitted[static_cast<size_t>(a)];
+        if (!ready) continue;
+        released[static_cast<size_t>(b)] = true;
+        std::vector<FitResult> snapshot(static_cast<size_t>(n));
+        snapshot[static_cast<size_t>(b)] = phase1[static_cast<size_t>(b)];
+        for (int a : inner[static_cast<size_t>(b)]) snapshot[static_cast<size_t>(a)] = phase1[static_cast<size_t>(a)];
+        p->Push(finish_task(b, std::move(snapshot)));
+      }
+    });
+  pool.Run(out.threads);
   if (progress) progress->Finish();
 
   // Held-out summaries.
@@ -360,6 +389,7 @@ Comparison CompareModels(const std::vector<ChainModel>& models, const std::vecto
   ro.alpha = options.alpha;
   out.ranking = RankModels(candidates, ro);
   out.seconds = Seconds(t0, Clock::now());
+  out.cpu_seconds = ProcessCpuSeconds() - cpu0;
   return out;
 }
 

@@ -119,11 +119,9 @@ Ranking RankModels(const std::vector<RankingCandidate>& c, const RankingOptions&
       return fmt::format("predicts the held-out data significantly worse ({}; squared errors {:.3g} times larger over "
                          "the {} cuts, {})",
                          misfits, t.ratio, t.cuts, PValue(t.p_value));
-    if (t.ratio < 1)
-      return fmt::format("predicts the held-out data no better beyond noise (squared errors {:.3g} times the winner's, "
-                         "{} of the other way round)",
-                         t.ratio, PValue(1.0 - t.p_value));
-    return fmt::format("does not predict the held-out data better ({})", misfits);
+    return fmt::format("does not predict the held-out data significantly better ({:.3g} times the squared errors of "
+                       "{}, {})",
+                       t.ratio, W.label, PValue(1.0 - t.p_value));
   };
   auto against = [&](int o) {
     const RankingCandidate& O = at(o);

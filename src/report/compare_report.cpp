@@ -219,9 +219,7 @@ std::string CompareResultText(const CompareRun& run) {
   }
   for (const auto& n : c.notes) o += "note: " + n + "\n";
   o += "\n" + TipPatternsText(run);
-  double cpu = 0;
-  for (const auto& m : c.models) cpu += m.seconds;
-  o += fmt::format("\ntime: {:.2f} s on {} threads (fits {:.1f} s of CPU)\n", c.seconds, c.threads, cpu);
+  o += fmt::format("\ntime: {:.2f} s on {} threads ({:.1f} s of CPU)\n", c.seconds, c.threads, c.cpu_seconds);
   return o;
 }
 
@@ -340,6 +338,7 @@ json CompareResultJson(const CompareRun& run) {
   j["tip_patterns"] = {{"modes", modes}, {"chains", chains}};
   j["notes"] = c.notes;
   j["seconds"] = c.seconds;
+  j["cpu_seconds"] = c.cpu_seconds;
   j["threads"] = c.threads;
   return j;
 }

@@ -29,7 +29,16 @@
 
 namespace identify {
 
+/// The multistart size of each chain's full fit. Smaller than the main job's 64: a chain with a DOF
+/// the data do not determine has a flat valley of optima that the multistart explores start by
+/// start (a 12-parameter chain costs about four times a 10-parameter one), and the comparison
+/// needs each chain's best optimum and the share of starts that reach it, which 16 starts of the
+/// same space-filling design give on the shipped data (every variant reaches its best optimum
+/// from most of them). `identify compare --starts 64` runs the main job's fit exactly.
+inline constexpr int kCompareStarts = 16;
+
 struct CompareOptions {
+  CompareOptions() { fit.starts = kCompareStarts; }
   FitOptions fit;  ///< of every full fit; fit.threads: workers of the whole comparison (0: all cores)
   bool heldout = true;         ///< held-out fits (off: in-sample statistics only)
   bool excitation_splits = true;
@@ -68,7 +77,7 @@ struct ModelComparison {
   double worst_factor = 0;
   double start_share = 0;  ///< starts that reached the best optimum / starts
   TipReproduction tip;
-  double seconds = 0;      ///< the full fit and the held-out fits (CPU of their tasks)
+  double seconds = 0;      ///< wall clock of the tasks of this chain (full fit, held-out fits), summed
 };
 
 struct Comparison {
@@ -80,7 +89,8 @@ struct Comparison {
   Ranking ranking;
   std::vector<std::string> notes;
   int threads = 1;
-  double seconds = 0;  ///< wall clock
+  double seconds = 0;      ///< wall clock
+  double cpu_seconds = 0;  ///< CPU time of the process meanwhile (every thread; what the cores did)
 };
 
 /// Fits and ranks `models` (labels parallel). `data` holds the measured modes (AttachMeasuredModes).

@@ -1,6 +1,7 @@
 // Nested chains: a chain that holds every compliant DOF of another (same kind, axis, pivot and
 // body) and more describes the smaller one too, with its extra DOFs rigid. Its best fit can then
-// be no worse than the smaller chain's; when a multistart ends worse, the comparison would blame
+// be no worse than the smaller chain's (up to what its bounds allow: at its upper bound an extra
+// DOF is stiff, not rigid); when a multistart ends more than 1 % worse, the comparison would blame
 // the structure for the optimiser, so compare.hpp refines it from the smaller chain's optimum.
 #pragma once
 
