@@ -24,6 +24,7 @@ const std::vector<Factory>& Factories() {
       &cli::MakeDiagnoseCommand,
       &cli::MakeSimulateCommand,
       &cli::MakeExportCommand,
+      &cli::MakeCompareCommand,
   };
   return factories;
 }
