@@ -25,6 +25,7 @@ const std::vector<Factory>& Factories() {
       &cli::MakeSimulateCommand,
       &cli::MakeExportCommand,
       &cli::MakeCompareCommand,
+      &cli::MakeBlindtestCommand,
   };
   return factories;
 }

@@ -53,19 +53,7 @@ class DiagnoseCommand : public Command {
     const FrfData measured = ToReceptance(ValueOrThrow(std::move(read), frf_diagnostics));
     FitDataOptions data_options;
     if (!band_.empty()) std::tie(data_options.band_lo_hz, data_options.band_hi_hz) = ParseBand(band_, "--band");
-    if (!effects_.empty()) {
-      std::string item;
-      std::stringstream ss(effects_);
-      while (std::getline(ss, item, ',')) {
-        EffectKind k;
-        if (!EffectFromName(item, &k)) {
-          std::string names;
-          for (EffectKind e : AllEffectKinds()) names += std::string(" ") + EffectName(e);
-          throw InputError("", 0, "--effects", "unknown effect \"" + item + "\"; expected one of:" + names);
-        }
-        options_.kinds.push_back(k);
-      }
-    }
+    if (!effects_.empty()) options_.kinds = ParseEffectKinds(effects_, "--effects");
     const fs::path out(out_dir_);
     const fs::path json_path = out / "diagnosis.json", model_out = out / "model_with_effect.json";
     const fs::path report_path = report_path_.empty() ? out / "report.html" : fs::path(report_path_);
@@ -93,7 +81,9 @@ class DiagnoseCommand : public Command {
     outputs.Add(json_path, j.dump(2) + "\n");
     written.push_back(json_path.string());
     if (diagnosis.verdict == "effect") {
-      const ChainModel& m = diagnosis.best_two ? diagnosis.best_two->fitted : diagnosis.effects.front().fitted;
+      const ChainModel& m = diagnosis.verdict_effect == 0 && diagnosis.best_two
+                                ? diagnosis.best_two->fitted
+                                : diagnosis.effects[static_cast<size_t>(diagnosis.verdict_effect)].fitted;
       outputs.Add(model_out, ChainModelToJson(m).dump(2) + "\n");
       written.push_back(model_out.string());
     }

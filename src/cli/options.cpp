@@ -50,4 +50,20 @@ std::pair<std::string, double> ParseNamedValue(const std::string& text, const st
   return {text.substr(0, eq), v};
 }
 
+std::vector<EffectKind> ParseEffectKinds(const std::string& text, const std::string& option) {
+  std::vector<EffectKind> kinds;
+  std::string item;
+  std::stringstream ss(text);
+  while (std::getline(ss, item, ',')) {
+    EffectKind k;
+    if (!EffectFromName(item, &k)) {
+      std::string names;
+      for (EffectKind e : AllEffectKinds()) names += std::string(" ") + EffectName(e);
+      throw InputError("", 0, option, "unknown effect \"" + item + "\"; expected one of:" + names);
+    }
+    kinds.push_back(k);
+  }
+  return kinds;
+}
+
 }  // namespace identify::cli

@@ -5,6 +5,8 @@
 #include <utility>
 #include <vector>
 
+#include "identify/diagnose/effects.hpp"
+
 namespace identify::cli {
 
 /// "LO:HI" in Hz, both finite, 0 <= LO < HI. Throws InputError naming `option` otherwise.
@@ -15,5 +17,8 @@ std::vector<double> ParseWeights(const std::string& text, const std::string& opt
 
 /// "NAME=VALUE" pairs, e.g. channel weights "Hzx=0".
 std::pair<std::string, double> ParseNamedValue(const std::string& text, const std::string& option);
+
+/// "a,b,c": effect names of the diagnosis library (diagnose/effects.hpp).
+std::vector<EffectKind> ParseEffectKinds(const std::string& text, const std::string& option);
 
 }  // namespace identify::cli

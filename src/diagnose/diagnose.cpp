@@ -121,11 +121,18 @@ EffectScore Score(const EffectCandidate& c, const FitData& data, const ModalEsti
   s.new_parameters = c.new_parameters;
   s.gap_after = AnalyseGap(p, r.x, estimate).total;
   s.reduction = gap0.total > 0 ? (gap0.total - s.gap_after) / gap0.total : 0.0;
+  s.threshold = options.significance * noise * (1.0 + std::max(0, c.extra_parameters));
+  s.evidence = c.evidence;
+  if (c.evidence != "header" && s.reduction < options.min_reduction) {
+    // It cannot count whatever its held-out misfit; the two held-out fits (most of a
+    // candidate's cost) are spared.
+    s.heldout = s.heldout_gain = std::numeric_limits<double>::quiet_NaN();
+    s.score = -std::numeric_limits<double>::infinity();
+    return s;
+  }
   s.heldout = HeldOut(s.fitted, data, nullptr);
   s.heldout_gain = heldout_base - s.heldout;
-  s.threshold = options.significance * noise * (1.0 + std::max(0, c.extra_parameters));
   s.score = s.heldout_gain - s.threshold;
-  s.evidence = c.evidence;
   if (c.evidence == "header") {
     // Declared by the measurement itself: present unless the data contradict it (the model with
     // it predicts the held-out lines clearly worse).
@@ -151,7 +158,8 @@ bool Better(const EffectScore& a, const EffectScore& b) {
   if (a.significant != b.significant) return a.significant;
   const bool ha = a.evidence == "header", hb = b.evidence == "header";
   if (a.significant && ha != hb) return !ha;
-  return a.score > b.score;
+  if (a.score != b.score) return a.score > b.score;
+  return a.reduction > b.reduction;  // the ones not scored on held-out lines, by gap removed
 }
 
 }  // namespace
@@ -300,7 +308,8 @@ Diagnosis Diagnose(const ChainModel& model, const FitData& data, const ModalEsti
     if (scores[i].kind == EffectKind::kFoundation && scores[i].ok &&
         (best_mount < 0 || Better(scores[i], scores[static_cast<size_t>(best_mount)])))
       best_mount = static_cast<int>(i);
-  if (best_mount >= 0) {
+  // Only a mount that removes a real part of the gap is worth growing.
+  if (best_mount >= 0 && scores[static_cast<size_t>(best_mount)].reduction >= options.min_reduction) {
     EffectScore current = scores[static_cast<size_t>(best_mount)];
     std::string mounts = current.location.substr(7);
     for (int round = 0; round < 2; ++round) {
@@ -374,6 +383,7 @@ Diagnosis Diagnose(const ChainModel& model, const FitData& data, const ModalEsti
     if (e.ok && e.significant && e.evidence == "header") header = &e;
   if (best && best->significant && best->evidence != "header" && best->reduction >= 0.5) {
     out.verdict = "effect";
+    out.verdict_effect = 0;
     out.sentence = fmt::format(
         "{} ({}) explains the gap: adding it removes {:.0f} % of it and improves the held-out misfit by {:.3g} "
         "(needs {:.3g} to count)",
@@ -383,6 +393,7 @@ Diagnosis Diagnose(const ChainModel& model, const FitData& data, const ModalEsti
                                   out.best_two->location, 100 * out.best_two->reduction);
   } else if (header) {
     out.verdict = "effect";
+    out.verdict_effect = static_cast<int>(header - out.effects.data());
     out.sentence = fmt::format(
         "{} ({}): the measurement's header declares it, and the data agree (held-out misfit {:+.3g} with it); the FRFs "
         "alone can hardly tell it from joint damping, which absorbs it in a model without it; it removes {:.0f} % of "

@@ -260,8 +260,11 @@ FitResult Identify(const ChainModel& model, const FitData& data, const FitOption
     weights.residue = model.fit.weight_residue;
   }
   const IdentificationProblem problem(model, data, weights);
+  // The search runs on the modal residuals alone (cheap, smooth); without measured modes it
+  // needs the receptance.
+  const bool search_receptance = data.modes.empty();
   ObjectiveWeights search_weights = weights;
-  search_weights.receptance = 0.0;
+  if (!search_receptance) search_weights.receptance = 0.0;
   const IdentificationProblem search(model, data, search_weights, options.search_floors);
   const int nq = problem.num_free();
   const Eigen::VectorXd x_start = problem.StartX();
@@ -321,9 +324,9 @@ FitResult Identify(const ChainModel& model, const FitData& data, const FitOption
   if (progress) progress->Start("multistart", starts);
   std::vector<LocalResult> local(static_cast<size_t>(starts));
   parallel_for(starts, [&](int s, FitWorkspace* ws) {
-    LocalResult r = internal::Simplex(search, outcomes[static_cast<size_t>(s)].x0, max_evals, false, ws);
+    LocalResult r = internal::Simplex(search, outcomes[static_cast<size_t>(s)].x0, max_evals, search_receptance, ws);
     if (std::isfinite(r.cost)) {
-      LocalResult lm = internal::LevenbergMarquardt(search, r.x, false, 50);
+      LocalResult lm = internal::LevenbergMarquardt(search, r.x, search_receptance, 50);
       if (lm.cost <= r.cost) r = lm;
     }
     local[static_cast<size_t>(s)] = r;
@@ -360,7 +363,7 @@ FitResult Identify(const ChainModel& model, const FitData& data, const FitOption
   if (progress) progress->Start("mode assignments", static_cast<int>(basin_reps.size()));
   parallel_for(static_cast<int>(basin_reps.size()), [&](int b, FitWorkspace*) {
     LocalResult r = polished[static_cast<size_t>(basin_reps[static_cast<size_t>(b)])];
-    if (options.assignment_moves && std::isfinite(r.cost)) {
+    if (options.assignment_moves && !search_receptance && std::isfinite(r.cost)) {  // moves pair modes
       // Moves run on the search objective; "known" means: polishing from here gives a known optimum.
       auto known_from = [&](const Eigen::VectorXd& x) {
         const LocalResult p = internal::LevenbergMarquardt(problem, x, false, 100);

@@ -77,6 +77,14 @@ LocalResult LevenbergMarquardt(const IdentificationProblem& problem, const Eigen
     out.message = "start is not a physical model: " + ws.failure;
     return out;
   }
+  if (n == 0 || (problem.num_modal_residuals() == 0 && !with_receptance)) {
+    // Nothing to move or nothing to fit to (no measured modes and the receptance left out):
+    // Ceres would have no parameter block to bound.
+    out.cost = problem.Objective(out.x, with_receptance, &ws);
+    out.converged = true;
+    out.message = n == 0 ? "no free parameter" : "no residual to fit: no measured modes, receptance term off";
+    return out;
+  }
   ceres::Problem::Options po;
   po.cost_function_ownership = ceres::TAKE_OWNERSHIP;
   ceres::Problem cp(po);

@@ -104,11 +104,16 @@ std::string DiagnosisText(const DiagnoseRun& run) {
   for (const auto& e : d.effects) {
     if (!e.ok || shown >= 12) continue;
     ++shown;
-    o += fmt::format("    {:<20} {:<28} {:>4} {:>10.4g} {:>9.1f}% {:>10.3g} {}\n", EffectName(e.kind), e.location,
-                     e.extra_parameters, e.gap_after, 100 * e.reduction, e.threshold > 0 ? e.heldout_gain / e.threshold : 0.0,
-                     e.significant ? "significant" : "");
+    const std::string gain = std::isfinite(e.heldout_gain) && e.threshold > 0
+                                 ? fmt::format("{:.3g}", e.heldout_gain / e.threshold)
+                                 : std::string("-");
+    o += fmt::format("    {:<20} {:<28} {:>4} {:>10.4g} {:>9.1f}% {:>10} {}\n", EffectName(e.kind), e.location,
+                     e.extra_parameters, e.gap_after, 100 * e.reduction, gain, e.significant ? "significant" : "");
   }
-  o += fmt::format("    ({} candidates tried; gain/need: held-out gain over the significance margin)\n", d.effects.size());
+  o += fmt::format(
+      "    ({} candidates tried; gain/need: held-out gain over the significance margin; -: removes too little of the gap "
+      "to be scored on held-out lines)\n",
+      d.effects.size());
   if (!d.effects.empty() && d.effects.front().significant) {
     const EffectScore& b = d.effects.front();
     o += "\n3. how far it shrinks:\n";
@@ -173,7 +178,7 @@ nlohmann::json DiagnoseReportDocument(const DiagnoseRun& run) {
     if (!e.ok || labels.size() >= 20) continue;
     labels.push_back(std::string(EffectName(e.kind)) + " " + e.location);
     removed.push_back(100 * e.reduction);
-    gain.push_back(e.threshold > 0 ? e.heldout_gain / e.threshold : 0.0);
+    gain.push_back(std::isfinite(e.heldout_gain) && e.threshold > 0 ? e.heldout_gain / e.threshold : 0.0);
   }
   doc["sections"].push_back(BarsSection("effects", "Candidate effects: gap removed [%]", labels, {{"gap removed", removed, {}}},
                                         "gap removed [%]", labels.empty() ? -1 : 0, true));

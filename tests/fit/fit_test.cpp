@@ -42,6 +42,21 @@ TEST(Fit, RecoversKnownParametersFromExactData) {
   EXPECT_GE(r.starts_reached_best, 7);
 }
 
+TEST(Fit, WithoutMeasuredModesTheSearchUsesTheReceptance) {
+  // A modal estimate that found nothing leaves the modal residuals empty: the fit must still
+  // find the truth from the FRFs alone.
+  const ChainModel truth = Truth();
+  FitData data = testing::MakeSyntheticFitData(truth, 0.0);
+  data.modes.clear();
+  FitOptions options;
+  options.starts = 4;
+  const FitResult r = Identify(testing::DroopRein(), data, options, nullptr);
+  ASSERT_TRUE(r.ok);
+  const Eigen::VectorXd true_values = StartValues(ListParameters(truth));
+  for (Eigen::Index i = 0; i < true_values.size(); ++i)
+    EXPECT_GT(LogRelativeError(r.values[i], true_values[i]), 3.0) << i;
+}
+
 TEST(Fit, IntervalsCoverTheTruthWithNoise) {
   const ChainModel truth = Truth();
   const FitData data = testing::MakeSyntheticFitData(truth, 0.01, 7);

@@ -101,6 +101,7 @@ struct Diagnosis {
   std::optional<EffectScore> best_two;  ///< the best effect plus the best second one
   GapBreakdown gap_after;  ///< where the rest lies, after the accepted effect(s)
   std::string verdict;     ///< "effect", "none", "unexplained"
+  int verdict_effect = -1; ///< index in `effects` of the effect the verdict names, or -1
   std::string sentence;    ///< the verdict in plain words
   double heldout_base = 0;
   double seconds = 0;

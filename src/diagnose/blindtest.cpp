@@ -1,0 +1,212 @@
+#include "identify/diagnose/blindtest.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numbers>
+#include <random>
+
+#include "identify/common/diagnostics.hpp"
+#include "identify/common/parallel.hpp"
+#include "identify/dynamics/mbk.hpp"
+#include "identify/fit/fit_data.hpp"
+#include "identify/measurement/modal_estimation.hpp"
+#include "identify/modal/poles.hpp"
+#include "identify/modal/receptance.hpp"
+#include "identify/model/parameters.hpp"
+
+namespace identify {
+namespace {
+
+// A plausible true value of one of the effect's parameters, drawn around the library's start
+// value (which places a new mode in the band, a mass at a few % of its host, ...): wide enough
+// that the sizes span from below the noise to far above it.
+double DrawValue(const ParameterInfo& p, double start, std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  auto log_factor = [&](double lo, double hi) { return std::pow(10.0, lo + (hi - lo) * u(rng)); };
+  auto sign = [&] { return u(rng) < 0.5 ? -1.0 : 1.0; };
+  double v = start;
+  switch (p.kind) {
+    case ParameterKind::kStiffness: v = start * log_factor(-0.3, 0.7); break;  // stiffer: weaker
+    case ParameterKind::kDamping: v = start * log_factor(-0.3, 0.3); break;
+    case ParameterKind::kLossFactor: v = 0.05 + 0.25 * u(rng); break;
+    case ParameterKind::kCoupling: v = sign() * (0.1 + 0.4 * u(rng)); break;
+    case ParameterKind::kSensorAngle: v = sign() * (0.5 + 4.5 * u(rng)) * std::numbers::pi / 180.0; break;
+    case ParameterKind::kWindowDecay: v = 0.5 + 4.5 * u(rng); break;
+    case ParameterKind::kBodyMass: v = start * log_factor(-0.7, 0.3); break;
+    case ParameterKind::kBodyCog: v = start + (u(rng) - 0.5); break;
+    case ParameterKind::kGravityScale: v = log_factor(2.0, 3.5); break;
+  }
+  return std::clamp(v, p.spec.lower, p.spec.upper);
+}
+
+// Places that name the same thing: a foundation grown to more mounts still holds the true one;
+// effects without a place on the chain (the data, the sensor, Kp) are placed when named.
+bool SamePlace(const std::string& kind, const std::string& truth, const std::string& named) {
+  if (kind == "foundation") return named.find(truth.substr(truth.rfind(' ') + 1)) != std::string::npos;
+  if (kind == "window_bias" || kind == "sensor_misalignment" || kind == "gravity_stiffness") return true;
+  return truth == named;
+}
+
+}  // namespace
+
+double ReceptanceDifference(const ChainModel& reference, const ChainModel& other) {
+  std::vector<double> f;
+  for (double x = 10.0; x <= 500.0 + 1e-9; x += 0.625) f.push_back(x);
+  const Eigen::VectorXd omega = AngularFrequencies(Eigen::Map<Eigen::VectorXd>(f.data(), static_cast<Eigen::Index>(f.size())));
+  auto observed = [&](const ChainModel& m) {
+    const auto params = ListParameters(m);
+    const Mbk mbk = AssembleMbk(m, params, StartValues(params));
+    return ObservedReceptance(mbk, ComputePoles(mbk), omega, 2);  // as an accelerance test sees it
+  };
+  const ReceptanceMatrix a = observed(reference), b = observed(other);
+  double num = 0, den = 0;
+  for (int exc = 0; exc < 2; ++exc)
+    for (int resp = 0; resp < 3; ++resp) {
+      const int col = 3 * resp + exc;
+      num += (b.col(col) - a.col(col)).abs2().sum();
+      den += a.col(col).abs2().sum();
+    }
+  return den > 0 ? std::sqrt(num / den) : 0.0;
+}
+
+bool DrawWithheldEffect(const ChainModel& model, const std::string& truth, unsigned long long seed, WithheldEffect* out) {
+  std::mt19937_64 rng(seed);
+  *out = WithheldEffect{};
+  out->truth = truth;
+  out->model = model;
+  if (truth == "none") return true;
+  EffectKind kind;
+  if (!EffectFromName(truth, &kind)) return false;
+  EffectHints hints;  // no gap to aim at: the library's own grid of placements
+  hints.band_lo_hz = 10.0;
+  hints.band_hi_hz = 500.0;
+  const std::vector<EffectCandidate> candidates = EnumerateEffects(model, hints, {kind});
+  if (candidates.empty()) return false;
+  const EffectCandidate& c = candidates[std::uniform_int_distribution<size_t>(0, candidates.size() - 1)(rng)];
+  const auto params = ListParameters(c.model);
+  Eigen::VectorXd values = StartValues(params);
+  if (!c.start_sets.empty()) {
+    const auto& set = c.start_sets[std::uniform_int_distribution<size_t>(0, c.start_sets.size() - 1)(rng)];
+    for (const auto& [name, value] : set)
+      if (const int i = FindParameter(params, name); i >= 0) values[i] = value;
+  }
+  for (const std::string& name : c.new_parameters) {
+    const int i = FindParameter(params, name);
+    if (i < 0) continue;
+    values[i] = DrawValue(params[static_cast<size_t>(i)], values[i], rng);
+    out->values.push_back({name, values[i]});
+  }
+  out->location = c.location;
+  out->model = WithParameterValues(c.model, params, values);
+  out->size = ReceptanceDifference(model, out->model);
+  return true;
+}
+
+BlindTestResult RunBlindTest(const ChainModel& model, const BlindTestOptions& options, Progress* progress) {
+  const auto t0 = std::chrono::steady_clock::now();
+  BlindTestResult result;
+  for (EffectKind k : options.kinds.empty() ? AllEffectKinds() : options.kinds) result.classes.push_back(EffectName(k));
+  result.classes.push_back("none");
+  result.trials.resize(static_cast<size_t>(std::max(0, options.trials)));
+  DiagnosisOptions diagnosis = options.diagnosis;
+  diagnosis.threads = 1;
+  diagnosis.fit.threads = 1;
+  if (progress) progress->Start("blind trials", options.trials);
+  ParallelFor(options.trials, options.threads, [&](int i) {
+    const auto ti = std::chrono::steady_clock::now();
+    BlindTrial& t = result.trials[static_cast<size_t>(i)];
+    t.index = i;
+    // One seed per trial from the run's seed (SplitMix64 step), for the effect and the noise.
+    std::uint64_t z = options.seed + 0x9E3779B97F4A7C15ull * static_cast<std::uint64_t>(i + 1);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    z ^= z >> 31;
+    const std::string& truth = result.classes[static_cast<size_t>(i) % result.classes.size()];
+    try {
+      if (!DrawWithheldEffect(model, truth, z, &t.withheld)) throw InputError("", 0, "", "no placement of " + truth + " on the model");
+      HammerTestOptions hammer = options.hammer;
+      hammer.seed = z;
+      const FrfData measured = SimulateHammerTest(t.withheld.model, hammer);
+      Diagnostics d;
+      auto prepared = PrepareFitData(measured, model, {}, &d);
+      if (!prepared) throw InputError("", 0, "", "the simulated data cannot be fitted: " + d.ToString());
+      FitData data = std::move(*prepared);
+      ModalEstimationOptions estimation;
+      estimation.band_lo_hz = data.band_lo_hz;
+      estimation.band_hi_hz = data.band_hi_hz;
+      const ModalEstimate estimate = EstimateModes(measured, estimation);
+      if (estimate.ok()) AttachMeasuredModes(estimate, &data);
+      const Diagnosis dg = Diagnose(model, data, estimate, diagnosis, nullptr);
+      t.verdict = dg.verdict;
+      t.gap_ratio = dg.gap.reference_chi2 > 0 ? dg.gap.total / dg.gap.reference_chi2 : 0.0;
+      for (const EffectScore& e : dg.effects)  // best first: the first scored on held-out lines
+        if (e.ok && std::isfinite(e.heldout_gain) && e.evidence != "header") {
+          t.strongest = std::string(EffectName(e.kind)) + " " + e.location;
+          t.strongest_gain_over_need = e.threshold > 0 ? e.heldout_gain / e.threshold : 0.0;
+          t.strongest_reduction = e.reduction;
+          break;
+        }
+      if (dg.verdict == "effect" && dg.verdict_effect >= 0) {
+        const EffectScore& e = dg.effects[static_cast<size_t>(dg.verdict_effect)];
+        t.named = EffectName(e.kind);
+        t.named_location = e.location;
+      } else {
+        t.named = dg.verdict == "effect" ? "unexplained" : dg.verdict;
+      }
+      t.correct = t.named == truth;
+      t.placed = t.correct && (truth == "none" || SamePlace(truth, t.withheld.location, t.named_location));
+    } catch (const std::exception& e) {
+      t.verdict = "error";
+      t.named = "error";
+      t.error = e.what();
+    }
+    t.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - ti).count();
+    if (progress) progress->Step();
+  });
+  if (progress) progress->Finish();
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return result;
+}
+
+}  // namespace identify
+
+namespace identify {
+
+BlindTestSummary SummariseBlindTest(const BlindTestResult& result, double large_from) {
+  BlindTestSummary s;
+  s.large_from = large_from;
+  s.named_classes = result.classes;
+  s.named_classes.push_back("unexplained");
+  s.named_classes.push_back("error");
+  const int rows = static_cast<int>(result.classes.size()), cols = static_cast<int>(s.named_classes.size());
+  s.confusion = Eigen::MatrixXi::Zero(rows, cols);
+  for (double lo : {0.0, 0.02, 0.05, 0.1, 0.2, 0.5}) s.bins.push_back({lo, lo == 0.5 ? 1e300 : 0.0});
+  for (size_t b = 0; b + 1 < s.bins.size(); ++b) s.bins[b].hi = s.bins[b + 1].lo;
+  for (const BlindTrial& t : result.trials) {
+    const int row = static_cast<int>(std::find(result.classes.begin(), result.classes.end(), t.withheld.truth) - result.classes.begin());
+    const int col = static_cast<int>(std::find(s.named_classes.begin(), s.named_classes.end(), t.named) - s.named_classes.begin());
+    if (row < rows && col < cols) ++s.confusion(row, col);
+    if (t.withheld.truth == "none") {
+      ++s.none_trials;
+      if (t.verdict != "none") ++s.false_alarms;
+      continue;
+    }
+    ++s.effect_trials;
+    s.correct += t.correct;
+    s.placed += t.placed;
+    if (t.withheld.size >= large_from) {
+      ++s.large_trials;
+      s.large_correct += t.correct;
+    }
+    for (SizeBin& b : s.bins)
+      if (t.withheld.size >= b.lo && t.withheld.size < b.hi) {
+        ++b.trials;
+        b.detected += t.verdict != "none";
+        b.correct += t.correct;
+      }
+  }
+  return s;
+}
+
+}  // namespace identify
