@@ -61,16 +61,10 @@ class DiagnoseCommand : public Command {
       throw InputError("", 0, "--report", HtmlReportUnavailableMessage());
     for (const auto& p : {json_path, model_out, report_path}) RefuseOverwritingInputs(p, {model_path_, frf_path_}, "-o");
 
-    Diagnostics fit_diagnostics;
-    auto prepared = PrepareFitData(measured, model, data_options, &fit_diagnostics);
-    FitData data = ValueOrThrow(std::move(prepared), fit_diagnostics);
     Progress progress(io.interactive);
-    ModalEstimationOptions estimation;
-    estimation.band_lo_hz = data.band_lo_hz;
-    estimation.band_hi_hz = data.band_hi_hz;
-    const ModalEstimate estimate = EstimateModes(measured, estimation);
-    if (estimate.ok()) AttachMeasuredModes(estimate, &data);
-    const Diagnosis diagnosis = Diagnose(model, data, estimate, options_, &progress);
+    FitData data;
+    ModalEstimate estimate;
+    const Diagnosis diagnosis = DiagnoseMeasurement(model, measured, data_options, options_, &progress, &data, &estimate);
 
     DiagnoseRun run{model_path_, frf_path_, "identify diagnose " + model_path_ + " " + frf_path_, &model, &measured,
                     &data, &estimate, &diagnosis};

@@ -128,16 +128,7 @@ BlindTestResult RunBlindTest(const ChainModel& model, const BlindTestOptions& op
       HammerTestOptions hammer = options.hammer;
       hammer.seed = z;
       const FrfData measured = SimulateHammerTest(t.withheld.model, hammer);
-      Diagnostics d;
-      auto prepared = PrepareFitData(measured, model, {}, &d);
-      if (!prepared) throw InputError("", 0, "", "the simulated data cannot be fitted: " + d.ToString());
-      FitData data = std::move(*prepared);
-      ModalEstimationOptions estimation;
-      estimation.band_lo_hz = data.band_lo_hz;
-      estimation.band_hi_hz = data.band_hi_hz;
-      const ModalEstimate estimate = EstimateModes(measured, estimation);
-      if (estimate.ok()) AttachMeasuredModes(estimate, &data);
-      const Diagnosis dg = Diagnose(model, data, estimate, diagnosis, nullptr);
+      const Diagnosis dg = DiagnoseMeasurement(model, measured, {}, diagnosis, nullptr);
       t.verdict = dg.verdict;
       t.gap_ratio = dg.gap.reference_chi2 > 0 ? dg.gap.total / dg.gap.reference_chi2 : 0.0;
       for (const EffectScore& e : dg.effects)  // best first: the first scored on held-out lines

@@ -8,6 +8,7 @@
 #include <numbers>
 
 #include "fit/local_solvers.hpp"
+#include "identify/common/diagnostics.hpp"
 #include "identify/common/parallel.hpp"
 #include "identify/model/parameters.hpp"
 
@@ -152,12 +153,14 @@ void FillSize(const FitData& data, const DiagnosisOptions& options, EffectScore*
     if (std::find(s->new_parameters.begin(), s->new_parameters.end(), e.name) != s->new_parameters.end()) s->size.push_back(e);
 }
 
-// Significant effects the FRFs show, best first; then effects declared by the header; then the rest.
+// Effects the measurement's header declares (and the data do not contradict) first: they are
+// facts of the test, and others are looked for on top of them; then the significant effects
+// the FRFs show, best first; then the rest.
 bool Better(const EffectScore& a, const EffectScore& b) {
   if (a.ok != b.ok) return a.ok;
   if (a.significant != b.significant) return a.significant;
   const bool ha = a.evidence == "header", hb = b.evidence == "header";
-  if (a.significant && ha != hb) return !ha;
+  if (a.significant && ha != hb) return ha;
   if (a.score != b.score) return a.score > b.score;
   return a.reduction > b.reduction;  // the ones not scored on held-out lines, by gap removed
 }
@@ -399,6 +402,9 @@ Diagnosis Diagnose(const ChainModel& model, const FitData& data, const ModalEsti
         "alone can hardly tell it from joint damping, which absorbs it in a model without it; it removes {:.0f} % of "
         "the gap",
         EffectName(header->kind), header->location, -header->heldout_gain, 100 * header->reduction);
+    if (out.best_two && header == best)
+      out.sentence += fmt::format("; with {} ({}) as well, {:.0f} % of the gap is removed", EffectName(out.best_two->kind),
+                                  out.best_two->location, 100 * out.best_two->reduction);
   } else if (gap_significant || (best && best->significant)) {
     out.verdict = "unexplained";
     out.sentence = fmt::format("a significant gap remains that no candidate explains{}; it lies mostly in {}",
@@ -416,6 +422,23 @@ Diagnosis Diagnose(const ChainModel& model, const FitData& data, const ModalEsti
   }
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
+}
+
+Diagnosis DiagnoseMeasurement(const ChainModel& model, const FrfData& measured, const FitDataOptions& data_options,
+                              const DiagnosisOptions& options, Progress* progress, FitData* data_out,
+                              ModalEstimate* estimate_out) {
+  Diagnostics diagnostics;
+  auto prepared = PrepareFitData(measured, model, data_options, &diagnostics);
+  FitData data = ValueOrThrow(std::move(prepared), diagnostics);
+  ModalEstimationOptions estimation;
+  estimation.band_lo_hz = data.band_lo_hz;
+  estimation.band_hi_hz = data.band_hi_hz;
+  ModalEstimate estimate = EstimateModes(measured, estimation);
+  if (estimate.ok()) AttachMeasuredModes(estimate, &data);
+  Diagnosis d = Diagnose(model, data, estimate, options, progress);
+  if (data_out) *data_out = std::move(data);
+  if (estimate_out) *estimate_out = std::move(estimate);
+  return d;
 }
 
 }  // namespace identify

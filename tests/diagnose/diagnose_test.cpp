@@ -18,16 +18,9 @@ Diagnosis DiagnoseFile(const std::string& frf) {
   Diagnostics d;
   auto read = ReadFrfFile(frf, &d);
   const FrfData measured = ToReceptance(ValueOrThrow(std::move(read), d));
-  auto prepared = PrepareFitData(measured, model, {}, &d);
-  FitData data = ValueOrThrow(std::move(prepared), d);
-  ModalEstimationOptions estimation;
-  estimation.band_lo_hz = data.band_lo_hz;
-  estimation.band_hi_hz = data.band_hi_hz;
-  const ModalEstimate estimate = EstimateModes(measured, estimation);
-  if (estimate.ok()) AttachMeasuredModes(estimate, &data);
   DiagnosisOptions options;
   options.fit.starts = 16;
-  return Diagnose(model, data, estimate, options, nullptr);
+  return DiagnoseMeasurement(model, measured, {}, options, nullptr);
 }
 
 TEST(Diagnose, ReferenceMachineHasNothingToDiagnose) {

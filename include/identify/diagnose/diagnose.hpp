@@ -23,6 +23,7 @@
 #include "identify/common/progress.hpp"
 #include "identify/diagnose/effects.hpp"
 #include "identify/fit/fit.hpp"
+#include "identify/fit/fit_data.hpp"
 #include "identify/measurement/modal_estimation.hpp"
 
 namespace identify {
@@ -88,8 +89,11 @@ struct DiagnosisOptions {
   double significance = 40.0;
   double min_reduction = 0.2;
   /// The gap is significant (verdict not "none") if it exceeds this fraction of the reference
-  /// misfit and the significance margin of one parameter.
-  double gap_fraction = 0.05;
+  /// misfit and the significance margin of one parameter. The reference (free residues per
+  /// channel, residual terms) also absorbs the test's own artefacts that no machine model can
+  /// (leakage, impact scatter): 6.5 % of it on the plain droop_rein data, 0-1 % on the virtual
+  /// hammer test's data of the model itself (identify blindtest, "none" trials).
+  double gap_fraction = 0.1;
   int second_candidates = 4;      ///< best effects tried again on top of the best one
   int threads = 0;
 };
@@ -111,5 +115,13 @@ struct Diagnosis {
 /// modal estimate of the same measurement.
 Diagnosis Diagnose(const ChainModel& model, const FitData& data, const ModalEstimate& estimate,
                    const DiagnosisOptions& options, Progress* progress);
+
+/// The whole diagnosis of a measurement as the command runs it: the fit data (PrepareFitData
+/// with `data_options`; throws InputError when the measurement cannot be fitted), the modal
+/// estimate on the fit band, attached as the measured modes, then Diagnose. `data` and
+/// `estimate`, if given, receive what was diagnosed.
+Diagnosis DiagnoseMeasurement(const ChainModel& model, const FrfData& measured, const FitDataOptions& data_options,
+                              const DiagnosisOptions& options, Progress* progress, FitData* data = nullptr,
+                              ModalEstimate* estimate = nullptr);
 
 }  // namespace identify
