@@ -119,17 +119,25 @@ Ranking RankModels(const std::vector<RankingCandidate>& c, const RankingOptions&
       return fmt::format("predicts the held-out data significantly worse ({}; squared errors {:.3g} times larger over "
                          "the {} cuts, {})",
                          misfits, t.ratio, t.cuts, PValue(t.p_value));
+    // A chain can predict better than the winner and still rank below it (a parameter the data
+    // do not determine): the sentence must not claim otherwise.
+    if (1.0 - t.p_value < options.alpha)
+      return fmt::format("predicts the held-out data significantly better ({:.3g} times the squared errors of {}, {})",
+                         t.ratio, W.label, PValue(1.0 - t.p_value));
     return fmt::format("does not predict the held-out data significantly better ({:.3g} times the squared errors of "
                        "{}, {})",
                        t.ratio, W.label, PValue(1.0 - t.p_value));
   };
+  // In-sample misfit of O against the winner's, "misfit 26.5 % against 10.1 %".
+  auto misfits = [&](int o) { return fmt::format("misfit {} against {}", Percent(at(o).misfit), Percent(W.misfit)); };
   auto against = [&](int o) {
     const RankingCandidate& O = at(o);
     const RankedModel& r = ranked[static_cast<size_t>(o)];
     std::vector<std::string> why;
     const bool fits_better = O.misfit < W.misfit;
     if (r.tier == RankTier::kWorsePrediction) {
-      std::string s = fits_better ? fmt::format("fits {} better in sample but ", Gain(1.0 - O.misfit / W.misfit)) : "";
+      std::string s = fits_better ? fmt::format("fits {} better in sample but ", Gain(1.0 - O.misfit / W.misfit))
+                                  : fmt::format("fits worse in sample ({}) and ", misfits(o));
       why.push_back(s + prediction(o));
       if (O.unpaired_modes > 0)
         why.back() += fmt::format(" and cannot produce {} of the measured modes", O.unpaired_modes);
@@ -144,6 +152,18 @@ Ranking RankModels(const std::vector<RankingCandidate>& c, const RankingOptions&
     }
     if (fits_better && why.size() >= 2) return why[0] + " but " + Join({why.begin() + 1, why.end()});
     return Join(why);
+  };
+  // Why a chain other than a group's representative loses, in a few words.
+  auto reason = [&](int o) {
+    const RankingCandidate& O = at(o);
+    const RankedModel& r = ranked[static_cast<size_t>(o)];
+    if (r.tier == RankTier::kWorsePrediction) {
+      const PairedTest t = PairedLogRatioTest(O.heldout_cut_loss, W.heldout_cut_loss);
+      return fmt::format("predicts significantly worse, {:.3g} times the squared errors, {}", t.ratio, PValue(t.p_value));
+    }
+    if (r.tier == RankTier::kNotIdentifiable)
+      return fmt::format("{} {} not identifiable", Names(O.not_identifiable), IsAre(O.not_identifiable));
+    return fmt::format("BIC higher by {:.3g}", O.bic - W.bic);
   };
   // Representatives: of the simpler chains the best predictor, of the richer ones the one that
   // fits best in sample (the tempting one), of the equally rich the best predictor.
@@ -165,21 +185,39 @@ Ranking RankModels(const std::vector<RankingCandidate>& c, const RankingOptions&
     }
   }
   std::vector<std::string> clauses;
-  auto group = [&](int rep, int count, int worse, const std::string& kind) {
-    if (rep < 0) return;
-    if (count > 1 && worse == count)
-      clauses.push_back(fmt::format("every {} chain predicts the held-out data significantly worse (the best of them, "
-                                    "{}: held-out misfit {} against {})",
-                                    kind, at(rep).label, Percent(at(rep).heldout_misfit), Percent(W.heldout_misfit)));
-    else
-      clauses.push_back(fmt::format("{}{} {}", count > 1 ? "the best " + kind + " one, " : "the " + kind + " ",
-                                    at(rep).label, against(rep)));
+  // The members of a group other than its representative, with why each loses: every chain of
+  // the comparison is accounted for in the sentence, not only the representatives.
+  auto the_others = [&](int rep, const std::string& others, auto in_group) {
+    std::vector<std::string> parts;
+    for (int o = 0; o < n; ++o)
+      if (o != w && o != rep && at(o).ok && in_group(at(o))) parts.push_back(fmt::format("{} ({})", at(o).label, reason(o)));
+    return parts.empty() ? std::string() : fmt::format("; the {} lose too: {}", others, Join(parts, ", ", ", "));
   };
-  group(simpler, simpler_count, simpler_worse, "simpler");
-  group(equal, equal_count, equal_worse, fmt::format("other {}-parameter", W.parameters));
+  auto simpler_group = [&](const RankingCandidate& O) { return O.parameters < W.parameters; };
+  auto equal_group = [&](const RankingCandidate& O) { return O.parameters == W.parameters; };
+  auto richer_group = [&](const RankingCandidate& O) { return O.parameters > W.parameters; };
+  auto group = [&](int rep, int count, int worse, const std::string& kind, const std::string& others, auto in_group) {
+    if (rep < 0) return;
+    if (count > 1 && worse == count) {
+      bool all_fit_worse = true;
+      for (int o = 0; o < n; ++o)
+        if (o != w && at(o).ok && in_group(at(o))) all_fit_worse = all_fit_worse && at(o).misfit > W.misfit;
+      clauses.push_back(fmt::format("every {} chain {}predicts the held-out data significantly worse (the best of "
+                                    "them, {}: {}held-out misfit {} against {})",
+                                    kind, all_fit_worse ? "fits worse in sample and " : "", at(rep).label,
+                                    all_fit_worse ? misfits(rep) + ", " : "", Percent(at(rep).heldout_misfit),
+                                    Percent(W.heldout_misfit)));
+    } else {
+      clauses.push_back(fmt::format("{}{} {}{}", count > 1 ? "the best " + kind + " one, " : "the " + kind + " ",
+                                    at(rep).label, against(rep), the_others(rep, others, in_group)));
+    }
+  };
+  group(simpler, simpler_count, simpler_worse, "simpler", "other simpler chains", simpler_group);
+  group(equal, equal_count, equal_worse, fmt::format("other {}-parameter", W.parameters),
+        fmt::format("remaining {}-parameter chains", W.parameters), equal_group);
   if (richer >= 0)
-    clauses.push_back(fmt::format("{}{} {}", richer_count > 1 ? "of the richer chains the best-fitting, " : "the richer ",
-                                  at(richer).label, against(richer)));
+    clauses.push_back(fmt::format("{}{} {}{}", richer_count > 1 ? "of the richer chains the best-fitting, " : "the richer ",
+                                  at(richer).label, against(richer), the_others(richer, "other richer chains", richer_group)));
   std::string s = fmt::format("Keep {} ({} parameters)", W.label, W.parameters);
   if (!clauses.empty()) s += ": " + Join(clauses, "; ", "; and ");
   if (!W.identifiable)

@@ -47,11 +47,31 @@ TEST(Ranking, KeepsTheRightChainOverAReductionAndANonIdentifiableExtension) {
   EXPECT_EQ(r.order[2].tier, RankTier::kWorsePrediction);
   EXPECT_LT(r.order[2].vs_best.p_value, 0.001);
   EXPECT_EQ(r.recommendation,
-            "Keep right (10 parameters): the simpler reduction predicts the held-out data significantly worse "
-            "(held-out misfit 28.6 % against 11.1 %; squared errors 6.54 times larger over the 7 cuts, p < 0.001); "
+            "Keep right (10 parameters): the simpler reduction fits worse in sample (misfit 26.0 % against 10.1 %) "
+            "and predicts the held-out data significantly worse (held-out misfit 28.6 % against 11.1 %; squared errors 6.54 times larger over the 7 cuts, p < 0.001); "
             "and the richer extension fits 0.1 % better in sample but does not predict the held-out data "
             "significantly better (0.997 times the squared errors of right, p = 0.37) and its k_extra is not "
             "identifiable.");
+}
+
+// Every chain is accounted for in the sentence: the droop_rein situation with three extensions,
+// two not identifiable and one identifiable that loses on BIC only.
+TEST(Ranking, TheSentenceSaysWhyEveryOtherChainLoses) {
+  const std::vector<RankingCandidate> c = {
+      Candidate("reduction", 8, {40, 60, 30, 90, 50, 20, 70}, 0.26, 7000),
+      Candidate("right", 10, {7.0, 6.5, 8.1, 7.7, 6.2, 7.3, 6.9}, 0.1005, 0),
+      Candidate("twist", 12, {6.9, 6.6, 8.0, 7.9, 6.0, 7.4, 6.8}, 0.1004, 12, false),
+      Candidate("rx", 12, {7.1, 6.4, 8.2, 7.6, 6.3, 7.2, 7.0}, 0.1003, 13, false),
+      Candidate("z", 12, {7.0, 6.6, 8.0, 7.8, 6.1, 7.3, 7.0}, 0.1005, 15),
+  };
+  const Ranking r = RankModels(c, {});
+  EXPECT_EQ(Order(r, c).front(), "right");
+  const std::string& s = r.recommendation;
+  EXPECT_NE(s.find("the simpler reduction fits worse in sample (misfit 26.0 % against"), std::string::npos) << s;
+  EXPECT_NE(s.find("of the richer chains the best-fitting, rx fits"), std::string::npos) << s;
+  EXPECT_NE(s.find("the other richer chains lose too: twist (k_extra is not identifiable), z (BIC higher by 15)"),
+            std::string::npos)
+      << s;
 }
 
 TEST(Ranking, ARicherChainThatPredictsSignificantlyBetterWins) {
@@ -63,7 +83,8 @@ TEST(Ranking, ARicherChainThatPredictsSignificantlyBetterWins) {
   const Ranking r = RankModels(c, {});
   EXPECT_EQ(Order(r, c), (std::vector<std::string>{"six", "other six", "five"}));
   EXPECT_EQ(r.reference, 1);
-  EXPECT_NE(r.recommendation.find("Keep six (12 parameters): the simpler five predicts the held-out data significantly worse"),
+  EXPECT_NE(r.recommendation.find("Keep six (12 parameters): the simpler five fits worse in sample (misfit 62.0 % against 11.0 %) and predicts "
+                                     "the held-out data significantly worse"),
             std::string::npos)
       << r.recommendation;
   EXPECT_NE(r.recommendation.find("the other 12-parameter other six"), std::string::npos) << r.recommendation;

@@ -96,6 +96,14 @@ TEST(Statistics, InformationCriteriaFromTheResidualLikelihood) {
   EXPECT_NEAR(ic.log_likelihood, ll, 1e-12);
   EXPECT_NEAR(ic.aic, -2 * ll + 20, 1e-10);
   EXPECT_NEAR(ic.bic, -2 * ll + 10 * std::log(250.0), 1e-10);
+  // The same by hand: ln 0.2 = -1.6094379, ln 250 = 5.5214609;
+  // ln L = 125 x 1.6094379 = 201.179739, AIC = -402.359478 + 20, BIC = -402.359478 + 55.214609.
+  EXPECT_NEAR(ic.log_likelihood, 201.179739, 1e-6);
+  EXPECT_NEAR(ic.aic, -382.359478, 1e-6);
+  EXPECT_NEAR(ic.bic, -347.144869, 1e-6);
+  // Without correlation (N_eff = N) BIC's penalty is p ln N.
+  const InformationCriteria white = ComputeInformationCriteria(200.0, 1000.0, 1000.0, 10);
+  EXPECT_NEAR(white.bic - white.aic, 10 * std::log(1000.0) - 20, 1e-10);
   // Two more parameters must buy ln(N_eff) each in BIC: a 2 % smaller RSS is not enough here.
   const InformationCriteria richer = ComputeInformationCriteria(196.0, 1000.0, 250.0, 12);
   EXPECT_GT(richer.bic, ic.bic);
