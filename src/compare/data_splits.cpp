@@ -18,12 +18,17 @@ std::vector<int> Range(int n) {
 
 }  // namespace
 
-std::vector<DataSplit> ExcitationSplits(const FitData& data) {
+std::vector<int> ExcitationDirections(const FitData& data) {
   std::vector<int> excitations;
   for (const FitChannel& ch : data.channels)
     if (std::find(excitations.begin(), excitations.end(), ch.excitation) == excitations.end())
       excitations.push_back(ch.excitation);
   std::sort(excitations.begin(), excitations.end());
+  return excitations;
+}
+
+std::vector<DataSplit> ExcitationSplits(const FitData& data) {
+  const std::vector<int> excitations = ExcitationDirections(data);
   std::vector<DataSplit> out;
   if (excitations.size() < 2) return out;
   for (int b : excitations) {

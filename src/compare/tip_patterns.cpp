@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 
+#include "identify/compare/data_splits.hpp"
 #include "identify/model/kinematics.hpp"
 
 namespace identify {
@@ -19,11 +20,7 @@ constexpr double kRankTolerance = 1e-9;  // relative to the largest singular val
 
 std::vector<MeasuredTipPattern> MeasuredTipPatterns(const FitData& data) {
   // Excitation directions present, and the responses measured for every one of them.
-  std::vector<int> excitations;
-  for (const FitChannel& ch : data.channels)
-    if (std::find(excitations.begin(), excitations.end(), ch.excitation) == excitations.end())
-      excitations.push_back(ch.excitation);
-  std::sort(excitations.begin(), excitations.end());
+  const std::vector<int> excitations = ExcitationDirections(data);
   auto channel_of = [&](int a, int b) {
     for (int c = 0; c < data.num_channels(); ++c)
       if (data.channels[static_cast<size_t>(c)].response == a && data.channels[static_cast<size_t>(c)].excitation == b)

@@ -34,6 +34,9 @@ struct DataSplit {
   double lo_hz = 0, hi_hz = 0;  ///< band folds: the held-out band [Hz]
 };
 
+/// The excitation directions of the channels (0 x, 1 y, 2 z), each once, in order.
+std::vector<int> ExcitationDirections(const FitData& data);
+
 /// One split per excitation direction present (none with a single direction).
 std::vector<DataSplit> ExcitationSplits(const FitData& data);
 
