@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
+
 #include "identify/fit/fit_data.hpp"
 #include "identify/measurement/frf_file.hpp"
 #include "identify/measurement/modal_estimation.hpp"
@@ -122,14 +124,17 @@ struct ShippedCase {
   const char* dataset;
   std::vector<const char*> variants;
   const char* winner;
+  std::vector<const char*> says = {};  ///< phrases the recommendation must hold
 };
 
 class ShippedData : public ::testing::TestWithParam<ShippedCase> {};
 
 TEST_P(ShippedData, TheChainWithTheMachinesDofsRanksFirst) {
   const ShippedCase& k = GetParam();
+  const std::string path = testing::SourcePath(std::string("measurements/") + k.dataset + "/frf.csv");
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " is not in this checkout";
   Diagnostics d;
-  const FrfData measured = ToReceptance(*ReadFrfFile(testing::SourcePath(std::string("measurements/") + k.dataset + "/frf.csv"), &d));
+  const FrfData measured = ToReceptance(*ReadFrfFile(path, &d));
   std::vector<ChainModel> models;
   std::vector<std::string> labels;
   for (const char* v : k.variants) models.push_back(Variant(v)), labels.push_back(v);
@@ -148,11 +153,17 @@ TEST_P(ShippedData, TheChainWithTheMachinesDofsRanksFirst) {
   EXPECT_EQ(c.ranking.recommendation.rfind(std::string("Keep ") + k.winner, 0), 0u) << c.ranking.recommendation;
   // Every other chain loses on prediction or identifiability.
   for (size_t i = 1; i < c.ranking.order.size(); ++i) EXPECT_NE(c.ranking.order[i].tier, RankTier::kSupported);
+  for (const char* phrase : k.says) EXPECT_NE(c.ranking.recommendation.find(phrase), std::string::npos) << phrase << "\n" << c.ranking.recommendation;
 }
 
 INSTANTIATE_TEST_SUITE_P(
     Figures, ShippedData,
-    ::testing::Values(ShippedCase{"droop_rein", {"chain4_rigid_crossbeam", "chain5_paper", "chain6_saddle_rx"}, "chain5_paper"},
+    ::testing::Values(ShippedCase{"droop_rein",
+                                  {"chain4_rigid_crossbeam", "chain5_paper", "chain6_saddle_rx"},
+                                  "chain5_paper",
+                                  // the reduction loses on misfit, the extension on identifiability
+                                  {"the simpler chain4_rigid_crossbeam fits worse in sample (misfit",
+                                   "the richer chain6_saddle_rx", "not identifiable"}},
                       ShippedCase{"effects/extra_rotation", {"chain5_paper", "chain6_saddle_z", "chain6_saddle_rx"}, "chain6_saddle_rx"},
                       ShippedCase{"effects/extra_translation", {"chain5_paper", "chain6_saddle_rx", "chain6_saddle_z"}, "chain6_saddle_z"}),
     [](const ::testing::TestParamInfo<ShippedCase>& info) {
