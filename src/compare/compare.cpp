@@ -178,11 +178,16 @@ std::string CompareOptions::Validate() const {
   return "";
 }
 
-Eigen::MatrixXcd StandardisedResiduals(const ChainModel& model, const FitData& data, const Eigen::VectorXd& values) {
+Eigen::MatrixXcd FittedReceptance(const ChainModel& model, const FitData& data, const Eigen::VectorXd& values) {
   const IdentificationProblem problem(model, data, {});
   FitWorkspace ws = problem.MakeWorkspace();
   if (!problem.Evaluate(problem.XOf(values), &ws)) return {};
-  const Eigen::MatrixXcd H = problem.ModelReceptance(ws);
+  return problem.ModelReceptance(ws);
+}
+
+Eigen::MatrixXcd StandardisedResiduals(const ChainModel& model, const FitData& data, const Eigen::VectorXd& values) {
+  const Eigen::MatrixXcd H = FittedReceptance(model, data, values);
+  if (H.size() == 0) return {};
   Eigen::MatrixXcd e(data.num_lines(), data.num_channels());
   for (int c = 0; c < data.num_channels(); ++c) {
     const FitChannel& ch = data.channels[static_cast<size_t>(c)];

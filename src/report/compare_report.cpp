@@ -404,6 +404,32 @@ json CompareReportDocument(const CompareRun& run) {
     bars["description"] = "A chain that fits better in sample but not held out is fitting noise.";
     doc["sections"].push_back(bars);
 
+    // Per chain, best first: the measured receptance on the fitted band and the chain's fit.
+    for (size_t k = 0; k < c.ranking.order.size(); ++k) {
+      const ModelComparison& m = c.models[static_cast<size_t>(c.ranking.order[k].index)];
+      if (!m.fit.ok) continue;
+      const Eigen::MatrixXcd H = FittedReceptance(m.model, d, m.fit.values);
+      if (H.size() == 0) continue;
+      std::vector<FrfOverlayChannel> channels;
+      for (int ch = 0; ch < d.num_channels(); ++ch) {
+        const FitChannel& fc = d.channels[static_cast<size_t>(ch)];
+        FrfOverlayChannel oc;
+        oc.name = fc.name;
+        oc.curves.push_back({"measured", "measured", fc.H, {}});
+        oc.curves.push_back({m.label, "fitted", H.col(ch), {}});
+        oc.coherence = fc.coherence;
+        channels.push_back(oc);
+      }
+      json sec = FrfOverlaySection(fmt::format("frf-{}", k + 1), fmt::format("Receptance at P: measured and {} (rank {})", m.label, k + 1),
+                                   d.f_hz, channels, "m/N", {d.band_lo_hz, d.band_hi_hz});
+      sec["nav_title"] = fmt::format("FRF [{}] {}", k + 1, m.label);
+      sec["description"] = fmt::format("Fitted band only (the lines every chain was fitted on). In-sample misfit {}, "
+                                       "held-out misfit {}; {}.",
+                                       Percent(m.fit.misfit_total), m.heldout.empty() ? "-" : Percent(m.heldout_misfit),
+                                       c.ranking.order[k].verdict);
+      doc["sections"].push_back(sec);
+    }
+
     // Misfit per channel and per cut.
     {
       std::vector<std::string> cols = {"chain"};

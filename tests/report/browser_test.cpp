@@ -5,7 +5,7 @@
 // not embedded.
 //
 // The pages and screenshots are kept for a person to look at, in <build>/report_demo/
-// (droop_rein_report.html/.png, gallery_report.html/.png).
+// (droop_rein_report.html/.png, gallery_report.html/.png, compare_report.html/.png).
 #include <gtest/gtest.h>
 #include <stdlib.h>
 #include <sys/wait.h>
@@ -18,7 +18,10 @@
 #include <string>
 
 #include "identify/common/atomic_file.hpp"
+#include "identify/report/compare_report.hpp"
 #include "report/report_demo.hpp"
+#include "support/synthetic_fit_data.hpp"
+#include "support/test_models.hpp"
 
 namespace identify {
 namespace {
@@ -237,6 +240,36 @@ class BrowserTest : public ::testing::Test {
 };
 
 TEST_F(BrowserTest, DroopReinDemoReport) { CheckInBrowser("droop_rein_report", testing::DroopReinDemoDocument(), 4200); }
+
+// The report of `identify compare`: a real comparison (two chains on the shipped model's own
+// receptance, few starts), so the ranking bars and the per-chain overlays are drawn from a run's
+// numbers (compare_report_test.cpp checks the document holds them; here, that they are drawn).
+TEST_F(BrowserTest, CompareReport) {
+  const FitData data = testing::MakeSyntheticFitData(testing::DroopRein(), 0.01, 5);
+  std::vector<ChainModel> models;
+  std::vector<std::string> labels = {"chain4_rigid_crossbeam", "chain5_paper"}, paths;
+  for (const auto& l : labels) {
+    paths.push_back("models/variants/" + l + ".json");
+    models.push_back(LoadChainModelOrThrow(testing::SourcePath(paths.back())));
+  }
+  CompareOptions o;
+  o.fit.starts = 2;
+  o.max_band_folds = 3;
+  const Comparison comparison = CompareModels(models, labels, data, o, nullptr);
+  CompareRun run;
+  run.model_paths = paths;
+  run.frf_path = "synthetic.csv";
+  run.command = "identify compare ...";
+  run.data = &data;
+  run.comparison = &comparison;
+  run.options = o;
+  const json doc = CompareReportDocument(run);
+  // What the page must draw: the bars and one overlay plot per channel of each chain.
+  const auto expected = ExpectedPlots(doc);
+  EXPECT_EQ(expected.count("misfit-bars-plot"), 1u);
+  EXPECT_EQ(expected.count("frf-2-" + std::to_string(data.num_channels() - 1)), 1u);
+  CheckInBrowser("compare_report", doc, 4200);
+}
 
 TEST_F(BrowserTest, GalleryOfAllSectionTypes) { CheckInBrowser("gallery_report", testing::GalleryDocument(), 5200); }
 

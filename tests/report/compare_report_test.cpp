@@ -81,9 +81,56 @@ TEST(CompareReport, DocumentFollowsTheReportSchema) {
   EXPECT_TRUE(ValidateReportDocument(doc, &d)) << d.ToString();
   std::vector<std::string> ids;
   for (const auto& s : doc["sections"]) ids.push_back(s["id"]);
-  for (const char* id : {"summary", "recommendation", "ranking", "misfit-bars", "channels", "heldout", "parameters-1",
-                         "statistics", "tip-patterns", "output"})
+  for (const char* id : {"summary", "recommendation", "ranking", "misfit-bars", "frf-1", "frf-2", "channels", "heldout",
+                         "parameters-1", "statistics", "tip-patterns", "output"})
     EXPECT_NE(std::find(ids.begin(), ids.end(), id), ids.end()) << id;
+}
+
+const nlohmann::json& SectionOf(const nlohmann::json& doc, const std::string& id) {
+  for (const auto& s : doc["sections"])
+    if (s["id"] == id) return s;
+  static const nlohmann::json none;
+  return none;
+}
+
+// The plots hold this run's numbers (6 significant digits, as the document rounds them): the
+// bars the misfits of the comparison, the overlays the measured H and each chain's own fit.
+TEST(CompareReport, PlotsHoldTheRunsData) {
+  const Fixture& f = Shared();
+  const Comparison& c = f.comparison;
+  const nlohmann::json doc = CompareReportDocument(f.run);
+  const nlohmann::json& bars = SectionOf(doc, "misfit-bars");
+  ASSERT_EQ(bars["series"].size(), 2u);
+  for (size_t i = 0; i < c.models.size(); ++i) {
+    EXPECT_NEAR(bars["series"][0]["values"][i].get<double>(), 100 * c.models[i].fit.misfit_total, 1e-5 * 100);
+    EXPECT_NEAR(bars["series"][1]["values"][i].get<double>(), 100 * c.models[i].heldout_misfit, 1e-5 * 100);
+  }
+  EXPECT_EQ(bars["highlight"], c.ranking.order.front().index);
+  auto near = [](const nlohmann::json& a, double b) { return std::abs(a.get<double>() - b) <= 1e-5 * std::abs(b) + 1e-300; };
+  for (size_t k = 0; k < c.ranking.order.size(); ++k) {
+    const ModelComparison& m = c.models[static_cast<size_t>(c.ranking.order[k].index)];
+    const nlohmann::json& s = SectionOf(doc, "frf-" + std::to_string(k + 1));
+    ASSERT_EQ(s["type"], "frf_overlay");
+    ASSERT_EQ(s["freq_hz"].size(), static_cast<size_t>(f.data.num_lines()));
+    ASSERT_EQ(s["channels"].size(), static_cast<size_t>(f.data.num_channels()));
+    const Eigen::MatrixXcd H = FittedReceptance(m.model, f.data, m.fit.values);
+    for (int ch = 0; ch < f.data.num_channels(); ++ch) {
+      const auto& channel = s["channels"][static_cast<size_t>(ch)];
+      EXPECT_EQ(channel["name"], f.data.channels[static_cast<size_t>(ch)].name);
+      ASSERT_EQ(channel["curves"].size(), 2u);
+      EXPECT_EQ(channel["curves"][1]["label"], m.label);
+      for (int l = 0; l < f.data.num_lines(); l += 37) {
+        const auto u = static_cast<size_t>(l);
+        EXPECT_TRUE(near(s["freq_hz"][u], f.data.f_hz[l]));
+        EXPECT_TRUE(near(channel["curves"][0]["re"][u], f.data.channels[static_cast<size_t>(ch)].H[l].real()));
+        EXPECT_TRUE(near(channel["curves"][0]["im"][u], f.data.channels[static_cast<size_t>(ch)].H[l].imag()));
+        EXPECT_TRUE(near(channel["curves"][1]["re"][u], H(l, ch).real())) << m.label << " line " << l;
+        EXPECT_TRUE(near(channel["curves"][1]["im"][u], H(l, ch).imag())) << m.label << " line " << l;
+      }
+    }
+  }
+  // The two chains' fits differ (the overlays are not one curve drawn twice).
+  EXPECT_NE(SectionOf(doc, "frf-1")["channels"][0]["curves"][1]["re"], SectionOf(doc, "frf-2")["channels"][0]["curves"][1]["re"]);
 }
 
 TEST(CompareReport, PatternsOnlyShowsStepTwoAlone) {

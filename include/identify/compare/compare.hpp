@@ -103,6 +103,10 @@ Comparison CompareModels(const std::vector<ChainModel>& models, const std::vecto
 Comparison CompareTipPatterns(const std::vector<ChainModel>& models, const std::vector<std::string>& labels,
                               const FitData& data);
 
+/// The receptance of `model` at `values` on the lines of `data` (lines x channels, the channels of
+/// `data`). Empty if the model is not physical there.
+Eigen::MatrixXcd FittedReceptance(const ChainModel& model, const FitData& data, const Eigen::VectorXd& values);
+
 /// Standardised receptance residuals (H_model - H_meas) / sigma of `model` at `values` against
 /// `data` (lines x channels; channels of weight 0 included). Empty if the model is not physical there.
 Eigen::MatrixXcd StandardisedResiduals(const ChainModel& model, const FitData& data, const Eigen::VectorXd& values);

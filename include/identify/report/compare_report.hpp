@@ -33,7 +33,9 @@ std::string TipPatternsText(const CompareRun& run);
 ///   ...}, ...], "recommendation": "...", "statistics": {...}, "splits": [...], "tip_patterns": {...}}
 nlohmann::json CompareResultJson(const CompareRun& run);
 
-/// The HTML report's document (report/html_report.hpp).
+/// The HTML report's document (report/html_report.hpp): summary, recommendation, ranking table,
+/// bars of in-sample and held-out misfit, per chain (best first) the measured receptance on the
+/// fitted band overlaid with the chain's fit, misfit per channel and per cut, parameters, step (ii).
 nlohmann::json CompareReportDocument(const CompareRun& run);
 
 }  // namespace identify
