@@ -1,4 +1,4 @@
-// identify compare MODEL_A.json MODEL_B.json ... FRF_FILE [--json] [--report PATH.html]: fits each
+// identify compare MODEL_A.json MODEL_B.json ... FRF_FILE [--json] [-o OUT_DIR] [--report PATH.html]: fits each
 // kinematic chain to the same measurement and ranks them (issue 6; compare/compare.hpp), with the
 // paper's step (ii) (tip patterns) beside; --patterns-only gives step (ii) alone, without fits.
 #include <fmt/format.h>
@@ -60,7 +60,11 @@ class CompareCommand : public Command {
   void AddOptions(CLI::App& app) override {
     app.add_option("FILES", files_, "Two or more model files (identify-model/1 JSON), then the measured FRF file")
         ->required();
-    app.add_option("--report", report_path_, "Write the HTML report to PATH");
+    // As `identify fit` and `identify diagnose`, but the folder is optional: the ranking table is
+    // the answer, the files are for keeping it.
+    app.add_option("-o,--out", out_dir_, "Output folder: comparison.json (the --json document) and report.html");
+    app.add_option("--report", report_path_, "HTML report path (default OUT_DIR/report.html; without -o: no report)");
+    app.add_flag("--no-report", no_report_, "Do not write the HTML report");
     app.add_option("--starts", options_.fit.starts, "Starts of each chain's multistart fit")->capture_default_str()
         ->check(CLI::Range(1, 100000));
     app.add_option("--seed", options_.fit.seed, "Seed of the start design")->capture_default_str();
@@ -90,11 +94,20 @@ class CompareCommand : public Command {
       throw InputError("", 0, "--folds", "--folds 1 leaves nothing to fit: expected 0 (no band folds) or at least 2");
     options_.heldout = !no_heldout_;
     if (const std::string problem = options_.Validate(); !problem.empty()) throw InputError("", 0, "", problem);
-    if (!report_path_.empty()) {
-      if (!HtmlReportAvailable()) throw InputError("", 0, "--report", HtmlReportUnavailableMessage());
-      std::vector<fs::path> inputs(files_.begin(), files_.end());
-      RefuseOverwritingInputs(report_path_, inputs, "--report");
+    if (no_report_ && !report_path_.empty()) throw InputError("", 0, "--report", "--report and --no-report contradict each other");
+    const fs::path json_path = out_dir_.empty() ? fs::path() : fs::path(out_dir_) / "comparison.json";
+    const fs::path report_path = no_report_              ? fs::path()
+                                 : !report_path_.empty() ? fs::path(report_path_)
+                                 : out_dir_.empty()      ? fs::path()
+                                                         : fs::path(out_dir_) / "report.html";
+    {
+      const std::vector<fs::path> inputs(files_.begin(), files_.end());
+      if (!json_path.empty()) RefuseOverwritingInputs(json_path, inputs, "-o");
+      if (!report_path.empty()) RefuseOverwritingInputs(report_path, inputs, report_path_.empty() ? "-o" : "--report");
     }
+    // An explicit --report without the libraries is an error; the default report of -o is skipped
+    // with a note (as `identify fit` does).
+    if (!report_path_.empty() && !HtmlReportAvailable()) throw InputError("", 0, "--report", HtmlReportUnavailableMessage());
 
     // Inputs first: a bad file costs nothing.
     Diagnostics diagnostics;
@@ -176,18 +189,36 @@ class CompareCommand : public Command {
     run.options = options_;
     run.patterns_only = patterns_only_;
 
-    std::vector<std::string> written;
-    if (!report_path_.empty()) {
-      WriteHtmlReport(report_path_, CompareReportDocument(run));
-      written.push_back(report_path_);
+    // One batch: all outputs replace the previous run's, or none does.
+    std::vector<std::string> written, notes;
+    AtomicWriteBatch outputs;
+    const nlohmann::json j = CompareResultJson(run);
+    if (!json_path.empty()) {
+      outputs.Add(json_path, j.dump(2) + "\n");
+      written.push_back(json_path.string());
     }
+    if (!report_path.empty()) {
+      if (HtmlReportAvailable()) {
+        outputs.Add(report_path, RenderHtmlReport(CompareReportDocument(run)));
+        written.push_back(report_path.string());
+      } else {
+        notes.push_back("no HTML report: " + HtmlReportUnavailableMessage());
+      }
+    }
+    outputs.Commit();
     if (io.json) {
-      nlohmann::json j = CompareResultJson(run);
-      j["written"] = written;
-      io.PrintJson(j);
+      nlohmann::json jj = j;
+      jj["written"] = written;
+      for (const auto& n : notes) jj["notes"].push_back(n);
+      io.PrintJson(jj);
     } else {
       io.out << CompareResultText(run);
-      if (!written.empty()) io.out << "wrote: " << written.front() << "\n";
+      if (!written.empty()) {
+        io.out << "wrote:";
+        for (const auto& w : written) io.out << " " << w;
+        io.out << "\n";
+      }
+      for (const auto& n : notes) io.err << "note: " << n << "\n";
     }
     if (patterns_only_) return kExitSuccess;
     const bool any = !comparison.ranking.order.empty() &&
@@ -197,8 +228,8 @@ class CompareCommand : public Command {
 
  private:
   std::vector<std::string> files_, channel_weights_;
-  std::string report_path_, band_;
-  bool no_heldout_ = false, patterns_only_ = false;
+  std::string out_dir_, report_path_, band_;
+  bool no_heldout_ = false, patterns_only_ = false, no_report_ = false;
   CompareOptions options_;
 };
 

@@ -48,6 +48,43 @@ TEST(CompareCommand, JsonOfTwoChains) {
   EXPECT_TRUE(j["written"].empty());
 }
 
+TEST(CompareCommand, OutFolderHoldsTheJsonDocumentAndTheReport) {
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "identify_compare_out_test";
+  std::filesystem::remove_all(dir);
+  const std::vector<std::string> base = {"compare", SourcePath("models/variants/chain5_paper.json"),
+                                         SourcePath("models/variants/chain4_rigid_crossbeam.json"),
+                                         SourcePath("measurements/droop_rein/frf.csv"), "--starts", "2", "--folds", "3"};
+  std::vector<std::string> args = base;
+  for (const char* a : {"-o", dir.c_str(), "--json"}) args.push_back(a);
+  const CliRun r = RunIdentify(args);
+  ASSERT_EQ(r.status, 0) << r.err << r.out;
+  const auto printed = nlohmann::json::parse(r.out);
+  std::ifstream in(dir / "comparison.json");
+  ASSERT_TRUE(in) << "no comparison.json";
+  const auto saved = nlohmann::json::parse(in);
+  // The file is the printed document without the run's list of written files.
+  EXPECT_EQ(saved["ranking"], printed["ranking"]);
+  EXPECT_EQ(saved["recommendation"], printed["recommendation"]);
+  EXPECT_FALSE(saved.contains("written"));
+  const bool report = std::filesystem::exists(dir / "report.html");
+  EXPECT_EQ(printed["written"].size(), report ? 2u : 1u) << printed["written"];
+  EXPECT_EQ(printed["written"][0], (dir / "comparison.json").string());
+
+  // --no-report: the JSON document alone; --report PATH: the report there instead.
+  std::filesystem::remove_all(dir);
+  args = base;
+  for (const char* a : {"-o", dir.c_str(), "--no-report"}) args.push_back(a);
+  const CliRun no_report = RunIdentify(args);
+  ASSERT_EQ(no_report.status, 0) << no_report.err;
+  EXPECT_TRUE(std::filesystem::exists(dir / "comparison.json"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "report.html"));
+  EXPECT_NE(no_report.out.find("wrote: " + (dir / "comparison.json").string()), std::string::npos) << no_report.out;
+  args.push_back("--report");
+  args.push_back((dir / "x.html").string());
+  EXPECT_EQ(RunIdentify(args).status, 2);  // --report and --no-report
+  std::filesystem::remove_all(dir);
+}
+
 TEST(CompareCommand, TooFewFilesIsExitTwo) {
   const CliRun r = RunIdentify({"compare", SourcePath("models/droop_rein.json"), SourcePath("measurements/droop_rein/frf.csv")});
   EXPECT_EQ(r.status, 2);
