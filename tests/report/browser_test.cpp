@@ -18,10 +18,8 @@
 #include <string>
 
 #include "identify/common/atomic_file.hpp"
-#include "identify/report/compare_report.hpp"
+#include "report/compare_demo.hpp"
 #include "report/report_demo.hpp"
-#include "support/synthetic_fit_data.hpp"
-#include "support/test_models.hpp"
 
 namespace identify {
 namespace {
@@ -241,29 +239,13 @@ class BrowserTest : public ::testing::Test {
 
 TEST_F(BrowserTest, DroopReinDemoReport) { CheckInBrowser("droop_rein_report", testing::DroopReinDemoDocument(), 4200); }
 
-// The report of `identify compare`: a real comparison (two chains on the shipped model's own
-// receptance, few starts), so the ranking bars and the per-chain overlays are drawn from a run's
-// numbers (compare_report_test.cpp checks the document holds them; here, that they are drawn).
+// The report of `identify compare` on a real comparison (compare_demo.hpp): the ranking bars and
+// the per-chain overlays hold a run's numbers (compare_report_test.cpp checks the document), and
+// here every plot of them is drawn with all its traces and points.
 TEST_F(BrowserTest, CompareReport) {
-  const FitData data = testing::MakeSyntheticFitData(testing::DroopRein(), 0.01, 5);
-  std::vector<ChainModel> models;
-  std::vector<std::string> labels = {"chain4_rigid_crossbeam", "chain5_paper"}, paths;
-  for (const auto& l : labels) {
-    paths.push_back("models/variants/" + l + ".json");
-    models.push_back(LoadChainModelOrThrow(testing::SourcePath(paths.back())));
-  }
-  CompareOptions o;
-  o.fit.starts = 2;
-  o.max_band_folds = 3;
-  const Comparison comparison = CompareModels(models, labels, data, o, nullptr);
-  CompareRun run;
-  run.model_paths = paths;
-  run.frf_path = "synthetic.csv";
-  run.command = "identify compare ...";
-  run.data = &data;
-  run.comparison = &comparison;
-  run.options = o;
-  const json doc = CompareReportDocument(run);
+  const testing::CompareDemo demo;
+  const FitData& data = demo.data;
+  const json doc = CompareReportDocument(demo.run);
   // What the page must draw: the bars and one overlay plot per channel of each chain.
   const auto expected = ExpectedPlots(doc);
   EXPECT_EQ(expected.count("misfit-bars-plot"), 1u);

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "identify/report/html_report.hpp"
+#include "report/compare_demo.hpp"
 #include "support/synthetic_fit_data.hpp"
 #include "support/test_models.hpp"
 
@@ -11,26 +12,8 @@ namespace {
 
 ChainModel Variant(const std::string& name) { return LoadChainModelOrThrow(testing::SourcePath("models/variants/" + name + ".json")); }
 
-// One small comparison shared by the tests: two chains on the shipped model's own receptance.
-struct Fixture {
-  FitData data = testing::MakeSyntheticFitData(testing::DroopRein(), 0.01, 5);
-  std::vector<std::string> paths = {"models/variants/chain4_rigid_crossbeam.json", "models/variants/chain5_paper.json"};
-  Comparison comparison;
-  CompareRun run;
-  Fixture() {
-    CompareOptions o;
-    o.fit.starts = 2;
-    o.max_band_folds = 3;
-    comparison = CompareModels({Variant("chain4_rigid_crossbeam"), Variant("chain5_paper")},
-                               {"chain4_rigid_crossbeam", "chain5_paper"}, data, o, nullptr);
-    run.model_paths = paths;
-    run.frf_path = "synthetic.csv";
-    run.command = "identify compare ...";
-    run.data = &data;
-    run.comparison = &comparison;
-    run.options = o;
-  }
-};
+// One small comparison shared by the tests (compare_demo.hpp).
+using Fixture = testing::CompareDemo;
 
 const Fixture& Shared() {
   static const Fixture f;
