@@ -5,7 +5,7 @@
 // not embedded.
 //
 // The pages and screenshots are kept for a person to look at, in <build>/report_demo/
-// (droop_rein_report.html/.png, gallery_report.html/.png).
+// (droop_rein_report.html/.png, gallery_report.html/.png, compare_report.html/.png).
 #include <gtest/gtest.h>
 #include <stdlib.h>
 #include <sys/wait.h>
@@ -18,6 +18,7 @@
 #include <string>
 
 #include "identify/common/atomic_file.hpp"
+#include "report/compare_demo.hpp"
 #include "report/report_demo.hpp"
 
 namespace identify {
@@ -237,6 +238,20 @@ class BrowserTest : public ::testing::Test {
 };
 
 TEST_F(BrowserTest, DroopReinDemoReport) { CheckInBrowser("droop_rein_report", testing::DroopReinDemoDocument(), 4200); }
+
+// The report of `identify compare` on a real comparison (compare_demo.hpp): the ranking bars and
+// the per-chain overlays hold a run's numbers (compare_report_test.cpp checks the document), and
+// here every plot of them is drawn with all its traces and points.
+TEST_F(BrowserTest, CompareReport) {
+  const testing::CompareDemo demo;
+  const FitData& data = demo.data;
+  const json doc = CompareReportDocument(demo.run);
+  // What the page must draw: the bars and one overlay plot per channel of each chain.
+  const auto expected = ExpectedPlots(doc);
+  EXPECT_EQ(expected.count("misfit-bars-plot"), 1u);
+  EXPECT_EQ(expected.count("frf-2-" + std::to_string(data.num_channels() - 1)), 1u);
+  CheckInBrowser("compare_report", doc, 4200);
+}
 
 TEST_F(BrowserTest, GalleryOfAllSectionTypes) { CheckInBrowser("gallery_report", testing::GalleryDocument(), 5200); }
 
