@@ -1,6 +1,7 @@
-// identify modal FRF_FILE [--band LO:HI] [--max-order N] [--stab FILE] [--json]: the modes a
-// measurement holds (pLSCF stabilisation diagrams, automatic selection, refined poles, LSFD
-// residues), the fit of the synthesised FRFs and the CMIF. See measurement/modal_estimation.hpp.
+// identify modal FRF_FILE [--band LO:HI] [--max-order N] [--stab FILE] [--report PATH.html] [--json]:
+// the modes a measurement holds (pLSCF stabilisation diagrams, automatic selection, refined poles,
+// LSFD residues), the fit of the synthesised FRFs and the CMIF. Like compare (no OUT_DIR), it writes
+// the HTML report only when --report is given. See measurement/modal_estimation.hpp.
 #include <fmt/format.h>
 
 #include <filesystem>
@@ -13,6 +14,8 @@
 #include "identify/measurement/frf_file.hpp"
 #include "identify/measurement/modal_estimate_io.hpp"
 #include "identify/measurement/modal_estimation.hpp"
+#include "identify/report/html_report.hpp"
+#include "identify/report/modal_report.hpp"
 
 namespace identify::cli {
 namespace {
@@ -30,6 +33,9 @@ class ModalCommand : public Command {
     app.add_option("--stab", stab_path_,
                    "Write the stabilisation diagram to FILE: CSV (band,band_lo_hz,band_hi_hz,order,f_hz,zeta,re_s,"
                    "im_s,label,physical,mode), or JSON if FILE ends in .json");
+    app.add_option("--report", report_path_,
+                   "Write the HTML report to PATH: stabilisation diagram, CMIF, FRFs measured against the modal "
+                   "model, modal table");
   }
 
   int Run(CliIo& io) override {
@@ -55,6 +61,13 @@ class ModalCommand : public Command {
                                    lines, lines == 1 ? "" : "s", data.freq_hz[0], data.freq_hz[data.num_lines() - 1],
                                    needed, options.max_order));
     if (!stab_path_.empty()) RefuseOverwritingInputs(stab_path_, {frf_path_}, "--stab");
+    if (!report_path_.empty()) {
+      if (!HtmlReportAvailable()) throw InputError("", 0, "--report", HtmlReportUnavailableMessage());
+      RefuseOverwritingInputs(report_path_, {frf_path_}, "--report");
+      if (!stab_path_.empty() && std::filesystem::path(report_path_).lexically_normal() ==
+                                     std::filesystem::path(stab_path_).lexically_normal())
+        throw InputError("", 0, "--report", "report path '" + report_path_ + "' is the --stab file; choose another");
+    }
 
     Progress progress(io.interactive);
     int last = 0;
@@ -66,16 +79,34 @@ class ModalCommand : public Command {
     const ModalEstimate estimate = EstimateModes(data, options);
     progress.Finish();
 
+    // The outputs are one batch: both replace the previous run's, or none does.
+    AtomicWriteBatch outputs;
+    std::vector<std::string> written;
     if (!stab_path_.empty()) {
       const bool json = std::filesystem::path(stab_path_).extension() == ".json";
-      WriteFileAtomically(stab_path_, json ? StabilisationJson(estimate).dump(1) + "\n" : FormatStabilisationCsv(estimate));
+      outputs.Add(stab_path_, json ? StabilisationJson(estimate).dump(1) + "\n" : FormatStabilisationCsv(estimate));
+      written.push_back(stab_path_);
     }
+    if (!report_path_.empty()) {
+      ModalRun run;
+      run.frf_path = frf_path_;
+      run.command = "identify modal " + frf_path_;
+      if (!band_.empty()) run.command += " --band " + band_;
+      if (max_order_ != 40) run.command += fmt::format(" --max-order {}", max_order_);
+      run.data = &data;
+      run.estimate = &estimate;
+      outputs.Add(report_path_, RenderHtmlReport(ModalReportDocument(run)));
+      written.push_back(report_path_);
+    }
+    outputs.Commit();
     const int status = estimate.ok() ? kExitSuccess : kExitNumericalFailure;
     if (io.json) {
       nlohmann::json j = ModalEstimateJson(estimate);
       j["file"] = frf_path_;
       j["quantity"] = ToString(data.quantity);
       j["stabilisation_file"] = stab_path_.empty() ? nlohmann::json(nullptr) : nlohmann::json(stab_path_);
+      j["report_file"] = report_path_.empty() ? nlohmann::json(nullptr) : nlohmann::json(report_path_);
+      j["written"] = written;
       j["warnings"] = WarningTexts(diagnostics);
       io.PrintJson(j);
       return status;
@@ -85,12 +116,13 @@ class ModalCommand : public Command {
                           data.freq_hz[0], data.freq_hz[data.num_lines() - 1]);
     io.out << FormatModalEstimate(estimate);
     if (!stab_path_.empty()) io.out << "stabilisation diagram written to " << stab_path_ << "\n";
+    if (!report_path_.empty()) io.out << "report written to " << report_path_ << "\n";
     if (!estimate.ok()) io.err << "identify modal: " << ToString(estimate.status) << ": " << estimate.message << "\n";
     return status;
   }
 
  private:
-  std::string frf_path_, band_, stab_path_;
+  std::string frf_path_, band_, stab_path_, report_path_;
   int max_order_ = 40;
 };
 

@@ -455,6 +455,7 @@ json CompareReportDocument(const CompareRun& run) {
       sec["nav_title"] = fmt::format("Parameters [{}]", i + 1);
       std::string desc = m.identifiable ? "Every parameter identifiable." : "Not identifiable: ";
       for (size_t k = 0; k < m.not_identifiable.size(); ++k) desc += (k ? ", " : "") + m.not_identifiable[k];
+      if (!m.identifiable) desc += ".";
       for (const auto& s : m.fit.identifiability) desc += " " + s + ".";
       sec["description"] = desc;
       doc["sections"].push_back(sec);

@@ -1,5 +1,6 @@
 #include "identify/report/diagnose_report.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
 #include <numbers>
@@ -153,7 +154,7 @@ nlohmann::json DiagnoseReportDocument(const DiagnoseRun& run) {
   nlohmann::json doc = NewReportDocument("Diagnosis of " + run.model->name, run.command,
                                          {{"model", run.model_path}, {"measurement", run.frf_path}, {"verdict", d.verdict}});
   std::vector<SummaryItem> items;
-  items.push_back({"verdict", d.verdict, "", d.verdict == "none" ? "ok" : "warning", d.sentence});
+  items.push_back({"verdict", d.verdict, "", d.verdict == "none" ? "ok" : "warning", ""});  // the sentence: beneath
   items.push_back({"gap", d.gap.total, "", "", "standardised misfit beyond the modal estimate's"});
   if (!d.effects.empty() && d.effects.front().significant)
     items.push_back({"gap removed", 100 * d.effects.front().reduction, "%", "ok", EffectName(d.effects.front().kind)});
@@ -164,21 +165,47 @@ nlohmann::json DiagnoseReportDocument(const DiagnoseRun& run) {
   // The gap map: channel x band.
   std::vector<std::string> band_labels;
   for (const auto& b : d.gap.bands) band_labels.push_back(b.label);
-  doc["sections"].push_back(HeatmapSection("gap-map", "Where the gap lies: share per channel and band",
-                                           d.gap.channel_names, band_labels, 100.0 * d.gap.map, "sequential", true));
-  // Candidates ranked by gap removed.
-  std::vector<std::string> labels;
+  nlohmann::json gap_map = HeatmapSection("gap-map", "Where the gap lies: share per channel and band [%]",
+                                          d.gap.channel_names, band_labels, 100.0 * d.gap.map, "sequential", true);
+  gap_map["nav_title"] = "Gap map";
+  gap_map["colorbar_title"] = "share of the gap [%]";
+  gap_map["x_title"] = "frequency band";
+  gap_map["y_title"] = "channel";
+  doc["sections"].push_back(gap_map);
+  // Candidates ranked by gap removed (the first 20 of the ranking), the winner emphasised; then
+  // the held-out gain of the same candidates in the order of the ranking.
+  std::vector<const EffectScore*> shown;
+  for (const auto& e : d.effects)
+    if (e.ok && shown.size() < 20) shown.push_back(&e);
+  std::vector<const EffectScore*> by_removed = shown;
+  std::stable_sort(by_removed.begin(), by_removed.end(),
+                   [](const EffectScore* a, const EffectScore* b) { return a->reduction > b->reduction; });
+  auto label = [](const EffectScore* e) { return std::string(EffectName(e->kind)) + " " + e->location; };
+  std::vector<std::string> labels, ranking_labels;
   std::vector<double> removed, gain;
-  for (const auto& e : d.effects) {
-    if (!e.ok || labels.size() >= 20) continue;
-    labels.push_back(std::string(EffectName(e.kind)) + " " + e.location);
-    removed.push_back(100 * e.reduction);
-    gain.push_back(e.threshold > 0 ? e.heldout_gain / e.threshold : 0.0);
+  int winner = -1;
+  for (const EffectScore* e : by_removed) {
+    if (e == shown.front()) winner = static_cast<int>(labels.size());
+    labels.push_back(label(e));
+    removed.push_back(100 * e->reduction);
   }
-  doc["sections"].push_back(BarsSection("effects", "Candidate effects: gap removed [%]", labels, {{"gap removed", removed, {}}},
-                                        "gap removed [%]", labels.empty() ? -1 : 0, true));
-  doc["sections"].push_back(BarsSection("significance", "Held-out gain over the significance margin (>1: significant)",
-                                        labels, {{"gain / margin", gain, {}}}, "gain / margin", labels.empty() ? -1 : 0, true));
+  for (const EffectScore* e : shown) {
+    ranking_labels.push_back(label(e));
+    gain.push_back(e->threshold > 0 ? e->heldout_gain / e->threshold : 0.0);
+  }
+  nlohmann::json effects = BarsSection("effects", "Candidate effects ranked by gap removed [%]", labels,
+                                       {{"gap removed", removed, {}}}, "gap removed [%]", winner, true);
+  effects["nav_title"] = "Candidates";
+  effects["description"] =
+      "Share of the gap each candidate effect removes when it is added to the model and refitted; the winner of "
+      "the ranking (held-out gain over its significance margin) is emphasised.";
+  doc["sections"].push_back(effects);
+  nlohmann::json significance =
+      BarsSection("significance", "Held-out gain over the significance margin (>1: significant)", ranking_labels,
+                  {{"gain / margin", gain, {}}}, "gain / margin", ranking_labels.empty() ? -1 : 0, true);
+  significance["nav_title"] = "Significance";
+  significance["description"] = "In the order of the ranking (held-out gain minus the margin), best first.";
+  doc["sections"].push_back(significance);
 
   // FRFs before and after the winning effect.
   if (!d.effects.empty() && d.effects.front().ok) {
@@ -200,9 +227,11 @@ nlohmann::json DiagnoseReportDocument(const DiagnoseRun& run) {
         ch.coherence = run.measured->channels[static_cast<size_t>(idx)].coherence;
         channels.push_back(ch);
       }
-      doc["sections"].push_back(FrfOverlaySection("frf", std::string("Receptance before and after adding ") + EffectName(b.kind),
-                                                  run.measured->freq_hz, channels, "m/N",
-                                                  {run.data->band_lo_hz, run.data->band_hi_hz}));
+      nlohmann::json frf = FrfOverlaySection("frf", std::string("Receptance before and after adding ") + EffectName(b.kind),
+                                             run.measured->freq_hz, channels, "m/N",
+                                             {run.data->band_lo_hz, run.data->band_hi_hz});
+      frf["nav_title"] = "FRFs";
+      doc["sections"].push_back(frf);
     }
   }
   std::vector<std::vector<nlohmann::json>> rows;
@@ -212,10 +241,12 @@ nlohmann::json DiagnoseReportDocument(const DiagnoseRun& run) {
                     m.status == "matched" ? nlohmann::json(100 * (m.f_model / m.f_measured - 1)) : nlohmann::json(nullptr),
                     m.status == "matched" ? nlohmann::json(100 * m.amplitude_error) : nlohmann::json(nullptr),
                     m.status == "matched" ? nlohmann::json(m.mac) : nlohmann::json(nullptr), 100 * m.share});
-  doc["sections"].push_back(TableSection("modes", "Modes: matched, missing, extra",
-                                         {"status", "f measured [Hz]", "f model [Hz]", "df [%]", "|R| error [%]", "MAC",
-                                          "gap share [%]"},
-                                         rows));
+  nlohmann::json modes = TableSection("modes", "Modes: matched, missing, extra",
+                                      {"status", "f measured [Hz]", "f model [Hz]", "df [%]", "|R| error [%]", "MAC",
+                                       "gap share [%]"},
+                                      rows);
+  modes["nav_title"] = "Modes";
+  doc["sections"].push_back(modes);
   return doc;
 }
 

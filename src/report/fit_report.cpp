@@ -3,12 +3,14 @@
 #include <chrono>
 #include <cmath>
 #include <ctime>
+#include <map>
 #include <fmt/format.h>
 #include <numbers>
 
 #include "identify/common/json_reader.hpp"
 #include "identify/model/model_io.hpp"
 #include "identify/report/html_report.hpp"
+#include "identify/report/modal_report.hpp"
 
 namespace identify {
 namespace {
@@ -272,22 +274,9 @@ nlohmann::json FitReportDocument(const FitRun& run) {
                                               run.measured->freq_hz, channels, "m/N", {d.band_lo_hz, d.band_hi_hz}));
 
   // Stabilisation diagram and CMIF of the measurement.
-  if (run.estimate) {
-    std::vector<StabilisationPoint> poles;
-    for (const auto& p : run.estimate->stabilisation) {
-      if (p.band != 0) continue;
-      const char label = p.Label();
-      poles.push_back({p.order, p.f_hz, p.zeta,
-                       label == 's' ? "stable" : label == 'd' ? "damping" : label == 'f' || label == 'v' ? "frequency" : "new"});
-    }
-    std::vector<SelectedPole> selected;
-    for (size_t i = 0; i < run.estimate->modes.size(); ++i)
-      selected.push_back({run.estimate->modes[i].f_hz, run.estimate->modes[i].zeta, fmt::format("mode {}", i + 1)});
-    std::vector<Eigen::VectorXd> cmif;
-    for (Eigen::Index q = 0; q < run.estimate->cmif.singular_values.cols(); ++q) cmif.push_back(run.estimate->cmif.singular_values.col(q));
-    doc["sections"].push_back(StabilisationSection("stabilisation", "Stabilisation diagram (pLSCF) and CMIF", poles,
-                                                   selected, run.estimate->cmif.freq_hz, cmif));
-  }
+  if (run.estimate)
+    doc["sections"].push_back(
+        EstimateStabilisationSection(*run.estimate, 0, "stabilisation", "Stabilisation diagram (pLSCF) and CMIF"));
 
   // Parameters with intervals, correlation.
   const auto params = ListParameters(*run.model);
@@ -325,6 +314,12 @@ nlohmann::json FitReportDocument(const FitRun& run) {
   if (c.fitted_ok)
     doc["sections"].push_back(ModeShapeSection(r.fitted_model, c.fitted_solution, {}, "mode-shapes",
                                                "Mode shapes of the fitted kinematic chain"));
+  // Short names for the navigation bar (the titles would wrap it onto two lines).
+  const std::map<std::string, std::string> nav = {{"frf", "FRFs"},           {"stabilisation", "Stabilisation"},
+                                                  {"parameters", "Parameters"}, {"correlation", "Correlation"},
+                                                  {"modes", "Modes"},         {"mode-shapes", "Mode shapes"}};
+  for (auto& section : doc["sections"])
+    if (const auto it = nav.find(section.value("id", "")); it != nav.end()) section["nav_title"] = it->second;
   return doc;
 }
 

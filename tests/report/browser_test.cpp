@@ -5,7 +5,7 @@
 // not embedded.
 //
 // The pages and screenshots are kept for a person to look at, in <build>/report_demo/
-// (droop_rein_report.html/.png, gallery_report.html/.png).
+// (droop_rein_report.html/.png, gallery_report.html/.png, modal_report.html/.png).
 #include <gtest/gtest.h>
 #include <stdlib.h>
 #include <sys/wait.h>
@@ -189,10 +189,16 @@ class BrowserTest : public ::testing::Test {
 
   /// Renders `doc` to <demo>/<name>.html, checks it in the browser, screenshots it.
   void CheckInBrowser(const std::string& name, const json& doc, int screenshot_height) {
-    const fs::path dir = DemoDir();
-    const fs::path page = dir / (name + ".html");
-    const fs::path png = dir / (name + ".png");
+    const fs::path page = DemoDir() / (name + ".html");
     WriteHtmlReport(page.string(), doc);
+    CheckPageInBrowser(page, doc, screenshot_height);
+  }
+
+  /// Checks the page `page` (written from `doc`) in the browser and screenshots it.
+  void CheckPageInBrowser(const fs::path& page, const json& doc, int screenshot_height) {
+    const fs::path dir = page.parent_path();
+    const std::string name = page.stem().string();
+    const fs::path png = dir / (name + ".png");
     const auto bytes = fs::file_size(page);
     std::printf("report page: %s (%.2f MB)\n", page.c_str(), static_cast<double>(bytes) / 1e6);
     EXPECT_LT(bytes, 5u * 1000 * 1000);
@@ -237,6 +243,47 @@ class BrowserTest : public ::testing::Test {
 };
 
 TEST_F(BrowserTest, DroopReinDemoReport) { CheckInBrowser("droop_rein_report", testing::DroopReinDemoDocument(), 4200); }
+
+/// The report document a page carries (#report-document), or null.
+json PageDocument(const std::string& html) {
+  const std::string open = "<script type=\"application/json\" id=\"report-document\">";
+  const size_t begin = html.find(open);
+  if (begin == std::string::npos) return nullptr;
+  const size_t end = html.find("</script>", begin);
+  return json::parse(html.substr(begin + open.size(), end - begin - open.size()), nullptr, false);
+}
+
+// `identify modal FRF --report PAGE` on the shipped measurement: the stabilisation diagram with
+// the selected poles and the CMIF, the FRFs measured against the LSFD model with coherence, the
+// modal table; every plot holds the run's data.
+TEST_F(BrowserTest, ModalCommandReport) {
+  const fs::path page = DemoDir() / "modal_report.html";
+  fs::remove(page);
+  const std::string command = Quote(IDENTIFY_BINARY) + " modal " +
+                              Quote(std::string(IDENTIFY_SOURCE_DIR) + "/measurements/droop_rein/frf.csv") +
+                              " --report " + Quote(page.string()) + " > /dev/null";
+  ASSERT_EQ(std::system(command.c_str()), 0) << command;
+  ASSERT_TRUE(fs::exists(page));
+  const json doc = PageDocument(ReadFileToString(page));
+  ASSERT_TRUE(doc.is_object()) << "no #report-document in " << page;
+  std::map<std::string, json> sections;
+  for (const json& s : doc["sections"]) sections[s["id"].get<std::string>()] = s;
+  ASSERT_TRUE(sections.count("stabilisation"));
+  const json& stab = sections["stabilisation"];
+  EXPECT_GT(stab["poles"]["order"].size(), 100u);
+  EXPECT_GE(stab["selected"].size(), 3u);
+  ASSERT_TRUE(stab.contains("cmif"));
+  EXPECT_GE(stab["cmif"]["curves"].size(), 1u);
+  ASSERT_TRUE(sections.count("frf"));
+  EXPECT_EQ(sections["frf"]["channels"].size(), 6u);
+  for (const json& ch : sections["frf"]["channels"]) {
+    EXPECT_EQ(ch["curves"].size(), 2u);
+    EXPECT_EQ(ch["coherence"].size(), sections["frf"]["freq_hz"].size());
+  }
+  ASSERT_TRUE(sections.count("modes"));
+  EXPECT_EQ(sections["modes"]["modes"].size(), stab["selected"].size());
+  CheckPageInBrowser(page, doc, 5200);
+}
 
 TEST_F(BrowserTest, GalleryOfAllSectionTypes) { CheckInBrowser("gallery_report", testing::GalleryDocument(), 5200); }
 

@@ -140,7 +140,8 @@
     var hi = v.reduce(function (m, x) { return Math.max(m, x); }, 0);
     var lo = v.reduce(function (m, x) { return Math.min(m, x); }, Infinity);
     var span = Math.log10(hi / lo);
-    return span >= 2 ? 1 : undefined;
+    // Every decade, or every n-th when there would be more than a dozen labels.
+    return span >= 2 ? Math.max(1, Math.ceil(span / 12)) : undefined;
   }
 
   function plotNode(id, height) {
@@ -224,7 +225,7 @@
     var xs = [freq[0], freq[freq.length - 1]];
     var nodes = [];
     (section.channels || []).forEach(function (channel, c) {
-      var node = plotNode(section.id + '-' + c, 470);
+      var node = plotNode(section.id + '-' + c, 490);
       var cell = el('div', { class: 'plot-cell' }, [
         el('h3', { text: channel.name }),
         channel.description ? el('p', { class: 'caption', text: channel.description }) : null,
@@ -256,8 +257,9 @@
         });
       }
       var layout = baseLayout({
-        height: 470,
-        margin: { l: 74, r: 16, t: 30, b: 46 },
+        height: 490,
+        // Room above the legend for the mode bar, which would cover the legend of a narrow cell.
+        margin: { l: 74, r: 16, t: 52, b: 46 },
         hovermode: 'x unified',
         shapes: shapes,
         xaxis: axis({ title: { text: 'frequency [Hz]' }, type: section.x_scale === 'log' ? 'log' : 'linear', anchor: hasCoherence ? 'y3' : 'y2' }),
@@ -339,12 +341,13 @@
     }
     var layout = baseLayout({
       height: 520,
-      margin: { l: 64, r: 70, t: 40, b: 48 },
+      margin: { l: 64, r: cmif ? 70 : 24, t: 40, b: 48 },
       shapes: shapes,
       xaxis: axis({ title: { text: 'frequency [Hz]' } }),
-      yaxis: axis({ title: { text: section.order_label || 'model order' }, range: [0, maxOrder + 3], dtick: maxOrder > 30 ? 10 : (maxOrder > 12 ? 5 : 1) }),
-      yaxis2: axis({ title: { text: 'CMIF' }, type: 'log', dtick: cmif ? decades(concat(cmif.curves.map(function (c) { return c.values; }))) : undefined, overlaying: 'y', side: 'right', showgrid: false })
+      yaxis: axis({ title: { text: section.order_label || 'model order' }, range: [0, maxOrder + 3], dtick: maxOrder > 30 ? 10 : (maxOrder > 12 ? 5 : 1) })
     });
+    // The CMIF's axis only where there is a CMIF (a sub-band's diagram has none).
+    if (cmif) layout.yaxis2 = axis({ title: { text: 'CMIF' }, type: 'log', dtick: decades(concat(cmif.curves.map(function (c) { return c.values; }))), overlaying: 'y', side: 'right', showgrid: false });
     plot(section, node, traces, layout);
   }
 
@@ -407,9 +410,25 @@
             arrayminus: k.items.map(function (p) { return p.lo !== undefined && p.lo !== null ? p.value - p.lo : 0; }) },
           hovertemplate: '%{y} = %{customdata[0]} ' + g.unit + '<br>interval %{customdata[1]} \u2026 %{customdata[2]}<br>%{customdata[3]}<extra>' + k.name + '</extra>' });
       });
-      var all = [];
-      g.items.forEach(function (p) { all.push(p.value, p.lo, p.hi, p.lower, p.upper, p.start); });
-      layout['xaxis' + ax] = axis({ type: 'log', anchor: 'y' + ax, dtick: decades(all), title: { text: g.unit ? '[' + g.unit + ']' : '[-]', standoff: 4 } });
+      // The axis spans the values, starts and bounds, and the intervals up to 1.5 decades beyond
+      // them: an interval of an unidentifiable parameter (1e-33 to 1e41) is drawn to the edge
+      // rather than squeezing every other parameter into a few pixels.
+      var positive = function (x) { return typeof x === 'number' && x > 0; };
+      var core = [], wide = [];
+      g.items.forEach(function (p) { core.push(p.value, p.lower, p.upper, p.start); wide.push(p.lo, p.hi); });
+      core = core.filter(positive);
+      wide = wide.filter(positive);
+      var xaxis = { type: 'log', anchor: 'y' + ax, title: { text: g.unit ? '[' + g.unit + ']' : '[-]', standoff: 4 } };
+      if (core.length) {
+        var l0 = Math.log10(Math.min.apply(null, core)), l1 = Math.log10(Math.max.apply(null, core));
+        wide.forEach(function (x) { var l = Math.log10(x); l0 = Math.min(l0, Math.max(l, l0 - 1.5)); l1 = Math.max(l1, Math.min(l, l1 + 1.5)); });
+        var pad = Math.max(0.15, 0.04 * (l1 - l0));
+        xaxis.range = [l0 - pad, l1 + pad];
+        xaxis.dtick = decades([Math.pow(10, l0), Math.pow(10, l1)]);
+      } else {
+        xaxis.dtick = decades(wide);
+      }
+      layout['xaxis' + ax] = axis(xaxis);
       layout['yaxis' + ax] = axis({ anchor: 'x' + ax, domain: [Math.max(0, domainBottom), Math.min(1, domainTop)], type: 'category',
         categoryorder: 'array', categoryarray: names.slice().reverse(), showgrid: true });
     });
@@ -516,7 +535,8 @@
       return r;
     });
     var node = plotNode(section.id + '-plot', 340);
-    var view = el('div', { class: 'plot-grid' }, [el('div', { class: 'plot-cell' }, [table(columns, rows, { digits: 4 })]),
+    // The table at its own width, the plot beside it in the rest (beneath it if too little is left).
+    var view = el('div', { class: 'table-and-plot' }, [el('div', { class: 'plot-cell' }, [table(columns, rows, { digits: 4 })]),
       el('div', { class: 'plot-cell' }, [node])]);
     body.appendChild(view);
     var traces = [];
