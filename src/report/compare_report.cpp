@@ -4,6 +4,7 @@
 #include <cmath>
 #include <fmt/format.h>
 #include <limits>
+#include <map>
 
 #include "identify/model/parameters.hpp"
 #include "identify/report/html_report.hpp"
@@ -508,6 +509,12 @@ json CompareReportDocument(const CompareRun& run) {
     }
   }
   doc["sections"].push_back(TextSection("output", "Text output", {}, CompareResultText(run)));
+  // Short names for the navigation bar (the titles would wrap it onto two lines).
+  const std::map<std::string, std::string> nav = {{"misfit-bars", "Misfit bars"},   {"channels", "Per channel"},
+                                                  {"heldout", "Per cut"},           {"statistics", "Statistics"},
+                                                  {"recommendation", "Recommendation"}, {"output", "Text output"}};
+  for (auto& section : doc["sections"])
+    if (const auto it = nav.find(section.value("id", "")); it != nav.end()) section["nav_title"] = it->second;
   return doc;
 }
 

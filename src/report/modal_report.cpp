@@ -45,7 +45,7 @@ nlohmann::json ModalReportDocument(const ModalRun& run) {
                         {{"measurement", run.frf_path},
                          {"quantity", ToString(data.quantity)},
                          {"band", fmt::format("{:.4g}-{:.4g} Hz", e.band_lo_hz, e.band_hi_hz)}});
-  doc["subtitle"] = fmt::format("{} channel{}, {} lines; pLSCF stabilisation, LSFD residues", data.num_channels(),
+  doc["subtitle"] = fmt::format("{} channel{}, {} lines in the band; pLSCF stabilisation, LSFD residues", data.num_channels(),
                                 data.num_channels() == 1 ? "" : "s", e.num_lines);
 
   // Summary: how many modes, how well the modal model reproduces the FRFs.
