@@ -4,6 +4,7 @@
 #include <cmath>
 #include <fmt/format.h>
 #include <limits>
+#include <map>
 
 #include "identify/model/parameters.hpp"
 #include "identify/report/html_report.hpp"
@@ -481,6 +482,7 @@ json CompareReportDocument(const CompareRun& run) {
       sec["nav_title"] = fmt::format("Parameters [{}]", i + 1);
       std::string desc = m.identifiable ? "Every parameter identifiable." : "Not identifiable: ";
       for (size_t k = 0; k < m.not_identifiable.size(); ++k) desc += (k ? ", " : "") + m.not_identifiable[k];
+      if (!m.identifiable) desc += ".";
       for (const auto& s : m.fit.identifiability) desc += " " + s + ".";
       sec["description"] = desc;
       doc["sections"].push_back(sec);
@@ -533,6 +535,12 @@ json CompareReportDocument(const CompareRun& run) {
     }
   }
   doc["sections"].push_back(TextSection("output", "Text output", {}, CompareResultText(run)));
+  // Short names for the navigation bar (the titles would wrap it onto two lines).
+  const std::map<std::string, std::string> nav = {{"misfit-bars", "Misfit bars"},   {"channels", "Per channel"},
+                                                  {"heldout", "Per cut"},           {"statistics", "Statistics"},
+                                                  {"recommendation", "Recommendation"}, {"output", "Text output"}};
+  for (auto& section : doc["sections"])
+    if (const auto it = nav.find(section.value("id", "")); it != nav.end()) section["nav_title"] = it->second;
   return doc;
 }
 
