@@ -29,7 +29,7 @@ double DrawValue(const ParameterInfo& p, double start, std::mt19937_64& rng) {
   switch (p.kind) {
     case ParameterKind::kStiffness: v = start * log_factor(-0.3, 0.7); break;  // stiffer: weaker
     case ParameterKind::kDamping: v = start * log_factor(-0.3, 0.3); break;
-    case ParameterKind::kLossFactor: v = 0.05 + 0.25 * u(rng); break;
+    case ParameterKind::kLossFactor: v = start * log_factor(-0.15, 0.15); break;  // about the viscous joint's dissipation
     case ParameterKind::kCoupling: v = sign() * (0.1 + 0.4 * u(rng)); break;
     case ParameterKind::kSensorAngle: v = sign() * (0.5 + 4.5 * u(rng)) * std::numbers::pi / 180.0; break;
     case ParameterKind::kWindowDecay: v = 0.5 + 4.5 * u(rng); break;
@@ -87,7 +87,12 @@ bool DrawWithheldEffect(const ChainModel& model, const std::string& truth, unsig
   const auto params = ListParameters(c.model);
   Eigen::VectorXd values = StartValues(params);
   if (!c.start_sets.empty()) {
-    const auto& set = c.start_sets[std::uniform_int_distribution<size_t>(0, c.start_sets.size() - 1)(rng)];
+    // A hysteretic joint dissipates about what the viscous one did (its first start set): its
+    // sign is the loss's frequency dependence, not a different damping level a refit absorbs.
+    const size_t pick = kind == EffectKind::kHystereticDamping
+                            ? 0
+                            : std::uniform_int_distribution<size_t>(0, c.start_sets.size() - 1)(rng);
+    const auto& set = c.start_sets[pick];
     for (const auto& [name, value] : set)
       if (const int i = FindParameter(params, name); i >= 0) values[i] = value;
   }
