@@ -31,3 +31,15 @@ endif()
 if(IDENTIFY_BUILD_FUZZERS)
   add_subdirectory(fuzz)
 endif()
+
+# The issue figures that take minutes (known truth over 50 noise seeds, 64 starts on the shipped
+# data): their own program and label, so that `ctest -LE figures` is the quick run.
+file(GLOB figure_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/figures/*_test.cpp)
+if(figure_tests)
+  add_executable(identify_figures_tests ${figure_tests})
+  target_link_libraries(identify_figures_tests PRIVATE identify_test_support)
+  gtest_discover_tests(identify_figures_tests
+    WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+    DISCOVERY_TIMEOUT 60
+    PROPERTIES LABELS "figures;fit" TIMEOUT 900)
+endif()

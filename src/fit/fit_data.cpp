@@ -4,6 +4,9 @@
 #include <cmath>
 #include <fmt/format.h>
 
+#include "identify/dynamics/mbk.hpp"
+#include "identify/model/parameters.hpp"
+
 namespace identify {
 namespace {
 
@@ -178,6 +181,42 @@ std::optional<FitData> PrepareFitData(const FrfData& data, const ChainModel& mod
     for (size_t c = 0; c < fit.channels.size(); ++c)
       fit.channels[c].sigma =
           (fit.channels[c].sigma.array().square() + theta * theta * leak[c].array() / (4.0 * fit.averages)).sqrt();
+  }
+  // A channel whose response or excitation direction no DOF of the model moves P along: the
+  // model's FRF there is zero at every parameter value (H_ab = (R^T G)_a Z^-1 (G^T)_b), so the
+  // fit would explain it by nothing and the noise estimate of the whole fit would absorb it.
+  // Refused while the measurement has a response there (above its noise); kept with a note
+  // otherwise (it is noise, and it is what the model predicts).
+  if (!fit.channels.empty() && !diagnostics->has_errors()) {
+    const auto params = ListParameters(model);
+    bool free_sensor = false;
+    for (const auto& p : params) free_sensor = free_sensor || (p.kind == ParameterKind::kSensorAngle && !p.spec.fixed);
+    const Mbk mbk = AssembleMbk(model, params, StartValues(params));
+    const Eigen::MatrixXd observed = mbk.R_sensor.transpose() * mbk.G;
+    const double scale = mbk.G.rowwise().norm().maxCoeff();
+    const char* axis = "xyz";
+    for (const FitChannel& fc : fit.channels) {
+      std::string why;
+      if (!free_sensor && observed.row(fc.response).norm() <= 1e-9 * scale)
+        why = fmt::format("no DOF of the model moves P along the sensor's {} axis", axis[fc.response]);
+      else if (mbk.G.row(fc.excitation).norm() <= 1e-9 * scale)
+        why = fmt::format("no DOF of the model moves P along {}, so a force along {} excites nothing",
+                          axis[fc.excitation], axis[fc.excitation]);
+      if (why.empty()) continue;
+      const double snr = std::sqrt((fc.H.cwiseAbs2().array() / fc.sigma.array().square()).mean());
+      if (snr > 2.0) {
+        diagnostics->Error(data.file, 0, fc.name,
+                           fmt::format("the model cannot predict this channel: {}, so its {} is zero whatever the "
+                                       "parameters, but the measured {} is {:.3g} times its noise (RMS); add the DOF "
+                                       "that moves P there, or give the channel weight 0 in fit.channel_weights (or "
+                                       "--channel-weight {}=0) to leave it out",
+                                       why, fc.name, fc.name, snr, fc.name));
+      } else {
+        fit.notes.push_back(fmt::format("channel {}: the model predicts zero ({}); the measurement is at its noise "
+                                        "level there ({:.3g} times, RMS)",
+                                        fc.name, why, snr));
+      }
+    }
   }
   if (diagnostics->has_errors()) return std::nullopt;
   if (fit.channels.empty()) {

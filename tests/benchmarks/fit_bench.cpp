@@ -4,6 +4,8 @@
 
 #include "fit/local_solvers.hpp"
 #include "identify/fit/fit.hpp"
+#include "identify/measurement/frf_file.hpp"
+#include "identify/measurement/modal_estimation.hpp"
 #include "identify/model/model_io.hpp"
 #include "support/synthetic_fit_data.hpp"
 
@@ -83,6 +85,52 @@ void BM_IdentifySynthetic(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(Identify(Model(), Data(), o, nullptr));
 }
 BENCHMARK(BM_IdentifySynthetic)->Arg(8)->Arg(64)->Unit(benchmark::kMillisecond)->Iterations(1);
+
+// The shipped measurement as the fit command prepares it (band, noise, measured modes).
+FitData ShippedFitData(const FrfData& measured) {
+  Diagnostics d;
+  FitData data = *PrepareFitData(measured, Model(), {}, &d);
+  ModalEstimationOptions eo;
+  eo.band_lo_hz = data.band_lo_hz;
+  eo.band_hi_hz = data.band_hi_hz;
+  const ModalEstimate estimate = EstimateModes(measured, eo);
+  if (estimate.ok()) AttachMeasuredModes(estimate, &data);
+  return data;
+}
+const FrfData& ShippedMeasurement() {
+  static const FrfData m = [] {
+    Diagnostics d;
+    return ToReceptance(*ReadFrfFile(IDENTIFY_SOURCE_DIR "/measurements/droop_rein/frf.csv", &d));
+  }();
+  return m;
+}
+
+// One evaluation of the whole objective (modal terms and the receptance of 6 channels x 770
+// lines) on measurements/droop_rein/frf.csv, at the model's start values (issue goal <= 100 us).
+void BM_ObjectiveDroopReinShipped(benchmark::State& state) {
+  static const FitData data = ShippedFitData(ShippedMeasurement());
+  const IdentificationProblem problem(Model(), data, {});
+  FitWorkspace ws = problem.MakeWorkspace();
+  const Eigen::VectorXd x = problem.StartX();
+  for (auto _ : state) benchmark::DoNotOptimize(problem.Objective(x, true, &ws));
+  state.counters["lines"] = data.num_lines();
+  state.counters["channels"] = data.num_channels();
+}
+BENCHMARK(BM_ObjectiveDroopReinShipped)->Unit(benchmark::kMicrosecond);
+
+// The whole main job of `identify models/droop_rein.json measurements/droop_rein/frf.csv` from
+// the read measurement: fit data, modal estimation, 64-start multistart, refinement, intervals
+// (issue goal <= 2 s on the 2-core machine). Wall time (all threads) and the process's CPU time.
+void BM_MainJobDroopRein(benchmark::State& state) {
+  FitOptions o;  // the command's defaults
+  for (auto _ : state) {
+    const FitData data = ShippedFitData(ShippedMeasurement());
+    const FitResult r = Identify(Model(), data, o, nullptr);
+    benchmark::DoNotOptimize(r.objective);
+    state.counters["reached_best"] = r.starts_reached_best;
+  }
+}
+BENCHMARK(BM_MainJobDroopRein)->Unit(benchmark::kMillisecond)->Iterations(3)->UseRealTime()->MeasureProcessCPUTime();
 
 }  // namespace
 }  // namespace identify
