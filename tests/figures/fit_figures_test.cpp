@@ -59,16 +59,19 @@ TEST(Figures, AVirtualHammerTestGivesBackTheTruth) {
 
 // NOT MET YET, hence DISABLED_ (ctest lists it as disabled; run it with
 //   build/release/bin/identify_figures_tests --gtest_also_run_disabled_tests --gtest_filter='*Over50*'
-// ). The intervals come out about 1.7 times too narrow (rms z 1.5-2.4 per parameter, 68-75 %
-// inside on the first 6-8 seeds). What was found (6-8 seeds each):
+// ). Over the 50 seeds (8 starts each) 81.6 % of the 500 cases lie inside, per parameter 68 %
+// (b_gamma) to 94 % (b_zeta), rms of (estimate - truth) / printed sigma 1.0-1.9: the intervals
+// are about 1.5 times too narrow. What was found (6-8 seeds each):
 //  - the force noise inside the force window (HammerTestOptions::force_noise_n) is the largest
 //    cause: it is an error of the force spectrum, smooth over 1 / (force window) = 20 Hz = 32
-//    lines and common to all channels of a blow, which the per-line sigma treats as independent
-//    (without it 87 % inside, rms z 1.3); the hammer's scatter of direction matters little;
+//    lines and common to all channels of a blow, which the per-line sigma treats as
+//    independent (without it and the hammer's scatter: 87 % inside, rms z 1.3, against 75 % on
+//    the same seeds); the scatter of direction alone matters little;
 //  - the modal terms are not the cause (their weights at 0.01: the same coverage);
-//  - a Newey-West sandwich (Andrews' bandwidth, ~6 lines) does not help, and a bandwidth of 32
-//    lines makes it worse: the scores are concentrated on resonances about as wide as the
-//    correlation, and they sum to zero at the optimum, so the kernel estimate shrinks.
+//  - a Newey-West sandwich of the line scores (Andrews' bandwidth, ~6 lines) does not help, and
+//    a bandwidth of 32 lines makes it worse: the scores are concentrated on resonances about as
+//    wide as the correlation, and they sum to zero at the optimum, so the kernel estimate
+//    shrinks.
 // A fix must model that error (e.g. a smooth relative force-spectrum error per excitation as
 // nuisance parameters, or its covariance from the force window in the sigma), not widen the
 // intervals by a factor.
