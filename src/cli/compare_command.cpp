@@ -183,6 +183,9 @@ class CompareCommand : public Command {
     }
     if (io.json) {
       nlohmann::json j = CompareResultJson(run);
+      std::vector<std::string> warnings = WarningTexts(diagnostics);
+      for (auto& w : WarningTexts(frf_diagnostics)) warnings.push_back(std::move(w));
+      j["warnings"] = warnings;
       j["written"] = written;
       io.PrintJson(j);
     } else {

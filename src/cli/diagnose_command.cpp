@@ -51,6 +51,13 @@ class DiagnoseCommand : public Command {
     Diagnostics frf_diagnostics;
     auto read = ReadFrfFile(frf_path_, &frf_diagnostics);
     const FrfData measured = ToReceptance(ValueOrThrow(std::move(read), frf_diagnostics));
+    std::vector<std::string> warnings = WarningTexts(diagnostics);
+    for (auto& w : WarningTexts(frf_diagnostics)) warnings.push_back(std::move(w));
+    if (!io.json) {
+      for (const auto& d : diagnostics.items()) io.err << d.ToString() << "\n";
+      for (const auto& d : frf_diagnostics.items())
+        if (d.severity != Severity::kNote) io.err << d.ToString() << "\n";
+    }
     FitDataOptions data_options;
     if (!band_.empty()) std::tie(data_options.band_lo_hz, data_options.band_hi_hz) = ParseBand(band_, "--band");
     if (!effects_.empty()) {
@@ -71,7 +78,9 @@ class DiagnoseCommand : public Command {
     const fs::path report_path = report_path_.empty() ? out / "report.html" : fs::path(report_path_);
     if (!no_report_ && !report_path_.empty() && !HtmlReportAvailable())
       throw InputError("", 0, "--report", HtmlReportUnavailableMessage());
-    for (const auto& p : {json_path, model_out, report_path}) RefuseOverwritingInputs(p, {model_path_, frf_path_}, "-o");
+    for (const auto& p : {json_path, model_out}) RefuseOverwritingInputs(p, {model_path_, frf_path_}, "-o");
+    if (!no_report_)
+      RefuseOverwritingInputs(report_path, {model_path_, frf_path_}, report_path_.empty() ? "-o" : "--report");
 
     Diagnostics fit_diagnostics;
     auto prepared = PrepareFitData(measured, model, data_options, &fit_diagnostics);
@@ -108,6 +117,7 @@ class DiagnoseCommand : public Command {
     outputs.Commit();
     if (io.json) {
       nlohmann::json jj = j;
+      jj["warnings"] = warnings;
       jj["written"] = written;
       io.PrintJson(jj);
     } else {

@@ -97,6 +97,7 @@ class ExportCommand : public Command {
       summary["bodies"] = model.num_bodies();
       what = fmt::format("MBDyn input file: {} bodies, {} compliant DOFs", model.num_bodies(), model.num_dofs());
     }
+    summary["warnings"] = WarningTexts(diagnostics);
     if (io.json)
       io.PrintJson(summary);
     else

@@ -127,6 +127,7 @@ class SimulateCommand : public Command {
     }
     summary["elapsed_ms"] =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
+    summary["warnings"] = WarningTexts(diagnostics);
     if (io.json) {
       io.PrintJson(summary);
     } else if (summary["mode"] == "hammer test") {
