@@ -1,0 +1,214 @@
+// Every command (the main job, check, modal, diagnose, simulate, export, compare) meets bad input
+// the same way: exit status 2, one error naming the file, the line or JSON path and what was
+// expected (with --json the one object {"error": {"file", "line", "field", "message"}} on stdout,
+// nothing on stderr), nothing written, and an output path equal to an input refused. The
+// readers' warnings reach --json too.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "support/cli_files.hpp"
+#include "support/run_cli.hpp"
+#include "support/test_models.hpp"
+
+namespace identify {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using testing::CliRun;
+using testing::RunIdentify;
+using testing::SourcePath;
+
+const std::string kModel = SourcePath("models/droop_rein.json");
+const std::string kChain5 = SourcePath("models/variants/chain5_paper.json");
+const std::string kChain4 = SourcePath("models/variants/chain4_rigid_crossbeam.json");
+const std::string kFrf = SourcePath("measurements/droop_rein/frf.csv");
+const std::string kBadModel = SourcePath("tests/data/bad/model_negative_mass.json");
+const std::string kBadFrf = SourcePath("tests/data/bad/frf_nan.csv");
+const std::string kBadUff = SourcePath("tests/data/bad/uff_truncated.uff");
+
+struct Expected {
+  std::string file;
+  int line;  // 0: none
+  std::string field, message;
+};
+const Expected kModelError{kBadModel, 0, "bodies[3].mass", "expected a mass > 0 kg, found -1100"};
+const Expected kFrfError{kBadFrf, 31, "Hzx_re", "\"NaN\" is not a finite number (NaN and Inf are not allowed)"};
+const Expected kUffError{kBadUff, 15, "record 12",
+                         "the dataset 58 that starts at line 1 holds 3 numbers, but record 7 announces 3 complex "
+                         "values (6 numbers): truncated file?"};
+
+std::string Line(const std::vector<std::string>& args) {
+  std::string s = "identify";
+  for (const auto& a : args) s += " " + a;
+  return s;
+}
+
+// Text and --json, both: exit 2, the compiler-style line on stderr, the error object on stdout.
+void ExpectBadInput(std::vector<std::string> args, const Expected& e) {
+  SCOPED_TRACE(Line(args));
+  const CliRun text = RunIdentify(args);
+  EXPECT_EQ(text.status, 2) << text.err;
+  EXPECT_EQ(text.out, "");
+  std::string where = e.file + (e.line > 0 ? ":" + std::to_string(e.line) : "") + ": error: ";
+  if (!e.field.empty()) where += "field '" + e.field + "': ";
+  EXPECT_NE(text.err.find(where + e.message), std::string::npos) << text.err;
+
+  args.push_back("--json");
+  const CliRun r = RunIdentify(args);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(r.err, "");
+  json j;
+  ASSERT_NO_THROW(j = json::parse(r.out)) << r.out;
+  ASSERT_EQ(j.size(), 1u) << r.out;
+  EXPECT_EQ(j["error"]["file"], json(e.file));
+  EXPECT_EQ(j["error"]["line"], e.line > 0 ? json(e.line) : json(nullptr));
+  EXPECT_EQ(j["error"]["field"], e.field.empty() ? json(nullptr) : json(e.field));
+  EXPECT_EQ(j["error"]["message"], e.message);
+}
+
+class EveryCommand : public ::testing::Test {
+ protected:
+  testing::TempDir dir_;
+};
+
+TEST_F(EveryCommand, ABadModelIsExitTwoWithFileAndPath) {
+  const std::string out = dir_ / "out";
+  const std::vector<std::vector<std::string>> runs = {
+      {kBadModel, kFrf, "-o", out},
+      {"check", kBadModel},
+      {"diagnose", kBadModel, kFrf, "-o", out},
+      {"simulate", kBadModel, "-o", dir_ / "sim.csv"},
+      {"export", kBadModel, "--format", "modal", "-o", dir_ / "modal.json"},
+      {"export", kBadModel, "--format", "statespace", "-o", dir_ / "ss.json"},
+      {"compare", kBadModel, kChain5, kFrf},
+      {"compare", kChain5, kBadModel, kFrf, "--report", dir_ / "compare.html"},
+  };
+  for (const auto& args : runs) ExpectBadInput(args, kModelError);
+  EXPECT_TRUE(dir_.Entries().empty()) << "a bad input writes nothing";
+}
+
+TEST_F(EveryCommand, ABadMeasurementIsExitTwoWithFileAndLine) {
+  const std::string out = dir_ / "out";
+  for (const auto& [bad, expected] : {std::pair{kBadFrf, kFrfError}, std::pair{kBadUff, kUffError}}) {
+    const std::vector<std::vector<std::string>> runs = {
+        {kModel, bad, "-o", out},
+        {"modal", bad, "--stab", dir_ / "stab.html"},
+        {"diagnose", kModel, bad, "-o", out},
+        {"compare", kChain5, kChain4, bad},
+        {"compare", kChain5, kChain4, bad, "--patterns-only"},
+    };
+    for (const auto& args : runs) ExpectBadInput(args, expected);
+  }
+  EXPECT_TRUE(dir_.Entries().empty()) << "a bad input writes nothing";
+}
+
+TEST_F(EveryCommand, AnUnknownOptionOrAMissingFileIsExitTwoAsJson) {
+  const std::vector<std::vector<std::string>> runs = {
+      {kModel, kFrf, "--frobnicate"},
+      {"check", kModel, "--frobnicate"},
+      {"modal", kFrf, "--frobnicate"},
+      {"diagnose", kModel, kFrf, "--frobnicate"},
+      {"diagnose", kModel},
+      {"diagnose", kModel, kFrf, "--effects", "gravity,teleportation", "-o", dir_ / "out"},
+      {"simulate", kModel, "--frobnicate"},
+      {"simulate", kModel, "--force", dir_ / "missing.csv", "-o", dir_ / "r.csv"},
+      {"export", kModel, "--frobnicate"},
+      {"export", dir_ / "missing.json", "--format", "modal", "-o", dir_ / "m.json"},
+      {"compare", kChain5, kChain4, kFrf, "--frobnicate"},
+      {"compare", kChain5, kChain4, dir_ / "missing.csv"},
+  };
+  for (const auto& args : runs) {
+    std::vector<std::string> with_json = args;
+    with_json.push_back("--json");
+    SCOPED_TRACE(Line(with_json));
+    const CliRun r = RunIdentify(with_json);
+    EXPECT_EQ(r.status, 2) << r.out;
+    EXPECT_EQ(r.err, "");
+    json j;
+    ASSERT_NO_THROW(j = json::parse(r.out)) << r.out;
+    ASSERT_EQ(j.size(), 1u) << r.out;
+    for (const char* key : {"file", "line", "field", "message"}) EXPECT_TRUE(j["error"].contains(key)) << key;
+    EXPECT_FALSE(j["error"]["message"].get<std::string>().empty());
+    EXPECT_EQ(RunIdentify(args).status, 2);
+  }
+  EXPECT_FALSE(fs::exists(dir_ / "out"));
+}
+
+// Each command that writes refuses to write onto one of its inputs, and leaves it as it was.
+TEST_F(EveryCommand, NoCommandOverwritesAnInput) {
+  const std::string model = dir_ / "model.json", frf = dir_ / "frf.csv";
+  fs::copy_file(kModel, model);
+  fs::copy_file(kFrf, frf);
+  const std::string model_text = testing::ReadText(model), frf_text = testing::ReadText(frf);
+  fs::create_directories(dir_ / "out");
+  fs::copy_file(kModel, dir_ / "out/diagnosis.json");  // the model where diagnose writes
+  testing::WriteText(dir_ / "force.csv", "time_s,F_x\n0,0\n0.001,100\n0.002,0\n");
+  const std::string force_text = testing::ReadText(dir_ / "force.csv");
+  struct Run {
+    std::vector<std::string> args;
+    std::string field, output, input;
+  };
+  const std::vector<Run> runs = {
+      {{model, frf, "--report", frf, "-o", dir_ / "fit"}, "--report", frf, frf},
+      {{"modal", frf, "--stab", frf}, "--stab", frf, frf},
+      {{"diagnose", dir_ / "out/diagnosis.json", frf, "-o", dir_ / "out"}, "-o", dir_ / "out/diagnosis.json",
+       dir_ / "out/diagnosis.json"},
+      {{"diagnose", model, frf, "--report", model, "-o", dir_ / "d"}, "--report", model, model},
+      {{"simulate", model, "-o", model}, "--output", model, model},
+      {{"simulate", model, "--force", dir_ / "force.csv", "-o", dir_ / "force.csv"}, "--output", dir_ / "force.csv",
+       dir_ / "force.csv"},
+      {{"export", model, "--format", "uff", "-o", model}, "--output", model, model},
+      {{"compare", kChain5, kChain4, frf, "--report", frf, "--patterns-only"}, "--report", frf, frf},
+  };
+  for (const auto& run : runs) {
+    std::vector<std::string> args = run.args;
+    args.push_back("--json");
+    SCOPED_TRACE(Line(args));
+    const CliRun r = RunIdentify(args);
+    EXPECT_EQ(r.status, 2) << r.out;
+    json j;
+    ASSERT_NO_THROW(j = json::parse(r.out)) << r.out;
+    EXPECT_EQ(j["error"]["field"], run.field);
+    EXPECT_EQ(j["error"]["message"], "output path '" + run.output + "' is the input '" + run.input +
+                                         "': refusing to overwrite an input; choose another output path");
+  }
+  EXPECT_EQ(testing::ReadText(model), model_text);
+  EXPECT_EQ(testing::ReadText(frf), frf_text);
+  EXPECT_EQ(testing::ReadText(dir_ / "out/diagnosis.json"), model_text);
+  EXPECT_EQ(testing::ReadText(dir_ / "force.csv"), force_text);
+  EXPECT_EQ(dir_.Entries(), (std::vector<std::string>{"force.csv", "frf.csv", "model.json", "out"}));
+}
+
+// A reader's warning ("truncated file?") is part of the result a script reads, not only of the
+// text on stderr.
+TEST_F(EveryCommand, ReaderWarningsReachTheJson) {
+  std::string text = testing::ReadText(kFrf);
+  ASSERT_EQ(text.back(), '\n');
+  text.pop_back();  // the last line without its line end
+  const std::string frf = dir_ / "frf.csv";
+  testing::WriteText(frf, text);
+  const std::string warning = frf + ":" + std::to_string(std::count(text.begin(), text.end(), '\n') + 1) +
+                              ": warning: the last line has no line end: truncated file?";
+  auto has = [&](const json& warnings) {
+    for (const auto& w : warnings)
+      if (w == warning) return true;
+    return false;
+  };
+  const CliRun modal = RunIdentify({"modal", frf, "--json"});
+  ASSERT_EQ(modal.status, 0) << modal.out;
+  EXPECT_TRUE(has(json::parse(modal.out)["warnings"])) << modal.out;
+  const CliRun compare = RunIdentify({"compare", kChain5, kChain4, frf, "--patterns-only", "--json"});
+  ASSERT_EQ(compare.status, 0) << compare.out;
+  EXPECT_TRUE(has(json::parse(compare.out)["warnings"])) << compare.out;
+  const CliRun compare_text = RunIdentify({"compare", kChain5, kChain4, frf, "--patterns-only"});
+  EXPECT_NE(compare_text.err.find(warning), std::string::npos) << compare_text.err;
+}
+
+}  // namespace
+}  // namespace identify
