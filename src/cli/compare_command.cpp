@@ -208,6 +208,9 @@ class CompareCommand : public Command {
     outputs.Commit();
     if (io.json) {
       nlohmann::json jj = j;
+      std::vector<std::string> warnings = WarningTexts(diagnostics);
+      for (auto& w : WarningTexts(frf_diagnostics)) warnings.push_back(std::move(w));
+      jj["warnings"] = warnings;
       jj["written"] = written;
       for (const auto& n : notes) jj["notes"].push_back(n);
       io.PrintJson(jj);
