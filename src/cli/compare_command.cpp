@@ -147,21 +147,7 @@ class CompareCommand : public Command {
     FitData data = ValueOrThrow(std::move(prepared), fit_diagnostics);
 
     Progress progress(io.interactive);
-    ModalEstimationOptions estimation;
-    estimation.band_lo_hz = data.band_lo_hz;
-    estimation.band_hi_hz = data.band_hi_hz;
-    int last = 0;
-    estimation.progress = [&](int done, int total) {
-      if (last == 0) progress.Start("modal estimation", total);
-      progress.Step(done - last);
-      last = done;
-    };
-    const ModalEstimate estimate = EstimateModes(measured, estimation);
-    progress.Finish();
-    if (!estimate.ok())
-      data.notes.push_back("modal estimation: " + estimate.message + "; the fits use the receptances alone");
-    else
-      AttachMeasuredModes(estimate, &data);
+    const ModalEstimate estimate = EstimateAndAttachModes(measured, &data, &progress);
 
     const std::vector<std::string> labels = Labels(model_paths);
     Comparison comparison = patterns_only_ ? CompareTipPatterns(models, labels, data)

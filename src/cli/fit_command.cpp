@@ -113,21 +113,7 @@ class FitCommand : public Command {
 
     // The measured modes: the rational-fraction (pLSCF + LSFD) estimate of the same FRFs.
     Progress progress(io.interactive);
-    ModalEstimationOptions estimation;
-    estimation.band_lo_hz = data.band_lo_hz;
-    estimation.band_hi_hz = data.band_hi_hz;
-    int last = 0;
-    estimation.progress = [&](int done, int total) {
-      if (last == 0) progress.Start("modal estimation", total);
-      progress.Step(done - last);
-      last = done;
-    };
-    const ModalEstimate estimate = EstimateModes(measured, estimation);
-    progress.Finish();
-    if (!estimate.ok())
-      data.notes.push_back("modal estimation: " + estimate.message + "; the fit uses the receptances alone");
-    else
-      AttachMeasuredModes(estimate, &data);
+    const ModalEstimate estimate = EstimateAndAttachModes(measured, &data, &progress);
 
     const FitResult result = Identify(model, data, options_, &progress);
 

@@ -17,9 +17,6 @@ namespace {
 
 using cd = std::complex<double>;
 
-ObjectiveWeights ModelWeights(const ChainModel& m) {
-  return {m.fit.weight_frequency, m.fit.weight_damping, m.fit.weight_receptance, m.fit.weight_residue};
-}
 
 // Standardised receptance misfit of a problem at x (sum of squares), or +inf.
 double ReceptanceChi2(const IdentificationProblem& p, const Eigen::VectorXd& x) {
@@ -82,7 +79,7 @@ struct Refit {
 // Refits a candidate from the current fit: every start set of its new parameters, Levenberg-
 // Marquardt on the whole objective; the best.
 Refit RefitCandidate(const EffectCandidate& c, const FitData& data) {
-  const IdentificationProblem p(c.model, data, ModelWeights(c.model));
+  const IdentificationProblem p(c.model, data, ObjectiveWeightsOf(c.model));
   std::vector<Eigen::VectorXd> starts;
   if (c.start_sets.empty()) starts.push_back(p.StartX());
   for (const auto& set : c.start_sets) {
@@ -115,7 +112,7 @@ EffectScore Score(const EffectCandidate& c, const FitData& data, const ModalEsti
   s.gap_before = gap0.total;
   const Refit r = RefitCandidate(c, data);
   if (!std::isfinite(r.cost)) return s;
-  const IdentificationProblem p(c.model, data, ModelWeights(c.model));
+  const IdentificationProblem p(c.model, data, ObjectiveWeightsOf(c.model));
   s.ok = true;
   s.x = r.x;
   s.fitted = WithParameterValues(c.model, p.parameters(), p.Values(r.x));
@@ -146,7 +143,7 @@ EffectScore Score(const EffectCandidate& c, const FitData& data, const ModalEsti
 
 // The effect's own parameters with their 95 % intervals (the covariance of the whole refit).
 void FillSize(const FitData& data, const DiagnosisOptions& options, EffectScore* s) {
-  const IdentificationProblem p(s->fitted, data, ModelWeights(s->fitted));
+  const IdentificationProblem p(s->fitted, data, ObjectiveWeightsOf(s->fitted));
   const FitResult at = EvaluateAt(p, p.StartX(), true, options.fit);
   s->size.clear();
   for (const auto& e : at.parameters)
@@ -287,7 +284,7 @@ Diagnosis Diagnose(const ChainModel& model, const FitData& data, const ModalEsti
     return out;
   }
   const ChainModel fitted = out.base.fitted_model;
-  const IdentificationProblem p0(fitted, data, ModelWeights(fitted));
+  const IdentificationProblem p0(fitted, data, ObjectiveWeightsOf(fitted));
   out.gap = AnalyseGap(p0, p0.StartX(), estimate);
   int heldout_residuals = 0;
   out.heldout_base = HeldOut(fitted, data, &heldout_residuals);
@@ -345,7 +342,7 @@ Diagnosis Diagnose(const ChainModel& model, const FitData& data, const ModalEsti
   ChainModel accepted = fitted;
   if (best && best->significant) {
     accepted = best->fitted;
-    const IdentificationProblem pb(best->fitted, data, ModelWeights(best->fitted));
+    const IdentificationProblem pb(best->fitted, data, ObjectiveWeightsOf(best->fitted));
     const GapBreakdown gap1 = AnalyseGap(pb, pb.StartX(), estimate);
     const double heldout1 = best->heldout;
     std::vector<std::pair<EffectKind, std::string>> seconds;
@@ -368,7 +365,7 @@ Diagnosis Diagnose(const ChainModel& model, const FitData& data, const ModalEsti
     if (out.best_two) FillSize(data, options, &*out.best_two);
     if (out.best_two) accepted = out.best_two->fitted;
   }
-  const IdentificationProblem pa(accepted, data, ModelWeights(accepted));
+  const IdentificationProblem pa(accepted, data, ObjectiveWeightsOf(accepted));
   out.gap_after = AnalyseGap(pa, pa.StartX(), estimate);
 
   // Verdict.
@@ -430,11 +427,7 @@ Diagnosis DiagnoseMeasurement(const ChainModel& model, const FrfData& measured, 
   Diagnostics diagnostics;
   auto prepared = PrepareFitData(measured, model, data_options, &diagnostics);
   FitData data = ValueOrThrow(std::move(prepared), diagnostics);
-  ModalEstimationOptions estimation;
-  estimation.band_lo_hz = data.band_lo_hz;
-  estimation.band_hi_hz = data.band_hi_hz;
-  ModalEstimate estimate = EstimateModes(measured, estimation);
-  if (estimate.ok()) AttachMeasuredModes(estimate, &data);
+  ModalEstimate estimate = EstimateAndAttachModes(measured, &data, progress);
   Diagnosis d = Diagnose(model, data, estimate, options, progress);
   if (data_out) *data_out = std::move(data);
   if (estimate_out) *estimate_out = std::move(estimate);

@@ -250,15 +250,7 @@ FitResult EvaluateAt(const IdentificationProblem& problem, const Eigen::VectorXd
 
 FitResult Identify(const ChainModel& model, const FitData& data, const FitOptions& options, Progress* progress) {
   const auto t0 = std::chrono::steady_clock::now();
-  ObjectiveWeights weights;
-  if (options.weights) {
-    weights = *options.weights;
-  } else {
-    weights.frequency = model.fit.weight_frequency;
-    weights.damping = model.fit.weight_damping;
-    weights.receptance = model.fit.weight_receptance;
-    weights.residue = model.fit.weight_residue;
-  }
+  const ObjectiveWeights weights = ObjectiveWeightsOf(model, options.weights);
   const IdentificationProblem problem(model, data, weights);
   // The search runs on the modal residuals alone (cheap, smooth); without measured modes it
   // needs the receptance.

@@ -270,4 +270,24 @@ void AttachMeasuredModes(const ModalEstimate& estimate, FitData* data) {
   }
 }
 
+ModalEstimate EstimateAndAttachModes(const FrfData& measured, FitData* data, Progress* progress) {
+  ModalEstimationOptions estimation;
+  estimation.band_lo_hz = data->band_lo_hz;
+  estimation.band_hi_hz = data->band_hi_hz;
+  int last = 0;
+  if (progress)
+    estimation.progress = [&](int done, int total) {
+      if (last == 0) progress->Start("modal estimation", total);
+      progress->Step(done - last);
+      last = done;
+    };
+  ModalEstimate estimate = EstimateModes(measured, estimation);
+  if (progress) progress->Finish();
+  if (!estimate.ok())
+    data->notes.push_back("modal estimation: " + estimate.message + "; the fit uses the receptances alone");
+  else
+    AttachMeasuredModes(estimate, data);
+  return estimate;
+}
+
 }  // namespace identify

@@ -428,4 +428,9 @@ Eigen::MatrixXcd IdentificationProblem::ModelReceptance(const FitWorkspace& ws) 
   return ModelReceptanceAt(ws, data_.omega);
 }
 
+ObjectiveWeights ObjectiveWeightsOf(const ChainModel& model, const std::optional<ObjectiveWeights>& override) {
+  if (override) return *override;
+  return {model.fit.weight_frequency, model.fit.weight_damping, model.fit.weight_receptance, model.fit.weight_residue};
+}
+
 }  // namespace identify

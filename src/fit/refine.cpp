@@ -12,15 +12,7 @@ namespace identify {
 FitResult RefineFit(const ChainModel& model, const FitData& data, const Eigen::VectorXd& values,
                     const FitOptions& fit_options, const RefineOptions& options) {
   const auto t0 = std::chrono::steady_clock::now();
-  ObjectiveWeights weights;
-  if (fit_options.weights) {
-    weights = *fit_options.weights;
-  } else {
-    weights.frequency = model.fit.weight_frequency;
-    weights.damping = model.fit.weight_damping;
-    weights.receptance = model.fit.weight_receptance;
-    weights.residue = model.fit.weight_residue;
-  }
+  const ObjectiveWeights weights = ObjectiveWeightsOf(model, fit_options.weights);
   const IdentificationProblem problem(model, data, weights);
   assert(values.size() == static_cast<Eigen::Index>(problem.parameters().size()));
   const internal::LocalResult r =

@@ -90,11 +90,7 @@ BENCHMARK(BM_IdentifySynthetic)->Arg(8)->Arg(64)->Unit(benchmark::kMillisecond)-
 FitData ShippedFitData(const FrfData& measured) {
   Diagnostics d;
   FitData data = *PrepareFitData(measured, Model(), {}, &d);
-  ModalEstimationOptions eo;
-  eo.band_lo_hz = data.band_lo_hz;
-  eo.band_hi_hz = data.band_hi_hz;
-  const ModalEstimate estimate = EstimateModes(measured, eo);
-  if (estimate.ok()) AttachMeasuredModes(estimate, &data);
+  EstimateAndAttachModes(measured, &data);
   return data;
 }
 const FrfData& ShippedMeasurement() {

@@ -19,11 +19,7 @@ inline FitData VirtualTestFitData(const ChainModel& truth, const ChainModel& mod
   auto prepared = PrepareFitData(measured, model, {}, &d);
   if (!prepared) throw std::runtime_error("PrepareFitData: " + d.ToString());
   FitData data = std::move(*prepared);
-  ModalEstimationOptions eo;
-  eo.band_lo_hz = data.band_lo_hz;
-  eo.band_hi_hz = data.band_hi_hz;
-  const ModalEstimate estimate = EstimateModes(measured, eo);
-  if (estimate.ok()) AttachMeasuredModes(estimate, &data);
+  EstimateAndAttachModes(measured, &data);
   return data;
 }
 

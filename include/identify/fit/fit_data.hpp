@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "identify/common/diagnostics.hpp"
+#include "identify/common/progress.hpp"
 #include "identify/measurement/frf_data.hpp"
 #include "identify/measurement/modal_estimation.hpp"
 #include "identify/model/chain_model.hpp"
@@ -83,6 +84,11 @@ std::optional<FitData> PrepareFitData(const FrfData& receptance, const ChainMode
 /// Takes the estimator's modes that lie in the fitted band as the measured modes, with their
 /// residues reordered to the fit's channels (a channel the estimate lacks gets residue 0).
 void AttachMeasuredModes(const ModalEstimate& estimate, FitData* data);
+
+/// The measured modes: the rational-fraction (pLSCF + LSFD) estimate of `measured` on the fit
+/// band of `data`, attached to it; when it finds none, a note says the fit uses the receptances
+/// alone. Progress, if given, shows the estimation.
+ModalEstimate EstimateAndAttachModes(const FrfData& measured, FitData* data, Progress* progress = nullptr);
 
 /// The same data on a subset of its lines (indices into f_hz), for held-out fits; the measured
 /// modes are dropped unless `keep_modes` (they summarise every line).

@@ -15,6 +15,7 @@
 
 #include <Eigen/Core>
 #include <string>
+#include <optional>
 #include <vector>
 
 #include "identify/dynamics/mbk.hpp"
@@ -33,6 +34,9 @@ struct ObjectiveWeights {
   double receptance = 1.0;  ///< a3
   double residue = 1.0;     ///< a4 (the residue term the paper's conclusion asks for)
 };
+
+/// The weights of the model's "fit" section, or `override` where given (a command line's).
+ObjectiveWeights ObjectiveWeightsOf(const ChainModel& model, const std::optional<ObjectiveWeights>& override = {});
 
 /// Floors of the modal uncertainties (relative), used where the estimator's spread is smaller:
 /// the spread over model orders understates what a rational-fraction fit really knows.
