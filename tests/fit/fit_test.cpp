@@ -11,24 +11,11 @@
 namespace identify {
 namespace {
 
-// A machine of known truth: the shipped model with its parameters moved away from the start
-// values (the true machine is not the model's start).
-ChainModel Truth() {
-  ChainModel t = testing::DroopRein();
-  const double k[5] = {1.15e11, 3.7e9, 4.0e8, 1.8e9, 1.16e9};
-  const double b[5] = {1.5e7, 2.8e6, 1.07e5, 1.67e5, 2.05e5};
-  for (int i = 0; i < 5; ++i) {
-    t.dofs[static_cast<size_t>(i)].stiffness.start = k[i];
-    t.dofs[static_cast<size_t>(i)].damping.start = b[i];
-  }
-  return t;
-}
-
 // Correct digits of an estimate, in the manner of Ceres' NIST example: -log10 |rel error|.
 double LogRelativeError(double estimate, double truth) { return -std::log10(std::abs(estimate - truth) / std::abs(truth)); }
 
 TEST(Fit, RecoversKnownParametersFromExactData) {
-  const ChainModel truth = Truth();
+  const ChainModel truth = testing::KnownTruth();
   const FitData data = testing::MakeSyntheticFitData(truth, 0.0);
   FitOptions options;
   options.starts = 8;
@@ -45,7 +32,7 @@ TEST(Fit, RecoversKnownParametersFromExactData) {
 TEST(Fit, WithoutMeasuredModesTheSearchUsesTheReceptance) {
   // A modal estimate that found nothing leaves the modal residuals empty: the fit must still
   // find the truth from the FRFs alone.
-  const ChainModel truth = Truth();
+  const ChainModel truth = testing::KnownTruth();
   FitData data = testing::MakeSyntheticFitData(truth, 0.0);
   data.modes.clear();
   FitOptions options;
@@ -58,7 +45,7 @@ TEST(Fit, WithoutMeasuredModesTheSearchUsesTheReceptance) {
 }
 
 TEST(Fit, IntervalsCoverTheTruthWithNoise) {
-  const ChainModel truth = Truth();
+  const ChainModel truth = testing::KnownTruth();
   const FitData data = testing::MakeSyntheticFitData(truth, 0.01, 7);
   FitOptions options;
   options.starts = 4;
@@ -78,7 +65,7 @@ TEST(Fit, IntervalsCoverTheTruthWithNoise) {
 // NaN in the objective (here a measured value that is not a number, which the readers never
 // let through) is reported, never hidden: no estimate, and a warning that says so.
 TEST(Fit, ANonFiniteObjectiveIsReportedNotHidden) {
-  FitData data = testing::MakeSyntheticFitData(Truth(), 0.0);
+  FitData data = testing::MakeSyntheticFitData(testing::KnownTruth(), 0.0);
   data.channels[0].H[10] = std::complex<double>(std::numeric_limits<double>::quiet_NaN(), 0.0);
   FitOptions options;
   options.starts = 2;
@@ -93,7 +80,7 @@ TEST(Fit, ANonFiniteObjectiveIsReportedNotHidden) {
 // A budget too small to converge is said, with the budget. (Noisy data: exact data put the
 // modal optimum, where the refinement starts, on the whole objective's.)
 TEST(Fit, NoConvergenceWithinTheBudgetIsAWarning) {
-  const FitData data = testing::MakeSyntheticFitData(Truth(), 0.01, 7);
+  const FitData data = testing::MakeSyntheticFitData(testing::KnownTruth(), 0.01, 7);
   FitOptions options;
   options.starts = 1;
   options.simplex_max_evaluations = 2;

@@ -9,21 +9,10 @@
 namespace identify {
 namespace {
 
-ChainModel Truth() {
-  ChainModel t = testing::DroopRein();
-  const double k[5] = {1.15e11, 3.7e9, 4.0e8, 1.8e9, 1.16e9};
-  const double b[5] = {1.5e7, 2.8e6, 1.07e5, 1.67e5, 2.05e5};
-  for (int i = 0; i < 5; ++i) {
-    t.dofs[static_cast<size_t>(i)].stiffness.start = k[i];
-    t.dofs[static_cast<size_t>(i)].damping.start = b[i];
-  }
-  return t;
-}
-
 double LogRelativeError(double estimate, double truth) { return -std::log10(std::abs(estimate - truth) / std::abs(truth)); }
 
 TEST(RefineFit, FromNearTheOptimumItReachesTheTruthOfExactData) {
-  const ChainModel truth = Truth();
+  const ChainModel truth = testing::KnownTruth();
   const FitData data = testing::MakeSyntheticFitData(truth, 0.0);
   const auto params = ListParameters(truth);
   const Eigen::VectorXd tv = StartValues(params);
@@ -40,7 +29,7 @@ TEST(RefineFit, FromNearTheOptimumItReachesTheTruthOfExactData) {
 }
 
 TEST(RefineFit, WithoutCovarianceTheIntervalsAreUnknown) {
-  const ChainModel truth = Truth();
+  const ChainModel truth = testing::KnownTruth();
   const FitData data = testing::MakeSyntheticFitData(truth, 0.01, 3);
   RefineOptions o;
   o.with_covariance = false;
@@ -56,7 +45,7 @@ TEST(RefineFit, WithoutCovarianceTheIntervalsAreUnknown) {
 
 TEST(RefineFit, StartValuesAreClampedToTheBounds) {
   const ChainModel model = testing::DroopRein();
-  const FitData data = testing::MakeSyntheticFitData(Truth(), 0.0);
+  const FitData data = testing::MakeSyntheticFitData(testing::KnownTruth(), 0.0);
   const auto params = ListParameters(model);
   Eigen::VectorXd v = StartValues(params);
   v[0] = params[0].spec.upper * 1e3;  // k_theta far above its bound

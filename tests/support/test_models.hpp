@@ -19,6 +19,19 @@ inline bool SharedAvailable() { return std::filesystem::exists(IDENTIFY_SHARED_D
 
 inline ChainModel DroopRein() { return LoadChainModelOrThrow(SourcePath("models/droop_rein.json")); }
 
+// A machine of known truth: the shipped model with its parameters moved away from the start
+// values (the true machine is not the model's start).
+inline ChainModel KnownTruth() {
+  ChainModel t = DroopRein();
+  const double k[5] = {1.15e11, 3.7e9, 4.0e8, 1.8e9, 1.16e9};
+  const double b[5] = {1.5e7, 2.8e6, 1.07e5, 1.67e5, 2.05e5};
+  for (int i = 0; i < 5; ++i) {
+    t.dofs[static_cast<size_t>(i)].stiffness.start = k[i];
+    t.dofs[static_cast<size_t>(i)].damping.start = b[i];
+  }
+  return t;
+}
+
 inline Mbk StartMbk(const ChainModel& model) {
   const auto params = ListParameters(model);
   return AssembleMbk(model, params, StartValues(params));
