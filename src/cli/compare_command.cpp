@@ -67,6 +67,8 @@ class CompareCommand : public Command {
     app.add_flag("--no-report", no_report_, "Do not write the HTML report");
     app.add_option("--starts", options_.fit.starts, "Starts of each chain's multistart fit")->capture_default_str()
         ->check(CLI::Range(1, 100000));
+    app.add_flag("--nominal-blows{false}", options_.fit.blow_directions,
+                 "Take the hammer blows along their nominal directions (default: fit their mean tilt, blow_<b>_<c>)");
     app.add_option("--seed", options_.fit.seed, "Seed of the start design")->capture_default_str();
     app.add_option("--threads", options_.fit.threads, "Worker threads of the whole comparison (0: all cores)")
         ->capture_default_str()

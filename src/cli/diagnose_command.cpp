@@ -33,6 +33,8 @@ class DiagnoseCommand : public Command {
     app.add_option("-o,--out", out_dir_, "Output folder: diagnosis.json, the extended model, report.html")
         ->capture_default_str();
     app.add_option("--starts", options_.fit.starts, "Starts of the base fit's multistart")->capture_default_str();
+    app.add_flag("--nominal-blows{false}", options_.fit.blow_directions,
+                 "Take the hammer blows along their nominal directions (default: fit their mean tilt, blow_<b>_<c>)");
     app.add_option("--seed", options_.fit.seed, "Seed of the start design")->capture_default_str();
     app.add_option("--band", band_, "Fitted band LO:HI in Hz");
     app.add_option("--effects", effects_, "Only these effects, comma separated (default: all)");

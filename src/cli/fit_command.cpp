@@ -42,6 +42,8 @@ class FitCommand : public Command {
                    "they run out")
         ->capture_default_str()
         ->check(CLI::Range(1, 100000000));
+    app.add_flag("--nominal-blows{false}", options_.blow_directions,
+                 "Take the hammer blows along their nominal directions (default: fit their mean tilt, blow_<b>_<c>)");
     app.add_option("--seed", options_.seed, "Seed of the space-filling start design")->capture_default_str();
     app.add_option("--spread", options_.start_spread_decades,
                    "Spread of the starts around the model's start values, decades each side (0: the whole box of "

@@ -101,12 +101,17 @@ class TaskPool {
 
 void Summarise(const FitData& data, ModelComparison* m) {
   const FitResult& f = m->fit;
-  m->parameters = static_cast<int>(f.parameters.size());
+  // The chain's own parameters: the blows' tilts belong to the test and every chain has the
+  // same ones, so they change no difference between chains.
+  auto is_test = [](const ParameterEstimate& p) { return p.name.rfind("blow_", 0) == 0; };
+  m->parameters = static_cast<int>(std::count_if(f.parameters.begin(), f.parameters.end(),
+                                                 [&](const ParameterEstimate& p) { return !is_test(p); }));
   m->unpaired_modes = 0;
   for (const auto& mc : f.modes) m->unpaired_modes += mc.measured >= 0 && mc.model_pole < 0;
   m->identifiable = f.ok;
   m->worst_factor = 0;
   for (const ParameterEstimate& p : f.parameters) {
+    if (is_test(p)) continue;
     if (!p.identifiable || p.at_bound) {
       m->identifiable = false;
       m->not_identifiable.push_back(p.name);
@@ -144,8 +149,8 @@ void RefineFromNested(const std::vector<FitResult>& snapshot, const FitData& dat
   if (best < 0) return;
   const ModelComparison& inner = (*models)[static_cast<size_t>(best)];
   const auto t0 = Clock::now();
-  FitResult r = RefineFit(outer.model, data, NestedValues(inner.model, snapshot[static_cast<size_t>(best)].values, outer.model),
-                          options);
+  const FitResult& inner_fit = snapshot[static_cast<size_t>(best)];
+  FitResult r = RefineFit(outer.model, data, NestedValues(inner_fit.fitted_model, inner_fit.values, outer.model), options);
   outer.seconds += Seconds(t0, Clock::now());
   if (!r.ok || (own.ok && !(r.objective < own.objective))) return;
   r.warnings.insert(r.warnings.begin(),
@@ -270,8 +275,10 @@ Comparison CompareModels(const std::vector<ChainModel>& models, const std::vecto
       RefineOptions ro;
       ro.max_iterations = options.heldout_iterations;
       ro.with_covariance = false;
-      const FitResult r = RefineFit(m.model, training[static_cast<size_t>(s)], m.fit.values, options.fit, ro);
-      Prediction pr = Predict(m.model, data, out.splits[static_cast<size_t>(s)], r.ok ? r.values : m.fit.values);
+      // From the fit of the whole, in its own parameters (the chain's, and the blows' it freed).
+      const ChainModel& fitted = m.fit.fitted_model;
+      const FitResult r = RefineFit(fitted, training[static_cast<size_t>(s)], m.fit.values, options.fit, ro);
+      Prediction pr = Predict(fitted, data, out.splits[static_cast<size_t>(s)], r.ok ? r.values : m.fit.values);
       pr.ok = pr.ok && r.ok;
       pr.converged = r.converged;
       pr.seconds = Seconds(ts, Clock::now());
@@ -356,7 +363,7 @@ Comparison CompareModels(const std::vector<ChainModel>& models, const std::vecto
   for (int i = 0; i < n; ++i) {
     const ModelComparison& m = out.models[static_cast<size_t>(i)];
     if (!m.fit.ok) continue;
-    const Eigen::MatrixXcd e = StandardisedResiduals(m.model, data, m.fit.values);
+    const Eigen::MatrixXcd e = StandardisedResiduals(m.fit.fitted_model, data, m.fit.values);
     if (e.size() == 0) continue;
     Eigen::MatrixXcd eu(e.rows(), static_cast<Eigen::Index>(used.size()));
     for (size_t k = 0; k < used.size(); ++k) eu.col(static_cast<Eigen::Index>(k)) = e.col(used[k]);

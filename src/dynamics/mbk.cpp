@@ -108,6 +108,7 @@ void UpdateMbk(const ChainModel& model, const std::vector<ParameterInfo>& params
   double angle[3] = {0, 0, 0};
   double kp_scale = model.gravity.stiffness_scale.start;
   mbk->window_decay = 0.0;
+  Eigen::Matrix3d blow = Eigen::Matrix3d::Identity();
   if (HasBodyParameters(params)) {  // M and Kp follow the fitted masses and COGs
     const BodyState st = BodiesAt(model, params, values);
     mbk->M = MassMatrixOf(model, st);
@@ -123,6 +124,7 @@ void UpdateMbk(const ChainModel& model, const std::vector<ParameterInfo>& params
       case ParameterKind::kCoupling: coupling[t] = v; break;
       case ParameterKind::kSensorAngle: angle[t] = v; break;
       case ParameterKind::kWindowDecay: mbk->window_decay = v; break;
+      case ParameterKind::kBlowAngle: blow(t % 3, t / 3) = v; break;
       case ParameterKind::kBodyMass:
       case ParameterKind::kBodyCog: break;  // above
       case ParameterKind::kGravityScale: kp_scale = v; break;
@@ -140,6 +142,7 @@ void UpdateMbk(const ChainModel& model, const std::vector<ParameterInfo>& params
   mbk->K_loss = (eta.array() * k.array()).matrix().asDiagonal();
   mbk->hysteretic = (eta.array() != 0.0).any();
   mbk->R_sensor = SensorRotation(angle[0], angle[1], angle[2]);
+  mbk->D_blow = blow;
 }
 
 Mbk AssembleMbk(const ChainModel& model, const std::vector<ParameterInfo>& params, const Eigen::VectorXd& values) {
@@ -201,7 +204,8 @@ std::vector<MbkDerivative> MbkDerivatives(const ChainModel& model, const std::ve
         break;
       }
       case ParameterKind::kSensorAngle:
-      case ParameterKind::kWindowDecay: break;
+      case ParameterKind::kWindowDecay:
+      case ParameterKind::kBlowAngle: break;
       case ParameterKind::kGravityScale:
         d.zero = false;
         d.dK = GravityStiffnessOf(model, st);

@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "fit/local_solvers.hpp"
+#include "identify/model/kinematics.hpp"
 #include "identify/model/parameters.hpp"
 
 namespace identify {
@@ -248,7 +249,10 @@ FitResult EvaluateAt(const IdentificationProblem& problem, const Eigen::VectorXd
   return res;
 }
 
-FitResult Identify(const ChainModel& model, const FitData& data, const FitOptions& options, Progress* progress) {
+namespace {
+
+// The machine's identification: multistart search, then refinement of the best optima.
+FitResult IdentifyMachine(const ChainModel& model, const FitData& data, const FitOptions& options, Progress* progress) {
   const auto t0 = std::chrono::steady_clock::now();
   const ObjectiveWeights weights = ObjectiveWeightsOf(model, options.weights);
   const IdentificationProblem problem(model, data, weights);
@@ -481,6 +485,86 @@ FitResult Identify(const ChainModel& model, const FitData& data, const FitOption
   result.stage_seconds = {{"multistart", std::chrono::duration<double>(t_multistart - t0).count()},
                           {"refinement", std::chrono::duration<double>(t_refine - t_multistart).count()},
                           {"intervals", std::chrono::duration<double>(t_end - t_refine).count()}};
+  return result;
+}
+
+// The model with every free blow tilt fixed at its start value (the search leaves them alone).
+ChainModel WithFixedBlowDirections(const ChainModel& model, bool* had_free) {
+  ChainModel out = model;
+  for (auto& row : out.observation.blow)
+    for (ParameterSpec& spec : row)
+      if (!spec.fixed) {
+        *had_free = true;
+        spec = {spec.start, spec.start, spec.start, true};
+      }
+  return out;
+}
+
+}  // namespace
+
+ChainModel WithFreeBlowDirections(const ChainModel& model, const FitData& data, double bound) {
+  ChainModel out = model;
+  const Eigen::MatrixXd G = TipMap(model, model.measurement_point);
+  const double scale = G.rowwise().norm().maxCoeff();
+  for (const FitChannel& ch : data.channels)
+    for (int c = 0; c < 3; ++c) {
+      ParameterSpec& spec = out.observation.blow[static_cast<size_t>(ch.excitation)][static_cast<size_t>(c)];
+      if (c == ch.excitation || !spec.fixed || G.row(c).norm() <= 1e-9 * scale) continue;
+      spec = {std::clamp(spec.start, -bound, bound), -bound, bound, false};
+      out.observation.active = true;
+    }
+  return out;
+}
+
+FitResult Identify(const ChainModel& model, const FitData& data, const FitOptions& options, Progress* progress) {
+  // The blow tilts are nuisances of the test, small and smooth in the objective: the search
+  // would spend its simplex on them for nothing, so they join only the last refinement.
+  bool had_free = false;
+  const ChainModel machine = WithFixedBlowDirections(model, &had_free);
+  FitResult stage = IdentifyMachine(machine, data, options, progress);
+  // The search's end points and alternative, in the input model's parameters (the fixed blows
+  // at zero are not among the machine's).
+  const std::vector<ParameterInfo> from = ListParameters(machine), to = ListParameters(model);
+  auto to_input = [&](const Eigen::VectorXd& v) {
+    if (v.size() == 0) return v;
+    Eigen::VectorXd out = StartValues(to);
+    for (size_t i = 0; i < to.size(); ++i)
+      if (const int j = FindParameter(from, to[i].name); j >= 0) out[static_cast<Eigen::Index>(i)] = v[j];
+    return out;
+  };
+  for (Eigen::VectorXd& v : stage.start_values) v = to_input(v);
+  if (stage.alternative) stage.alternative->second = to_input(stage.alternative->second);
+  if (!stage.ok || !(options.blow_directions || had_free)) return stage;
+  const auto t0 = std::chrono::steady_clock::now();
+  ChainModel at_optimum = WithParameterValues(machine, ListParameters(machine), stage.values);
+  for (size_t b = 0; b < 3; ++b)  // the blows the input model frees, free again
+    for (size_t c = 0; c < 3; ++c)
+      if (!model.observation.blow[b][c].fixed) at_optimum.observation.blow[b][c] = model.observation.blow[b][c];
+  if (options.blow_directions) at_optimum = WithFreeBlowDirections(at_optimum, data, options.blow_bound);
+  const IdentificationProblem problem(at_optimum, data, ObjectiveWeightsOf(at_optimum, options.weights));
+  if (problem.num_free() == static_cast<int>(stage.free_names.size())) return stage;  // nothing to add
+  const internal::LocalResult r =
+      internal::LevenbergMarquardt(problem, problem.StartX(), true, std::max(1, options.refine_max_iterations));
+  if (!std::isfinite(r.cost) || !(r.cost <= stage.objective)) return stage;
+  FitResult result = EvaluateAt(problem, r.x, true, options);
+  if (!result.ok) return stage;
+  // What the search found stays the search's (in the machine's parameters).
+  result.starts_total = stage.starts_total;
+  result.starts_reached_best = stage.starts_reached_best;
+  result.start_costs = stage.start_costs;
+  result.start_reached_best = stage.start_reached_best;
+  result.start_values = stage.start_values;
+  result.alternative = stage.alternative;
+  result.start_misfit_total = stage.start_misfit_total;
+  result.converged = r.converged;
+  if (!r.converged)
+    result.warnings.push_back("the refinement stopped before meeting its tolerance" +
+                              (r.message.empty() ? std::string() : ": " + r.message));
+  const double extra = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  result.stage_seconds = stage.stage_seconds;
+  for (auto& [name, seconds] : result.stage_seconds)
+    if (name == "refinement") seconds += extra;
+  result.seconds = stage.seconds + extra;
   return result;
 }
 

@@ -33,11 +33,24 @@ Eigen::Matrix3d SensorRotationDerivative(const double angle[3], int axis) {
   return Rz * Skew(2) * Ry * Rx;
 }
 
-// Residue of pole j as the test sees it at (a, b): sum_k R_ka Res_kb.
-cd ObservedEntry(const Eigen::Matrix3d& R, const Eigen::Matrix3cd& res, int a, int b) {
-  cd v = 0;
-  for (int k = 0; k < 3; ++k) v += R(k, a) * res(k, b);
-  return v;
+// Entry (a, b) of a machine-frame 3 x 3 matrix (a residue or its derivative) as the test sees
+// it: sum_k,m R_ka X_km D_mb (sensor frame R, blow directions D).
+cd ObservedEntry(const Eigen::Matrix3d& R, const Eigen::Matrix3d& D, const Eigen::Matrix3cd& X, int a, int b) {
+  return (R.col(a).transpose().cast<cd>() * X * D.col(b).cast<cd>())(0, 0);
+}
+
+// The machine-frame entries (k, m) of H a channel (a, b) sees, with their weights R_ka D_mb:
+// one term for a perfect test, a few for a rotated sensor or tilted blows.
+struct Term {
+  int k, m;
+  double w;
+};
+std::vector<Term> ObservedTerms(const Eigen::Matrix3d& R, const Eigen::Matrix3d& D, int a, int b) {
+  std::vector<Term> t;
+  for (int k = 0; k < 3; ++k)
+    for (int m = 0; m < 3; ++m)
+      if (R(k, a) != 0.0 && D(m, b) != 0.0) t.push_back({k, m, R(k, a) * D(m, b)});
+  return t;
 }
 
 }  // namespace
@@ -161,7 +174,7 @@ Eigen::VectorXcd IdentificationProblem::ModelResidues(const FitWorkspace& ws, in
   const Eigen::Matrix3cd res = Residue(ws.solution, pole);
   Eigen::VectorXcd r(data_.num_channels());
   for (int c = 0; c < data_.num_channels(); ++c)
-    r[c] = ObservedEntry(ws.mbk.R_sensor, res, data_.channels[static_cast<size_t>(c)].response,
+    r[c] = ObservedEntry(ws.mbk.R_sensor, ws.mbk.D_blow, res, data_.channels[static_cast<size_t>(c)].response,
                          data_.channels[static_cast<size_t>(c)].excitation);
   return r;
 }
@@ -250,7 +263,7 @@ void IdentificationProblem::ModalResiduals(const FitWorkspace& ws, const ModePai
     const double sr = sigma_residue_[static_cast<size_t>(i)];
     for (int c = 0; c < C; ++c) {
       const FitChannel& ch = data_.channels[static_cast<size_t>(c)];
-      const cd e = (ObservedEntry(ws.mbk.R_sensor, res, ch.response, ch.excitation) - mm.residues[c]) / sr;
+      const cd e = (ObservedEntry(ws.mbk.R_sensor, ws.mbk.D_blow, res, ch.response, ch.excitation) - mm.residues[c]) / sr;
       ri[2 + 2 * c] = wr * e.real();
       ri[3 + 2 * c] = wr * e.imag();
     }
@@ -261,11 +274,13 @@ void IdentificationProblem::ModalResiduals(const FitWorkspace& ws, const ModePai
       const ParameterInfo& info = params_[static_cast<size_t>(p)];
       cd dsq = 0;  // d s_obs / dp
       Eigen::Matrix3cd dR = Eigen::Matrix3cd::Zero();
-      Eigen::Matrix3d dRot = Eigen::Matrix3d::Zero();
+      Eigen::Matrix3d dRot = Eigen::Matrix3d::Zero(), dD = Eigen::Matrix3d::Zero();
       if (info.kind == ParameterKind::kWindowDecay) {
         dsq = -1.0;
       } else if (info.kind == ParameterKind::kSensorAngle) {
         dRot = SensorRotationDerivative(angle, info.target);
+      } else if (info.kind == ParameterKind::kBlowAngle) {
+        dD(info.target % 3, info.target / 3) = 1.0;
       } else {
         dsq = ds(j, p);
         dR = dres[static_cast<size_t>(p)];
@@ -277,8 +292,11 @@ void IdentificationProblem::ModalResiduals(const FitWorkspace& ws, const ModePai
       (*J)(i * per_mode + 1, q) = wz * dlnzeta / sigma_lnzeta_[static_cast<size_t>(i)] * dpdx[q];
       for (int c = 0; c < C; ++c) {
         const FitChannel& ch = data_.channels[static_cast<size_t>(c)];
-        cd de = ObservedEntry(ws.mbk.R_sensor, dR, ch.response, ch.excitation);
-        if (info.kind == ParameterKind::kSensorAngle) de = ObservedEntry(dRot, res, ch.response, ch.excitation);
+        cd de = ObservedEntry(ws.mbk.R_sensor, ws.mbk.D_blow, dR, ch.response, ch.excitation);
+        if (info.kind == ParameterKind::kSensorAngle)
+          de = ObservedEntry(dRot, ws.mbk.D_blow, res, ch.response, ch.excitation);
+        else if (info.kind == ParameterKind::kBlowAngle)
+          de = ObservedEntry(ws.mbk.R_sensor, dD, res, ch.response, ch.excitation);
         de *= wr / sr * dpdx[q];
         (*J)(i * per_mode + 2 + 2 * c, q) = de.real();
         (*J)(i * per_mode + 3 + 2 * c, q) = de.imag();
@@ -295,31 +313,30 @@ void IdentificationProblem::ReceptanceResiduals(const FitWorkspace& ws, double* 
   ReceptanceMatrix& H = ws.H;
   ModalTransfer(ws.solution, s, &H);
   const Eigen::Matrix3d& R = ws.mbk.R_sensor;
-  const bool rotated = !R.isIdentity(0.0);
+  const Eigen::Matrix3d& D = ws.mbk.D_blow;
+  std::vector<std::vector<Term>> terms(static_cast<size_t>(C));
+  for (int c = 0; c < C; ++c)
+    terms[static_cast<size_t>(c)] =
+        ObservedTerms(R, D, data_.channels[static_cast<size_t>(c)].response, data_.channels[static_cast<size_t>(c)].excitation);
   // A window decay left in accelerance data shows in the receptance as (s / i w)^p H(s): the
   // acceleration of the windowed response is s^2 H(s), divided by -(w^2) on conversion.
-  const int p = data_.window_power;
+  const int power = data_.window_power;
   Eigen::VectorXcd factor = Eigen::VectorXcd::Ones(L), dfactor = Eigen::VectorXcd::Zero(L);  // and d/dsigma
-  if (sigma_decay != 0.0 && p > 0) {
+  if (sigma_decay != 0.0 && power > 0) {
     for (int l = 0; l < L; ++l) {
       const cd iw(0, data_.omega[l]);
-      factor[l] = std::pow(s[l] / iw, p);
-      dfactor[l] = static_cast<double>(p) * std::pow(s[l] / iw, p - 1) / iw;
+      factor[l] = std::pow(s[l] / iw, power);
+      dfactor[l] = static_cast<double>(power) * std::pow(s[l] / iw, power - 1) / iw;
     }
   }
   for (int c = 0; c < C; ++c) {
     const FitChannel& ch = data_.channels[static_cast<size_t>(c)];
     const double w = std::sqrt(weights_.receptance * ch.weight);
-    const int col = 3 * ch.response + ch.excitation;
+    const std::vector<Term>& tc = terms[static_cast<size_t>(c)];
     double* rc = r + 2 * c * L;
     for (int l = 0; l < L; ++l) {
-      cd h;
-      if (rotated) {
-        h = 0;
-        for (int k = 0; k < 3; ++k) h += R(k, ch.response) * H(l, 3 * k + ch.excitation);
-      } else {
-        h = H(l, col);
-      }
+      cd h = 0;
+      for (const Term& t : tc) h += t.w * H(l, 3 * t.k + t.m);
       h *= factor[l];
       const double scale = w / ch.sigma[l];
       rc[2 * l] = scale * (h.real() - ch.H[l].real());
@@ -341,11 +358,24 @@ void IdentificationProblem::ReceptanceResiduals(const FitWorkspace& ws, double* 
     for (int l = 0; l < L; ++l) inv[l] = 1.0 / (s[l] - ws.solution.s[j]);
     X.noalias() += coef * inv;
   }
+  // The same as the test sees it, left along the sensor axes and right for the blows' forces:
+  // dH_obs = R^T dH D = -(R^T X^T) dZ (X D), so a rotated sensor or tilted blows cost nothing here.
+  auto observed = [&](const Eigen::Matrix3d& T) {
+    Eigen::MatrixXcd out = Eigen::MatrixXcd::Zero(3 * n, L);
+    for (int q = 0; q < n; ++q)
+      for (int a = 0; a < 3; ++a)
+        for (int k = 0; k < 3; ++k)
+          if (T(k, a) != 0.0) out.row(3 * q + a) += T(k, a) * X.row(3 * q + k);
+    return out;
+  };
+  const Eigen::MatrixXcd XRo = R.isIdentity(0.0) ? Eigen::MatrixXcd() : observed(R);
+  const Eigen::MatrixXcd XDo = D.isIdentity(0.0) ? Eigen::MatrixXcd() : observed(D);
+  const Eigen::MatrixXcd& XR = R.isIdentity(0.0) ? X : XRo;
+  const Eigen::MatrixXcd& XD = D.isIdentity(0.0) ? X : XDo;
   const std::vector<MbkDerivative> dZ = MbkDerivatives(model_, params_, ws.values);
   const Eigen::VectorXd dpdx = ValueDerivative(XOf(ws.values));
   double angle[3] = {0, 0, 0};
   SensorAngles(ws.values, angle);
-  // The machine-frame entries each channel needs: all three responses when the sensor is rotated.
   std::vector<double> scale(static_cast<size_t>(C * L));
   for (int c = 0; c < C; ++c)
     for (int l = 0; l < L; ++l)
@@ -358,40 +388,47 @@ void IdentificationProblem::ReceptanceResiduals(const FitWorkspace& ws, double* 
     const auto& entries = dZ[static_cast<size_t>(p)].entries;
     const Eigen::Matrix3d dRot =
         info.kind == ParameterKind::kSensorAngle ? SensorRotationDerivative(angle, info.target) : Eigen::Matrix3d::Zero();
+    Eigen::Matrix3d dD = Eigen::Matrix3d::Zero();
+    if (info.kind == ParameterKind::kBlowAngle) dD(info.target % 3, info.target / 3) = 1.0;
+    const bool observation_only = info.kind == ParameterKind::kSensorAngle || info.kind == ParameterKind::kBlowAngle;
+    // For an observation parameter, the terms of d(R^T H D) = dR^T H D or R^T H dD.
+    std::vector<std::vector<Term>> dterms(static_cast<size_t>(C));
+    if (observation_only)
+      for (int c = 0; c < C; ++c)
+        dterms[static_cast<size_t>(c)] =
+            ObservedTerms(info.kind == ParameterKind::kSensorAngle ? dRot : R, info.kind == ParameterKind::kBlowAngle ? dD : D,
+                          data_.channels[static_cast<size_t>(c)].response, data_.channels[static_cast<size_t>(c)].excitation);
     for (int l = 0; l < L; ++l) {
       const cd sl = s[l];
-      // dH_kb / dp (machine frame) for the (k, b) the channels need.
-      auto dH = [&](int k, int b) -> cd {
+      // dH_obs(a, b) / dp for the sensor axis a and nominal force direction b of a channel.
+      auto dH = [&](int a, int b) -> cd {
         if (info.kind == ParameterKind::kWindowDecay) {
           // dH/dsigma = dH/ds = -X^T (2 s M + B) X
           cd v = 0;
           for (int r = 0; r < n; ++r)
             for (int c2 = 0; c2 < n; ++c2) {
               const double m = ws.mbk.M(r, c2), bb = ws.mbk.B(r, c2);
-              if (m != 0 || bb != 0) v -= X(3 * r + k, l) * (2.0 * sl * m + bb) * X(3 * c2 + b, l);
+              if (m != 0 || bb != 0) v -= XR(3 * r + a, l) * (2.0 * sl * m + bb) * XD(3 * c2 + b, l);
             }
           return v;
         }
-        if (info.kind == ParameterKind::kSensorAngle) return 0;  // handled below
         cd v = 0;
         for (const auto& e : entries)
-          v -= (cd(e.dk, e.dk_loss) + sl * e.db + sl * sl * e.dm) * X(3 * e.row + k, l) * X(3 * e.col + b, l);
+          v -= (cd(e.dk, e.dk_loss) + sl * e.db + sl * sl * e.dm) * XR(3 * e.row + a, l) * XD(3 * e.col + b, l);
         return v;
       };
       for (int c = 0; c < C; ++c) {
         const FitChannel& ch = data_.channels[static_cast<size_t>(c)];
         cd d = 0;
-        if (info.kind == ParameterKind::kSensorAngle) {
-          for (int k = 0; k < 3; ++k) d += dRot(k, ch.response) * H(l, 3 * k + ch.excitation);
-        } else if (rotated) {
-          for (int k = 0; k < 3; ++k) d += R(k, ch.response) * dH(k, ch.excitation);
+        if (observation_only) {
+          for (const Term& t : dterms[static_cast<size_t>(c)]) d += t.w * H(l, 3 * t.k + t.m);
         } else {
           d = dH(ch.response, ch.excitation);
         }
         d *= factor[l];
-        if (info.kind == ParameterKind::kWindowDecay && p > 0) {  // the factor's own derivative
+        if (info.kind == ParameterKind::kWindowDecay && power > 0) {  // the factor's own derivative
           cd h = 0;
-          for (int k = 0; k < 3; ++k) h += R(k, ch.response) * H(l, 3 * k + ch.excitation);
+          for (const Term& t : terms[static_cast<size_t>(c)]) h += t.w * H(l, 3 * t.k + t.m);
           d += dfactor[l] * h;
         }
         d *= scale[static_cast<size_t>(c * L + l)] * dpdx[q];

@@ -13,10 +13,20 @@ FitResult RefineFit(const ChainModel& model, const FitData& data, const Eigen::V
                     const FitOptions& fit_options, const RefineOptions& options) {
   const auto t0 = std::chrono::steady_clock::now();
   const ObjectiveWeights weights = ObjectiveWeightsOf(model, fit_options.weights);
-  const IdentificationProblem problem(model, data, weights);
-  assert(values.size() == static_cast<Eigen::Index>(problem.parameters().size()));
+  // The blows' tilts are refined with the rest, as Identify does.
+  const ChainModel refined =
+      fit_options.blow_directions ? WithFreeBlowDirections(model, data, fit_options.blow_bound) : model;
+  const IdentificationProblem problem(refined, data, weights);
+  const std::vector<ParameterInfo> given = ListParameters(model);
+  assert(values.size() == static_cast<Eigen::Index>(given.size()));
+  Eigen::VectorXd start = StartValues(problem.parameters());
+  for (size_t i = 0; i < given.size(); ++i) {
+    const int j = FindParameter(problem.parameters(), given[i].name);
+    if (j >= 0) start[j] = values[static_cast<Eigen::Index>(i)];
+  }
   const internal::LocalResult r =
-      internal::LevenbergMarquardt(problem, problem.XOf(values), true, options.max_iterations);
+      internal::LevenbergMarquardt(problem, problem.XOf(start).cwiseMax(problem.LowerX()).cwiseMin(problem.UpperX()), true,
+                                   options.max_iterations);
   FitResult result;
   if (std::isfinite(r.cost)) {
     result = EvaluateAt(problem, r.x, options.with_covariance, fit_options);

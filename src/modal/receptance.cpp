@@ -163,6 +163,14 @@ ReceptanceMatrix ObservedReceptance(const Mbk& mbk, const ModalSolution& solutio
         for (int c = 0; c < 3; ++c) Ho.col(3 * a + b) += mbk.R_sensor(c, a) * H.col(3 * c + b);
     H = Ho;
   }
+  if (!mbk.D_blow.isIdentity(0.0)) {
+    // Measured column b: the response to the force D.col(b), i.e. H_obs = H D.
+    ReceptanceMatrix Ho = ReceptanceMatrix::Zero(H.rows(), 9);
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b)
+        for (int c = 0; c < 3; ++c) Ho.col(3 * a + b) += mbk.D_blow(c, b) * H.col(3 * a + c);
+    H = Ho;
+  }
   return H;
 }
 

@@ -1,4 +1,5 @@
 #include "identify/model/model_io.hpp"
+#include "identify/model/parameters.hpp"
 
 #include <Eigen/Eigenvalues>
 #include <cmath>
@@ -432,6 +433,11 @@ std::optional<ChainModel> ParseChainModel(const std::string& text, const std::st
       m.observation.sensor_angle_y = ReadParameter(o, "sensor_angle_y", false, false, "in rad").value_or(zero);
       m.observation.sensor_angle_z = ReadParameter(o, "sensor_angle_z", false, false, "in rad").value_or(zero);
       m.observation.window_decay = ReadParameter(o, "window_decay", false, false, "in 1/s").value_or(zero);
+      for (int b = 0; b < 3; ++b)
+        for (int c = 0; c < 3; ++c)
+          if (b != c)
+            m.observation.blow[static_cast<size_t>(b)][static_cast<size_t>(c)] =
+                ReadParameter(o, BlowParameterName(b, c), false, false, "in rad").value_or(zero);
       o.Finish();
     }
   }
@@ -605,6 +611,11 @@ json ChainModelToJson(const ChainModel& m) {
                         {"sensor_angle_y", ParameterToJson(m.observation.sensor_angle_y)},
                         {"sensor_angle_z", ParameterToJson(m.observation.sensor_angle_z)},
                         {"window_decay", ParameterToJson(m.observation.window_decay)}};
+    for (int b = 0; b < 3; ++b)
+      for (int c = 0; c < 3; ++c) {
+        const ParameterSpec& spec = m.observation.blow[static_cast<size_t>(b)][static_cast<size_t>(c)];
+        if (b != c && !(spec.fixed && spec.start == 0.0)) j["observation"][BlowParameterName(b, c)] = ParameterToJson(spec);
+      }
   }
   json fit;
   fit["weights"] = {{"frequency", m.fit.weight_frequency},

@@ -41,10 +41,20 @@ std::vector<ParameterInfo> ListParameters(const ChainModel& model) {
     for (int a = 0; a < 3; ++a)
       if (!(angles[a]->fixed && angles[a]->start == 0.0))
         out.push_back({names[a], ParameterKind::kSensorAngle, a, *angles[a], false, "rad"});
+    for (int b = 0; b < 3; ++b)
+      for (int c = 0; c < 3; ++c) {
+        const ParameterSpec& spec = model.observation.blow[static_cast<size_t>(b)][static_cast<size_t>(c)];
+        if (b != c && !(spec.fixed && spec.start == 0.0))
+          out.push_back({BlowParameterName(b, c), ParameterKind::kBlowAngle, 3 * b + c, spec, false, "rad"});
+      }
     if (!(model.observation.window_decay.fixed && model.observation.window_decay.start == 0.0))
       out.push_back({"window_decay", ParameterKind::kWindowDecay, 0, model.observation.window_decay, false, "1/s"});
   }
   return out;
+}
+
+std::string BlowParameterName(int nominal, int component) {
+  return std::string("blow_") + "xyz"[nominal] + "_" + "xyz"[component];
 }
 
 Eigen::VectorXd StartValues(const std::vector<ParameterInfo>& params) {
@@ -76,6 +86,9 @@ ChainModel WithParameterValues(const ChainModel& model, const std::vector<Parame
                                : &out.observation.sensor_angle_z;
         break;
       case ParameterKind::kWindowDecay: spec = &out.observation.window_decay; break;
+      case ParameterKind::kBlowAngle:
+        spec = &out.observation.blow[static_cast<size_t>(p.target / 3)][static_cast<size_t>(p.target % 3)];
+        break;
       case ParameterKind::kBodyMass: spec = &out.bodies[static_cast<size_t>(p.target)].mass_spec; break;
       case ParameterKind::kBodyCog: spec = &out.bodies[static_cast<size_t>(p.target / 3)].cog_spec[p.target % 3]; break;
       case ParameterKind::kGravityScale: spec = &out.gravity.stiffness_scale; break;

@@ -409,7 +409,7 @@ json CompareReportDocument(const CompareRun& run) {
     for (size_t k = 0; k < c.ranking.order.size(); ++k) {
       const ModelComparison& m = c.models[static_cast<size_t>(c.ranking.order[k].index)];
       if (!m.fit.ok) continue;
-      const Eigen::MatrixXcd H = FittedReceptance(m.model, d, m.fit.values);
+      const Eigen::MatrixXcd H = FittedReceptance(m.fit.fitted_model, d, m.fit.values);
       if (H.size() == 0) continue;
       std::vector<FrfOverlayChannel> channels;
       for (int ch = 0; ch < d.num_channels(); ++ch) {

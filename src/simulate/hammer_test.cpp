@@ -333,8 +333,11 @@ FrfData SimulateHammerTest(const ChainModel& model, const Mbk& mbk, const Hammer
 
   for (int e = 0; e < nd; ++e) {
     const char dir = o.impacts[static_cast<size_t>(e)];
-    const Eigen::Vector3d nominal = Eigen::Vector3d::Unit(DirectionIndex(dir));
-    const Eigen::Vector3d e1 = Eigen::Vector3d::Unit((DirectionIndex(dir) + 1) % 3);
+    // The blows scatter about their mean direction: the nominal one, tilted by the model's blow
+    // angles where it has them.
+    const Eigen::Vector3d nominal = mbk.D_blow.col(DirectionIndex(dir)).normalized();
+    const Eigen::Vector3d next = Eigen::Vector3d::Unit((DirectionIndex(dir) + 1) % 3);
+    const Eigen::Vector3d e1 = (next - next.dot(nominal) * nominal).normalized();
     const Eigen::Vector3d e2 = nominal.cross(e1);
     Eigen::VectorXd Sff = Eigen::VectorXd::Zero(bins);
     Eigen::MatrixXcd Sfa = Eigen::MatrixXcd::Zero(bins, 3);
@@ -480,6 +483,11 @@ FrfData SimulateHammerTest(const ChainModel& model, const Mbk& mbk, const Hammer
                    fmt::format("accelerometer axes rotated R = Rz Ry Rx, angles ({:.6g}, {:.6g}, {:.6g}) rad: the "
                                "response channels are R^T a",
                                ang.x(), ang.y(), ang.z()));
+  for (int b = 0; b < 3; ++b)
+    if (!mbk.D_blow.col(b).isApprox(Eigen::Vector3d::Unit(b), 0.0))
+      h.emplace_back(std::string("simulation_blow_") + "xyz"[b],
+                     fmt::format("the blows nominally along {} strike along ({:.6g}, {:.6g}, {:.6g}) on average",
+                                 "xyz"[b], mbk.D_blow(0, b), mbk.D_blow(1, b), mbk.D_blow(2, b)));
   for (const auto& L : rig.ss.ladders)
     h.emplace_back("simulation_hysteresis_" + model.dofs[static_cast<size_t>(L.dof)].name,
                    fmt::format("k(1 + i eta), eta = {:.4g}, realised as a static spring + {} Maxwell elements: "

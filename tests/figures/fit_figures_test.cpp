@@ -38,6 +38,9 @@ Eigen::VectorXd TrueFreeValues(const ChainModel& truth, const FitResult& r) {
   return out;
 }
 
+// k_ and b_: the machine's parameters, which have a truth.
+bool IsMachineParameter(const ParameterEstimate& e) { return e.name.rfind("k_", 0) == 0 || e.name.rfind("b_", 0) == 0; }
+
 TEST(Figures, AVirtualHammerTestGivesBackTheTruth) {
   const ChainModel truth = ReferenceMachine(), model = testing::DroopRein();
   HammerTestOptions test;
@@ -50,6 +53,7 @@ TEST(Figures, AVirtualHammerTestGivesBackTheTruth) {
   const Eigen::VectorXd tv = TrueFreeValues(truth, r);
   for (size_t i = 0; i < r.parameters.size(); ++i) {
     const ParameterEstimate& e = r.parameters[i];
+    if (!IsMachineParameter(e)) continue;  // the blows' mean tilts are the test's, random per seed
     const double err = e.value / tv[static_cast<Eigen::Index>(i)] - 1.0;
     std::printf("%-8s true %.4g  fitted %.4g  error %+.2f %%  95%% [%.4g, %.4g]\n", e.name.c_str(),
                 tv[static_cast<Eigen::Index>(i)], e.value, 100 * err, e.ci95_lo, e.ci95_hi);
@@ -95,14 +99,16 @@ TEST(Figures, DISABLED_The95PercentIntervalsCoverTheTruthOver50Seeds) {
     const FitResult r = Identify(model, data, options, nullptr);
     ASSERT_TRUE(r.ok) << "seed " << seed;
     const Eigen::VectorXd tv = TrueFreeValues(truth, r);
-    if (inside.empty()) inside.assign(r.parameters.size(), 0), z2.assign(r.parameters.size(), 0.0);
+    size_t m = 0;  // index among the machine's parameters
     for (size_t i = 0; i < r.parameters.size(); ++i) {
       const ParameterEstimate& e = r.parameters[i];
+      if (!IsMachineParameter(e)) continue;
       const double t = tv[static_cast<Eigen::Index>(i)];
-      if (names.size() < r.parameters.size()) names.push_back(e.name);
-      inside[i] += e.ci95_lo <= t && t <= e.ci95_hi;
+      if (names.size() <= m) names.push_back(e.name), inside.push_back(0), z2.push_back(0.0);
+      inside[m] += e.ci95_lo <= t && t <= e.ci95_hi;
       const double z = (std::log(e.value) - std::log(t)) / e.std_x;
-      z2[i] += z * z;
+      z2[m] += z * z;
+      ++m;
     }
     ++fits;
   }

@@ -9,7 +9,7 @@ namespace identify {
 namespace {
 
 // Models whose Jacobians are checked: the paper's chain, one with a coupling, a hysteretic
-// joint, and the observation (rotated sensor, window decay) as free parameters.
+// joint, and the observation (rotated sensor, tilted blows, window decay) as free parameters.
 std::vector<ChainModel> Models() {
   std::vector<ChainModel> out{testing::DroopRein()};
   ChainModel c = testing::DroopRein();
@@ -25,7 +25,15 @@ std::vector<ChainModel> Models() {
   o.observation.sensor_angle_x = {0.02, -0.2, 0.2, false};
   o.observation.sensor_angle_z = {0.05, -0.2, 0.2, false};
   o.observation.window_decay = {1.5, 0.0, 10.0, false};
+  o.observation.blow[0][1] = {0.02, -0.1, 0.1, false};
+  o.observation.blow[1][2] = {-0.03, -0.1, 0.1, false};
   out.push_back(o);
+  ChainModel blows = testing::DroopRein();  // tilted blows with the sensor along its axes
+  blows.observation.active = true;
+  for (int b = 0; b < 2; ++b)
+    for (int c = 0; c < 3; ++c)
+      if (b != c) blows.observation.blow[b][c] = {0.01 * (1 + b + c), -0.1, 0.1, false};
+  out.push_back(blows);
   ChainModel mass = testing::DroopRein();
   RigidBody extra;
   extra.name = "added";

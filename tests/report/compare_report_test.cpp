@@ -96,7 +96,7 @@ TEST(CompareReport, PlotsHoldTheRunsData) {
     ASSERT_EQ(s["type"], "frf_overlay");
     ASSERT_EQ(s["freq_hz"].size(), static_cast<size_t>(f.data.num_lines()));
     ASSERT_EQ(s["channels"].size(), static_cast<size_t>(f.data.num_channels()));
-    const Eigen::MatrixXcd H = FittedReceptance(m.model, f.data, m.fit.values);
+    const Eigen::MatrixXcd H = FittedReceptance(m.fit.fitted_model, f.data, m.fit.values);
     for (int ch = 0; ch < f.data.num_channels(); ++ch) {
       const auto& channel = s["channels"][static_cast<size_t>(ch)];
       EXPECT_EQ(channel["name"], f.data.channels[static_cast<size_t>(ch)].name);

@@ -50,7 +50,8 @@ inline FitData MakeSyntheticFitData(const ChainModel& truth, double relative_noi
     mm.pole = sol.s[m.pole] - mbk.window_decay;
     mm.f_hz = NaturalFrequencyHz(mm.pole);
     mm.zeta = DampingRatio(mm.pole);
-    const Eigen::Matrix3cd R = mbk.R_sensor.transpose().cast<std::complex<double>>() * Residue(sol, m.pole);
+    const Eigen::Matrix3cd R = mbk.R_sensor.transpose().cast<std::complex<double>>() * Residue(sol, m.pole) *
+                               mbk.D_blow.cast<std::complex<double>>();
     mm.residues.resize(6);
     for (int c = 0; c < 6; ++c) mm.residues[c] = R(resp[c], exc[c]);
     d.modes.push_back(mm);

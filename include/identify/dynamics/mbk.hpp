@@ -22,9 +22,13 @@ struct Mbk {
   Eigen::MatrixXd K_loss;  ///< imaginary part of the stiffness (hysteretic joints) n x n; zero if none
   Eigen::MatrixXd Kp;      ///< gravity stiffness n x n [N m/rad], computed whether or not included
   Eigen::MatrixXd G;       ///< 3 x n tip map at the measurement point (paper eq. 2, 5)
-  /// Observation: the measured response along sensor axis a is R.col(a) . u (R = Rz Ry Rx),
-  /// and the data equal H(i w + window_decay).
+  /// Observation: the measured response along sensor axis a is R.col(a) . u (R = Rz Ry Rx)
+  /// for the force D.col(b) of nominal direction b, and the data equal H(i w + window_decay):
+  /// H_obs = R^T H(i w + window_decay) D.
   Eigen::Matrix3d R_sensor = Eigen::Matrix3d::Identity();
+  /// Column b: the force direction of the blows nominally along b (e_b plus its blow angles),
+  /// so the measured column b of H is H D.col(b).
+  Eigen::Matrix3d D_blow = Eigen::Matrix3d::Identity();
   double window_decay = 0.0;  ///< [1/s]
   bool hysteretic = false;    ///< any K_loss != 0
 

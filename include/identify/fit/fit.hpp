@@ -46,6 +46,12 @@ struct FitOptions {
   int assignment_screen_iterations = 6;
   /// A parameter is poorly identifiable when its 95 % interval spans more than this factor.
   double identifiable_factor = 2.0;
+  /// Fit the mean tilt of the hammer blows of each measured excitation (blow_<b>_<c>, within
+  /// +-blow_bound rad) together with the machine, after the search: the H1 average of a few
+  /// hand-held blows keeps their mean tilt, and left out it shows as a misfit the machine's
+  /// parameters would bend to explain.
+  bool blow_directions = true;
+  double blow_bound = 0.1;
 };
 
 struct ParameterEstimate {
@@ -97,23 +103,30 @@ struct FitResult {
   /// Per start: the modal objective where it ended (after simplex, LM and assignment moves),
   /// and whether that is the best optimum.
   std::vector<double> start_costs;
-  std::vector<Eigen::VectorXd> start_values;  ///< all parameter values where each start ended
+  std::vector<Eigen::VectorXd> start_values;  ///< all parameter values where each start ended (input model order)
   std::vector<bool> start_reached_best;
   /// Another distinct optimum: its objective relative to the best (1.02 = 2 % worse), values.
-  std::optional<std::pair<double, Eigen::VectorXd>> alternative;
+  std::optional<std::pair<double, Eigen::VectorXd>> alternative;  ///< values in the input model's order
   double seconds = 0;
   std::vector<std::pair<std::string, double>> stage_seconds;  ///< multistart, refinement, intervals
   ChainModel fitted_model;        ///< the input model with the fitted values and covariance
 };
 
-/// Fits `model` to `data` (whose `modes` hold the estimator's measured modes). Never throws for
-/// numerical trouble: it is in ok/converged/warnings.
+/// Fits `model` to `data` (whose `modes` hold the estimator's measured modes): the multistart
+/// search and refinement of the machine's parameters, then, with options.blow_directions, the
+/// refinement of everything together with the blows' tilts. Never throws for numerical trouble:
+/// it is in ok/converged/warnings.
 FitResult Identify(const ChainModel& model, const FitData& data, const FitOptions& options, Progress* progress);
 
 /// The fit's result at given parameter values (no optimisation): modal table, misfit, and the
 /// covariance of x if `with_covariance`. Used for the start values and by compare/diagnose.
 FitResult EvaluateAt(const IdentificationProblem& problem, const Eigen::VectorXd& x, bool with_covariance,
                      const FitOptions& options);
+
+/// `model` with the blow tilts of every excitation the data measure free (within +-bound rad;
+/// only towards directions some DOF moves P along, the others do nothing). Tilts the model
+/// already frees are kept.
+ChainModel WithFreeBlowDirections(const ChainModel& model, const FitData& data, double bound);
 
 /// Relative RMS misfit of model receptances (lines x channels) against the data.
 std::vector<ChannelMisfit> ChannelMisfits(const FitData& data, const Eigen::MatrixXcd& model, double* total);

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <optional>
 #include <string>
 #include <vector>
@@ -83,11 +84,21 @@ struct Gravity {
   ParameterSpec stiffness_scale{1.0, 1.0, 1.0, true};
 };
 
-/// How the measurement sees the machine, beyond the machine itself (both zero for a perfect
-/// test): a rotated accelerometer and exponential-window damping left in the data.
+/// How the measurement sees the machine, beyond the machine itself (all zero for a perfect
+/// test): a rotated accelerometer, hammer blows off their nominal directions and
+/// exponential-window damping left in the data.
 struct Observation {
   ParameterSpec sensor_angle_x{0, 0, 0, true}, sensor_angle_y{0, 0, 0, true},
       sensor_angle_z{0, 0, 0, true};  ///< [rad]; R = Rz Ry Rx
+  /// blow[b][c]: component along axis c of the mean force direction of the blows nominally
+  /// along b (small angle, rad; the diagonal is unused): the force is e_b + sum_c blow[b][c] e_c.
+  /// A hand-held hammer's blows scatter by a degree or more, and the H1 average of a few blows
+  /// keeps their mean tilt, which mixes the other columns of H into each measured one.
+  std::array<std::array<ParameterSpec, 3>, 3> blow = [] {
+    std::array<std::array<ParameterSpec, 3>, 3> a;
+    for (auto& row : a) row.fill({0, 0, 0, true});
+    return a;
+  }();
   ParameterSpec window_decay{0, 0, 0, true};  ///< sigma [1/s]: the data equal H(i w + sigma)
   bool active = false;         ///< any of the above present in the model file
 };

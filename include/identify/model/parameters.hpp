@@ -1,6 +1,7 @@
 // The physical parameters of a model that a fit may change, named as the tool prints them:
 // k_<dof>, b_<dof> (the paper's unknowns), and for extended models eta_<dof> (hysteretic loss
-// factor), kc_<dof>_<dof> (stiffness coupling), sensor_angle_x|y|z, window_decay.
+// factor), kc_<dof>_<dof> (stiffness coupling), sensor_angle_x|y|z, blow_<b>_<c> (the blows nominally along b
+// tilted towards c), window_decay.
 #pragma once
 
 #include <Eigen/Core>
@@ -18,6 +19,7 @@ enum class ParameterKind {
   kCoupling,     ///< c of coupling `target` [-]
   kSensorAngle,  ///< accelerometer frame rotation about axis `target` (0 x, 1 y, 2 z) [rad]
   kWindowDecay,  ///< exponential-window decay left in the data, sigma [1/s]
+  kBlowAngle,    ///< component `target % 3` of the blows nominally along `target / 3` [rad]
   kBodyMass,     ///< mass of body `target` [kg] (its inertia scales with it)
   kBodyCog,      ///< COG coordinate `target % 3` (x, y, z) of body `target / 3` [m]
   kGravityScale, ///< factor on the gravity stiffness Kp in K [-]
@@ -35,6 +37,9 @@ struct ParameterInfo {
 /// Every parameter of the model, fixed or free, in a fixed order: for each DOF k then b (or
 /// eta), then couplings, then observation parameters present in the model.
 std::vector<ParameterInfo> ListParameters(const ChainModel& model);
+
+/// "blow_x_y": the tilt towards y of the blows nominally along x.
+std::string BlowParameterName(int nominal, int component);
 
 /// The values of all parameters from the model's start values.
 Eigen::VectorXd StartValues(const std::vector<ParameterInfo>& params);
