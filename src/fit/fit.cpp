@@ -1,10 +1,12 @@
 #include "identify/fit/fit.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 #include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <complex>
 #include <fmt/format.h>
 #include <mutex>
 #include <numbers>
@@ -76,6 +78,34 @@ std::vector<ChannelMisfit> ChannelMisfits(const FitData& data, const Eigen::Matr
   }
   if (total) *total = den_all > 0 ? std::sqrt(num_all / den_all) : 0.0;
   return out;
+}
+
+std::vector<std::complex<double>> LineCorrelation(const FitData& data, const Eigen::VectorXd& r) {
+  const int L = data.num_lines(), C = data.num_channels();
+  std::vector<std::complex<double>> rho;
+  if (L < 8 || r.size() != 2 * L * C) return rho;
+  auto z = [&](int c, int l) { return std::complex<double>(r[2 * (c * L + l)], r[2 * (c * L + l) + 1]); };
+  double r0 = 0;
+  int n0 = 0;
+  for (int c = 0; c < C; ++c)
+    for (int l = 0; l < L; ++l)
+      if (data.channels[static_cast<size_t>(c)].weight > 0) r0 += std::norm(z(c, l)), ++n0;
+  if (!(r0 > 0)) return rho;
+  // Lags while the correlation stands out of its own noise (3 standard errors, 1/sqrt(n)),
+  // up to 32 lines (20 Hz at 0.625 Hz, the width of a 50 ms force window's correlation).
+  const int kmax = std::min(32, L / 4);
+  for (int k = 1; k <= kmax; ++k) {
+    std::complex<double> sum = 0;
+    int n = 0;
+    for (int c = 0; c < C; ++c) {
+      if (!(data.channels[static_cast<size_t>(c)].weight > 0)) continue;
+      for (int l = 0; l + k < L; ++l) sum += z(c, l) * std::conj(z(c, l + k)), ++n;
+    }
+    const std::complex<double> value = n > 0 ? (sum / static_cast<double>(n)) / (r0 / n0) : 0.0;
+    if (std::abs(value) < 3.0 / std::sqrt(std::max(1, n))) break;
+    rho.push_back(value);
+  }
+  return rho;
 }
 
 FitResult EvaluateAt(const IdentificationProblem& problem, const Eigen::VectorXd& x, bool with_covariance,
@@ -181,6 +211,38 @@ FitResult EvaluateAt(const IdentificationProblem& problem, const Eigen::VectorXd
     Eigen::VectorXd inv2 = Eigen::VectorXd::Zero(sv.size());
     for (int k = 0; k < sv.size(); ++k) inv2[k] = sv[k] > 1e-12 * smax ? 1.0 / (sv[k] * sv[k]) : 0.0;
     res.covariance_x = s2 * svd.matrixV() * inv2.asDiagonal() * svd.matrixV().transpose();
+    // Noise correlated between neighbouring lines (an exponential-window correction multiplies
+    // the impulse response by exp(t / tau), which leaves the noise only on part of the block, and
+    // a short time support is a wide correlation in frequency): the lines are fewer independent
+    // measurements than they seem, and s^2 (J^T J)^-1 is too narrow by the square root of the
+    // variance inflation. Its correlation is estimated from the residuals at the optimum, pooled
+    // over the channels, and enters the covariance as a sandwich with that correlation (not
+    // with products of scores, which sum to zero at the optimum and understate it).
+    res.noise_line_correlation = LineCorrelation(data, rh);
+    if (res.noise_line_correlation.size() > 0) {
+      const Eigen::MatrixXd Binv = svd.matrixV() * inv2.asDiagonal() * svd.matrixV().transpose();
+      Eigen::MatrixXd meat = J.transpose() * J;  // lag 0
+      const int L = data.num_lines(), C = data.num_channels();
+      const int K = static_cast<int>(res.noise_line_correlation.size());
+      const Eigen::Index m0 = rm.size();
+      for (int c = 0; c < C; ++c)
+        for (int k = 1; k <= K; ++k) {
+          const std::complex<double> rho = res.noise_line_correlation[k - 1];
+          for (int l = 0; l + k < L; ++l) {
+            // Re( conj(Jc_l) rho Jc_{l+k}^T ), both orders (lags +k and -k).
+            const Eigen::Index a = m0 + 2 * (c * L + l), b = m0 + 2 * (c * L + l + k);
+            const Eigen::RowVectorXd are = J.row(a), aim = J.row(a + 1), bre = J.row(b), bim = J.row(b + 1);
+            const Eigen::MatrixXd re = are.transpose() * bre + aim.transpose() * bim;
+            const Eigen::MatrixXd im = are.transpose() * bim - aim.transpose() * bre;
+            const Eigen::MatrixXd term = rho.real() * re - rho.imag() * im;
+            meat += term + term.transpose();
+          }
+        }
+      // The truncated correlation need not be positive definite: its negative part is noise.
+      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(0.5 * (meat + meat.transpose()));
+      meat = eig.eigenvectors() * eig.eigenvalues().cwiseMax(0.0).asDiagonal() * eig.eigenvectors().transpose();
+      res.covariance_x = s2 * Binv * meat * Binv;
+    }
     std_x = res.covariance_x.diagonal().cwiseMax(0).cwiseSqrt();
     for (int i = 0; i < nq; ++i)
       for (int j = 0; j < nq; ++j)

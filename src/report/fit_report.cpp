@@ -75,6 +75,14 @@ std::string FitResultText(const FitRun& run) {
     o += fmt::format("  {:<10} {:>12.5g}  [{:<11.5g}, {:>11.5g}] {:<10} {:>10.3g}  {}\n", p.name, p.value, p.ci95_lo,
                      p.ci95_hi, p.unit, p.start, flag);
   }
+  if (!r.noise_line_correlation.empty()) {
+    std::string lags;
+    for (size_t k = 0; k < r.noise_line_correlation.size() && k < 4; ++k)
+      lags += fmt::format("{}{:.2f}", k ? ", " : "", std::abs(r.noise_line_correlation[k]));
+    o += fmt::format("  (the noise is correlated between neighbouring lines, |rho| = {}{} for 1, 2, ... lines apart: "
+                     "the intervals allow for it)\n",
+                     lags, r.noise_line_correlation.size() > 4 ? ", ..." : "");
+  }
   if (!r.identifiability.empty()) {
     o += "\nwhat the data cannot determine:\n";
     for (const auto& s : r.identifiability) o += "  - " + s + "\n";
@@ -149,6 +157,11 @@ nlohmann::json FitResultJson(const FitRun& run) {
                                {"unit", p.unit},
                                {"start", p.start}});
   j["identifiability"] = r.identifiability;
+  {
+    nlohmann::json rho = nlohmann::json::array();
+    for (const auto& v : r.noise_line_correlation) rho.push_back({{"re", v.real()}, {"im", v.imag()}});
+    j["noise_line_correlation"] = rho;
+  }
   j["modes"] = nlohmann::json::array();
   for (const auto& m : r.modes) {
     nlohmann::json jm;

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <limits>
+#include <random>
 
 #include "support/synthetic_fit_data.hpp"
 #include "support/test_models.hpp"
@@ -27,6 +28,38 @@ TEST(Fit, RecoversKnownParametersFromExactData) {
     EXPECT_GT(LogRelativeError(r.values[static_cast<Eigen::Index>(i)], true_values[static_cast<Eigen::Index>(i)]), 5.0)
         << params[i].name << " " << r.values[static_cast<Eigen::Index>(i)];
   EXPECT_GE(r.starts_reached_best, 7);
+}
+
+// Noise that is a moving average of white noise, z_l = e_l + a e_(l-1), has the closed-form
+// correlation a / (1 + a^2) between neighbouring lines and none beyond; white noise has none.
+TEST(Fit, LineCorrelationOfMovingAverageNoiseIsTheClosedForm) {
+  const int L = 4000, C = 3;
+  FitData data;
+  data.f_hz = Eigen::VectorXd::LinSpaced(L, 1.0, 1.0 * L);
+  data.channels.resize(C);
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> n01;
+  for (const double a : {0.0, 0.6}) {
+    Eigen::VectorXd r(2 * L * C);
+    for (int c = 0; c < C; ++c) {
+      std::complex<double> previous(n01(rng), n01(rng));
+      for (int l = 0; l < L; ++l) {
+        const std::complex<double> e(n01(rng), n01(rng));
+        const std::complex<double> z = e + a * previous;
+        previous = e;
+        r[2 * (c * L + l)] = z.real();
+        r[2 * (c * L + l) + 1] = z.imag();
+      }
+    }
+    const std::vector<std::complex<double>> rho = LineCorrelation(data, r);
+    if (a == 0.0) {
+      EXPECT_TRUE(rho.empty()) << "white noise, |rho_1| = " << (rho.empty() ? 0.0 : std::abs(rho[0]));
+    } else {
+      ASSERT_EQ(rho.size(), 1u);  // one lag only: the next is within its estimation noise
+      EXPECT_NEAR(rho[0].real(), a / (1 + a * a), 3.0 / std::sqrt(L * C));
+      EXPECT_NEAR(rho[0].imag(), 0.0, 3.0 / std::sqrt(L * C));
+    }
+  }
 }
 
 TEST(Fit, WithoutMeasuredModesTheSearchUsesTheReceptance) {

@@ -15,6 +15,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <complex>
 #include <optional>
 #include <string>
 #include <vector>
@@ -95,6 +96,9 @@ struct FitResult {
   Eigen::MatrixXd correlation;
   std::vector<std::string> identifiability;  ///< plain sentences on what the data cannot determine
   Eigen::VectorXd singular_values;           ///< of the scaled Jacobian, largest first
+  /// Correlation of the noise between lines k = 1, 2, ... apart (estimated from the residuals,
+  /// pooled over channels; empty: none beyond its own noise); it widens the intervals.
+  std::vector<std::complex<double>> noise_line_correlation;
   std::vector<ModeComparison> modes;
   std::vector<ChannelMisfit> channels;
   double misfit_total = 0;        ///< relative RMS over all channels
@@ -127,6 +131,11 @@ FitResult EvaluateAt(const IdentificationProblem& problem, const Eigen::VectorXd
 /// only towards directions some DOF moves P along, the others do nothing). Tilts the model
 /// already frees are kept.
 ChainModel WithFreeBlowDirections(const ChainModel& model, const FitData& data, double bound);
+
+/// The correlation between the standardised receptance residuals `r` (ReceptanceResiduals'
+/// order) of lines k = 1, 2, ... apart, pooled over the channels, for as long as it stands out of
+/// its estimation noise.
+std::vector<std::complex<double>> LineCorrelation(const FitData& data, const Eigen::VectorXd& r);
 
 /// Relative RMS misfit of model receptances (lines x channels) against the data.
 std::vector<ChannelMisfit> ChannelMisfits(const FitData& data, const Eigen::MatrixXcd& model, double* total);
