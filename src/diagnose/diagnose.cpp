@@ -120,6 +120,7 @@ EffectScore Score(const EffectCandidate& c, const FitData& data, const ModalEsti
   s.gap_after = AnalyseGap(p, r.x, estimate).total;
   s.reduction = gap0.total > 0 ? (gap0.total - s.gap_after) / gap0.total : 0.0;
   s.threshold = options.significance * noise * (1.0 + std::max(0, c.extra_parameters));
+  s.information = s.gap_after + std::log(std::max(2, gap0.residuals)) * noise * std::max(0, c.extra_parameters);
   s.evidence = c.evidence;
   if (c.evidence != "header" && s.reduction < options.min_reduction) {
     // It cannot count whatever its held-out misfit; the two held-out fits (most of a
@@ -152,12 +153,13 @@ void FillSize(const FitData& data, const DiagnosisOptions& options, EffectScore*
 
 // Effects the measurement's header declares (and the data do not contradict) first: they are
 // facts of the test, and others are looked for on top of them; then the significant effects
-// the FRFs show, best first; then the rest.
+// the FRFs show, the best explanation (least information criterion) first; then the rest.
 bool Better(const EffectScore& a, const EffectScore& b) {
   if (a.ok != b.ok) return a.ok;
   if (a.significant != b.significant) return a.significant;
   const bool ha = a.evidence == "header", hb = b.evidence == "header";
   if (a.significant && ha != hb) return ha;
+  if (a.significant && a.information != b.information) return a.information < b.information;
   if (a.score != b.score) return a.score > b.score;
   return a.reduction > b.reduction;  // the ones not scored on held-out lines, by gap removed
 }
@@ -218,7 +220,16 @@ GapBreakdown AnalyseGap(const IdentificationProblem& problem, const Eigen::Vecto
     while (b + 1 < bands.size() && d.f_hz[l] >= bands[b].f_hi_hz) ++b;
     for (int c = 0; c < C; ++c) g.map(c, static_cast<Eigen::Index>(b)) += excess(l, c);
   }
-  g.total = std::max(0.0, excess.sum());
+  // The estimate's real parameters: 2 per pole, and per channel 2 per residue and 2 residual terms.
+  int estimated_channels = 0;
+  for (const FitChannel& ch : d.channels)
+    estimated_channels += std::find(estimate.channel_names.begin(), estimate.channel_names.end(), ch.name) !=
+                          estimate.channel_names.end();
+  const int m = estimate.ok() ? static_cast<int>(estimate.modes.size()) : 0;
+  const int p_estimate = estimate.ok() ? 2 * m + estimated_channels * (2 * m + 2) : 0;
+  const double s2 = g.reference_chi2 / std::max(1, g.residuals - p_estimate);
+  g.noise_floor = std::max(0, p_estimate - problem.num_free()) * s2;
+  g.total = std::max(0.0, excess.sum() - g.noise_floor);
   const double positive = g.map.cwiseMax(0.0).sum();
   if (positive > 0) g.map = g.map.cwiseMax(0.0) / positive;
   else g.map.setZero();

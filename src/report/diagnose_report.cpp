@@ -18,7 +18,7 @@ nlohmann::json GapJson(const GapBreakdown& g) {
     bands.push_back({{"f_lo", b.f_lo_hz}, {"f_hi", b.f_hi_hz}, {"label", b.label}, {"share", b.share},
                      {"mode", b.mode >= 0 ? nlohmann::json(b.mode) : nlohmann::json(nullptr)}});
   return {{"total", g.total}, {"model_chi2", g.model_chi2}, {"reference_chi2", g.reference_chi2},
-          {"residuals", g.residuals}, {"channels", channels}, {"bands", bands}};
+          {"noise_floor", g.noise_floor}, {"residuals", g.residuals}, {"channels", channels}, {"bands", bands}};
 }
 
 nlohmann::json ModesJson(const GapBreakdown& g) {
@@ -52,6 +52,7 @@ nlohmann::json EffectJson(const EffectScore& e) {
           {"heldout", e.heldout},
           {"heldout_gain", e.heldout_gain},
           {"threshold", e.threshold},
+          {"information", e.information},
           {"significant", e.significant},
           {"fitted", e.ok},
           {"size", size}};
@@ -59,8 +60,9 @@ nlohmann::json EffectJson(const EffectScore& e) {
 
 std::string GapText(const GapBreakdown& g, int max_bands) {
   std::string o;
-  o += fmt::format("  gap {:.4g} (model misfit {:.4g} against the modal estimate's {:.4g}, {} residuals)\n", g.total,
-                   g.model_chi2, g.reference_chi2, g.residuals);
+  o += fmt::format("  gap {:.4g} (model misfit {:.4g} against the modal estimate's {:.4g}, less {:.4g} that its extra "
+                   "parameters take from the noise; {} residuals)\n",
+                   g.total, g.model_chi2, g.reference_chi2, g.noise_floor, g.residuals);
   std::vector<size_t> order(g.channel_names.size());
   for (size_t i = 0; i < order.size(); ++i) order[i] = i;
   std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return g.channel_share[a] > g.channel_share[b]; });

@@ -5,7 +5,8 @@
 // FRFs explains: the modal estimate (pLSCF poles, LSFD residues per channel with residual
 // terms) fits every channel with free residues, so its standardised misfit is what noise and
 // the test leave; the physical model's misfit beyond it is structure the model lacks:
-//   gap = sum_lines,channels ( |H_model - H_meas|^2 - |H_modal - H_meas|^2 ) / sigma^2.
+//   gap = sum_lines,channels ( |H_model - H_meas|^2 - |H_modal - H_meas|^2 ) / sigma^2 - noise floor,
+// the floor being what the estimate's extra parameters fit of the noise (GapBreakdown::noise_floor).
 //
 // Each candidate effect (diagnose/effects.hpp) is refitted from the current fit and scored by
 // its held-out misfit: the lines are cut into blocks of 8 (5 Hz) that alternate between two
@@ -48,6 +49,10 @@ struct GapBreakdown {
   double total = 0;           ///< the gap (standardised sum, >= 0)
   double model_chi2 = 0;      ///< the model's standardised misfit
   double reference_chi2 = 0;  ///< the modal estimate's
+  /// What the modal estimate's extra parameters take from the noise: (p_estimate - p_model) s^2,
+  /// s^2 its misfit per degree of freedom. Fitted to the same noise, a model with more free
+  /// parameters misfits less by about one s^2 each even where both are right; that is not gap.
+  double noise_floor = 0;
   int residuals = 0;          ///< number of standardised residuals (2 per line and channel)
   std::vector<std::string> channel_names;
   std::vector<double> channel_share;  ///< per channel
@@ -69,7 +74,13 @@ struct EffectScore {
   double heldout = 0;            ///< held-out misfit (standardised, both folds)
   double heldout_gain = 0;       ///< held-out misfit of the model without the effect minus this one
   double threshold = 0;          ///< the gain it needs to be significant
-  double score = 0;              ///< heldout_gain - threshold (ranking)
+  double score = 0;              ///< heldout_gain - threshold
+  /// gap_after + ln(residuals) s^2 extra_parameters (Schwarz's criterion, s^2 the noise per
+  /// residual): the ranking among significant effects. The held-out gain decides whether an
+  /// effect counts; between effects that each remove nearly all of the held-out gap it is too
+  /// blunt to tell which explains the data best, and its margin per parameter (for false
+  /// alarms) would prefer a one-parameter stand-in to the effect itself.
+  double information = 0;
   bool significant = false;
   std::string evidence;          ///< "header" for an effect the measurement declares
   std::vector<std::string> new_parameters;
