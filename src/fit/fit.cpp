@@ -610,6 +610,9 @@ FitResult Identify(const ChainModel& model, const FitData& data, const FitOption
   if (!std::isfinite(r.cost) || !(r.cost <= stage.objective)) return stage;
   FitResult result = EvaluateAt(problem, r.x, true, options);
   if (!result.ok) return stage;
+  // The start values are the input model's (the refinement started from the search's optimum).
+  for (ParameterEstimate& e : result.parameters)
+    if (const int i = FindParameter(to, e.name); i >= 0) e.start = to[static_cast<size_t>(i)].spec.start;
   // What the search found stays the search's (in the machine's parameters).
   result.starts_total = stage.starts_total;
   result.starts_reached_best = stage.starts_reached_best;

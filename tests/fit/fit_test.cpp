@@ -28,6 +28,12 @@ TEST(Fit, RecoversKnownParametersFromExactData) {
     EXPECT_GT(LogRelativeError(r.values[static_cast<Eigen::Index>(i)], true_values[static_cast<Eigen::Index>(i)]), 5.0)
         << params[i].name << " " << r.values[static_cast<Eigen::Index>(i)];
   EXPECT_GE(r.starts_reached_best, 7);
+  // The table's start column is the input model's, not where the last refinement began.
+  const auto model_params = ListParameters(testing::DroopRein());
+  for (const ParameterEstimate& e : r.parameters) {
+    const int i = FindParameter(model_params, e.name);
+    EXPECT_EQ(e.start, i >= 0 ? model_params[static_cast<size_t>(i)].spec.start : 0.0) << e.name;
+  }
 }
 
 // Noise that is a moving average of white noise, z_l = e_l + a e_(l-1), has the closed-form

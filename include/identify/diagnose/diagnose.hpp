@@ -101,9 +101,9 @@ struct DiagnosisOptions {
   double min_reduction = 0.2;
   /// The gap is significant (verdict not "none") if it exceeds this fraction of the reference
   /// misfit and the significance margin of one parameter. The reference (free residues per
-  /// channel, residual terms) also absorbs the test's own artefacts that no machine model can
-  /// (leakage, impact scatter): 6.5 % of it on the plain droop_rein data, 0-1 % on the virtual
-  /// hammer test's data of the model itself (identify blindtest, "none" trials).
+  /// channel, residual terms) also absorbs test artefacts that no machine model can: with the
+  /// blows' tilts fitted and the noise floor taken off, the gap is 0.1 % of it on the plain
+  /// droop_rein data (6.6 % before either), 0.6 % on the gravity_stiffness set.
   double gap_fraction = 0.1;
   int second_candidates = 4;      ///< best effects tried again on top of the best one
   int threads = 0;
