@@ -3,7 +3,8 @@
 # fresh Debian 12 machine; it sets the machine up first):
 #   1. set-up and the optimised build (tests/setup.sh),
 #   2. every unit, end-to-end and browser test of the optimised build,
-#   3. the same tests under AddressSanitizer and UndefinedBehaviorSanitizer,
+#   3. the same tests under AddressSanitizer and UndefinedBehaviorSanitizer (but the figures:
+#      the same code as the unit tests, ten times slower, and their numbers are the release run's),
 #   4. a short run of each libFuzzer target on its corpus (tests/fuzz).
 set -eu
 cd "$(dirname "$0")/.."
