@@ -93,9 +93,10 @@ TEST(Fit, IntervalsCoverTheTruthWithNoise) {
   const auto params = ListParameters(truth);
   const Eigen::VectorXd tv = StartValues(params);
   int inside = 0;
-  for (size_t i = 0; i < r.parameters.size(); ++i) {
-    const auto& e = r.parameters[i];
-    inside += e.ci95_lo <= tv[static_cast<Eigen::Index>(i)] && tv[static_cast<Eigen::Index>(i)] <= e.ci95_hi;
+  for (const auto& e : r.parameters) {
+    const int i = FindParameter(params, e.name);
+    if (i < 0) continue;  // the blows' tilts: the synthetic data have none, and no truth to cover
+    inside += e.ci95_lo <= tv[i] && tv[i] <= e.ci95_hi;
     EXPECT_TRUE(e.identifiable) << e.name;
   }
   EXPECT_GE(inside, 8);  // 95 % intervals: 10 of 10 expected, 8 allows for chance
