@@ -155,20 +155,15 @@ ReceptanceMatrix ObservedReceptance(const Mbk& mbk, const ModalSolution& solutio
     H = DirectTransfer(mbk, s);
   if (mbk.window_decay != 0.0 && window_power > 0)
     for (Eigen::Index l = 0; l < omega.size(); ++l) H.row(l) *= std::pow(s[l] / cd(0, omega[l]), window_power);
-  if (!mbk.R_sensor.isIdentity(0.0)) {
-    // Measured response along sensor axis a: R.col(a) . u, i.e. H_obs = R^T H.
+  if (!mbk.R_sensor.isIdentity(0.0) || !mbk.D_blow.isIdentity(0.0)) {
+    // Measured along sensor axis a (R.col(a) . u) for the force D.col(b) of the blows nominally
+    // along b: H_obs = R^T H D.
     ReceptanceMatrix Ho = ReceptanceMatrix::Zero(H.rows(), 9);
     for (int a = 0; a < 3; ++a)
       for (int b = 0; b < 3; ++b)
-        for (int c = 0; c < 3; ++c) Ho.col(3 * a + b) += mbk.R_sensor(c, a) * H.col(3 * c + b);
-    H = Ho;
-  }
-  if (!mbk.D_blow.isIdentity(0.0)) {
-    // Measured column b: the response to the force D.col(b), i.e. H_obs = H D.
-    ReceptanceMatrix Ho = ReceptanceMatrix::Zero(H.rows(), 9);
-    for (int a = 0; a < 3; ++a)
-      for (int b = 0; b < 3; ++b)
-        for (int c = 0; c < 3; ++c) Ho.col(3 * a + b) += mbk.D_blow(c, b) * H.col(3 * a + c);
+        for (int c = 0; c < 3; ++c)
+          for (int m = 0; m < 3; ++m)
+            if (const double w = mbk.R_sensor(c, a) * mbk.D_blow(m, b); w != 0.0) Ho.col(3 * a + b) += w * H.col(3 * c + m);
     H = Ho;
   }
   return H;
