@@ -15,6 +15,26 @@ namespace {
 
 std::string Percent(int num, int den) { return den > 0 ? fmt::format("{:.0f} %", 100.0 * num / den) : "-"; }
 
+std::string SizeTable(const char* what, const std::vector<SizeBin>& bins, int decimals) {
+  std::string o = fmt::format("  {:>16} {:>7} {:>9} {:>9}\n", what, "trials", "detected", "named");
+  for (const SizeBin& b : bins)
+    o += fmt::format("  {:>16} {:>7} {:>9} {:>9}\n",
+                     b.hi > 1e299 ? fmt::format(">= {:.{}f} %", 100 * b.lo, decimals)
+                                  : fmt::format("{:.{}f}-{:.{}f} %", 100 * b.lo, decimals, 100 * b.hi, decimals),
+                     b.trials, Percent(b.detected, b.trials), Percent(b.correct, b.trials));
+  return o;
+}
+
+nlohmann::json SizeBinsJson(const std::vector<SizeBin>& bins) {
+  auto share = [](int a, int b) { return b > 0 ? nlohmann::json(static_cast<double>(a) / b) : nlohmann::json(nullptr); };
+  nlohmann::json out = nlohmann::json::array();
+  for (const SizeBin& b : bins)
+    out.push_back({{"size_lo", b.lo}, {"size_hi", b.hi > 1e299 ? nlohmann::json(nullptr) : nlohmann::json(b.hi)},
+                   {"trials", b.trials}, {"detection_rate", share(b.detected, b.trials)},
+                   {"top1_accuracy", share(b.correct, b.trials)}});
+  return out;
+}
+
 std::string BlindTestText(const std::string& model_path, const BlindTestResult& r, const BlindTestSummary& s) {
   std::string o = fmt::format("identify blindtest: {} trials on {} ({} classes, taking turns)\n\n", r.trials.size(),
                               model_path, r.classes.size());
@@ -34,20 +54,22 @@ std::string BlindTestText(const std::string& model_path, const BlindTestResult& 
                    Percent(s.correct, s.effect_trials), Percent(s.placed, s.effect_trials));
   o += fmt::format("  effects of size >= {:.1f} % (as large as those of the effects datasets): {} of {} ({})\n",
                    100 * s.large_from, s.large_correct, s.large_trials, Percent(s.large_correct, s.large_trials));
+  o += fmt::format("  effects of identifiable size >= {:.2f} % (the part no parameter of the model takes up, as large as "
+                   "the effects datasets' named effects): {} of {} ({})\n",
+                   100 * s.identifiable_from, s.identifiable_correct, s.identifiable_trials,
+                   Percent(s.identifiable_correct, s.identifiable_trials));
   o += fmt::format("false alarms on data without effect: {} of {} ({})\n\n", s.false_alarms, s.none_trials,
                    Percent(s.false_alarms, s.none_trials));
   o += "against the effect's size (noise-free normalised RMS receptance difference it makes):\n";
-  o += fmt::format("  {:>16} {:>7} {:>9} {:>9}\n", "size", "trials", "detected", "named");
-  for (const SizeBin& b : s.bins)
-    o += fmt::format("  {:>16} {:>7} {:>9} {:>9}\n",
-                     b.hi > 1e299 ? fmt::format(">= {:.0f} %", 100 * b.lo) : fmt::format("{:.0f}-{:.0f} %", 100 * b.lo, 100 * b.hi),
-                     b.trials, Percent(b.detected, b.trials), Percent(b.correct, b.trials));
+  o += SizeTable("size", s.bins, 0);
+  o += "against its identifiable size (the same difference to the model's best noise-free fit):\n";
+  o += SizeTable("identifiable", s.identifiable_bins, 1);
   o += "\nmisnamed trials:\n";
   int shown = 0;
   for (const BlindTrial& t : r.trials)
     if (!t.correct && shown++ < 30)
-      o += fmt::format("  #{:<4} {} ({}, size {:.1f} %) -> {}{}{}\n", t.index, t.withheld.truth, t.withheld.location,
-                       100 * t.withheld.size, t.named, t.named_location.empty() ? "" : " (" + t.named_location + ")",
+      o += fmt::format("  #{:<4} {} ({}, size {:.1f} %, identifiable {:.2f} %) -> {}{}{}\n", t.index, t.withheld.truth,
+                       t.withheld.location, 100 * t.withheld.size, 100 * t.withheld.identifiable_size, t.named, t.named_location.empty() ? "" : " (" + t.named_location + ")",
                        t.error.empty() ? "" : ": " + t.error);
   if (shown == 0) o += "  none\n";
   o += fmt::format("\ntime: {:.1f} s\n", r.seconds);
@@ -72,18 +94,16 @@ nlohmann::json BlindTestJson(const BlindTestResult& r, const BlindTestSummary& s
   j["false_alarm_rate"] = share(s.false_alarms, s.none_trials);
   j["none_trials"] = s.none_trials;
   j["effect_trials"] = s.effect_trials;
-  nlohmann::json bins = nlohmann::json::array();
-  for (const SizeBin& b : s.bins)
-    bins.push_back({{"size_lo", b.lo}, {"size_hi", b.hi > 1e299 ? nlohmann::json(nullptr) : nlohmann::json(b.hi)},
-                    {"trials", b.trials}, {"detection_rate", share(b.detected, b.trials)},
-                    {"top1_accuracy", share(b.correct, b.trials)}});
-  j["by_size"] = bins;
+  j["by_size"] = SizeBinsJson(s.bins);
+  j["identifiable"] = {{"size_from", s.identifiable_from}, {"trials", s.identifiable_trials},
+                       {"top1_accuracy", share(s.identifiable_correct, s.identifiable_trials)}};
+  j["by_identifiable_size"] = SizeBinsJson(s.identifiable_bins);
   nlohmann::json trials = nlohmann::json::array();
   for (const BlindTrial& t : r.trials) {
     nlohmann::json values = nlohmann::json::object();
     for (const auto& [name, v] : t.withheld.values) values[name] = v;
     trials.push_back({{"truth", t.withheld.truth}, {"location", t.withheld.location}, {"values", values},
-                      {"size", t.withheld.size}, {"verdict", t.verdict}, {"named", t.named},
+                      {"size", t.withheld.size}, {"identifiable_size", t.withheld.identifiable_size}, {"verdict", t.verdict}, {"named", t.named},
                       {"named_location", t.named_location}, {"correct", t.correct}, {"placed", t.placed},
                       {"gap_ratio", t.gap_ratio}, {"strongest", t.strongest},
                       {"strongest_gain_over_need", t.strongest_gain_over_need},
@@ -109,6 +129,10 @@ class BlindtestCommand : public Command {
     app.add_option("--large-from", large_from_,
                    "Size from which an effect counts as large as those of the effects datasets (smallest there: 6.3 %)")
         ->capture_default_str();
+    app.add_option("--identifiable-from", identifiable_from_,
+                   "Identifiable size from which an effect counts as large as those of the effects datasets (the "
+                   "smallest of their named effects' identifiable sizes: 1.3 %, window_bias)")
+        ->capture_default_str();
     app.add_option("--threads", options_.threads, "Trials in parallel (0: all cores)")->capture_default_str();
   }
 
@@ -119,7 +143,7 @@ class BlindtestCommand : public Command {
     if (!effects_.empty()) options_.kinds = ParseEffectKinds(effects_, "--effects");
     Progress progress(io.interactive);
     const BlindTestResult result = RunBlindTest(model, options_, &progress);
-    const BlindTestSummary summary = SummariseBlindTest(result, large_from_);
+    const BlindTestSummary summary = SummariseBlindTest(result, large_from_, identifiable_from_);
     if (io.json)
       io.PrintJson(BlindTestJson(result, summary));
     else
@@ -130,6 +154,7 @@ class BlindtestCommand : public Command {
  private:
   std::string model_path_, effects_;
   double large_from_ = 0.06;
+  double identifiable_from_ = 0.013;
   BlindTestOptions options_;
 };
 

@@ -4,9 +4,12 @@
 #include <chrono>
 #include <cmath>
 #include <numbers>
+#include <fmt/format.h>
+#include <limits>
 #include <random>
 
 #include "identify/common/diagnostics.hpp"
+#include "fit/local_solvers.hpp"
 #include "identify/common/parallel.hpp"
 #include "identify/dynamics/mbk.hpp"
 #include "identify/fit/fit_data.hpp"
@@ -50,26 +53,6 @@ bool SamePlace(const std::string& kind, const std::string& truth, const std::str
 
 }  // namespace
 
-double ReceptanceDifference(const ChainModel& reference, const ChainModel& other) {
-  std::vector<double> f;
-  for (double x = 10.0; x <= 500.0 + 1e-9; x += 0.625) f.push_back(x);
-  const Eigen::VectorXd omega = AngularFrequencies(Eigen::Map<Eigen::VectorXd>(f.data(), static_cast<Eigen::Index>(f.size())));
-  auto observed = [&](const ChainModel& m) {
-    const auto params = ListParameters(m);
-    const Mbk mbk = AssembleMbk(m, params, StartValues(params));
-    return ObservedReceptance(mbk, ComputePoles(mbk), omega, 2);  // as an accelerance test sees it
-  };
-  const ReceptanceMatrix a = observed(reference), b = observed(other);
-  double num = 0, den = 0;
-  for (int exc = 0; exc < 2; ++exc)
-    for (int resp = 0; resp < 3; ++resp) {
-      const int col = 3 * resp + exc;
-      num += (b.col(col) - a.col(col)).abs2().sum();
-      den += a.col(col).abs2().sum();
-    }
-  return den > 0 ? std::sqrt(num / den) : 0.0;
-}
-
 bool DrawWithheldEffect(const ChainModel& model, const std::string& truth, unsigned long long seed, WithheldEffect* out) {
   std::mt19937_64 rng(seed);
   *out = WithheldEffect{};
@@ -105,6 +88,7 @@ bool DrawWithheldEffect(const ChainModel& model, const std::string& truth, unsig
   out->location = c.location;
   out->model = WithParameterValues(c.model, params, values);
   out->size = ReceptanceDifference(model, out->model);
+  out->identifiable_size = IdentifiableDifference(model, out->model);
   return true;
 }
 
@@ -169,7 +153,7 @@ BlindTestResult RunBlindTest(const ChainModel& model, const BlindTestOptions& op
 
 namespace identify {
 
-BlindTestSummary SummariseBlindTest(const BlindTestResult& result, double large_from) {
+BlindTestSummary SummariseBlindTest(const BlindTestResult& result, double large_from, double identifiable_from) {
   BlindTestSummary s;
   s.large_from = large_from;
   s.named_classes = result.classes;
@@ -179,6 +163,9 @@ BlindTestSummary SummariseBlindTest(const BlindTestResult& result, double large_
   s.confusion = Eigen::MatrixXi::Zero(rows, cols);
   for (double lo : {0.0, 0.02, 0.05, 0.1, 0.2, 0.5}) s.bins.push_back({lo, lo == 0.5 ? 1e300 : 0.0});
   for (size_t b = 0; b + 1 < s.bins.size(); ++b) s.bins[b].hi = s.bins[b + 1].lo;
+  for (double lo : {0.0, 0.001, 0.003, 0.01, 0.03, 0.1}) s.identifiable_bins.push_back({lo, lo == 0.1 ? 1e300 : 0.0});
+  for (size_t b = 0; b + 1 < s.identifiable_bins.size(); ++b) s.identifiable_bins[b].hi = s.identifiable_bins[b + 1].lo;
+  s.identifiable_from = identifiable_from;
   for (const BlindTrial& t : result.trials) {
     const int row = static_cast<int>(std::find(result.classes.begin(), result.classes.end(), t.withheld.truth) - result.classes.begin());
     const int col = static_cast<int>(std::find(s.named_classes.begin(), s.named_classes.end(), t.named) - s.named_classes.begin());
@@ -195,12 +182,20 @@ BlindTestSummary SummariseBlindTest(const BlindTestResult& result, double large_
       ++s.large_trials;
       s.large_correct += t.correct;
     }
-    for (SizeBin& b : s.bins)
-      if (t.withheld.size >= b.lo && t.withheld.size < b.hi) {
-        ++b.trials;
-        b.detected += t.verdict != "none";
-        b.correct += t.correct;
-      }
+    if (t.withheld.identifiable_size >= identifiable_from) {
+      ++s.identifiable_trials;
+      s.identifiable_correct += t.correct;
+    }
+    auto count = [&](std::vector<SizeBin>& bins, double size) {
+      for (SizeBin& b : bins)
+        if (size >= b.lo && size < b.hi) {
+          ++b.trials;
+          b.detected += t.verdict != "none";
+          b.correct += t.correct;
+        }
+    };
+    count(s.bins, t.withheld.size);
+    count(s.identifiable_bins, t.withheld.identifiable_size);
   }
   return s;
 }

@@ -4,12 +4,16 @@
 #include <chrono>
 #include <cmath>
 #include <fmt/format.h>
+#include <limits>
 #include <mutex>
 #include <numbers>
 
 #include "fit/local_solvers.hpp"
 #include "identify/common/diagnostics.hpp"
 #include "identify/common/parallel.hpp"
+#include "identify/dynamics/mbk.hpp"
+#include "identify/modal/poles.hpp"
+#include "identify/modal/receptance.hpp"
 #include "identify/model/parameters.hpp"
 
 namespace identify {
@@ -90,10 +94,12 @@ Refit RefitCandidate(const EffectCandidate& c, const FitData& data) {
     }
     starts.push_back(p.XOf(v).cwiseMax(p.LowerX()).cwiseMin(p.UpperX()));
   }
-  // A few iterations from every start set tell which leads where; the best one is finished.
+  // Some iterations from every start set tell which leads where; the best one is finished. Too
+  // few mislead: after 8, a missing mass that ends light and far off at a bound still looks
+  // better than the start that ends near the truth (missing_mass: 84 % of the gap against 100 %).
   Refit best;
   for (const Eigen::VectorXd& x0 : starts) {
-    const internal::LocalResult r = internal::LevenbergMarquardt(p, x0, true, starts.size() > 1 ? 8 : 50);
+    const internal::LocalResult r = internal::LevenbergMarquardt(p, x0, true, starts.size() > 1 ? 20 : 50);
     if (r.cost < best.cost) best = {r.x, r.cost};
   }
   if (starts.size() > 1 && std::isfinite(best.cost)) {
@@ -143,7 +149,10 @@ EffectScore Score(const EffectCandidate& c, const FitData& data, const ModalEsti
 }
 
 // The effect's own parameters with their 95 % intervals (the covariance of the whole refit).
-void FillSize(const FitData& data, const DiagnosisOptions& options, EffectScore* s) {
+// And how much of the receptance it changes that the model without it could not (base: the
+// fitted model without it).
+void FillSize(const ChainModel& base, const FitData& data, const DiagnosisOptions& options, EffectScore* s) {
+  s->identifiable_size = IdentifiableDifference(base, s->fitted);
   const IdentificationProblem p(s->fitted, data, ObjectiveWeightsOf(s->fitted));
   const FitResult at = EvaluateAt(p, p.StartX(), true, options.fit);
   s->size.clear();
@@ -166,6 +175,102 @@ bool Better(const EffectScore& a, const EffectScore& b) {
 
 }  // namespace
 
+double ReceptanceDifference(const ChainModel& reference, const ChainModel& other) {
+  std::vector<double> f;
+  for (double x = 10.0; x <= 500.0 + 1e-9; x += 0.625) f.push_back(x);
+  const Eigen::VectorXd omega = AngularFrequencies(Eigen::Map<Eigen::VectorXd>(f.data(), static_cast<Eigen::Index>(f.size())));
+  auto observed = [&](const ChainModel& m) {
+    const auto params = ListParameters(m);
+    const Mbk mbk = AssembleMbk(m, params, StartValues(params));
+    return ObservedReceptance(mbk, ComputePoles(mbk), omega, 2);  // as an accelerance test sees it
+  };
+  const ReceptanceMatrix a = observed(reference), b = observed(other);
+  double num = 0, den = 0;
+  for (int exc = 0; exc < 2; ++exc)
+    for (int resp = 0; resp < 3; ++resp) {
+      const int col = 3 * resp + exc;
+      num += (b.col(col) - a.col(col)).abs2().sum();
+      den += a.col(col).abs2().sum();
+    }
+  return den > 0 ? std::sqrt(num / den) : 0.0;
+}
+
+double IdentifiableDifference(const ChainModel& model, const ChainModel& truth, int starts) {
+  // The truth's noise-free observed receptances as fit data, every line with the same sigma (the
+  // RMS of all of them), so that the fit's cost is the numerator of the normalised difference.
+  FitData data;
+  std::vector<double> f;
+  for (double x = 10.0; x <= 500.0 + 1e-9; x += 0.625) f.push_back(x);
+  data.f_hz = Eigen::Map<Eigen::VectorXd>(f.data(), static_cast<Eigen::Index>(f.size()));
+  data.omega = AngularFrequencies(data.f_hz);
+  data.band_lo_hz = data.f_hz[0];
+  data.band_hi_hz = data.f_hz[data.f_hz.size() - 1];
+  data.window_power = 2;
+  const auto truth_params = ListParameters(truth);
+  const Mbk mbk = AssembleMbk(truth, truth_params, StartValues(truth_params));
+  const ReceptanceMatrix H = ObservedReceptance(mbk, ComputePoles(mbk), data.omega, data.window_power);
+  const char* axes = "xyz";
+  double den = 0;
+  for (int exc = 0; exc < 2; ++exc)
+    for (int resp = 0; resp < 3; ++resp) {
+      FitChannel ch;
+      ch.name = fmt::format("H{}{}", axes[resp], axes[exc]);
+      ch.response = resp;
+      ch.excitation = exc;
+      ch.H = H.col(3 * resp + exc);
+      den += ch.H.squaredNorm();
+      data.channels.push_back(ch);
+    }
+  if (!(den > 0)) return 0.0;
+  const double sigma = std::sqrt(den / static_cast<double>(6 * data.num_lines()));
+  for (FitChannel& ch : data.channels) {
+    ch.sigma = Eigen::VectorXd::Constant(data.num_lines(), sigma);
+    ch.coherence = Eigen::VectorXd::Ones(data.num_lines());
+  }
+  // The truth's own modes in the band as the measured ones (spread 0.1 % in f, 1 % in zeta, about
+  // what the estimator gives on good data), so that the search runs on them as on a measurement.
+  {
+    const IdentificationProblem tp(truth, data, ObjectiveWeights{0.0, 0.0, 1.0, 0.0});
+    FitWorkspace tw = tp.MakeWorkspace();
+    if (tp.Evaluate(tp.StartX(), &tw))
+      for (int j : tw.solution.modes) {
+        const std::complex<double> pole = tp.ObservedPole(tw, j);
+        const double f = NaturalFrequencyHz(pole);
+        if (pole.imag() <= 0 || f < data.band_lo_hz || f > data.band_hi_hz) continue;
+        MeasuredMode m;
+        m.pole = pole;
+        m.f_hz = f;
+        m.zeta = DampingRatio(pole);
+        m.f_hz_std = 1e-3 * f;
+        m.zeta_std = 1e-2 * m.zeta;
+        m.residues = tp.ModelResidues(tw, j);
+        data.modes.push_back(m);
+      }
+  }
+  // The model as the diagnosis fits it (machine parameters, then the blows' tilts): by the
+  // multistart fit, as an effect can be taken up far from the start (two
+  // modes' stiffnesses exchanged), and by Levenberg-Marquardt from the start (the truth less its
+  // effect); the better.
+  double best = ReceptanceDifference(model, truth);
+  FitOptions options;
+  options.starts = starts;
+  options.threads = 1;
+  const FitResult r = Identify(model, data, options, nullptr);
+  if (r.ok) best = std::min(best, ReceptanceDifference(truth, r.fitted_model));
+  const ChainModel free_blows = WithFreeBlowDirections(model, data, options.blow_bound);
+  FitData receptance_only = data;
+  receptance_only.modes.clear();
+  const IdentificationProblem p(free_blows, receptance_only, ObjectiveWeights{0.0, 0.0, 1.0, 0.0});
+  const internal::LocalResult local = internal::LevenbergMarquardt(p, p.StartX(), true, 100);
+  FitWorkspace ws = p.MakeWorkspace();
+  if (std::isfinite(local.cost) && p.Evaluate(local.x, &ws)) {
+    Eigen::VectorXd res(p.num_receptance_residuals());
+    p.ReceptanceResiduals(ws, res.data(), nullptr);
+    best = std::min(best, std::sqrt(res.squaredNorm() * sigma * sigma / den));
+  }
+  return best;
+}
+
 GapBreakdown AnalyseGap(const IdentificationProblem& problem, const Eigen::VectorXd& x, const ModalEstimate& estimate) {
   const FitData& d = problem.data();
   GapBreakdown g;
@@ -175,6 +280,7 @@ GapBreakdown AnalyseGap(const IdentificationProblem& problem, const Eigen::Vecto
   const int L = d.num_lines(), C = d.num_channels();
   // Per line and channel: the model's squared standardised residual minus the modal estimate's.
   Eigen::MatrixXd excess = Eigen::MatrixXd::Zero(L, C);
+  Eigen::VectorXd reference_residuals(2 * L * C);  // the estimate's, standardised, as the fit lays them out
   for (int c = 0; c < C; ++c) {
     const FitChannel& ch = d.channels[static_cast<size_t>(c)];
     g.channel_names.push_back(ch.name);
@@ -184,7 +290,10 @@ GapBreakdown AnalyseGap(const IdentificationProblem& problem, const Eigen::Vecto
     const Eigen::VectorXcd ref = e >= 0 && estimate.ok() ? estimate.Synthesise(e, d.omega) : Eigen::VectorXcd(H.col(c));
     for (int l = 0; l < L; ++l) {
       const double m2 = ch.weight * std::norm((H(l, c) - ch.H[l]) / ch.sigma[l]);
-      const double r2 = ch.weight * std::norm((ref[l] - ch.H[l]) / ch.sigma[l]);
+      const cd rr = std::sqrt(ch.weight) * (ref[l] - ch.H[l]) / ch.sigma[l];
+      reference_residuals[2 * (c * L + l)] = rr.real();
+      reference_residuals[2 * (c * L + l) + 1] = rr.imag();
+      const double r2 = std::norm(rr);
       excess(l, c) = m2 - r2;
       g.model_chi2 += m2;
       g.reference_chi2 += r2;
@@ -228,7 +337,13 @@ GapBreakdown AnalyseGap(const IdentificationProblem& problem, const Eigen::Vecto
   const int m = estimate.ok() ? static_cast<int>(estimate.modes.size()) : 0;
   const int p_estimate = estimate.ok() ? 2 * m + estimated_channels * (2 * m + 2) : 0;
   const double s2 = g.reference_chi2 / std::max(1, g.residuals - p_estimate);
-  g.noise_floor = std::max(0, p_estimate - problem.num_free()) * s2;
+  // Smooth parameters fit the slow part of the noise: with noise correlated between lines, each
+  // takes about s^2 times the noise's long-run variance ratio 1 + 2 sum Re rho_k (rho from the
+  // estimate's residuals, the closest to pure noise), not s^2.
+  g.noise_correlation_factor = 1.0;
+  for (const cd& rho : LineCorrelation(d, reference_residuals)) g.noise_correlation_factor += 2.0 * rho.real();
+  g.noise_correlation_factor = std::max(1.0, g.noise_correlation_factor);
+  g.noise_floor = std::max(0, p_estimate - problem.num_free()) * s2 * g.noise_correlation_factor;
   g.total = std::max(0.0, excess.sum() - g.noise_floor);
   const double positive = g.map.cwiseMax(0.0).sum();
   if (positive > 0) g.map = g.map.cwiseMax(0.0) / positive;
@@ -346,7 +461,7 @@ Diagnosis Diagnose(const ChainModel& model, const FitData& data, const ModalEsti
   std::sort(scores.begin(), scores.end(), Better);
   out.effects = scores;
   ParallelFor(std::min<int>(3, static_cast<int>(out.effects.size())), options.threads,
-              [&](int i) { FillSize(data, options, &out.effects[static_cast<size_t>(i)]); });
+              [&](int i) { FillSize(fitted, data, options, &out.effects[static_cast<size_t>(i)]); });
 
   // The best two: the strongest other candidates, added on top of the best one.
   const EffectScore* best = out.effects.empty() ? nullptr : &out.effects.front();
@@ -373,7 +488,7 @@ Diagnosis Diagnose(const ChainModel& model, const FitData& data, const ModalEsti
     });
     for (auto& s : second)
       if (s.ok && s.significant && (!out.best_two || s.score > out.best_two->score)) out.best_two = s;
-    if (out.best_two) FillSize(data, options, &*out.best_two);
+    if (out.best_two) FillSize(fitted, data, options, &*out.best_two);
     if (out.best_two) accepted = out.best_two->fitted;
   }
   const IdentificationProblem pa(accepted, data, ObjectiveWeightsOf(accepted));
@@ -427,6 +542,10 @@ Diagnosis Diagnose(const ChainModel& model, const FitData& data, const ModalEsti
         "no candidate improves the held-out misfit beyond what noise explains: the model is as good as the data "
         "(gap {:.3g}, {:.1f} % of the modal estimate's misfit)",
         out.gap.total, out.gap.reference_chi2 > 0 ? 100 * out.gap.total / out.gap.reference_chi2 : 0.0);
+    if (!estimate.ok())
+      out.sentence = "the modal estimate found no mode in the band (" + estimate.message +
+                     "), so the gap could not be measured against it and no candidate was scored: the diagnosis is "
+                     "empty, not a proof that the model is as good as the data";
   }
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;

@@ -339,7 +339,9 @@ bool Coupling(const ChainModel& base, int i, int j, EffectCandidate* c) {
   const std::string name = "kc_" + base.dofs[static_cast<size_t>(i)].name + "_" + base.dofs[static_cast<size_t>(j)].name;
   c->new_parameters = {name};
   c->extra_parameters = 1;
-  c->start_sets = {{{name, 0.2}}, {{name, -0.2}}};
+  // Weak and strong, both signs: a strong coupling moves the modes so far that a weak start
+  // ends in the wrong valley.
+  c->start_sets = {{{name, 0.2}}, {{name, -0.2}}, {{name, 0.5}}, {{name, -0.5}}};
   return true;
 }
 

@@ -350,7 +350,7 @@ ModalEstimate EstimateModes(const FrfData& data, const ModalEstimationOptions& o
         modes[j].significance = rise;
         modes[j].residue_rank_ratio = ResidueRankRatio(H, fit.residues.col(static_cast<Eigen::Index>(j)));
         if (weakest < 0 || rise < modes[static_cast<size_t>(weakest)].significance) weakest = static_cast<int>(j);
-        if (check_consistency && modes[j].residue_rank_ratio > options.max_residue_rank_ratio &&
+        if (check_consistency && modes[j].residue_rank_ratio > options.max_residue_rank_ratio && rise < options.max_inconsistent_significance &&
             (least_consistent < 0 ||
              modes[j].residue_rank_ratio > modes[static_cast<size_t>(least_consistent)].residue_rank_ratio))
           least_consistent = static_cast<int>(j);

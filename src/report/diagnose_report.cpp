@@ -18,7 +18,7 @@ nlohmann::json GapJson(const GapBreakdown& g) {
     bands.push_back({{"f_lo", b.f_lo_hz}, {"f_hi", b.f_hi_hz}, {"label", b.label}, {"share", b.share},
                      {"mode", b.mode >= 0 ? nlohmann::json(b.mode) : nlohmann::json(nullptr)}});
   return {{"total", g.total}, {"model_chi2", g.model_chi2}, {"reference_chi2", g.reference_chi2},
-          {"noise_floor", g.noise_floor}, {"residuals", g.residuals}, {"channels", channels}, {"bands", bands}};
+          {"noise_floor", g.noise_floor}, {"noise_correlation_factor", g.noise_correlation_factor}, {"residuals", g.residuals}, {"channels", channels}, {"bands", bands}};
 }
 
 nlohmann::json ModesJson(const GapBreakdown& g) {
@@ -55,14 +55,20 @@ nlohmann::json EffectJson(const EffectScore& e) {
           {"information", e.information},
           {"significant", e.significant},
           {"fitted", e.ok},
-          {"size", size}};
+          {"size", size},
+          {"identifiable_size", e.identifiable_size}};
 }
 
 std::string GapText(const GapBreakdown& g, int max_bands) {
   std::string o;
   o += fmt::format("  gap {:.4g} (model misfit {:.4g} against the modal estimate's {:.4g}, less {:.4g} that its extra "
-                   "parameters take from the noise; {} residuals)\n",
-                   g.total, g.model_chi2, g.reference_chi2, g.noise_floor, g.residuals);
+                   "parameters take from the noise{}; {} residuals)\n",
+                   g.total, g.model_chi2, g.reference_chi2, g.noise_floor,
+                   g.noise_correlation_factor > 1.005
+                       ? fmt::format(" ({:.2f} times as much as from white noise: it is correlated between lines)",
+                                     g.noise_correlation_factor)
+                       : "",
+                   g.residuals);
   std::vector<size_t> order(g.channel_names.size());
   for (size_t i = 0; i < order.size(); ++i) order[i] = i;
   std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return g.channel_share[a] > g.channel_share[b]; });
@@ -128,6 +134,8 @@ std::string DiagnosisText(const DiagnoseRun& run) {
     o += "  size of the effect (95 % interval):\n";
     for (const auto& p : b.size)
       o += fmt::format("    {:<28} {:>12.5g} [{:.4g}, {:.4g}] {}\n", p.name, p.value, p.ci95_lo, p.ci95_hi, p.unit);
+    o += fmt::format("    it changes {:.2f} % of the receptance (RMS, noise-free) beyond what the model without it can take up\n",
+                     100 * b.identifiable_size);
     o += "  where the rest lies:\n" + GapText(d.gap_after, 3);
   }
   o += fmt::format("\n4. verdict: {}\n  {}\n", d.verdict, d.sentence);

@@ -5,6 +5,13 @@
 
 #include <gtest/gtest.h>
 
+#include <random>
+
+#include "identify/dynamics/mbk.hpp"
+#include "identify/modal/poles.hpp"
+#include "identify/modal/receptance.hpp"
+#include "identify/model/parameters.hpp"
+
 #include "identify/fit/fit_data.hpp"
 #include "identify/measurement/frf_file.hpp"
 #include "identify/measurement/modal_estimation.hpp"
@@ -52,6 +59,47 @@ TEST(Diagnose, ExtraSaddleRotationIsNamedPlacedAndRemovesTheGap) {
       EXPECT_GT(p.ci95_hi, 3.3e9 * 0.98);
     }
   EXPECT_TRUE(found);
+}
+
+// The gap's noise floor scales with the noise's long-run variance: with moving-average noise
+// e_l + theta e_(l-1) between lines, rho_1 = theta / (1 + theta^2) and the factor is 1 + 2 rho_1.
+TEST(Diagnose, NoiseFloorFactorIsTheLongRunVarianceOfMovingAverageNoise) {
+  const ChainModel model = LoadChainModelOrThrow("models/droop_rein.json");
+  FitData data;
+  const int L = 4000;
+  data.f_hz = Eigen::VectorXd::LinSpaced(L, 20.0, 400.0);
+  data.omega = AngularFrequencies(data.f_hz);
+  data.band_lo_hz = 20.0;
+  data.band_hi_hz = 400.0;
+  const auto params = ListParameters(model);
+  const Mbk mbk = AssembleMbk(model, params, StartValues(params));
+  const ReceptanceMatrix H = ObservedReceptance(mbk, ComputePoles(mbk), data.omega, data.window_power);
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> n(0.0, std::sqrt(0.5));
+  const double theta = 0.6, sigma = 1e-9;
+  for (int exc = 0; exc < 2; ++exc)
+    for (int resp = 0; resp < 3; ++resp) {
+      FitChannel ch;
+      ch.name = std::string("H") + "xyz"[resp] + "xyz"[exc];
+      ch.response = resp;
+      ch.excitation = exc;
+      ch.sigma = Eigen::VectorXd::Constant(L, sigma);
+      ch.coherence = Eigen::VectorXd::Ones(L);
+      ch.H = H.col(3 * resp + exc);
+      std::complex<double> previous(n(rng), n(rng));
+      for (int l = 0; l < L; ++l) {
+        const std::complex<double> e(n(rng), n(rng));
+        ch.H[l] += sigma * (e + theta * previous) / std::sqrt(1 + theta * theta);
+        previous = e;
+      }
+      data.channels.push_back(ch);
+    }
+  // Without a modal estimate the reference is the model itself, and its residuals are the noise.
+  const IdentificationProblem p(model, data, ObjectiveWeights{0.0, 0.0, 1.0, 0.0});
+  const GapBreakdown g = AnalyseGap(p, p.StartX(), ModalEstimate{});
+  const double rho1 = theta / (1 + theta * theta);
+  EXPECT_NEAR(g.noise_correlation_factor, 1 + 2 * rho1, 0.06);
+  EXPECT_EQ(g.total, 0.0);
 }
 
 }  // namespace

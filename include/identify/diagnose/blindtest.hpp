@@ -38,6 +38,9 @@ struct WithheldEffect {
   std::vector<std::pair<std::string, double>> values;  ///< its parameters' true values
   ChainModel model;   ///< the model plus the effect, at the true values
   double size = 0;    ///< normalised RMS receptance difference to the model [-]
+  /// The same difference to the model's best fit to the noise-free data (IdentifiableDifference):
+  /// the part of the effect no parameter of the model can take up, which is all the data can show.
+  double identifiable_size = 0;
 };
 
 struct BlindTrial {
@@ -68,10 +71,6 @@ struct BlindTestResult {
 /// placement of that kind on the model.
 bool DrawWithheldEffect(const ChainModel& model, const std::string& truth, unsigned long long seed, WithheldEffect* out);
 
-/// Normalised RMS difference of the noise-free observed receptances of two models (the six FRFs
-/// of impacts x, y at P on 10-500 Hz, 0.625 Hz lines).
-double ReceptanceDifference(const ChainModel& reference, const ChainModel& other);
-
 /// Runs the blind test. Trials that fail (a simulation the model cannot run) keep their error.
 BlindTestResult RunBlindTest(const ChainModel& model, const BlindTestOptions& options, Progress* progress);
 
@@ -91,12 +90,17 @@ struct BlindTestSummary {
   int effect_trials = 0, correct = 0, placed = 0;
   int large_trials = 0, large_correct = 0;  ///< trials of size >= large_from
   double large_from = 0;
+  /// Trials whose identifiable size is >= identifiable_from (that of the effects datasets' named
+  /// effects, as their diagnosis reports it: EffectScore::identifiable_size).
+  int identifiable_trials = 0, identifiable_correct = 0;
+  double identifiable_from = 0;
   int none_trials = 0, false_alarms = 0;    ///< no-effect trials with a verdict other than "none"
-  std::vector<SizeBin> bins;
+  std::vector<SizeBin> bins;               ///< by size
+  std::vector<SizeBin> identifiable_bins;  ///< by identifiable size
 };
 
 /// `large_from`: the size from which an effect counts as "as large as those of the effects
 /// datasets" (their READMEs state 6.3 % to 91 %, gravity_stiffness at scale 1 aside).
-BlindTestSummary SummariseBlindTest(const BlindTestResult& result, double large_from);
+BlindTestSummary SummariseBlindTest(const BlindTestResult& result, double large_from, double identifiable_from);
 
 }  // namespace identify

@@ -53,6 +53,10 @@ struct GapBreakdown {
   /// s^2 its misfit per degree of freedom. Fitted to the same noise, a model with more free
   /// parameters misfits less by about one s^2 each even where both are right; that is not gap.
   double noise_floor = 0;
+  /// The noise's long-run variance over its variance, 1 + 2 sum Re rho_k (line correlations of
+  /// the modal estimate's residuals): the floor's factor, as extra smooth parameters fit the
+  /// slow part of correlated noise.
+  double noise_correlation_factor = 1;
   int residuals = 0;          ///< number of standardised residuals (2 per line and channel)
   std::vector<std::string> channel_names;
   std::vector<double> channel_share;  ///< per channel
@@ -63,6 +67,18 @@ struct GapBreakdown {
 
 /// The gap of the model at x (receptance of every fit channel) against the modal estimate.
 GapBreakdown AnalyseGap(const IdentificationProblem& problem, const Eigen::VectorXd& x, const ModalEstimate& estimate);
+
+/// Normalised RMS difference of the noise-free observed receptances of two models (the six FRFs
+/// of impacts x, y at P on 10-500 Hz, 0.625 Hz lines).
+double ReceptanceDifference(const ChainModel& reference, const ChainModel& other);
+
+/// Normalised RMS difference (as ReceptanceDifference) between `truth` and the best that `model`
+/// can do: `model` (machine parameters and blows' tilts) fitted to the noise-free receptances of
+/// `truth`, by the multistart fit (`starts`) and by Levenberg-Marquardt from its start values.
+/// An effect that shifts a mode the model's own stiffnesses can shift back, or a spring in
+/// series with a compliant joint about the same axis, is large in ReceptanceDifference and nil
+/// here: no data can tell it from the model with other parameter values.
+double IdentifiableDifference(const ChainModel& model, const ChainModel& truth, int starts = 16);
 
 /// One candidate effect after its refit.
 struct EffectScore {
@@ -85,6 +101,10 @@ struct EffectScore {
   std::string evidence;          ///< "header" for an effect the measurement declares
   std::vector<std::string> new_parameters;
   std::vector<ParameterEstimate> size;  ///< the effect's own parameters, with 95 % intervals (best ones only)
+  /// IdentifiableDifference of the model without the effect from the fitted model with it: the
+  /// share of the receptance the effect changes beyond what the model's parameters can (best
+  /// ones only).
+  double identifiable_size = 0;
   ChainModel fitted;             ///< the extended model at its fitted values
   Eigen::VectorXd x;
   bool ok = false;

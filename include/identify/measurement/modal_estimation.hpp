@@ -68,6 +68,10 @@ struct ModalEstimationOptions {
   /// sigma_2 / sigma_1 of a mode's residue matrix over the FRF matrix (outputs x references): a
   /// physical mode's is rank one (R = psi L^T); a pole fitting noise is not. Only with >= 2 x 2.
   double max_residue_rank_ratio = 0.12;
+  /// ... unless the mode carries this much of a channel's weighted misfit (significance): where
+  /// two close modes are not yet split, the biased residues of their neighbours are
+  /// inconsistent too, and dropping them one by one emptied the whole set.
+  double max_inconsistent_significance = 0.5;
   double band_edge_margin = 0.01;       ///< modes within this fraction of the band edges are dropped
 
   /// Called after each pLSCF order of each diagram with (done, total), for a progress bar.
