@@ -6,7 +6,9 @@
 // hammer test of the model plus that effect (its own noise seed), and diagnoses them with the
 // plain model, as a user would. The size of a trial is what the effects datasets' READMEs state
 // for theirs: the noise-free receptance difference between the model with and without the
-// effect, normalised RMS over all six FRFs (impacts x, y; responses x, y, z) on 10-500 Hz.
+// effect, normalised RMS over all six FRFs (impacts x, y; responses x, y, z) on 10-500 Hz; and
+// its identifiable size, the same difference to the model's best fit without the effect
+// (IdentifiableDifference): what of it the data can show at all.
 #pragma once
 
 #include <Eigen/Core>
