@@ -4,12 +4,9 @@
 #include <chrono>
 #include <cmath>
 #include <numbers>
-#include <fmt/format.h>
-#include <limits>
 #include <random>
 
 #include "identify/common/diagnostics.hpp"
-#include "fit/local_solvers.hpp"
 #include "identify/common/parallel.hpp"
 #include "identify/dynamics/mbk.hpp"
 #include "identify/fit/fit_data.hpp"
@@ -161,10 +158,15 @@ BlindTestSummary SummariseBlindTest(const BlindTestResult& result, double large_
   s.named_classes.push_back("error");
   const int rows = static_cast<int>(result.classes.size()), cols = static_cast<int>(s.named_classes.size());
   s.confusion = Eigen::MatrixXi::Zero(rows, cols);
-  for (double lo : {0.0, 0.02, 0.05, 0.1, 0.2, 0.5}) s.bins.push_back({lo, lo == 0.5 ? 1e300 : 0.0});
-  for (size_t b = 0; b + 1 < s.bins.size(); ++b) s.bins[b].hi = s.bins[b + 1].lo;
-  for (double lo : {0.0, 0.001, 0.003, 0.01, 0.03, 0.1}) s.identifiable_bins.push_back({lo, lo == 0.1 ? 1e300 : 0.0});
-  for (size_t b = 0; b + 1 < s.identifiable_bins.size(); ++b) s.identifiable_bins[b].hi = s.identifiable_bins[b + 1].lo;
+  // Bins from each lower edge to the next; the last one open.
+  auto bins = [](std::initializer_list<double> edges) {
+    std::vector<SizeBin> out;
+    for (double lo : edges) out.push_back({lo, 1e300});
+    for (size_t b = 0; b + 1 < out.size(); ++b) out[b].hi = out[b + 1].lo;
+    return out;
+  };
+  s.bins = bins({0.0, 0.02, 0.05, 0.1, 0.2, 0.5});
+  s.identifiable_bins = bins({0.0, 0.001, 0.003, 0.01, 0.03, 0.1});
   s.identifiable_from = identifiable_from;
   for (const BlindTrial& t : result.trials) {
     const int row = static_cast<int>(std::find(result.classes.begin(), result.classes.end(), t.withheld.truth) - result.classes.begin());
