@@ -50,7 +50,8 @@ bool SamePlace(const std::string& kind, const std::string& truth, const std::str
 
 }  // namespace
 
-bool DrawWithheldEffect(const ChainModel& model, const std::string& truth, unsigned long long seed, WithheldEffect* out) {
+bool DrawWithheldEffect(const ChainModel& model, const std::string& truth, unsigned long long seed, WithheldEffect* out,
+                        bool identifiable) {
   std::mt19937_64 rng(seed);
   *out = WithheldEffect{};
   out->truth = truth;
@@ -85,7 +86,7 @@ bool DrawWithheldEffect(const ChainModel& model, const std::string& truth, unsig
   out->location = c.location;
   out->model = WithParameterValues(c.model, params, values);
   out->size = ReceptanceDifference(model, out->model);
-  out->identifiable_size = IdentifiableDifference(model, out->model);
+  if (identifiable) out->identifiable_size = IdentifiableDifference(model, out->model);
   return true;
 }
 

@@ -71,8 +71,9 @@ TEST(BlindTest, EveryClassDrawsAnEffectDeterministically) {
   for (EffectKind k : AllEffectKinds()) {
     WithheldEffect a, b, c;
     ASSERT_TRUE(DrawWithheldEffect(m, EffectName(k), 7, &a)) << EffectName(k);
-    ASSERT_TRUE(DrawWithheldEffect(m, EffectName(k), 7, &b));
-    ASSERT_TRUE(DrawWithheldEffect(m, EffectName(k), 8, &c));
+    // (b and c without the identifiable size: a multistart fit each, minutes under the sanitizers)
+    ASSERT_TRUE(DrawWithheldEffect(m, EffectName(k), 7, &b, false));
+    ASSERT_TRUE(DrawWithheldEffect(m, EffectName(k), 8, &c, false));
     EXPECT_EQ(a.location, b.location);
     EXPECT_EQ(a.size, b.size);
     EXPECT_FALSE(a.values.empty() && k != EffectKind::kHystereticDamping) << EffectName(k);

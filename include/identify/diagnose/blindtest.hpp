@@ -70,8 +70,10 @@ struct BlindTestResult {
 
 /// Draws the withheld effect of class `truth` ("none" or an effect name) for `model` at its start
 /// values, with the random generator seeded by `seed`. Returns false if the library has no
-/// placement of that kind on the model.
-bool DrawWithheldEffect(const ChainModel& model, const std::string& truth, unsigned long long seed, WithheldEffect* out);
+/// placement of that kind on the model. `identifiable`: compute its identifiable size too (a
+/// multistart fit; else it is left at 0).
+bool DrawWithheldEffect(const ChainModel& model, const std::string& truth, unsigned long long seed, WithheldEffect* out,
+                        bool identifiable = true);
 
 /// Runs the blind test. Trials that fail (a simulation the model cannot run) keep their error.
 BlindTestResult RunBlindTest(const ChainModel& model, const BlindTestOptions& options, Progress* progress);
