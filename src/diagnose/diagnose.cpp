@@ -175,10 +175,17 @@ bool Better(const EffectScore& a, const EffectScore& b) {
 
 }  // namespace
 
-double ReceptanceDifference(const ChainModel& reference, const ChainModel& other) {
+namespace {
+// The lines both differences are taken on: 10-500 Hz at 0.625 Hz, the effects datasets' READMEs'.
+Eigen::VectorXd DifferenceLinesHz() {
   std::vector<double> f;
   for (double x = 10.0; x <= 500.0 + 1e-9; x += 0.625) f.push_back(x);
-  const Eigen::VectorXd omega = AngularFrequencies(Eigen::Map<Eigen::VectorXd>(f.data(), static_cast<Eigen::Index>(f.size())));
+  return Eigen::Map<Eigen::VectorXd>(f.data(), static_cast<Eigen::Index>(f.size()));
+}
+}  // namespace
+
+double ReceptanceDifference(const ChainModel& reference, const ChainModel& other) {
+  const Eigen::VectorXd omega = AngularFrequencies(DifferenceLinesHz());
   auto observed = [&](const ChainModel& m) {
     const auto params = ListParameters(m);
     const Mbk mbk = AssembleMbk(m, params, StartValues(params));
@@ -199,9 +206,7 @@ double IdentifiableDifference(const ChainModel& model, const ChainModel& truth, 
   // The truth's noise-free observed receptances as fit data, every line with the same sigma (the
   // RMS of all of them), so that the fit's cost is the numerator of the normalised difference.
   FitData data;
-  std::vector<double> f;
-  for (double x = 10.0; x <= 500.0 + 1e-9; x += 0.625) f.push_back(x);
-  data.f_hz = Eigen::Map<Eigen::VectorXd>(f.data(), static_cast<Eigen::Index>(f.size()));
+  data.f_hz = DifferenceLinesHz();
   data.omega = AngularFrequencies(data.f_hz);
   data.band_lo_hz = data.f_hz[0];
   data.band_hi_hz = data.f_hz[data.f_hz.size() - 1];
