@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "identify/dynamics/mbk.hpp"
+#include "identify/modal/poles.hpp"
 
 namespace identify {
 namespace {
@@ -232,6 +233,14 @@ bool Hysteretic(const ChainModel& base, int dof, EffectCandidate* c) {
   const double Mii = MassMatrix(base)(dof, dof);
   const double w = std::sqrt(d.stiffness.start / Mii);
   const double eta = std::clamp(d.damping.start * w / d.stiffness.start, 1e-3, 1.0);
+  // Causal (constant Q): a real joint's loss spread over all frequencies makes its storage
+  // stiffness rise with frequency (about 10 % per decade at eta = 0.15), which the textbook
+  // k (1 + i eta) cannot show. k is meant at the mode that strains the joint most, so that it
+  // stays comparable with the viscous joint's k (the family is the same for any reference).
+  const Mbk mbk = AssembleMbk(base, ListParameters(base), StartValues(ListParameters(base)));
+  const ModalSolution sol = ComputePoles(mbk);
+  const int j = MostStrainingMode(mbk, sol, dof);
+  h.reference_hz = j >= 0 ? NaturalFrequencyHz(sol.s[j]) : w / (2.0 * std::numbers::pi);
   h.damping_model = DampingModel::kHysteretic;
   h.loss_factor = {eta, 1e-4, 2.0, false};
   h.damping = {0.0, 0.0, 0.0, true};

@@ -3,6 +3,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <cmath>
+#include <numbers>
 #include <fmt/format.h>
 
 #include "identify/model/kinematics.hpp"
@@ -141,8 +142,38 @@ void UpdateMbk(const ChainModel& model, const std::vector<ParameterInfo>& params
   mbk->B = b.asDiagonal();
   mbk->K_loss = (eta.array() * k.array()).matrix().asDiagonal();
   mbk->hysteretic = (eta.array() != 0.0).any();
+  mbk->causal.clear();
+  for (int i = 0; i < n; ++i) {
+    const CompliantDof& d = model.dofs[static_cast<size_t>(i)];
+    if (d.damping_model == DampingModel::kHysteretic && d.reference_hz > 0 && eta[i] != 0.0)
+      mbk->causal.push_back({i, k[i], eta[i], 2.0 * std::numbers::pi * d.reference_hz,
+                             2.0 / std::numbers::pi * std::atan(eta[i])});
+  }
   mbk->R_sensor = SensorRotation(angle[0], angle[1], angle[2]);
   mbk->D_blow = blow;
+}
+
+std::complex<double> Mbk::CausalJoint::Factor(std::complex<double> s) const {
+  return std::pow(s / std::complex<double>(0.0, omega_ref), alpha);
+}
+
+Eigen::MatrixXcd Mbk::StiffnessAt(std::complex<double> s) const {
+  using cd = std::complex<double>;
+  Eigen::MatrixXcd Kc = K.cast<cd>() + cd(0, 1) * K_loss.cast<cd>();
+  for (const CausalJoint& j : causal) Kc(j.dof, j.dof) += j.k * cd(1.0, j.eta) * (j.Factor(s) - 1.0);
+  return Kc;
+}
+
+Eigen::MatrixXcd Mbk::StiffnessSlopeAt(std::complex<double> s) const {
+  using cd = std::complex<double>;
+  Eigen::MatrixXcd dK = Eigen::MatrixXcd::Zero(num_dofs(), num_dofs());
+  for (const CausalJoint& j : causal) dK(j.dof, j.dof) = j.alpha * j.k * cd(1.0, j.eta) * j.Factor(s) / s;
+  return dK;
+}
+
+Eigen::MatrixXcd Mbk::DynamicStiffness(std::complex<double> s) const {
+  using cd = std::complex<double>;
+  return s * s * M.cast<cd>() + s * B.cast<cd>() + StiffnessAt(s);
 }
 
 Mbk AssembleMbk(const ChainModel& model, const std::vector<ParameterInfo>& params, const Eigen::VectorXd& values) {

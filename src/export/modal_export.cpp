@@ -18,7 +18,11 @@ const char* KindName(PoleKind k) { return k == PoleKind::kPair ? "pair" : k == P
 std::vector<ExportedPole> ExportedPoles(const ModalSolution& sol) {
   std::vector<ExportedPole> out;
   std::vector<int> order = sol.modes;
-  if (sol.hysteretic) {  // no conjugate pairs: every pole, Im s > 0 ones first (those are the modes)
+  // A causal hysteretic system is real in time, so its modes pair with their conjugates as a
+  // viscous one's do (a truncation: no finite sum of poles is its receptance); the
+  // frequency-independent k (1 + i eta) has no conjugate pairs.
+  const bool singles = sol.hysteretic && !sol.frequency_dependent;
+  if (singles) {  // every pole, Im s > 0 ones first (those are the modes)
     for (int j = 0; j < sol.num_poles(); ++j)
       if (std::find(order.begin(), order.end(), j) == order.end()) order.push_back(j);
   }
@@ -28,7 +32,7 @@ std::vector<ExportedPole> ExportedPoles(const ModalSolution& sol) {
     p.mode = mode++;
     p.s = sol.s[j];
     p.residue = Residue(sol, j);
-    p.kind = sol.hysteretic ? PoleKind::kSingle : p.s.imag() > 0 ? PoleKind::kPair : PoleKind::kReal;
+    p.kind = singles ? PoleKind::kSingle : p.s.imag() > 0 ? PoleKind::kPair : PoleKind::kReal;
     if (p.kind == PoleKind::kPair) {
       const double wn = std::abs(p.s), wd = p.s.imag();
       for (int a = 0; a < 3; ++a) {

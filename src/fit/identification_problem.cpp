@@ -1,6 +1,7 @@
 #include "identify/fit/identification_problem.hpp"
 
 #include <Eigen/Geometry>
+#include <Eigen/LU>
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -229,6 +230,40 @@ void IdentificationProblem::ModalResiduals(const FitWorkspace& ws, const ModePai
   const int C = data_.num_channels();
   const int per_mode = 2 + 2 * C;
   const int nq = num_free();
+  if (J && ws.mbk.frequency_dependent()) {
+    // A causal joint's modes are roots of a nonlinear eigenproblem, whose residues' derivatives
+    // have no modal expansion: central differences in x, each mode followed from its root to the
+    // perturbed one (so the pairing holds; the receptance's Jacobian stays analytic).
+    ModalResiduals(ws, pairing, r, nullptr);
+    J->setZero(num_modal_residuals(), nq);
+    const Eigen::VectorXd x0 = XOf(ws.values);
+    FitWorkspace w = ws;
+    Eigen::VectorXd r_plus(num_modal_residuals()), r_minus(num_modal_residuals());
+    auto at = [&](const Eigen::VectorXd& x, Eigen::VectorXd* out) {
+      w.values = Values(x);
+      UpdateMbk(model_, params_, w.values, &w.mbk);
+      w.solution = ws.solution;
+      RefineModes(w.mbk, &w.solution);
+      if (!w.solution.ok()) return false;
+      ModalResiduals(w, pairing, out->data(), nullptr);
+      return true;
+    };
+    const Eigen::Map<const Eigen::VectorXd> r0(r, num_modal_residuals());
+    for (int q = 0; q < nq; ++q) {
+      const double h = 1e-6 * std::max(1.0, std::abs(x0[q]));
+      Eigen::VectorXd xp = x0, xm = x0;
+      xp[q] += h;
+      xm[q] -= h;
+      const bool ok_p = at(xp, &r_plus), ok_m = at(xm, &r_minus);
+      if (ok_p && ok_m)
+        J->col(q) = (r_plus - r_minus) / (2 * h);
+      else if (ok_p)
+        J->col(q) = (r_plus - r0) / h;
+      else if (ok_m)
+        J->col(q) = (r0 - r_minus) / h;
+    }
+    return;
+  }
   if (J) J->setZero(num_modal_residuals(), nq);
 
   // Derivatives of poles and residues with respect to the machine's parameters.
@@ -311,7 +346,34 @@ void IdentificationProblem::ReceptanceResiduals(const FitWorkspace& ws, double* 
   const double sigma_decay = ws.mbk.window_decay;
   const Eigen::VectorXcd s = (cd(0, 1) * data_.omega.cast<cd>()).array() + sigma_decay;
   ReceptanceMatrix& H = ws.H;
-  ModalTransfer(ws.solution, s, &H);
+  // X(s) = Z(s)^-1 G^T (n x 3) per line, stored as a (3 n) x L matrix (entry q * 3 + b: DOF q,
+  // force direction b): by direct solution where a causal joint makes K depend on s (no finite
+  // modal sum is exact then), else from the modes, later and only if J is wanted.
+  const bool direct = ws.mbk.frequency_dependent();
+  Eigen::MatrixXcd X;
+  if (direct) {
+    X.resize(3 * n, L);
+    H.resize(L, 9);
+    const Eigen::MatrixXcd Gt = ws.mbk.G.transpose().cast<cd>(), G = ws.mbk.G.cast<cd>();
+    const Eigen::MatrixXcd Mc = ws.mbk.M.cast<cd>(), Bc = ws.mbk.B.cast<cd>();
+    const Eigen::MatrixXcd K0 = ws.mbk.K.cast<cd>() + cd(0, 1) * ws.mbk.K_loss.cast<cd>();
+    Eigen::MatrixXcd Z(n, n), Xl(n, 3);
+    Eigen::Matrix3cd Hl;
+    Eigen::PartialPivLU<Eigen::MatrixXcd> lu(n);
+    for (int l = 0; l < L; ++l) {
+      Z = s[l] * s[l] * Mc + s[l] * Bc + K0;
+      for (const Mbk::CausalJoint& j : ws.mbk.causal) Z(j.dof, j.dof) += j.k * cd(1.0, j.eta) * (j.Factor(s[l]) - 1.0);
+      lu.compute(Z);
+      Xl.noalias() = lu.solve(Gt);
+      Hl.noalias() = G * Xl;
+      for (int q = 0; q < n; ++q)
+        for (int b = 0; b < 3; ++b) X(3 * q + b, l) = Xl(q, b);
+      for (int a = 0; a < 3; ++a)
+        for (int b = 0; b < 3; ++b) H(l, 3 * a + b) = Hl(a, b);
+    }
+  } else {
+    ModalTransfer(ws.solution, s, &H);
+  }
   const Eigen::Matrix3d& R = ws.mbk.R_sensor;
   const Eigen::Matrix3d& D = ws.mbk.D_blow;
   std::vector<std::vector<Term>> terms(static_cast<size_t>(C));
@@ -346,17 +408,35 @@ void IdentificationProblem::ReceptanceResiduals(const FitWorkspace& ws, double* 
   if (!J) return;
   J->setZero(num_receptance_residuals(), nq);
 
-  // X(s) = Z(s)^-1 G^T (n x 3) per line, by modal superposition: sum_j U_j psi_j^T / (a_j (s - s_j)),
-  // stored as a (3 n) x L matrix (entry q * 3 + b: DOF q, force direction b), built as one
-  // rank-one update per pole.
-  Eigen::MatrixXcd X = Eigen::MatrixXcd::Zero(3 * n, L);
-  Eigen::RowVectorXcd inv(L);
-  for (int j = 0; j < ws.solution.num_poles(); ++j) {
-    Eigen::VectorXcd coef(3 * n);
-    for (int q = 0; q < n; ++q)
-      for (int b = 0; b < 3; ++b) coef[3 * q + b] = ws.solution.U(q, j) * ws.solution.psi(b, j) / ws.solution.a[j];
-    for (int l = 0; l < L; ++l) inv[l] = 1.0 / (s[l] - ws.solution.s[j]);
-    X.noalias() += coef * inv;
+  // X by modal superposition: sum_j U_j psi_j^T / (a_j (s - s_j)), one rank-one update per pole.
+  if (!direct) {
+    X.setZero(3 * n, L);
+    Eigen::RowVectorXcd inv(L);
+    for (int j = 0; j < ws.solution.num_poles(); ++j) {
+      Eigen::VectorXcd coef(3 * n);
+      for (int q = 0; q < n; ++q)
+        for (int b = 0; b < 3; ++b) coef[3 * q + b] = ws.solution.U(q, j) * ws.solution.psi(b, j) / ws.solution.a[j];
+      for (int l = 0; l < L; ++l) inv[l] = 1.0 / (s[l] - ws.solution.s[j]);
+      X.noalias() += coef * inv;
+    }
+  }
+  // A causal joint's entry k (1 + i eta) phi(s), phi = (s / i w_ref)^alpha(eta), differs from
+  // the frozen k (1 + i eta) that MbkDerivatives differentiates: per line, what to add to its
+  // dZ_tt for k_t, for eta_t (alpha' = 2 / (pi (1 + eta^2))), and for the window decay (dK/ds).
+  struct CausalLine {
+    cd dk, deta, ds;
+  };
+  std::vector<std::vector<CausalLine>> causal(ws.mbk.causal.size(), std::vector<CausalLine>(static_cast<size_t>(L)));
+  for (size_t c = 0; c < ws.mbk.causal.size(); ++c) {
+    const Mbk::CausalJoint& cj = ws.mbk.causal[c];
+    const cd one_i_eta(1.0, cj.eta);
+    const double dalpha = 2.0 / (std::numbers::pi * (1.0 + cj.eta * cj.eta));
+    for (int l = 0; l < L; ++l) {
+      const cd phi = cj.Factor(s[l]), lnr = std::log(s[l] / cd(0.0, cj.omega_ref));
+      causal[c][static_cast<size_t>(l)] = {one_i_eta * (phi - 1.0),
+                                           cj.k * (cd(0, 1) * (phi - 1.0) + one_i_eta * phi * lnr * dalpha),
+                                           cj.alpha * cj.k * one_i_eta * phi / s[l]};
+    }
   }
   // The same as the test sees it, left along the sensor axes and right for the blows' forces:
   // dH_obs = R^T dH D = -(R^T X^T) dZ (X D), so a rotated sensor or tilted blows cost nothing here.
@@ -402,19 +482,27 @@ void IdentificationProblem::ReceptanceResiduals(const FitWorkspace& ws, double* 
       const cd sl = s[l];
       // dH_obs(a, b) / dp for the sensor axis a and nominal force direction b of a channel.
       auto dH = [&](int a, int b) -> cd {
+        cd v = 0;
         if (info.kind == ParameterKind::kWindowDecay) {
-          // dH/dsigma = dH/ds = -X^T (2 s M + B) X
-          cd v = 0;
+          // dH/dsigma = dH/ds = -X^T (2 s M + B + dK/ds) X
           for (int r = 0; r < n; ++r)
             for (int c2 = 0; c2 < n; ++c2) {
               const double m = ws.mbk.M(r, c2), bb = ws.mbk.B(r, c2);
               if (m != 0 || bb != 0) v -= XR(3 * r + a, l) * (2.0 * sl * m + bb) * XD(3 * c2 + b, l);
             }
-          return v;
+        } else {
+          for (const auto& e : entries)
+            v -= (cd(e.dk, e.dk_loss) + sl * e.db + sl * sl * e.dm) * XR(3 * e.row + a, l) * XD(3 * e.col + b, l);
         }
-        cd v = 0;
-        for (const auto& e : entries)
-          v -= (cd(e.dk, e.dk_loss) + sl * e.db + sl * sl * e.dm) * XR(3 * e.row + a, l) * XD(3 * e.col + b, l);
+        for (size_t c2 = 0; c2 < causal.size(); ++c2) {
+          const int t = ws.mbk.causal[c2].dof;
+          const CausalLine& cl = causal[c2][static_cast<size_t>(l)];
+          const cd dz = info.kind == ParameterKind::kWindowDecay                     ? cl.ds
+                        : info.target == t && info.kind == ParameterKind::kStiffness  ? cl.dk
+                        : info.target == t && info.kind == ParameterKind::kLossFactor ? cl.deta
+                                                                                      : cd(0);
+          if (dz != cd(0)) v -= dz * XR(3 * t + a, l) * XD(3 * t + b, l);
+        }
         return v;
       };
       for (int c = 0; c < C; ++c) {

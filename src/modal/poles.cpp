@@ -107,7 +107,59 @@ void FinishSolution(const Mbk& mbk, const Eigen::MatrixXcd& Mc, const Eigen::Mat
 
 }  // namespace
 
+// Each mode by the Rayleigh-functional iteration s <- s - u^T Z(s) u / u^T Z'(s) u,
+// u <- Z(s)^-1 Z'(s) u, which converges cubically for a complex-symmetric Z; the residue is
+// u u^T / (u^T Z'(s) u).
+void RefineModes(const Mbk& mbk, ModalSolution* sol) {
+  const Eigen::MatrixXcd Mc = mbk.M.cast<cd>(), Bc = mbk.B.cast<cd>();
+  auto slope = [&](cd s) -> Eigen::MatrixXcd { return 2.0 * s * Mc + Bc + mbk.StiffnessSlopeAt(s); };
+  for (int j : sol->modes) {
+    cd s = sol->s[j];
+    if (!(s.imag() > 0)) continue;  // an overdamped pole: left at the reference frequency's
+    Eigen::VectorXcd u = sol->U.col(j);
+    bool converged = false;
+    for (int it = 0; it < 40 && !converged; ++it) {
+      const cd step = (u.transpose() * (mbk.DynamicStiffness(s) * u))(0, 0) / (u.transpose() * (slope(s) * u))(0, 0);
+      if (!std::isfinite(std::abs(step))) break;
+      s -= step;
+      converged = std::abs(step) <= 1e-14 * std::abs(s);
+      const Eigen::VectorXcd x = Eigen::PartialPivLU<Eigen::MatrixXcd>(mbk.DynamicStiffness(s)).solve(slope(s) * u);
+      const double norm = x.cwiseAbs().maxCoeff();
+      if (!(norm > 0) || !std::isfinite(norm)) {  // Z(s) singular to working precision: s is the root
+        converged = true;
+        break;
+      }
+      u = x / norm;
+    }
+    if (!converged) {
+      sol->status = ModalStatus::kNoConvergence;
+      sol->message = "the modes of the causal hysteretic joints did not converge";
+      return;
+    }
+    const Eigen::VectorXcd v = NullVector(mbk.DynamicStiffness(s));  // the last step's u if Z(s) is exactly singular
+    if (std::isfinite(v.cwiseAbs().sum())) u = v;
+    Eigen::Index imax = 0;
+    u.cwiseAbs().maxCoeff(&imax);
+    u /= u[imax];
+    sol->s[j] = s;
+    sol->U.col(j) = u;
+    sol->a[j] = (u.transpose() * (slope(s) * u))(0, 0);
+    sol->psi.col(j) = mbk.G.cast<cd>() * u;
+  }
+  auto by_abs = [&](int x, int y) { return std::abs(sol->s[x]) < std::abs(sol->s[y]); };
+  auto first_real = std::find_if(sol->modes.begin(), sol->modes.end(), [&](int j) { return !(sol->s[j].imag() > 0); });
+  std::sort(sol->modes.begin(), first_real, by_abs);
+}
+
 ModalSolution ComputePoles(const Mbk& mbk) {
+  if (mbk.frequency_dependent()) {
+    Mbk frozen = mbk;  // every causal joint at its reference frequency
+    frozen.causal.clear();
+    ModalSolution sol = ComputePoles(frozen);
+    sol.frequency_dependent = true;
+    if (sol.ok()) RefineModes(mbk, &sol);
+    return sol;
+  }
   ModalSolution sol;
   const int n = mbk.num_dofs();
   sol.hysteretic = mbk.hysteretic;
@@ -259,10 +311,23 @@ std::vector<ModeSummary> ModalTable(const ModalSolution& solution) {
   return out;
 }
 
+int MostStrainingMode(const Mbk& mbk, const ModalSolution& sol, int dof) {
+  if (!sol.ok()) return -1;
+  double best = -1.0;
+  int pick = -1;
+  for (int j : sol.modes) {
+    if (!(sol.s[j].imag() > 0)) continue;
+    double total = 0.0;
+    for (int l = 0; l < mbk.num_dofs(); ++l) total += std::abs(mbk.K(l, l)) * std::norm(sol.U(l, j));
+    const double share = total > 0 ? std::abs(mbk.K(dof, dof)) * std::norm(sol.U(dof, j)) / total : 0.0;
+    if (share > best) best = share, pick = j;
+  }
+  return pick;
+}
+
 double BackwardError(const Mbk& mbk, const ModalSolution& solution, int j) {
   const cd s = solution.s[j];
-  const Eigen::MatrixXcd Z = s * s * mbk.M.cast<cd>() + s * mbk.B.cast<cd>() + mbk.K.cast<cd>() +
-                             cd(0, 1) * mbk.K_loss.cast<cd>();
+  const Eigen::MatrixXcd Z = mbk.DynamicStiffness(s);
   const double scale = std::norm(s) * mbk.M.norm() + std::abs(s) * mbk.B.norm() + mbk.K.norm() + mbk.K_loss.norm();
   return (Z * solution.U.col(j)).norm() / (scale * solution.U.col(j).norm());
 }

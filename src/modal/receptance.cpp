@@ -17,7 +17,7 @@ constexpr int kSymB[6] = {0, 1, 2, 1, 2, 2};
 Eigen::VectorXd AngularFrequencies(const Eigen::VectorXd& f_hz) { return 2.0 * std::numbers::pi * f_hz; }
 
 void ModalTransfer(const ModalSolution& solution, const Eigen::VectorXcd& s, ReceptanceMatrix* H) {
-  assert(solution.ok());
+  assert(solution.ok() && !solution.frequency_dependent);
   const Eigen::Index L = s.size();
   H->resize(L, 9);
 
@@ -132,7 +132,7 @@ ReceptanceMatrix DirectTransfer(const Mbk& mbk, const Eigen::VectorXcd& s) {
   const Eigen::MatrixXcd Gt = mbk.G.transpose().cast<cd>();
   Eigen::MatrixXcd Z(n, n);
   for (Eigen::Index l = 0; l < s.size(); ++l) {
-    Z = s[l] * s[l] * M + s[l] * B + K;
+    Z = s[l] * s[l] * M + s[l] * B + (mbk.frequency_dependent() ? mbk.StiffnessAt(s[l]) : K);
     const Eigen::MatrixXcd X = Z.partialPivLu().solve(Gt);
     const Eigen::Matrix3cd Hl = mbk.G.cast<cd>() * X;
     for (int a = 0; a < 3; ++a)
@@ -149,7 +149,7 @@ ReceptanceMatrix ObservedReceptance(const Mbk& mbk, const ModalSolution& solutio
                                     int window_power) {
   const Eigen::VectorXcd s = (cd(0, 1) * omega.cast<cd>()).array() + mbk.window_decay;
   ReceptanceMatrix H;
-  if (solution.ok())
+  if (solution.ok() && !mbk.frequency_dependent())
     ModalTransfer(solution, s, &H);
   else
     H = DirectTransfer(mbk, s);

@@ -381,6 +381,14 @@ std::optional<ChainModel> ParseChainModel(const std::string& text, const std::st
           dof.damping_model = DampingModel::kHysteretic;
           if (auto eta = ReadParameter(o, "loss_factor", true, true, "(loss factor, dimensionless)"))
             dof.loss_factor = *eta;
+          if (o.Has("reference_frequency_hz")) {
+            const auto f = o.GetNumber("reference_frequency_hz", true,
+                                       "the frequency [Hz] at which a causal hysteretic joint's storage stiffness is k");
+            if (f && !(*f > 0.0 && std::isfinite(*f)))
+              o.Error("reference_frequency_hz", "expected a frequency > 0 Hz (omit it for the frequency-independent k (1 + i eta))");
+            else if (f)
+              dof.reference_hz = *f;
+          }
           if (o.Has("damping")) {
             if (auto b = ReadParameter(o, "damping", false, false, rot ? "in N m s/rad" : "in N s/m")) dof.damping = *b;
           } else {
@@ -592,6 +600,7 @@ json ChainModelToJson(const ChainModel& m) {
     if (dof.damping_model == DampingModel::kHysteretic) {
       jd["damping_model"] = "hysteretic";
       jd["loss_factor"] = ParameterToJson(dof.loss_factor);
+      if (dof.reference_hz > 0) jd["reference_frequency_hz"] = dof.reference_hz;
       if (!(dof.damping.fixed && dof.damping.start == 0.0)) jd["damping"] = ParameterToJson(dof.damping);
     } else {
       jd["damping"] = ParameterToJson(dof.damping);

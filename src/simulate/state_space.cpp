@@ -66,16 +66,8 @@ Eigen::VectorXd NonNegativeLeastSquares(const Eigen::MatrixXd& A, const Eigen::V
 
 // The reference frequency of a hysteretic joint: the mode that strains it most.
 double AutoReferenceHz(const Mbk& mbk, const ModalSolution& sol, int dof, const HysteresisOptions& o) {
-  const double fallback = std::sqrt(o.band_lo_hz * o.band_hi_hz);
-  if (!sol.ok()) return fallback;
-  double best = -1.0, f = fallback;
-  for (int j : sol.modes) {
-    if (!(sol.s[j].imag() > 0)) continue;
-    double total = 0.0;
-    for (int l = 0; l < mbk.num_dofs(); ++l) total += std::abs(mbk.K(l, l)) * std::norm(sol.U(l, j));
-    const double share = total > 0 ? std::abs(mbk.K(dof, dof)) * std::norm(sol.U(dof, j)) / total : 0.0;
-    if (share > best) best = share, f = NaturalFrequencyHz(sol.s[j]);
-  }
+  const int j = MostStrainingMode(mbk, sol, dof);
+  const double f = j >= 0 ? NaturalFrequencyHz(sol.s[j]) : std::sqrt(o.band_lo_hz * o.band_hi_hz);
   return std::clamp(f, o.band_lo_hz, o.band_hi_hz);
 }
 
@@ -184,7 +176,11 @@ StateSpaceModel RealiseStateSpace(const ChainModel& model, const Mbk& mbk, const
       const double k_loss = mbk.K_loss(i, i);
       if (k_loss == 0.0) continue;
       const double k = mbk.K(i, i) - (model.gravity.include_stiffness ? mbk.Kp(i, i) : 0.0);
-      const double f_ref = options.reference_hz > 0 ? options.reference_hz : AutoReferenceHz(mbk, sol, i, options);
+      // A causal joint's k is its storage stiffness at its own reference frequency; only the
+      // frequency-independent k (1 + i eta) leaves it to the options.
+      double f_ref = options.reference_hz > 0 ? options.reference_hz : AutoReferenceHz(mbk, sol, i, options);
+      for (const Mbk::CausalJoint& cj : mbk.causal)
+        if (cj.dof == i) f_ref = cj.omega_ref / kTwoPi;
       MaxwellLadder L = FitMaxwellLadder(k, k_loss / k, f_ref, options);
       L.dof = i;
       double sum = L.k_static;

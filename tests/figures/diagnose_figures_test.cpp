@@ -53,10 +53,10 @@ INSTANTIATE_TEST_SUITE_P(
                     Expected{"sensor_misalignment", "sensor_misalignment", "", 0.7},
                     Expected{"tool_mode", "tool_mode", "at P", 0.7},
                     Expected{"window_bias", "window_bias", "", 0.7},
-                    // Short of 70 % (69.9 %): the data's hysteresis is causal, its storage
-                    // stiffness rising (f / 99.6 Hz)^0.095 over the band, and the candidate's is
-                    // the rate-independent k (1 + i eta).
-                    Expected{"hysteretic_damping", "hysteretic_damping", "joint gamma", 0.69}),
+                    // The data's hysteresis is causal (storage stiffness rising as
+                    // (f / 99.6 Hz)^0.095); so is the candidate's constant-Q joint. With the
+                    // frequency-independent k (1 + i eta) this was 69.9 %.
+                    Expected{"hysteretic_damping", "hysteretic_damping", "joint gamma", 0.7}),
     [](const testing::TestParamInfo<Expected>& info) { return std::string(info.param.dataset); });
 
 TEST(EffectsDataset, GravityStiffnessIsBelowTheNoise) {

@@ -9,7 +9,7 @@ namespace identify {
 namespace {
 
 // Models whose Jacobians are checked: the paper's chain, one with a coupling, a hysteretic
-// joint, and the observation (rotated sensor, tilted blows, window decay) as free parameters.
+// joint (frequency independent, and causal), and the observation (rotated sensor, tilted blows, window decay) as free parameters.
 std::vector<ChainModel> Models() {
   std::vector<ChainModel> out{testing::DroopRein()};
   ChainModel c = testing::DroopRein();
@@ -20,6 +20,12 @@ std::vector<ChainModel> Models() {
   h.dofs[4].loss_factor = {0.15, 0.01, 1.0, false};
   h.dofs[4].damping = {0, 0, 0, true};
   out.push_back(h);
+  ChainModel causal = h;  // the causal (constant-Q) joint, seen through an exponential window
+  causal.name += " (causal gamma, window)";
+  causal.dofs[4].reference_hz = 99.6;
+  causal.observation.active = true;
+  causal.observation.window_decay = {1.5, 0.0, 10.0, false};
+  out.push_back(causal);
   ChainModel o = testing::DroopRein();
   o.observation.active = true;
   o.observation.sensor_angle_x = {0.02, -0.2, 0.2, false};

@@ -1,4 +1,5 @@
 #include "identify/modal/poles.hpp"
+#include "identify/modal/receptance.hpp"
 
 #include <gtest/gtest.h>
 
@@ -141,6 +142,54 @@ TEST(Poles, HysteretricJointGivesAStableModeWithDampingHalfTheLossFactor) {
   const std::complex<double> expected =
       std::complex<double>(0, std::sqrt(8.0e4 / 2.0)) * std::sqrt(std::complex<double>(1.0, 0.1));
   EXPECT_NEAR(std::abs(sol.s[sol.modes[0]] - expected), 0.0, 1e-10 * std::abs(expected));
+}
+
+// The causal (constant-Q) joint m s^2 + k (1 + i eta) (s / i w_ref)^alpha = 0, alpha = 2/pi
+// atan eta: with s = i W, W^(2 - alpha) = (k / m) (1 + i eta) w_ref^-alpha, and the residue
+// 1 / Z'(s) = 1 / (2 m s + alpha K(s) / s) = 1 / ((2 - alpha) m s), as K(s) = -m s^2 there.
+TEST(Poles, CausalHystereticJointHasTheConstantQPoleAndResidue) {
+  const double m = 2.0, k = 8.0e4, eta = 0.15, f_ref = 10.0;
+  ChainModel model = Oscillator(m, 0.0, k);
+  model.dofs[0].damping_model = DampingModel::kHysteretic;
+  model.dofs[0].loss_factor = {eta, eta, eta, true};
+  model.dofs[0].damping = {0, 0, 0, true};
+  model.dofs[0].reference_hz = f_ref;
+  const Mbk mbk = testing::StartMbk(model);
+  ASSERT_TRUE(mbk.frequency_dependent());
+  const ModalSolution sol = ComputePoles(mbk);
+  ASSERT_TRUE(sol.ok()) << sol.message;
+  ASSERT_TRUE(sol.frequency_dependent);
+  const double alpha = 2.0 / std::numbers::pi * std::atan(eta);
+  const std::complex<double> W =
+      std::pow(k / m * std::complex<double>(1.0, eta) * std::pow(2 * std::numbers::pi * f_ref, -alpha), 1.0 / (2.0 - alpha));
+  const std::complex<double> expected = std::complex<double>(0, 1) * W;
+  const std::complex<double> s = sol.s[sol.modes[0]];
+  EXPECT_LT(std::abs(s - expected), 1e-11 * std::abs(expected)) << s << " " << expected;
+  // k is the storage stiffness at 10 Hz; the mode is near 32 Hz, where the joint is stiffer.
+  EXPECT_GT(std::abs(s), std::sqrt(k / m));
+  EXPECT_NEAR(std::abs(Residue(sol, sol.modes[0])(0, 0) - 1.0 / ((2.0 - alpha) * m * s)), 0.0,
+              1e-10 / std::abs(m * s));
+  EXPECT_LT(BackwardError(mbk, sol, sol.modes[0]), 1e-13);
+}
+
+// The receptance of the same oscillator, 1 / (-m w^2 + k (1 + i eta) (w / w_ref)^alpha) for
+// w > 0: the loss factor is eta at every line, and the storage stiffness is k at w_ref.
+TEST(Poles, CausalHystereticReceptanceIsTheConstantQClosedForm) {
+  const double m = 2.0, k = 8.0e4, eta = 0.15, f_ref = 10.0;
+  ChainModel model = Oscillator(m, 0.0, k);
+  model.dofs[0].damping_model = DampingModel::kHysteretic;
+  model.dofs[0].loss_factor = {eta, eta, eta, true};
+  model.dofs[0].damping = {0, 0, 0, true};
+  model.dofs[0].reference_hz = f_ref;
+  const Mbk mbk = testing::StartMbk(model);
+  const Eigen::VectorXd w = AngularFrequencies(Eigen::VectorXd::LinSpaced(400, 1.0, 200.0));
+  const ReceptanceMatrix H = ObservedReceptance(mbk, ComputePoles(mbk), w);
+  const double alpha = 2.0 / std::numbers::pi * std::atan(eta);
+  for (Eigen::Index l = 0; l < w.size(); ++l) {
+    const std::complex<double> Kw = k * std::complex<double>(1.0, eta) * std::pow(w[l] / (2 * std::numbers::pi * f_ref), alpha);
+    const std::complex<double> expected = 1.0 / (-m * w[l] * w[l] + Kw);
+    EXPECT_LT(std::abs(H(l, 0) - expected), 1e-12 * std::abs(expected)) << "line " << l;
+  }
 }
 
 }  // namespace

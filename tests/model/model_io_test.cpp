@@ -58,6 +58,32 @@ TEST(ModelIo, RoundTripThroughJson) {
   }
 }
 
+const std::string kCausalDof =
+    R"([{"name": "q", "kind": "rotation", "axis": [0, 1, 0], "pivot": [0, 0, 0], "moves": "b1",
+        "stiffness": {"start": 1e6, "lower": 1e4, "upper": 1e8}, "damping_model": "hysteretic",
+        "loss_factor": {"start": 0.15, "lower": 0.01, "upper": 1}, "reference_frequency_hz": 99.6}])";
+
+TEST(ModelIo, CausalHystereticJointRoundTrips) {
+  const ChainModel a = ParseOk(Model(kBody, kCausalDof));
+  EXPECT_EQ(a.dofs[0].damping_model, DampingModel::kHysteretic);
+  EXPECT_EQ(a.dofs[0].reference_hz, 99.6);
+  Diagnostics d;
+  const auto b = ParseChainModel(ChainModelToJson(a).dump(), "roundtrip.json", &d);
+  ASSERT_TRUE(b) << d.ToString();
+  EXPECT_EQ(b->dofs[0].reference_hz, 99.6);
+  EXPECT_EQ(ChainModelToJson(a), ChainModelToJson(*b));
+}
+
+TEST(ModelIo, CausalReferenceMustBePositiveAndOnlyOnAHystereticJoint) {
+  std::string bad = Model(kBody, kCausalDof);
+  bad.replace(bad.find("99.6"), 4, "-5");
+  EXPECT_NE(ParseError(bad).find("field 'dofs[0].reference_frequency_hz': expected a frequency > 0 Hz"), std::string::npos)
+      << ParseError(bad);
+  std::string viscous = Model(kBody, kDof);
+  viscous.replace(viscous.find("\"damping\""), 0, "\"reference_frequency_hz\": 50, ");
+  EXPECT_NE(ParseError(viscous).find("reference_frequency_hz"), std::string::npos) << ParseError(viscous);
+}
+
 TEST(ModelIo, BodiesMayBeListedChildrenFirst) {
   const std::string bodies = R"([
     {"name": "b2", "carried_by": "b1", "mass": 5, "cog": [0, 0, 2], "inertia": {"xx": 1, "yy": 1, "zz": 1}},

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <complex>
 #include <string>
 #include <vector>
 
@@ -31,8 +32,26 @@ struct Mbk {
   Eigen::Matrix3d D_blow = Eigen::Matrix3d::Identity();
   double window_decay = 0.0;  ///< [1/s]
   bool hysteretic = false;    ///< any K_loss != 0
+  /// A causal (constant-Q) hysteretic joint: its entry of K + i K_loss holds k (1 + i eta), its
+  /// value at w_ref; at s it is k (1 + i eta) (s / i w_ref)^alpha, alpha = 2/pi atan(eta),
+  /// analytic in the right half plane and real-positive-scaled on s = i w, w > 0.
+  struct CausalJoint {
+    int dof = -1;
+    double k = 0.0, eta = 0.0;
+    double omega_ref = 0.0;  ///< [rad/s]
+    double alpha = 0.0;
+    std::complex<double> Factor(std::complex<double> s) const;  ///< (s / i w_ref)^alpha
+  };
+  std::vector<CausalJoint> causal;  ///< empty: M, B, K, K_loss are the whole system
 
   int num_dofs() const { return static_cast<int>(M.rows()); }
+  bool frequency_dependent() const { return !causal.empty(); }
+  /// K + i K_loss at s, with every causal joint at s: the stiffness part of Z(s).
+  Eigen::MatrixXcd StiffnessAt(std::complex<double> s) const;
+  /// dK/ds at s (nonzero only on causal joints): alpha K_joint(s) / s.
+  Eigen::MatrixXcd StiffnessSlopeAt(std::complex<double> s) const;
+  /// Z(s) = s^2 M + s B + K(s) + i K_loss(s).
+  Eigen::MatrixXcd DynamicStiffness(std::complex<double> s) const;
 };
 
 /// M = sum_b ( m_b Jv_b^T Jv_b + Jw_b^T I_b Jw_b ) (kinetic energy of the rigid bodies).

@@ -36,6 +36,9 @@ struct ModalSolution {
   /// then the real (overdamped) poles, each group by increasing |s|.
   std::vector<int> modes;
   bool hysteretic = false;  ///< complex stiffness: the expansion holds for w > 0 only
+  /// Causal hysteretic joints (K depends on s): `modes` are the roots of Z(s) u = 0 and their
+  /// residues, but no finite sum of poles is the receptance; use DirectTransfer.
+  bool frequency_dependent = false;
 
   int num_poles() const { return static_cast<int>(s.size()); }
   bool ok() const { return status == ModalStatus::kSuccess; }
@@ -43,6 +46,14 @@ struct ModalSolution {
 
 /// Solves the eigenproblem. Never throws; failures are in the status.
 ModalSolution ComputePoles(const Mbk& mbk);
+
+/// With causal hysteretic joints (Mbk::frequency_dependent), the modes are the roots of the
+/// nonlinear eigenproblem Z(s) u = 0: ComputePoles starts them from the system frozen at the
+/// joints' reference frequencies (close: alpha is 0.1 for eta = 0.15) and calls this. It
+/// refines every oscillating mode of `sol` to a root of `mbk`'s Z, starting from its s and U
+/// (also a solution for a nearby `mbk`, as a Jacobian's differences need), and sets its residue
+/// u u^T / (u^T Z'(s) u). On failure sets the status to kNoConvergence.
+void RefineModes(const Mbk& mbk, ModalSolution* sol);
 
 /// f [Hz] and zeta [-] of a pole.
 double NaturalFrequencyHz(std::complex<double> s);
@@ -63,6 +74,10 @@ struct ModeSummary {
 };
 /// The modal table, sorted by frequency (oscillatory modes first, then real poles).
 std::vector<ModeSummary> ModalTable(const ModalSolution& solution);
+
+/// The mode (index into ModalSolution::s; -1 if none) whose strain energy is most in DOF
+/// `dof`'s spring: the frequency at which that joint's stiffness matters most.
+int MostStrainingMode(const Mbk& mbk, const ModalSolution& solution, int dof);
 
 /// Relative backward error of pole j: |Z(s_j) U_j| / ((|s|^2 |M| + |s| |B| + |K|) |U_j|).
 double BackwardError(const Mbk& mbk, const ModalSolution& solution, int j);

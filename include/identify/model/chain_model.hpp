@@ -20,7 +20,9 @@ const char* ToString(DofKind kind);  ///< "rotation" | "translation"
 /// How a joint dissipates energy.
 enum class DampingModel {
   kViscous,     ///< force b * velocity (the paper's dampers)
-  kHysteretic,  ///< structural: complex stiffness k (1 + i eta sign(w)); eta in `loss_factor`
+  /// structural: complex stiffness k (1 + i eta) for w > 0, eta in `loss_factor`; frequency
+  /// independent, or, with a reference frequency, causal (constant Q, see CompliantDof)
+  kHysteretic,
 };
 
 /// A physical parameter that the fit may change: its value and the box it may move in.
@@ -59,6 +61,12 @@ struct CompliantDof {
   ParameterSpec damping;          ///< b [N m s/rad] or [N s/m]; unused by a hysteretic joint
   DampingModel damping_model = DampingModel::kViscous;
   ParameterSpec loss_factor;      ///< eta [-] of a hysteretic joint
+  /// 0: the textbook k (1 + i eta), the same at every frequency (not causal: no real material
+  /// has a storage stiffness that ignores a loss spread over all frequencies). > 0: the causal
+  /// constant-Q joint k (1 + i eta) (w / w_ref)^(2/pi atan eta) (Kjartansson): the same loss
+  /// factor at every frequency and k the storage stiffness at this frequency [Hz]. The family is
+  /// the same for every w_ref (k absorbs it); it only says where k is meant.
+  double reference_hz = 0.0;
 };
 
 /// An off-diagonal stiffness between two DOFs: K_ij = K_ji = c sqrt(k_i k_j), |c| < 1.
