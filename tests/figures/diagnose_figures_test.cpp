@@ -1,8 +1,7 @@
 // The diagnosis issue's figures on the shipped effects datasets (measurements/effects/<name>,
 // copies of ../shared/data/effects): each names its folder's effect, at its README's place where
 // it has one, and removes 70 % of the gap or more; gravity_stiffness (below the noise by its
-// README) and the plain machine get "none". What the tool does not reach is asserted as it is and
-// said so: the test fails if it gets worse, and must be tightened when it gets better.
+// README) and the plain machine get "none".
 #include <gtest/gtest.h>
 
 #include <string>
