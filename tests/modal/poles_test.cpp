@@ -144,17 +144,23 @@ TEST(Poles, HysteretricJointGivesAStableModeWithDampingHalfTheLossFactor) {
   EXPECT_NEAR(std::abs(sol.s[sol.modes[0]] - expected), 0.0, 1e-10 * std::abs(expected));
 }
 
+// The oscillator with a causal hysteretic spring in place of spring and damper.
+constexpr double kCausalM = 2.0, kCausalK = 8.0e4, kCausalEta = 0.15, kCausalRefHz = 10.0;
+ChainModel CausalOscillator() {
+  ChainModel model = Oscillator(kCausalM, 0.0, kCausalK);
+  model.dofs[0].damping_model = DampingModel::kHysteretic;
+  model.dofs[0].loss_factor = {kCausalEta, kCausalEta, kCausalEta, true};
+  model.dofs[0].damping = {0, 0, 0, true};
+  model.dofs[0].reference_hz = kCausalRefHz;
+  return model;
+}
+
 // The causal (constant-Q) joint m s^2 + k (1 + i eta) (s / i w_ref)^alpha = 0, alpha = 2/pi
 // atan eta: with s = i W, W^(2 - alpha) = (k / m) (1 + i eta) w_ref^-alpha, and the residue
 // 1 / Z'(s) = 1 / (2 m s + alpha K(s) / s) = 1 / ((2 - alpha) m s), as K(s) = -m s^2 there.
 TEST(Poles, CausalHystereticJointHasTheConstantQPoleAndResidue) {
-  const double m = 2.0, k = 8.0e4, eta = 0.15, f_ref = 10.0;
-  ChainModel model = Oscillator(m, 0.0, k);
-  model.dofs[0].damping_model = DampingModel::kHysteretic;
-  model.dofs[0].loss_factor = {eta, eta, eta, true};
-  model.dofs[0].damping = {0, 0, 0, true};
-  model.dofs[0].reference_hz = f_ref;
-  const Mbk mbk = testing::StartMbk(model);
+  const double m = kCausalM, k = kCausalK, eta = kCausalEta, f_ref = kCausalRefHz;
+  const Mbk mbk = testing::StartMbk(CausalOscillator());
   ASSERT_TRUE(mbk.frequency_dependent());
   const ModalSolution sol = ComputePoles(mbk);
   ASSERT_TRUE(sol.ok()) << sol.message;
@@ -175,13 +181,8 @@ TEST(Poles, CausalHystereticJointHasTheConstantQPoleAndResidue) {
 // The receptance of the same oscillator, 1 / (-m w^2 + k (1 + i eta) (w / w_ref)^alpha) for
 // w > 0: the loss factor is eta at every line, and the storage stiffness is k at w_ref.
 TEST(Poles, CausalHystereticReceptanceIsTheConstantQClosedForm) {
-  const double m = 2.0, k = 8.0e4, eta = 0.15, f_ref = 10.0;
-  ChainModel model = Oscillator(m, 0.0, k);
-  model.dofs[0].damping_model = DampingModel::kHysteretic;
-  model.dofs[0].loss_factor = {eta, eta, eta, true};
-  model.dofs[0].damping = {0, 0, 0, true};
-  model.dofs[0].reference_hz = f_ref;
-  const Mbk mbk = testing::StartMbk(model);
+  const double m = kCausalM, k = kCausalK, eta = kCausalEta, f_ref = kCausalRefHz;
+  const Mbk mbk = testing::StartMbk(CausalOscillator());
   const Eigen::VectorXd w = AngularFrequencies(Eigen::VectorXd::LinSpaced(400, 1.0, 200.0));
   const ReceptanceMatrix H = ObservedReceptance(mbk, ComputePoles(mbk), w);
   const double alpha = 2.0 / std::numbers::pi * std::atan(eta);
