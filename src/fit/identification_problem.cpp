@@ -355,15 +355,11 @@ void IdentificationProblem::ReceptanceResiduals(const FitWorkspace& ws, double* 
     X.resize(3 * n, L);
     H.resize(L, 9);
     const Eigen::MatrixXcd Gt = ws.mbk.G.transpose().cast<cd>(), G = ws.mbk.G.cast<cd>();
-    const Eigen::MatrixXcd Mc = ws.mbk.M.cast<cd>(), Bc = ws.mbk.B.cast<cd>();
-    const Eigen::MatrixXcd K0 = ws.mbk.K.cast<cd>() + cd(0, 1) * ws.mbk.K_loss.cast<cd>();
-    Eigen::MatrixXcd Z(n, n), Xl(n, 3);
+    Eigen::MatrixXcd Xl(n, 3);
     Eigen::Matrix3cd Hl;
     Eigen::PartialPivLU<Eigen::MatrixXcd> lu(n);
     for (int l = 0; l < L; ++l) {
-      Z = s[l] * s[l] * Mc + s[l] * Bc + K0;
-      for (const Mbk::CausalJoint& j : ws.mbk.causal) Z(j.dof, j.dof) += j.k * cd(1.0, j.eta) * (j.Factor(s[l]) - 1.0);
-      lu.compute(Z);
+      lu.compute(ws.mbk.DynamicStiffness(s[l]));
       Xl.noalias() = lu.solve(Gt);
       Hl.noalias() = G * Xl;
       for (int q = 0; q < n; ++q)
