@@ -96,7 +96,7 @@ identify_stage_tests(simulate    simulate    LINKS simulate)
 identify_stage_tests(stability   stability   LINKS stability cli  # the command's tests run the main job
   LONG "SemiDiscretization.Converges*:PublishedBenchmark.*Boundary*")
 identify_stage_tests(compare     compare     LINKS compare LONG "Compare.OnData*:Figures/ShippedData.*")
-identify_stage_tests(diagnose    diagnose    LINKS diagnose
+identify_stage_tests(diagnose    diagnose    LINKS diagnose report
   LONG "Diagnose.ExtraSaddle*:Diagnose.ReferenceMachine*:BlindTest.EveryClass*")
 identify_stage_tests(export      export      LINKS export)
 identify_stage_tests(report      report      LINKS report cli RUNS_BINARY LONG "BrowserTest.*")
@@ -105,7 +105,7 @@ identify_stage_tests(cli         cli         LINKS cli RUNS_BINARY LONG "MbdynRu
 # shipped data): their own program and label, so that `ctest -LE figures` is the quick run.
 # Compiled one file to a unit: merged, GCC 12 reports a false -Warray-bounds in std::filesystem.
 if(IDENTIFY_BUILD_FIGURE_TESTS)
-  identify_stage_tests(figures   figures     LINKS diagnose LABELS figures TIMEOUT 900 NO_UNITY)
+  identify_stage_tests(figures   figures     LINKS diagnose report LABELS figures TIMEOUT 900 NO_UNITY)
 endif()
 
 # The layering the README describes: a stage includes only the headers of the stages it links.

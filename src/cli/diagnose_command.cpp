@@ -85,7 +85,7 @@ class DiagnoseCommand : public Command {
     const nlohmann::json j = DiagnosisJson(run);
     outputs.Add(json_path, j.dump(2) + "\n");
     written.push_back(json_path.string());
-    if (diagnosis.verdict == "effect") {
+    if (diagnosis.verdict == Verdict::kEffect) {
       const ChainModel& m = diagnosis.verdict_effect == 0 && diagnosis.best_two
                                 ? diagnosis.best_two->fitted
                                 : diagnosis.effects[static_cast<size_t>(diagnosis.verdict_effect)].fitted;

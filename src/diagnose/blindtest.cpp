@@ -117,21 +117,21 @@ BlindTestResult RunBlindTest(const ChainModel& model, const BlindTestOptions& op
       hammer.seed = z;
       const FrfData measured = SimulateHammerTest(t.withheld.model, hammer);
       const Diagnosis dg = DiagnoseMeasurement(model, measured, {}, diagnosis, nullptr);
-      t.verdict = dg.verdict;
+      t.verdict = ToString(dg.verdict);
       t.gap_ratio = dg.gap.reference_chi2 > 0 ? dg.gap.total / dg.gap.reference_chi2 : 0.0;
       for (const EffectScore& e : dg.effects)  // best first: the first scored on held-out lines
-        if (e.ok && std::isfinite(e.heldout_gain) && e.evidence != "header") {
+        if (e.ok && std::isfinite(e.heldout_gain) && e.evidence != Evidence::kHeader) {
           t.strongest = std::string(EffectName(e.kind)) + " " + e.location;
           t.strongest_gain_over_need = e.threshold > 0 ? e.heldout_gain / e.threshold : 0.0;
           t.strongest_reduction = e.reduction;
           break;
         }
-      if (dg.verdict == "effect" && dg.verdict_effect >= 0) {
+      if (dg.verdict == Verdict::kEffect && dg.verdict_effect >= 0) {
         const EffectScore& e = dg.effects[static_cast<size_t>(dg.verdict_effect)];
         t.named = EffectName(e.kind);
         t.named_location = e.location;
       } else {
-        t.named = dg.verdict == "effect" ? "unexplained" : dg.verdict;
+        t.named = dg.verdict == Verdict::kEffect ? "unexplained" : ToString(dg.verdict);
       }
       t.correct = t.named == truth;
       t.placed = t.correct && (truth == "none" || SamePlace(truth, t.withheld.location, t.named_location));

@@ -5,6 +5,7 @@
 #include <numbers>
 #include <set>
 #include <sstream>
+#include <string_view>
 
 #include "identify/dynamics/mbk.hpp"
 #include "identify/modal/poles.hpp"
@@ -150,6 +151,7 @@ bool Foundation(const ChainModel& base, const EffectHints& hints, const std::str
   c->kind = EffectKind::kFoundation;
   c->model = base;
   c->location = "mounts " + mounts;
+  c->mounts = mounts;
   const Eigen::Vector3d pivot = JointPoint(base, root);
   std::vector<CompliantDof> added;
   std::stringstream ss(mounts);
@@ -331,7 +333,7 @@ bool WindowBias(const ChainModel& base, const EffectHints& hints, EffectCandidat
     c->model.observation.window_decay = {sigma, sigma, sigma, true};
     c->location = fmt::format("header: exponential window tau = {:.4g} s not corrected", 1.0 / sigma);
     c->extra_parameters = 0;
-    c->evidence = "header";
+    c->evidence = Evidence::kHeader;
     return true;
   }
   c->model.observation.window_decay = {0.5, 0.0, 30.0, false};
@@ -441,10 +443,15 @@ std::vector<EffectCandidate> EnumerateEffects(const ChainModel& model, const Eff
   return out;
 }
 
+bool MakeFoundation(const ChainModel& model, const EffectHints& hints, const std::string& mounts, EffectCandidate* out) {
+  return Foundation(model, hints, mounts, out);
+}
+
 bool MakeEffect(const ChainModel& model, const EffectHints& hints, EffectKind kind, const std::string& location,
                 EffectCandidate* out) {
-  if (kind == EffectKind::kFoundation && location.rfind("mounts ", 0) == 0)
-    return Foundation(model, hints, location.substr(7), out);
+  constexpr std::string_view kMounts = "mounts ";  // the foundation's location: "mounts tz+ry"
+  if (kind == EffectKind::kFoundation && location.rfind(kMounts, 0) == 0)
+    return Foundation(model, hints, location.substr(kMounts.size()), out);
   for (const auto& c : EnumerateEffects(model, hints, {kind}))
     if (c.location == location) {
       *out = c;

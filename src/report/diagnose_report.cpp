@@ -24,10 +24,10 @@ nlohmann::json GapJson(const GapBreakdown& g) {
 nlohmann::json ModesJson(const GapBreakdown& g) {
   nlohmann::json out = nlohmann::json::array();
   for (const auto& m : g.modes) {
-    nlohmann::json j{{"status", m.status}};
+    nlohmann::json j{{"status", ToString(m.status)}};
     if (m.measured >= 0) j["f_hz_measured"] = m.f_measured, j["zeta_measured"] = m.zeta_measured;
     if (m.model_pole >= 0) j["f_hz_model"] = m.f_model, j["zeta_model"] = m.zeta_model;
-    if (m.status == "matched") {
+    if (m.status == ModeMatch::kMatched) {
       j["f_error"] = m.f_model / m.f_measured - 1;
       j["zeta_error"] = m.zeta_model / m.zeta_measured - 1;
       j["residue_amplitude_error"] = m.amplitude_error;
@@ -96,15 +96,15 @@ std::string DiagnosisText(const DiagnoseRun& run) {
   o += fmt::format("    {:<8} {:>9} {:>9} {:>8} {:>8} {:>9} {:>6} {:>6}\n", "status", "f meas", "f model", "df [%]",
                    "dzeta[%]", "|R| [%]", "MAC", "share");
   for (const auto& m : d.gap.modes) {
-    if (m.status == "matched")
-      o += fmt::format("    {:<8} {:>9.2f} {:>9.2f} {:>+8.2f} {:>+8.1f} {:>+9.1f} {:>6.3f} {:>5.0f}%\n", m.status, m.f_measured,
+    if (m.status == ModeMatch::kMatched)
+      o += fmt::format("    {:<8} {:>9.2f} {:>9.2f} {:>+8.2f} {:>+8.1f} {:>+9.1f} {:>6.3f} {:>5.0f}%\n", ToString(m.status), m.f_measured,
                        m.f_model, 100 * (m.f_model / m.f_measured - 1), 100 * (m.zeta_model / m.zeta_measured - 1),
                        100 * m.amplitude_error, m.mac, 100 * m.share);
-    else if (m.status == "missing")
-      o += fmt::format("    {:<8} {:>9.2f} {:>9} {:>8} {:>8} {:>9} {:>6} {:>5.0f}%\n", m.status, m.f_measured, "-", "", "", "",
+    else if (m.status == ModeMatch::kMissing)
+      o += fmt::format("    {:<8} {:>9.2f} {:>9} {:>8} {:>8} {:>9} {:>6} {:>5.0f}%\n", ToString(m.status), m.f_measured, "-", "", "", "",
                        "", 100 * m.share);
     else
-      o += fmt::format("    {:<8} {:>9} {:>9.2f}\n", m.status, "-", m.f_model);
+      o += fmt::format("    {:<8} {:>9} {:>9.2f}\n", ToString(m.status), "-", m.f_model);
   }
   o += "\n2. which effect (refitted from the fit, scored on held-out lines):\n";
   o += fmt::format("    {:<20} {:<28} {:>4} {:>10} {:>10} {:>10} {}\n", "effect", "location", "+par", "gap after",
@@ -138,9 +138,68 @@ std::string DiagnosisText(const DiagnoseRun& run) {
                      100 * b.identifiable_size);
     o += "  where the rest lies:\n" + GapText(d.gap_after, 3);
   }
-  o += fmt::format("\n4. verdict: {}\n  {}\n", d.verdict, d.sentence);
+  o += fmt::format("\n4. verdict: {}\n  {}\n", ToString(d.verdict), VerdictSentence(d));
   o += fmt::format("time: {:.2f} s\n", d.seconds);
   return o;
+}
+
+namespace {
+
+std::string TopBand(const GapBreakdown& g) {
+  const GapBand* top = nullptr;
+  for (const auto& b : g.bands)
+    if (!top || b.share > top->share) top = &b;
+  return top ? fmt::format("{} ({:.0f} % of it)", top->label, 100 * top->share) : std::string("-");
+}
+
+std::string WithSecondEffect(const Diagnosis& d) {
+  if (!d.best_two) return "";
+  return fmt::format("; with {} ({}) as well, {:.0f} % of the gap is removed", EffectName(d.best_two->kind),
+                     d.best_two->location, 100 * d.best_two->reduction);
+}
+
+std::string EffectSentence(const Diagnosis& d) {
+  const EffectScore& e = d.effects[static_cast<size_t>(d.verdict_effect)];
+  if (e.evidence == Evidence::kHeader)
+    return fmt::format(
+               "{} ({}): the measurement's header declares it, and the data agree (held-out misfit {:+.3g} with it); "
+               "the FRFs alone can hardly tell it from joint damping, which absorbs it in a model without it; it "
+               "removes {:.0f} % of the gap",
+               EffectName(e.kind), e.location, -e.heldout_gain, 100 * e.reduction) +
+           (d.verdict_effect == 0 ? WithSecondEffect(d) : "");
+  return fmt::format(
+             "{} ({}) explains the gap: adding it removes {:.0f} % of it and improves the held-out misfit by {:.3g} "
+             "(needs {:.3g} to count)",
+             EffectName(e.kind), e.location, 100 * e.reduction, e.heldout_gain, e.threshold) +
+         WithSecondEffect(d);
+}
+
+}  // namespace
+
+std::string VerdictSentence(const Diagnosis& d) {
+  switch (d.verdict) {
+    case Verdict::kEffect: return EffectSentence(d);
+    case Verdict::kUnexplained: {
+      if (!d.base.ok) return "the model could not be fitted at all, so no effect can be tested";
+      const EffectScore* best = d.effects.empty() ? nullptr : &d.effects.front();
+      return fmt::format("a significant gap remains that no candidate explains{}; it lies mostly in {}",
+                         best && best->significant
+                             ? fmt::format(" (the best, {} at {}, removes only {:.0f} %)", EffectName(best->kind),
+                                           best->location, 100 * best->reduction)
+                             : "",
+                         TopBand(d.gap_after));
+    }
+    case Verdict::kNone:
+      if (!d.estimate_failure.empty())
+        return "the modal estimate found no mode in the band (" + d.estimate_failure +
+               "), so the gap could not be measured against it and no candidate was scored: the diagnosis is empty, "
+               "not a proof that the model is as good as the data";
+      return fmt::format(
+          "no candidate improves the held-out misfit beyond what noise explains: the model is as good as the data "
+          "(gap {:.3g}, {:.1f} % of the modal estimate's misfit)",
+          d.gap.total, d.gap.reference_chi2 > 0 ? 100 * d.gap.total / d.gap.reference_chi2 : 0.0);
+  }
+  return "";
 }
 
 nlohmann::json DiagnosisJson(const DiagnoseRun& run) {
@@ -148,8 +207,8 @@ nlohmann::json DiagnosisJson(const DiagnoseRun& run) {
   nlohmann::json j;
   j["model"] = run.model_path;
   j["measurement"] = run.frf_path;
-  j["verdict"] = d.verdict;
-  j["sentence"] = d.sentence;
+  j["verdict"] = ToString(d.verdict);
+  j["sentence"] = VerdictSentence(d);
   j["effects"] = nlohmann::json::array();
   for (const auto& e : d.effects)
     if (e.ok) j["effects"].push_back(EffectJson(e));
@@ -167,15 +226,15 @@ nlohmann::json DiagnosisJson(const DiagnoseRun& run) {
 nlohmann::json DiagnoseReportDocument(const DiagnoseRun& run) {
   const Diagnosis& d = *run.diagnosis;
   nlohmann::json doc = NewReportDocument("Diagnosis of " + run.model->name, run.command,
-                                         {{"model", run.model_path}, {"measurement", run.frf_path}, {"verdict", d.verdict}});
+                                         {{"model", run.model_path}, {"measurement", run.frf_path}, {"verdict", ToString(d.verdict)}});
   std::vector<SummaryItem> items;
-  items.push_back({"verdict", d.verdict, "", d.verdict == "none" ? "ok" : "warning", ""});  // the sentence: beneath
+  items.push_back({"verdict", ToString(d.verdict), "", d.verdict == Verdict::kNone ? "ok" : "warning", ""});  // the sentence: beneath
   items.push_back({"gap", d.gap.total, "", "", "standardised misfit beyond the modal estimate's"});
   if (!d.effects.empty() && d.effects.front().significant)
     items.push_back({"gap removed", 100 * d.effects.front().reduction, "%", "ok", EffectName(d.effects.front().kind)});
   items.push_back({"time", d.seconds, "s", "", ""});
   doc["sections"].push_back(SummarySection("summary", "Summary", items));
-  doc["sections"].push_back(TextSection("verdict", "Verdict", {d.sentence}));
+  doc["sections"].push_back(TextSection("verdict", "Verdict", {VerdictSentence(d)}));
 
   // The gap map: channel x band.
   std::vector<std::string> band_labels;
@@ -251,11 +310,11 @@ nlohmann::json DiagnoseReportDocument(const DiagnoseRun& run) {
   }
   std::vector<std::vector<nlohmann::json>> rows;
   for (const auto& m : d.gap.modes)
-    rows.push_back({m.status, m.measured >= 0 ? nlohmann::json(m.f_measured) : nlohmann::json(nullptr),
+    rows.push_back({ToString(m.status), m.measured >= 0 ? nlohmann::json(m.f_measured) : nlohmann::json(nullptr),
                     m.model_pole >= 0 ? nlohmann::json(m.f_model) : nlohmann::json(nullptr),
-                    m.status == "matched" ? nlohmann::json(100 * (m.f_model / m.f_measured - 1)) : nlohmann::json(nullptr),
-                    m.status == "matched" ? nlohmann::json(100 * m.amplitude_error) : nlohmann::json(nullptr),
-                    m.status == "matched" ? nlohmann::json(m.mac) : nlohmann::json(nullptr), 100 * m.share});
+                    m.status == ModeMatch::kMatched ? nlohmann::json(100 * (m.f_model / m.f_measured - 1)) : nlohmann::json(nullptr),
+                    m.status == ModeMatch::kMatched ? nlohmann::json(100 * m.amplitude_error) : nlohmann::json(nullptr),
+                    m.status == ModeMatch::kMatched ? nlohmann::json(m.mac) : nlohmann::json(nullptr), 100 * m.share});
   nlohmann::json modes = TableSection("modes", "Modes: matched, missing, extra",
                                       {"status", "f measured [Hz]", "f model [Hz]", "df [%]", "|R| error [%]", "MAC",
                                        "gap share [%]"},

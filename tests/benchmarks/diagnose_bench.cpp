@@ -19,7 +19,7 @@ void BM_DiagnoseDroopRein(benchmark::State& state) {
   Diagnosis result;
   for (auto _ : state) result = DiagnoseMeasurement(model, measured, {}, options, nullptr);
   state.counters["candidates"] = static_cast<double>(result.effects.size());
-  state.SetLabel("verdict " + result.verdict);
+  state.SetLabel(std::string("verdict ") + ToString(result.verdict));
 }
 BENCHMARK(BM_DiagnoseDroopRein)->Arg(1)->Arg(2)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime()->MeasureProcessCPUTime();
 

@@ -2,6 +2,7 @@
 // an extra joint rotation is named, placed and its gap removed. (Every effects dataset is checked
 // in tests/figures/diagnose_figures_test.cpp; these two keep the test run short.)
 #include "identify/diagnose/diagnose.hpp"
+#include "identify/report/diagnose_report.hpp"
 
 #include <gtest/gtest.h>
 
@@ -33,7 +34,7 @@ Diagnosis DiagnoseFile(const std::string& frf) {
 
 TEST(Diagnose, ReferenceMachineHasNothingToDiagnose) {
   const Diagnosis d = DiagnoseFile("measurements/droop_rein/frf.csv");
-  EXPECT_EQ(d.verdict, "none") << d.sentence;
+  EXPECT_EQ(d.verdict, Verdict::kNone) << VerdictSentence(d);
   EXPECT_EQ(d.verdict_effect, -1);
   ASSERT_FALSE(d.gap.bands.empty());
   double share = 0;
@@ -53,7 +54,7 @@ TEST(Diagnose, OnTheReferenceMachineNoToolModeCandidateCounts) {
   options.fit.starts = 4;
   options.kinds = {EffectKind::kToolMode};
   const Diagnosis d = DiagnoseMeasurement(model, measured, {}, options, nullptr);
-  EXPECT_EQ(d.verdict, "none") << d.sentence;
+  EXPECT_EQ(d.verdict, Verdict::kNone) << VerdictSentence(d);
   ASSERT_FALSE(d.effects.empty());
   for (const EffectScore& e : d.effects) {
     SCOPED_TRACE(e.location);
@@ -71,7 +72,7 @@ TEST(Diagnose, OnTheReferenceMachineNoToolModeCandidateCounts) {
 
 TEST(Diagnose, ExtraSaddleRotationIsNamedPlacedAndRemovesTheGap) {
   const Diagnosis d = DiagnoseFile("measurements/effects/extra_rotation/frf.csv");
-  ASSERT_EQ(d.verdict, "effect") << d.sentence;
+  ASSERT_EQ(d.verdict, Verdict::kEffect) << VerdictSentence(d);
   ASSERT_EQ(d.verdict_effect, 0);
   const EffectScore& e = d.effects.front();
   EXPECT_STREQ(EffectName(e.kind), "extra_rotation");
@@ -129,6 +130,16 @@ TEST(Diagnose, NoiseFloorFactorIsTheLongRunVarianceOfMovingAverageNoise) {
   const double rho1 = theta / (1 + theta * theta);
   EXPECT_NEAR(g.noise_correlation_factor, 1 + 2 * rho1, 0.06);
   EXPECT_EQ(g.total, 0.0);
+}
+
+// The outcomes' names are those of the JSON document.
+TEST(Diagnose, OutcomesHaveTheirDocumentNames) {
+  EXPECT_STREQ(ToString(Verdict::kEffect), "effect");
+  EXPECT_STREQ(ToString(Verdict::kNone), "none");
+  EXPECT_STREQ(ToString(Verdict::kUnexplained), "unexplained");
+  EXPECT_STREQ(ToString(ModeMatch::kMatched), "matched");
+  EXPECT_STREQ(ToString(ModeMatch::kMissing), "missing");
+  EXPECT_STREQ(ToString(ModeMatch::kExtra), "extra");
 }
 
 }  // namespace

@@ -208,6 +208,7 @@ TEST(Effects, FoundationMountsGoFirstWithEveryCombinationOfTheirStarts) {
   EffectCandidate c;
   ASSERT_TRUE(MakeEffect(TwoBodyMachine(), {}, EffectKind::kFoundation, "mounts ry+tz", &c));
   EXPECT_EQ(c.location, "mounts ry+tz");
+  EXPECT_EQ(c.mounts, "ry+tz");
   ASSERT_EQ(c.model.num_dofs(), 4);
   const char* names[4] = {"mount_ry", "mount_tz", "tx", "q"};
   for (size_t i = 0; i < 4; ++i) EXPECT_EQ(c.model.dofs[i].name, names[i]);
@@ -348,7 +349,7 @@ TEST(Effects, TheObservationEffectsFreeWhatTheModelHasFixed) {
   EXPECT_FALSE(c.model.observation.window_decay.fixed);
   EXPECT_EQ(c.new_parameters, (std::vector<std::string>{"window_decay"}));
   EXPECT_EQ(c.extra_parameters, 1);
-  EXPECT_TRUE(c.evidence.empty());
+  EXPECT_EQ(c.evidence, Evidence::kFrf);
   EXPECT_FALSE(MakeEffect(c.model, {}, EffectKind::kWindowBias, "data", &again));  // fitted already
 }
 
@@ -360,7 +361,7 @@ TEST(Effects, AWindowTheHeaderDeclaresIsTakenAsKnownNotFitted) {
   ASSERT_EQ(all.size(), 1u);
   const EffectCandidate& c = all[0];
   EXPECT_EQ(c.location, "header: exponential window tau = 0.5 s not corrected");
-  EXPECT_EQ(c.evidence, "header");
+  EXPECT_EQ(c.evidence, Evidence::kHeader);
   EXPECT_TRUE(c.model.observation.window_decay.fixed);
   EXPECT_EQ(c.model.observation.window_decay.start, 2.0);
   EXPECT_TRUE(c.new_parameters.empty());
@@ -413,4 +414,18 @@ TEST(Effects, TheGravityEffectSwitchesKpTheOtherWay) {
 }
 
 }  // namespace
+// The foundation made from its mounts is the one its location names.
+TEST(Effects, FoundationFromItsMountsIsTheOneItsLocationNames) {
+  EffectCandidate by_name, by_mounts;
+  ASSERT_TRUE(MakeEffect(TwoBodyMachine(), {}, EffectKind::kFoundation, "mounts ry+tz", &by_name));
+  ASSERT_TRUE(MakeFoundation(TwoBodyMachine(), {}, "ry+tz", &by_mounts));
+  EXPECT_EQ(by_mounts.location, by_name.location);
+  EXPECT_EQ(by_mounts.new_parameters, by_name.new_parameters);
+  ASSERT_EQ(by_mounts.model.num_dofs(), by_name.model.num_dofs());
+  for (int i = 0; i < by_name.model.num_dofs(); ++i) EXPECT_EQ(by_mounts.model.dofs[i].name, by_name.model.dofs[i].name);
+  EffectCandidate none;
+  EXPECT_FALSE(MakeFoundation(TwoBodyMachine(), {}, "up", &none));
+}
+
 }  // namespace identify
+

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "identify/diagnose/diagnose.hpp"
+#include "identify/report/diagnose_report.hpp"
 #include "identify/measurement/frf_file.hpp"
 #include "identify/model/model_io.hpp"
 
@@ -33,12 +34,12 @@ class EffectsDataset : public testing::TestWithParam<Expected> {};
 TEST_P(EffectsDataset, NamesItsEffectAndRemovesTheGap) {
   const Expected& e = GetParam();
   const Diagnosis d = DiagnoseShipped(e.dataset);
-  ASSERT_EQ(d.verdict, "effect") << d.sentence;
+  ASSERT_EQ(d.verdict, Verdict::kEffect) << VerdictSentence(d);
   ASSERT_GE(d.verdict_effect, 0);
   const EffectScore& named = d.effects[static_cast<size_t>(d.verdict_effect)];
-  EXPECT_STREQ(EffectName(named.kind), e.effect) << d.sentence;
+  EXPECT_STREQ(EffectName(named.kind), e.effect) << VerdictSentence(d);
   if (*e.location) { EXPECT_EQ(named.location, e.location); }
-  EXPECT_GE(named.reduction, e.min_reduction) << d.sentence;
+  EXPECT_GE(named.reduction, e.min_reduction) << VerdictSentence(d);
   EXPECT_GT(named.identifiable_size, 0.01) << "the effect changes more than the model alone can take up";
 }
 
@@ -60,7 +61,7 @@ INSTANTIATE_TEST_SUITE_P(
 
 TEST(EffectsDataset, GravityStiffnessIsBelowTheNoise) {
   const Diagnosis d = DiagnoseShipped("gravity_stiffness");
-  EXPECT_EQ(d.verdict, "none") << d.sentence;
+  EXPECT_EQ(d.verdict, Verdict::kNone) << VerdictSentence(d);
 }
 
 }  // namespace

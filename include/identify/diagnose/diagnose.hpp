@@ -36,8 +36,24 @@ struct GapBand {
   double share = 0;    ///< of the total gap
 };
 
+/// How a mode fares between the measurement and the model.
+enum class ModeMatch {
+  kMatched,  ///< measured, and a model mode within 20 % of its frequency pairs with it
+  kMissing,  ///< measured, no model mode pairs with it
+  kExtra,    ///< a model mode in the band that no measured mode claims
+};
+const char* ToString(ModeMatch m);  ///< "matched", "missing", "extra"
+
+/// What the diagnosis concludes.
+enum class Verdict {
+  kEffect,       ///< an effect of the library explains the gap (Diagnosis::verdict_effect names it)
+  kNone,         ///< no significant gap: the model is as good as the data
+  kUnexplained,  ///< a significant gap that no candidate explains
+};
+const char* ToString(Verdict v);  ///< "effect", "none", "unexplained"
+
 struct GapMode {
-  std::string status;  ///< "matched", "missing" (measured, no model mode), "extra" (model only)
+  ModeMatch status = ModeMatch::kMatched;
   int measured = -1, model_pole = -1;
   double f_measured = 0, f_model = 0, zeta_measured = 0, zeta_model = 0;
   double amplitude_error = 0;  ///< |R_model| / |R_measured| - 1 over the channels
@@ -98,7 +114,8 @@ struct EffectScore {
   /// alarms) would prefer a one-parameter stand-in to the effect itself.
   double information = 0;
   bool significant = false;
-  std::string evidence;          ///< "header" for an effect the measurement declares
+  Evidence evidence = Evidence::kFrf;
+  std::string mounts;            ///< foundation only: EffectCandidate::mounts
   std::vector<std::string> new_parameters;
   std::vector<ParameterEstimate> size;  ///< the effect's own parameters, with 95 % intervals (best ones only)
   /// IdentifiableDifference of the model without the effect from the fitted model with it: the
@@ -135,9 +152,11 @@ struct Diagnosis {
   std::vector<EffectScore> effects;  ///< every candidate, best first
   std::optional<EffectScore> best_two;  ///< the best effect plus the best second one
   GapBreakdown gap_after;  ///< where the rest lies, after the accepted effect(s)
-  std::string verdict;     ///< "effect", "none", "unexplained"
+  Verdict verdict = Verdict::kNone;
   int verdict_effect = -1; ///< index in `effects` of the effect the verdict names, or -1
-  std::string sentence;    ///< the verdict in plain words
+  /// Why the modal estimate found no mode in the band (EstimationStatus' message); empty when
+  /// it found some. Without modes the gap cannot be measured and no candidate is scored.
+  std::string estimate_failure;
   double heldout_base = 0;
   double seconds = 0;
 };

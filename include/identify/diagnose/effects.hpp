@@ -36,6 +36,12 @@ const char* EffectName(EffectKind kind);  ///< "extra_rotation", ..., "window_bi
 bool EffectFromName(const std::string& name, EffectKind* kind);
 std::vector<EffectKind> AllEffectKinds();
 
+/// What an effect rests on besides the fit.
+enum class Evidence {
+  kFrf,     ///< the FRFs alone: it must earn its place on held-out lines
+  kHeader,  ///< the measurement's header declares it (an exponential window left uncorrected)
+};
+
 /// One effect at one place, ready to refit.
 struct EffectCandidate {
   EffectKind kind;
@@ -47,9 +53,9 @@ struct EffectCandidate {
   std::vector<std::vector<std::pair<std::string, double>>> start_sets;
   /// Change of the number of free parameters (a hysteretic joint trades b for eta: 0).
   int extra_parameters = 0;
-  /// Evidence besides the FRFs: "header" when the measurement's own header declares the
-  /// effect (an exponential window left uncorrected).
-  std::string evidence;
+  Evidence evidence = Evidence::kFrf;
+  /// Foundation only: the mounts, as MakeEffect's location names them after "mounts " (`tz+ry`).
+  std::string mounts;
 };
 
 /// Hints for placing start values where the data show a gap.
@@ -65,6 +71,10 @@ struct EffectHints {
 /// `model` (whose start values are the current fit).
 std::vector<EffectCandidate> EnumerateEffects(const ChainModel& model, const EffectHints& hints,
                                               const std::vector<EffectKind>& kinds = {});
+
+/// Compliant mounts under the moving part: `mounts` lists them (`tz`, `tz+ry`, any of tx ty tz
+/// rx ry rz joined by '+'); false if none can be placed.
+bool MakeFoundation(const ChainModel& model, const EffectHints& hints, const std::string& mounts, EffectCandidate* out);
 
 /// One candidate of `kind` at `location` (as EnumerateEffects names it), or false.
 bool MakeEffect(const ChainModel& model, const EffectHints& hints, EffectKind kind, const std::string& location,

@@ -18,6 +18,9 @@ struct DiagnoseRun {
   const Diagnosis* diagnosis = nullptr;
 };
 
+/// The verdict in plain words: which effect explains the gap and by how much, or why none does.
+std::string VerdictSentence(const Diagnosis& d);
+
 std::string DiagnosisText(const DiagnoseRun& run);
 /// {"verdict", "sentence", "effects": [...best first], "gap": {...}, "modes": [...], ...}
 nlohmann::json DiagnosisJson(const DiagnoseRun& run);
