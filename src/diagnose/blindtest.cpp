@@ -43,10 +43,16 @@ double DrawValue(const ParameterInfo& p, double start, std::mt19937_64& rng) {
 
 // Places that name the same thing: a foundation grown to more mounts still holds the true one;
 // effects without a place on the chain (the data, the sensor, Kp) are placed when named.
-bool SamePlace(const std::string& kind, const std::string& truth, const std::string& named) {
-  if (kind == "foundation") return named.find(truth.substr(truth.rfind(' ') + 1)) != std::string::npos;
-  if (kind == "window_bias" || kind == "sensor_misalignment" || kind == "gravity_stiffness") return true;
-  return truth == named;
+bool SamePlace(const std::string& truth_kind, const std::string& truth, const std::string& named) {
+  EffectKind kind;
+  if (!EffectFromName(truth_kind, &kind)) return truth == named;
+  switch (kind) {
+    case EffectKind::kFoundation: return named.find(truth.substr(truth.rfind(' ') + 1)) != std::string::npos;
+    case EffectKind::kWindowBias:
+    case EffectKind::kSensorMisalignment:
+    case EffectKind::kGravityStiffness: return true;
+    default: return truth == named;
+  }
 }
 
 }  // namespace
