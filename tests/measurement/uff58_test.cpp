@@ -176,8 +176,7 @@ TEST(Uff58, ARecordOneStartingWithCohIsNotAChannelName) {
 }
 
 TEST(Uff58, ReadsTheNonAsciiHeaderExport) {
-  const std::filesystem::path path = IDENTIFY_SHARED_DIR "/data/real/pyuff_beam/non_ascii_header.uff";
-  if (!std::filesystem::exists(path)) GTEST_SKIP() << "shared data not present: " << path;
+  const std::filesystem::path path = IDENTIFY_SOURCE_DIR "/measurements/real/pyuff_beam/non_ascii_header.uff";
   Diagnostics d;
   const auto data = ReadFrfFile(path, &d);
   ASSERT_TRUE(data) << d.ToString();

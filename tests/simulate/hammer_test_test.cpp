@@ -196,7 +196,7 @@ TEST(HammerTest, RecordsShowTheBlow) {
 // The shipped measurement's coherence columns, by a small CSV reader (the format's own reader
 // lives in measurement/ and is tested there).
 std::vector<Eigen::VectorXd> ShippedCoherence(Eigen::VectorXd* f) {
-  std::ifstream in(IDENTIFY_SHARED_DIR "/data/droop_rein/frf.csv");
+  std::ifstream in(testing::SourcePath("measurements/droop_rein/frf.csv"));
   std::vector<std::vector<double>> rows;
   for (std::string line; std::getline(in, line);) {
     if (line.empty() || line[0] == '#' || line[0] == 'f') continue;
@@ -244,7 +244,6 @@ double CoherenceMismatch(const ChainModel& model, HammerTestOptions o, const std
 }
 
 TEST(HammerTest, DefaultNoiseReproducesTheShippedCoherence) {
-  if (!std::filesystem::exists(IDENTIFY_SHARED_DIR "/data/droop_rein/frf.csv")) GTEST_SKIP() << "no shared/ data";
   Eigen::VectorXd f;
   const auto coherence = ShippedCoherence(&f);
   const auto shipped = BandMedians(f, coherence);
