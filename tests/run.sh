@@ -2,12 +2,14 @@
 # Everything a change must pass, in the order a failure is cheapest to see (run as root on a
 # fresh Debian 12 machine; it sets the machine up first):
 #   1. set-up and the optimised build (tests/setup.sh),
-#   2. every unit, end-to-end, browser and figure test of the optimised build,
-#   3. the same tests under AddressSanitizer and UndefinedBehaviorSanitizer (clang), but the
+#   2. the house rules on the project's own sources (tests/check_style.sh: .clang-format and
+#      .clang-tidy, on the release build's compile commands),
+#   3. every unit, end-to-end, browser and figure test of the optimised build,
+#   4. the same tests under AddressSanitizer and UndefinedBehaviorSanitizer (clang), but the
 #      figures and the tests labelled `long` (tests/CMakeLists.txt): they repeat code the other
 #      tests run, ten to thirty times slower under the sanitizers, and their numbers are the
 #      release run's,
-#   4. a short run of each libFuzzer target on its corpus (tests/fuzz), as many at once as there
+#   5. a short run of each libFuzzer target on its corpus (tests/fuzz), as many at once as there
 #      are cores.
 # Ends with one line per stage and its wall time, so that anyone sees where the time goes.
 set -eu
@@ -34,6 +36,10 @@ end
 begin "release build"
 cmake --preset release >/dev/null
 cmake --build --preset release
+end
+
+begin "house rules"
+sh tests/check_style.sh build/release
 end
 
 begin "release tests"

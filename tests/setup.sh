@@ -9,7 +9,7 @@ cd "$(dirname "$0")/.."
 PACKAGES="build-essential cmake ninja-build pkg-config git
   libeigen3-dev libnlopt-cxx-dev libceres-dev nlohmann-json3-dev libcli11-dev libfmt-dev libmatio-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  clang libclang-rt-14-dev
+  clang libclang-rt-14-dev clang-format clang-tidy
   chromium"
 missing=""
 for p in $PACKAGES; do
