@@ -54,6 +54,289 @@ std::vector<Term> ObservedTerms(const Eigen::Matrix3d& R, const Eigen::Matrix3d&
   return t;
 }
 
+// The relative step in x of the modal Jacobian's central differences (where a causal joint
+// leaves no modal expansion): far above rounding in the residues, far below their curvature.
+constexpr double kDifferenceStep = 1e-6;
+
+// The modal Jacobian by central differences in x, each mode followed from its root at ws to the
+// perturbed one (so the pairing holds): a causal joint's modes are roots of a nonlinear
+// eigenproblem, whose residues' derivatives have no modal expansion. `r` holds the residuals at
+// ws; one-sided differences where a perturbed point is not physical, a zero column where neither is.
+void ModalJacobianByDifferences(const IdentificationProblem& problem, const FitWorkspace& ws,
+                                const ModePairing& pairing, const double* r, Eigen::MatrixXd* J) {
+  const int nr = problem.num_modal_residuals();
+  J->setZero(nr, problem.num_free());
+  const Eigen::VectorXd x0 = problem.XOf(ws.values);
+  FitWorkspace w = ws;
+  Eigen::VectorXd r_plus(nr), r_minus(nr);
+  auto at = [&](const Eigen::VectorXd& x, Eigen::VectorXd* out) {
+    w.values = problem.Values(x);
+    UpdateMbk(problem.model(), problem.parameters(), w.values, &w.mbk);
+    w.solution = ws.solution;
+    RefineModes(w.mbk, &w.solution);
+    if (!w.solution.ok()) return false;
+    problem.ModalResiduals(w, pairing, out->data(), nullptr);
+    return true;
+  };
+  const Eigen::Map<const Eigen::VectorXd> r0(r, nr);
+  for (int q = 0; q < problem.num_free(); ++q) {
+    const double h = kDifferenceStep * std::max(1.0, std::abs(x0[q]));
+    Eigen::VectorXd xp = x0, xm = x0;
+    xp[q] += h;
+    xm[q] -= h;
+    const bool ok_p = at(xp, &r_plus), ok_m = at(xm, &r_minus);
+    if (ok_p && ok_m)
+      J->col(q) = (r_plus - r_minus) / (2 * h);
+    else if (ok_p)
+      J->col(q) = (r_plus - r0) / h;
+    else if (ok_m)
+      J->col(q) = (r0 - r_minus) / h;
+  }
+}
+
+// What the analytic modal Jacobian needs at a workspace, once for every mode: the derivatives of
+// M, B, K and of the poles with respect to the machine's parameters, dp/dx, the sensor angles.
+struct ModalDerivatives {
+  std::vector<MbkDerivative> dZ;
+  Eigen::MatrixXcd ds;
+  Eigen::VectorXd dpdx;
+  double angle[3] = {0, 0, 0};
+};
+
+// One measured mode's residual scale: sqrt(weight) of each kind and the mode's uncertainties.
+struct ModeScale {
+  double wf, wz, wr;
+  double sigma_lnf, sigma_lnzeta, sigma_residue;
+};
+
+// The Jacobian rows (from `row`) of a measured mode paired with model pole j (observed pole s,
+// residue `res`): frequency, damping, then the residue at each channel.
+void ModeJacobian(const IdentificationProblem& problem, const FitWorkspace& ws, const ModalDerivatives& d, int j,
+                  cd s, const Eigen::Matrix3cd& res, const ModeScale& sc, int row, Eigen::MatrixXd* J) {
+  const double abs_s = std::abs(s);
+  const std::vector<Eigen::Matrix3cd> dres = ResidueDerivatives(ws.mbk, ws.solution, d.dZ, j);
+  const auto& channels = problem.data().channels;
+  for (int q = 0; q < problem.num_free(); ++q) {
+    const int p = problem.free()[static_cast<size_t>(q)];
+    const ParameterInfo& info = problem.parameters()[static_cast<size_t>(p)];
+    cd dsq = 0;  // d s_obs / dp
+    Eigen::Matrix3cd dR = Eigen::Matrix3cd::Zero();
+    Eigen::Matrix3d dRot = Eigen::Matrix3d::Zero(), dD = Eigen::Matrix3d::Zero();
+    if (info.kind == ParameterKind::kWindowDecay) {
+      dsq = -1.0;
+    } else if (info.kind == ParameterKind::kSensorAngle) {
+      dRot = SensorRotationDerivative(d.angle, info.target);
+    } else if (info.kind == ParameterKind::kBlowAngle) {
+      dD(info.target % 3, info.target / 3) = 1.0;
+    } else {
+      dsq = d.ds(j, p);
+      dR = dres[static_cast<size_t>(p)];
+    }
+    const double dlnabs = (std::conj(s) * dsq).real() / (abs_s * abs_s);
+    const double dlnf = dlnabs;
+    const double dlnzeta = dsq.real() / s.real() - dlnabs;
+    (*J)(row + 0, q) = sc.wf * dlnf / sc.sigma_lnf * d.dpdx[q];
+    (*J)(row + 1, q) = sc.wz * dlnzeta / sc.sigma_lnzeta * d.dpdx[q];
+    for (size_t c = 0; c < channels.size(); ++c) {
+      const FitChannel& ch = channels[c];
+      cd de = ObservedEntry(ws.mbk.R_sensor, ws.mbk.D_blow, dR, ch.response, ch.excitation);
+      if (info.kind == ParameterKind::kSensorAngle)
+        de = ObservedEntry(dRot, ws.mbk.D_blow, res, ch.response, ch.excitation);
+      else if (info.kind == ParameterKind::kBlowAngle)
+        de = ObservedEntry(ws.mbk.R_sensor, dD, res, ch.response, ch.excitation);
+      de *= sc.wr / sc.sigma_residue * d.dpdx[q];
+      (*J)(row + 2 + 2 * static_cast<int>(c), q) = de.real();
+      (*J)(row + 3 + 2 * static_cast<int>(c), q) = de.imag();
+    }
+  }
+}
+
+// X(s) = Z(s)^-1 G^T (n x 3) per line, stored as a (3 n) x L matrix (entry q * 3 + b: DOF q,
+// force direction b), and the receptance H = G X (lines x 9), by direct solution of Z(s).
+void DirectTransferColumns(const Mbk& mbk, const Eigen::VectorXcd& s, Eigen::MatrixXcd* X, ReceptanceMatrix* H) {
+  const int n = mbk.num_dofs(), L = static_cast<int>(s.size());
+  X->resize(3 * n, L);
+  H->resize(L, 9);
+  const Eigen::MatrixXcd Gt = mbk.G.transpose().cast<cd>(), G = mbk.G.cast<cd>();
+  Eigen::MatrixXcd Xl(n, 3);
+  Eigen::Matrix3cd Hl;
+  Eigen::PartialPivLU<Eigen::MatrixXcd> lu(n);
+  for (int l = 0; l < L; ++l) {
+    lu.compute(mbk.DynamicStiffness(s[l]));
+    Xl.noalias() = lu.solve(Gt);
+    Hl.noalias() = G * Xl;
+    for (int q = 0; q < n; ++q)
+      for (int b = 0; b < 3; ++b) (*X)(3 * q + b, l) = Xl(q, b);
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b) (*H)(l, 3 * a + b) = Hl(a, b);
+  }
+}
+
+// The same X by modal superposition: sum_j U_j psi_j^T / (a_j (s - s_j)), one rank-one update
+// per pole.
+Eigen::MatrixXcd ModalTransferColumns(const ModalSolution& solution, int n, const Eigen::VectorXcd& s) {
+  const int L = static_cast<int>(s.size());
+  Eigen::MatrixXcd X = Eigen::MatrixXcd::Zero(3 * n, L);
+  Eigen::RowVectorXcd inv(L);
+  for (int j = 0; j < solution.num_poles(); ++j) {
+    Eigen::VectorXcd coef(3 * n);
+    for (int q = 0; q < n; ++q)
+      for (int b = 0; b < 3; ++b) coef[3 * q + b] = solution.U(q, j) * solution.psi(b, j) / solution.a[j];
+    for (int l = 0; l < L; ++l) inv[l] = 1.0 / (s[l] - solution.s[j]);
+    X.noalias() += coef * inv;
+  }
+  return X;
+}
+
+// A window decay left in accelerance data shows in the receptance as (s / i w)^p H(s): the
+// acceleration of the windowed response is s^2 H(s), divided by -(w^2) on conversion. The
+// factor per line, and its derivative with respect to the decay sigma.
+struct WindowFactor {
+  Eigen::VectorXcd factor, dfactor;
+};
+
+WindowFactor WindowFactorAt(const FitData& data, const Eigen::VectorXcd& s, double sigma_decay) {
+  const int L = data.num_lines(), power = data.window_power;
+  WindowFactor w{Eigen::VectorXcd::Ones(L), Eigen::VectorXcd::Zero(L)};
+  if (sigma_decay != 0.0 && power > 0) {
+    for (int l = 0; l < L; ++l) {
+      const cd iw(0, data.omega[l]);
+      w.factor[l] = std::pow(s[l] / iw, power);
+      w.dfactor[l] = static_cast<double>(power) * std::pow(s[l] / iw, power - 1) / iw;
+    }
+  }
+  return w;
+}
+
+// The observed receptance of a channel at line l: its machine-frame terms of H.
+cd ObservedAt(const ReceptanceMatrix& H, const std::vector<Term>& terms, int l) {
+  cd h = 0;
+  for (const Term& t : terms) h += t.w * H(l, 3 * t.k + t.m);
+  return h;
+}
+
+// A causal joint's entry k (1 + i eta) phi(s), phi = (s / i w_ref)^alpha(eta), differs from the
+// frozen k (1 + i eta) that MbkDerivatives differentiates: per line, what to add to its dZ_tt
+// for k_t, for eta_t (alpha' = 2 / (pi (1 + eta^2))), and for the window decay (dK/ds).
+struct CausalLine {
+  cd dk, deta, ds;
+};
+
+std::vector<std::vector<CausalLine>> CausalLines(const Mbk& mbk, const Eigen::VectorXcd& s) {
+  const size_t L = static_cast<size_t>(s.size());
+  std::vector<std::vector<CausalLine>> causal(mbk.causal.size(), std::vector<CausalLine>(L));
+  for (size_t c = 0; c < mbk.causal.size(); ++c) {
+    const Mbk::CausalJoint& cj = mbk.causal[c];
+    const cd one_i_eta(1.0, cj.eta);
+    const double dalpha = 2.0 / (std::numbers::pi * (1.0 + cj.eta * cj.eta));
+    for (size_t l = 0; l < L; ++l) {
+      const cd sl = s[static_cast<Eigen::Index>(l)];
+      const cd phi = cj.Factor(sl), lnr = std::log(sl / cd(0.0, cj.omega_ref));
+      causal[c][l] = {one_i_eta * (phi - 1.0), cj.k * (cd(0, 1) * (phi - 1.0) + one_i_eta * phi * lnr * dalpha),
+                      cj.alpha * cj.k * one_i_eta * phi / sl};
+    }
+  }
+  return causal;
+}
+
+// X as the test sees it along the axes of T (the sensor's R, or the blows' D): row 3 q + a is
+// sum_k T(k, a) X(3 q + k).
+Eigen::MatrixXcd ObservedColumns(const Eigen::MatrixXcd& X, const Eigen::Matrix3d& T, int n) {
+  Eigen::MatrixXcd out = Eigen::MatrixXcd::Zero(3 * n, X.cols());
+  for (int q = 0; q < n; ++q)
+    for (int a = 0; a < 3; ++a)
+      for (int k = 0; k < 3; ++k)
+        if (T(k, a) != 0.0) out.row(3 * q + a) += T(k, a) * X.row(3 * q + k);
+  return out;
+}
+
+// What every column of the receptance Jacobian reads. dH_obs = R^T dH D = -(R^T X^T) dZ (X D),
+// so a rotated sensor or tilted blows cost nothing: XR and XD are X seen along them.
+struct ReceptanceJacobianContext {
+  const IdentificationProblem& problem;
+  const FitWorkspace& ws;
+  const Eigen::VectorXcd& s;
+  const Eigen::MatrixXcd& XR;
+  const Eigen::MatrixXcd& XD;
+  const std::vector<std::vector<CausalLine>>& causal;
+  const std::vector<std::vector<Term>>& terms;  // per channel
+  const WindowFactor& window;
+  const std::vector<MbkDerivative>& dZ;
+  const Eigen::VectorXd& dpdx;
+  const double* angle;
+  const std::vector<double>& scale;  // per channel and line: sqrt(a3 rho_c) / sigma_c(w)
+};
+
+// dH_obs(a, b) / dp at line l for the sensor axis a and nominal force direction b of a channel,
+// p a parameter of the machine (or the window decay).
+cd MachineDerivative(const ReceptanceJacobianContext& ctx, const ParameterInfo& info,
+                     const std::vector<MbkDerivative::Entry>& entries, int l, int a, int b) {
+  const Mbk& mbk = ctx.ws.mbk;
+  const int n = mbk.num_dofs();
+  const cd sl = ctx.s[l];
+  cd v = 0;
+  if (info.kind == ParameterKind::kWindowDecay) {
+    // dH/dsigma = dH/ds = -X^T (2 s M + B + dK/ds) X
+    for (int r = 0; r < n; ++r)
+      for (int c2 = 0; c2 < n; ++c2) {
+        const double m = mbk.M(r, c2), bb = mbk.B(r, c2);
+        if (m != 0 || bb != 0) v -= ctx.XR(3 * r + a, l) * (2.0 * sl * m + bb) * ctx.XD(3 * c2 + b, l);
+      }
+  } else {
+    for (const auto& e : entries)
+      v -= (cd(e.dk, e.dk_loss) + sl * e.db + sl * sl * e.dm) * ctx.XR(3 * e.row + a, l) * ctx.XD(3 * e.col + b, l);
+  }
+  for (size_t c2 = 0; c2 < ctx.causal.size(); ++c2) {
+    const int t = mbk.causal[c2].dof;
+    const CausalLine& cl = ctx.causal[c2][static_cast<size_t>(l)];
+    const cd dz = info.kind == ParameterKind::kWindowDecay                     ? cl.ds
+                  : info.target == t && info.kind == ParameterKind::kStiffness  ? cl.dk
+                  : info.target == t && info.kind == ParameterKind::kLossFactor ? cl.deta
+                                                                                : cd(0);
+    if (dz != cd(0)) v -= dz * ctx.XR(3 * t + a, l) * ctx.XD(3 * t + b, l);
+  }
+  return v;
+}
+
+// Column q of the receptance Jacobian.
+void ReceptanceJacobianColumn(const ReceptanceJacobianContext& ctx, int q, Eigen::MatrixXd* J) {
+  const IdentificationProblem& problem = ctx.problem;
+  const auto& channels = problem.data().channels;
+  const int L = problem.data().num_lines(), C = problem.data().num_channels();
+  const Eigen::Matrix3d& R = ctx.ws.mbk.R_sensor;
+  const Eigen::Matrix3d& D = ctx.ws.mbk.D_blow;
+  const ReceptanceMatrix& H = ctx.ws.H;
+  const int p = problem.free()[static_cast<size_t>(q)];
+  const ParameterInfo& info = problem.parameters()[static_cast<size_t>(p)];
+  const auto& entries = ctx.dZ[static_cast<size_t>(p)].entries;
+  const Eigen::Matrix3d dRot =
+      info.kind == ParameterKind::kSensorAngle ? SensorRotationDerivative(ctx.angle, info.target) : Eigen::Matrix3d::Zero();
+  Eigen::Matrix3d dD = Eigen::Matrix3d::Zero();
+  if (info.kind == ParameterKind::kBlowAngle) dD(info.target % 3, info.target / 3) = 1.0;
+  const bool observation_only = info.kind == ParameterKind::kSensorAngle || info.kind == ParameterKind::kBlowAngle;
+  // For an observation parameter, the terms of d(R^T H D) = dR^T H D or R^T H dD.
+  std::vector<std::vector<Term>> dterms(static_cast<size_t>(C));
+  if (observation_only)
+    for (int c = 0; c < C; ++c)
+      dterms[static_cast<size_t>(c)] =
+          ObservedTerms(info.kind == ParameterKind::kSensorAngle ? dRot : R, info.kind == ParameterKind::kBlowAngle ? dD : D,
+                        channels[static_cast<size_t>(c)].response, channels[static_cast<size_t>(c)].excitation);
+  const int power = problem.data().window_power;
+  for (int l = 0; l < L; ++l) {
+    for (int c = 0; c < C; ++c) {
+      const FitChannel& ch = channels[static_cast<size_t>(c)];
+      cd d = observation_only ? ObservedAt(H, dterms[static_cast<size_t>(c)], l)
+                              : MachineDerivative(ctx, info, entries, l, ch.response, ch.excitation);
+      d *= ctx.window.factor[l];
+      if (info.kind == ParameterKind::kWindowDecay && power > 0)  // the factor's own derivative
+        d += ctx.window.dfactor[l] * ObservedAt(H, ctx.terms[static_cast<size_t>(c)], l);
+      d *= ctx.scale[static_cast<size_t>(c * L + l)] * ctx.dpdx[q];
+      (*J)(2 * (c * L + l), q) = d.real();
+      (*J)(2 * (c * L + l) + 1, q) = d.imag();
+    }
+  }
+}
+
 }  // namespace
 
 IdentificationProblem::IdentificationProblem(const ChainModel& model, const FitData& data, ObjectiveWeights weights,
@@ -228,53 +511,21 @@ void IdentificationProblem::ModalResiduals(const FitWorkspace& ws, const ModePai
   const int m = static_cast<int>(data_.modes.size());
   const int C = data_.num_channels();
   const int per_mode = 2 + 2 * C;
-  const int nq = num_free();
   if (J && ws.mbk.frequency_dependent()) {
-    // A causal joint's modes are roots of a nonlinear eigenproblem, whose residues' derivatives
-    // have no modal expansion: central differences in x, each mode followed from its root to the
-    // perturbed one (so the pairing holds; the receptance's Jacobian stays analytic).
+    // The residuals analytic, the Jacobian by differences (the receptance's stays analytic).
     ModalResiduals(ws, pairing, r, nullptr);
-    J->setZero(num_modal_residuals(), nq);
-    const Eigen::VectorXd x0 = XOf(ws.values);
-    FitWorkspace w = ws;
-    Eigen::VectorXd r_plus(num_modal_residuals()), r_minus(num_modal_residuals());
-    auto at = [&](const Eigen::VectorXd& x, Eigen::VectorXd* out) {
-      w.values = Values(x);
-      UpdateMbk(model_, params_, w.values, &w.mbk);
-      w.solution = ws.solution;
-      RefineModes(w.mbk, &w.solution);
-      if (!w.solution.ok()) return false;
-      ModalResiduals(w, pairing, out->data(), nullptr);
-      return true;
-    };
-    const Eigen::Map<const Eigen::VectorXd> r0(r, num_modal_residuals());
-    for (int q = 0; q < nq; ++q) {
-      const double h = 1e-6 * std::max(1.0, std::abs(x0[q]));
-      Eigen::VectorXd xp = x0, xm = x0;
-      xp[q] += h;
-      xm[q] -= h;
-      const bool ok_p = at(xp, &r_plus), ok_m = at(xm, &r_minus);
-      if (ok_p && ok_m)
-        J->col(q) = (r_plus - r_minus) / (2 * h);
-      else if (ok_p)
-        J->col(q) = (r_plus - r0) / h;
-      else if (ok_m)
-        J->col(q) = (r0 - r_minus) / h;
-    }
+    ModalJacobianByDifferences(*this, ws, pairing, r, J);
     return;
   }
-  if (J) J->setZero(num_modal_residuals(), nq);
+  if (J) J->setZero(num_modal_residuals(), num_free());
 
   // Derivatives of poles and residues with respect to the machine's parameters.
-  std::vector<MbkDerivative> dZ;
-  Eigen::MatrixXcd ds;
-  Eigen::VectorXd dpdx;
-  double angle[3] = {0, 0, 0};
+  ModalDerivatives d;
   if (J) {
-    dZ = MbkDerivatives(model_, params_, ws.values);
-    ds = PoleDerivatives(ws.mbk, ws.solution, dZ);
-    dpdx = ValueDerivative(XOf(ws.values));
-    SensorAngles(ws.values, angle);
+    d.dZ = MbkDerivatives(model_, params_, ws.values);
+    d.ds = PoleDerivatives(ws.mbk, ws.solution, d.dZ);
+    d.dpdx = ValueDerivative(XOf(ws.values));
+    SensorAngles(ws.values, d.angle);
   }
   const double wf = std::sqrt(weights_.frequency), wz = std::sqrt(weights_.damping), wr = std::sqrt(weights_.residue);
 
@@ -287,55 +538,23 @@ void IdentificationProblem::ModalResiduals(const FitWorkspace& ws, const ModePai
       for (int k = 1; k < per_mode; ++k) ri[k] = 0.0;
       continue;
     }
+    const ModeScale sc{wf, wz, wr, sigma_lnf_[static_cast<size_t>(i)], sigma_lnzeta_[static_cast<size_t>(i)],
+                       sigma_residue_[static_cast<size_t>(i)]};
     const cd s = ObservedPole(ws, j);
     const double abs_s = std::abs(s);
     const double f = abs_s / (2 * std::numbers::pi);
     const double zeta = std::max(-s.real() / abs_s, 1e-9);
-    ri[0] = wf * std::log(f / mm.f_hz) / sigma_lnf_[static_cast<size_t>(i)];
-    ri[1] = wz * std::log(zeta / std::max(mm.zeta, 1e-9)) / sigma_lnzeta_[static_cast<size_t>(i)];
+    ri[0] = wf * std::log(f / mm.f_hz) / sc.sigma_lnf;
+    ri[1] = wz * std::log(zeta / std::max(mm.zeta, 1e-9)) / sc.sigma_lnzeta;
     const Eigen::Matrix3cd res = Residue(ws.solution, j);
-    const double sr = sigma_residue_[static_cast<size_t>(i)];
     for (int c = 0; c < C; ++c) {
       const FitChannel& ch = data_.channels[static_cast<size_t>(c)];
-      const cd e = (ObservedEntry(ws.mbk.R_sensor, ws.mbk.D_blow, res, ch.response, ch.excitation) - mm.residues[c]) / sr;
+      const cd e =
+          (ObservedEntry(ws.mbk.R_sensor, ws.mbk.D_blow, res, ch.response, ch.excitation) - mm.residues[c]) / sc.sigma_residue;
       ri[2 + 2 * c] = wr * e.real();
       ri[3 + 2 * c] = wr * e.imag();
     }
-    if (!J) continue;
-    const std::vector<Eigen::Matrix3cd> dres = ResidueDerivatives(ws.mbk, ws.solution, dZ, j);
-    for (int q = 0; q < nq; ++q) {
-      const int p = free_[static_cast<size_t>(q)];
-      const ParameterInfo& info = params_[static_cast<size_t>(p)];
-      cd dsq = 0;  // d s_obs / dp
-      Eigen::Matrix3cd dR = Eigen::Matrix3cd::Zero();
-      Eigen::Matrix3d dRot = Eigen::Matrix3d::Zero(), dD = Eigen::Matrix3d::Zero();
-      if (info.kind == ParameterKind::kWindowDecay) {
-        dsq = -1.0;
-      } else if (info.kind == ParameterKind::kSensorAngle) {
-        dRot = SensorRotationDerivative(angle, info.target);
-      } else if (info.kind == ParameterKind::kBlowAngle) {
-        dD(info.target % 3, info.target / 3) = 1.0;
-      } else {
-        dsq = ds(j, p);
-        dR = dres[static_cast<size_t>(p)];
-      }
-      const double dlnabs = (std::conj(s) * dsq).real() / (abs_s * abs_s);
-      const double dlnf = dlnabs;
-      const double dlnzeta = dsq.real() / s.real() - dlnabs;
-      (*J)(i * per_mode + 0, q) = wf * dlnf / sigma_lnf_[static_cast<size_t>(i)] * dpdx[q];
-      (*J)(i * per_mode + 1, q) = wz * dlnzeta / sigma_lnzeta_[static_cast<size_t>(i)] * dpdx[q];
-      for (int c = 0; c < C; ++c) {
-        const FitChannel& ch = data_.channels[static_cast<size_t>(c)];
-        cd de = ObservedEntry(ws.mbk.R_sensor, ws.mbk.D_blow, dR, ch.response, ch.excitation);
-        if (info.kind == ParameterKind::kSensorAngle)
-          de = ObservedEntry(dRot, ws.mbk.D_blow, res, ch.response, ch.excitation);
-        else if (info.kind == ParameterKind::kBlowAngle)
-          de = ObservedEntry(ws.mbk.R_sensor, dD, res, ch.response, ch.excitation);
-        de *= wr / sr * dpdx[q];
-        (*J)(i * per_mode + 2 + 2 * c, q) = de.real();
-        (*J)(i * per_mode + 3 + 2 * c, q) = de.imag();
-      }
-    }
+    if (J) ModeJacobian(*this, ws, d, j, s, res, sc, i * per_mode, J);
   }
 }
 
@@ -344,57 +563,28 @@ void IdentificationProblem::ReceptanceResiduals(const FitWorkspace& ws, double* 
   const int n = ws.mbk.num_dofs();
   const double sigma_decay = ws.mbk.window_decay;
   const Eigen::VectorXcd s = (cd(0, 1) * data_.omega.cast<cd>()).array() + sigma_decay;
-  ReceptanceMatrix& H = ws.H;
-  // X(s) = Z(s)^-1 G^T (n x 3) per line, stored as a (3 n) x L matrix (entry q * 3 + b: DOF q,
-  // force direction b): by direct solution where a causal joint makes K depend on s (no finite
+  // X(s) = Z(s)^-1 G^T: by direct solution where a causal joint makes K depend on s (no finite
   // modal sum is exact then), else from the modes, later and only if J is wanted.
   const bool direct = ws.mbk.frequency_dependent();
   Eigen::MatrixXcd X;
-  if (direct) {
-    X.resize(3 * n, L);
-    H.resize(L, 9);
-    const Eigen::MatrixXcd Gt = ws.mbk.G.transpose().cast<cd>(), G = ws.mbk.G.cast<cd>();
-    Eigen::MatrixXcd Xl(n, 3);
-    Eigen::Matrix3cd Hl;
-    Eigen::PartialPivLU<Eigen::MatrixXcd> lu(n);
-    for (int l = 0; l < L; ++l) {
-      lu.compute(ws.mbk.DynamicStiffness(s[l]));
-      Xl.noalias() = lu.solve(Gt);
-      Hl.noalias() = G * Xl;
-      for (int q = 0; q < n; ++q)
-        for (int b = 0; b < 3; ++b) X(3 * q + b, l) = Xl(q, b);
-      for (int a = 0; a < 3; ++a)
-        for (int b = 0; b < 3; ++b) H(l, 3 * a + b) = Hl(a, b);
-    }
-  } else {
-    ModalTransfer(ws.solution, s, &H);
-  }
+  if (direct)
+    DirectTransferColumns(ws.mbk, s, &X, &ws.H);
+  else
+    ModalTransfer(ws.solution, s, &ws.H);
+  const ReceptanceMatrix& H = ws.H;
   const Eigen::Matrix3d& R = ws.mbk.R_sensor;
   const Eigen::Matrix3d& D = ws.mbk.D_blow;
   std::vector<std::vector<Term>> terms(static_cast<size_t>(C));
   for (int c = 0; c < C; ++c)
     terms[static_cast<size_t>(c)] =
         ObservedTerms(R, D, data_.channels[static_cast<size_t>(c)].response, data_.channels[static_cast<size_t>(c)].excitation);
-  // A window decay left in accelerance data shows in the receptance as (s / i w)^p H(s): the
-  // acceleration of the windowed response is s^2 H(s), divided by -(w^2) on conversion.
-  const int power = data_.window_power;
-  Eigen::VectorXcd factor = Eigen::VectorXcd::Ones(L), dfactor = Eigen::VectorXcd::Zero(L);  // and d/dsigma
-  if (sigma_decay != 0.0 && power > 0) {
-    for (int l = 0; l < L; ++l) {
-      const cd iw(0, data_.omega[l]);
-      factor[l] = std::pow(s[l] / iw, power);
-      dfactor[l] = static_cast<double>(power) * std::pow(s[l] / iw, power - 1) / iw;
-    }
-  }
+  const WindowFactor window = WindowFactorAt(data_, s, sigma_decay);
   for (int c = 0; c < C; ++c) {
     const FitChannel& ch = data_.channels[static_cast<size_t>(c)];
     const double w = std::sqrt(weights_.receptance * ch.weight);
-    const std::vector<Term>& tc = terms[static_cast<size_t>(c)];
     double* rc = r + 2 * c * L;
     for (int l = 0; l < L; ++l) {
-      cd h = 0;
-      for (const Term& t : tc) h += t.w * H(l, 3 * t.k + t.m);
-      h *= factor[l];
+      const cd h = ObservedAt(H, terms[static_cast<size_t>(c)], l) * window.factor[l];
       const double scale = w / ch.sigma[l];
       rc[2 * l] = scale * (h.real() - ch.H[l].real());
       rc[2 * l + 1] = scale * (h.imag() - ch.H[l].imag());
@@ -403,50 +593,10 @@ void IdentificationProblem::ReceptanceResiduals(const FitWorkspace& ws, double* 
   if (!J) return;
   J->setZero(num_receptance_residuals(), nq);
 
-  // X by modal superposition: sum_j U_j psi_j^T / (a_j (s - s_j)), one rank-one update per pole.
-  if (!direct) {
-    X.setZero(3 * n, L);
-    Eigen::RowVectorXcd inv(L);
-    for (int j = 0; j < ws.solution.num_poles(); ++j) {
-      Eigen::VectorXcd coef(3 * n);
-      for (int q = 0; q < n; ++q)
-        for (int b = 0; b < 3; ++b) coef[3 * q + b] = ws.solution.U(q, j) * ws.solution.psi(b, j) / ws.solution.a[j];
-      for (int l = 0; l < L; ++l) inv[l] = 1.0 / (s[l] - ws.solution.s[j]);
-      X.noalias() += coef * inv;
-    }
-  }
-  // A causal joint's entry k (1 + i eta) phi(s), phi = (s / i w_ref)^alpha(eta), differs from
-  // the frozen k (1 + i eta) that MbkDerivatives differentiates: per line, what to add to its
-  // dZ_tt for k_t, for eta_t (alpha' = 2 / (pi (1 + eta^2))), and for the window decay (dK/ds).
-  struct CausalLine {
-    cd dk, deta, ds;
-  };
-  std::vector<std::vector<CausalLine>> causal(ws.mbk.causal.size(), std::vector<CausalLine>(static_cast<size_t>(L)));
-  for (size_t c = 0; c < ws.mbk.causal.size(); ++c) {
-    const Mbk::CausalJoint& cj = ws.mbk.causal[c];
-    const cd one_i_eta(1.0, cj.eta);
-    const double dalpha = 2.0 / (std::numbers::pi * (1.0 + cj.eta * cj.eta));
-    for (int l = 0; l < L; ++l) {
-      const cd phi = cj.Factor(s[l]), lnr = std::log(s[l] / cd(0.0, cj.omega_ref));
-      causal[c][static_cast<size_t>(l)] = {one_i_eta * (phi - 1.0),
-                                           cj.k * (cd(0, 1) * (phi - 1.0) + one_i_eta * phi * lnr * dalpha),
-                                           cj.alpha * cj.k * one_i_eta * phi / s[l]};
-    }
-  }
-  // The same as the test sees it, left along the sensor axes and right for the blows' forces:
-  // dH_obs = R^T dH D = -(R^T X^T) dZ (X D), so a rotated sensor or tilted blows cost nothing here.
-  auto observed = [&](const Eigen::Matrix3d& T) {
-    Eigen::MatrixXcd out = Eigen::MatrixXcd::Zero(3 * n, L);
-    for (int q = 0; q < n; ++q)
-      for (int a = 0; a < 3; ++a)
-        for (int k = 0; k < 3; ++k)
-          if (T(k, a) != 0.0) out.row(3 * q + a) += T(k, a) * X.row(3 * q + k);
-    return out;
-  };
-  const Eigen::MatrixXcd XRo = R.isIdentity(0.0) ? Eigen::MatrixXcd() : observed(R);
-  const Eigen::MatrixXcd XDo = D.isIdentity(0.0) ? Eigen::MatrixXcd() : observed(D);
-  const Eigen::MatrixXcd& XR = R.isIdentity(0.0) ? X : XRo;
-  const Eigen::MatrixXcd& XD = D.isIdentity(0.0) ? X : XDo;
+  if (!direct) X = ModalTransferColumns(ws.solution, n, s);
+  const std::vector<std::vector<CausalLine>> causal = CausalLines(ws.mbk, s);
+  const Eigen::MatrixXcd XRo = R.isIdentity(0.0) ? Eigen::MatrixXcd() : ObservedColumns(X, R, n);
+  const Eigen::MatrixXcd XDo = D.isIdentity(0.0) ? Eigen::MatrixXcd() : ObservedColumns(X, D, n);
   const std::vector<MbkDerivative> dZ = MbkDerivatives(model_, params_, ws.values);
   const Eigen::VectorXd dpdx = ValueDerivative(XOf(ws.values));
   double angle[3] = {0, 0, 0};
@@ -456,70 +606,9 @@ void IdentificationProblem::ReceptanceResiduals(const FitWorkspace& ws, double* 
     for (int l = 0; l < L; ++l)
       scale[static_cast<size_t>(c * L + l)] =
           std::sqrt(weights_.receptance * data_.channels[static_cast<size_t>(c)].weight) / data_.channels[static_cast<size_t>(c)].sigma[l];
-
-  for (int q = 0; q < nq; ++q) {
-    const int p = free_[static_cast<size_t>(q)];
-    const ParameterInfo& info = params_[static_cast<size_t>(p)];
-    const auto& entries = dZ[static_cast<size_t>(p)].entries;
-    const Eigen::Matrix3d dRot =
-        info.kind == ParameterKind::kSensorAngle ? SensorRotationDerivative(angle, info.target) : Eigen::Matrix3d::Zero();
-    Eigen::Matrix3d dD = Eigen::Matrix3d::Zero();
-    if (info.kind == ParameterKind::kBlowAngle) dD(info.target % 3, info.target / 3) = 1.0;
-    const bool observation_only = info.kind == ParameterKind::kSensorAngle || info.kind == ParameterKind::kBlowAngle;
-    // For an observation parameter, the terms of d(R^T H D) = dR^T H D or R^T H dD.
-    std::vector<std::vector<Term>> dterms(static_cast<size_t>(C));
-    if (observation_only)
-      for (int c = 0; c < C; ++c)
-        dterms[static_cast<size_t>(c)] =
-            ObservedTerms(info.kind == ParameterKind::kSensorAngle ? dRot : R, info.kind == ParameterKind::kBlowAngle ? dD : D,
-                          data_.channels[static_cast<size_t>(c)].response, data_.channels[static_cast<size_t>(c)].excitation);
-    for (int l = 0; l < L; ++l) {
-      const cd sl = s[l];
-      // dH_obs(a, b) / dp for the sensor axis a and nominal force direction b of a channel.
-      auto dH = [&](int a, int b) -> cd {
-        cd v = 0;
-        if (info.kind == ParameterKind::kWindowDecay) {
-          // dH/dsigma = dH/ds = -X^T (2 s M + B + dK/ds) X
-          for (int r = 0; r < n; ++r)
-            for (int c2 = 0; c2 < n; ++c2) {
-              const double m = ws.mbk.M(r, c2), bb = ws.mbk.B(r, c2);
-              if (m != 0 || bb != 0) v -= XR(3 * r + a, l) * (2.0 * sl * m + bb) * XD(3 * c2 + b, l);
-            }
-        } else {
-          for (const auto& e : entries)
-            v -= (cd(e.dk, e.dk_loss) + sl * e.db + sl * sl * e.dm) * XR(3 * e.row + a, l) * XD(3 * e.col + b, l);
-        }
-        for (size_t c2 = 0; c2 < causal.size(); ++c2) {
-          const int t = ws.mbk.causal[c2].dof;
-          const CausalLine& cl = causal[c2][static_cast<size_t>(l)];
-          const cd dz = info.kind == ParameterKind::kWindowDecay                     ? cl.ds
-                        : info.target == t && info.kind == ParameterKind::kStiffness  ? cl.dk
-                        : info.target == t && info.kind == ParameterKind::kLossFactor ? cl.deta
-                                                                                      : cd(0);
-          if (dz != cd(0)) v -= dz * XR(3 * t + a, l) * XD(3 * t + b, l);
-        }
-        return v;
-      };
-      for (int c = 0; c < C; ++c) {
-        const FitChannel& ch = data_.channels[static_cast<size_t>(c)];
-        cd d = 0;
-        if (observation_only) {
-          for (const Term& t : dterms[static_cast<size_t>(c)]) d += t.w * H(l, 3 * t.k + t.m);
-        } else {
-          d = dH(ch.response, ch.excitation);
-        }
-        d *= factor[l];
-        if (info.kind == ParameterKind::kWindowDecay && power > 0) {  // the factor's own derivative
-          cd h = 0;
-          for (const Term& t : terms[static_cast<size_t>(c)]) h += t.w * H(l, 3 * t.k + t.m);
-          d += dfactor[l] * h;
-        }
-        d *= scale[static_cast<size_t>(c * L + l)] * dpdx[q];
-        (*J)(2 * (c * L + l), q) = d.real();
-        (*J)(2 * (c * L + l) + 1, q) = d.imag();
-      }
-    }
-  }
+  const ReceptanceJacobianContext ctx{*this, ws, s, R.isIdentity(0.0) ? X : XRo, D.isIdentity(0.0) ? X : XDo,
+                                      causal, terms, window, dZ, dpdx, angle, scale};
+  for (int q = 0; q < nq; ++q) ReceptanceJacobianColumn(ctx, q, J);
 }
 
 double IdentificationProblem::Objective(const Eigen::VectorXd& x, bool with_receptance, FitWorkspace* ws) const {
