@@ -213,7 +213,7 @@ class CompareCommand : public Command {
     }
     if (patterns_only_) return kExitSuccess;
     const bool any = !comparison.ranking.order.empty() &&
-                     comparison.models[static_cast<size_t>(comparison.ranking.order.front().index)].fit.ok;
+                     comparison.models[static_cast<size_t>(comparison.ranking.order.front().index)].fit.ok();
     return any ? kExitSuccess : kExitNumericalFailure;
   }
 

@@ -113,7 +113,7 @@ class DiagnoseCommand : public Command {
       io.out << "\n";
       for (const auto& n : notes) io.err << "note: " << n << "\n";
     }
-    return diagnosis.base.ok ? kExitSuccess : kExitNumericalFailure;
+    return diagnosis.base.ok() ? kExitSuccess : kExitNumericalFailure;
   }
 
  private:

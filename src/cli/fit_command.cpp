@@ -136,7 +136,7 @@ class FitCommand : public Command {
     std::vector<std::string> written, notes;
     AtomicWriteBatch outputs;
     if (!io.json) io.out << FitResultText(run) << std::flush;
-    if (result.ok) {
+    if (result.ok()) {
       outputs.Add(fitted_path, FittedModelJson(run).dump(2) + "\n");
       written.push_back(fitted_path.string());
       outputs.Add(csv_path, FitFrfCsv(run));
@@ -168,8 +168,8 @@ class FitCommand : public Command {
       }
       for (const auto& n : notes) io.err << "note: " << n << "\n";
     }
-    if (!result.ok) return kExitNumericalFailure;
-    return result.converged ? kExitSuccess : kExitNumericalFailure;
+    if (!result.ok()) return kExitNumericalFailure;
+    return result.converged() ? kExitSuccess : kExitNumericalFailure;
   }
 
  private:

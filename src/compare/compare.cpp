@@ -4,16 +4,13 @@
 #include <cassert>
 #include <chrono>
 #include <cmath>
-#include <condition_variable>
-#include <deque>
 #include <fmt/format.h>
-#include <functional>
 #include <limits>
 #include <mutex>
-#include <thread>
 
 #include <sys/resource.h>
 
+#include "identify/common/parallel.hpp"
 #include "identify/compare/nested.hpp"
 #include "identify/fit/refine.hpp"
 #include "identify/model/parameters.hpp"
@@ -61,44 +58,6 @@ Prediction Predict(const ChainModel& model, const FitData& data, const DataSplit
   return p;
 }
 
-// A pool of workers over a queue of tasks that may queue more tasks.
-class TaskPool {
- public:
-  using Task = std::function<void(TaskPool*)>;
-  void Push(Task t) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    queue_.push_back(std::move(t));
-    ++outstanding_;
-    cv_.notify_one();
-  }
-  void Run(int workers) {
-    std::vector<std::thread> pool;
-    for (int w = 0; w < workers; ++w) pool.emplace_back([this] { Work(); });
-    for (auto& t : pool) t.join();
-  }
-
- private:
-  void Work() {
-    for (;;) {
-      Task task;
-      {
-        std::unique_lock<std::mutex> lock(mutex_);
-        cv_.wait(lock, [this] { return !queue_.empty() || outstanding_ == 0; });
-        if (queue_.empty()) return;
-        task = std::move(queue_.front());
-        queue_.pop_front();
-      }
-      task(this);  // may Push() more
-      std::lock_guard<std::mutex> lock(mutex_);
-      if (--outstanding_ == 0) cv_.notify_all();
-    }
-  }
-  std::mutex mutex_;
-  std::condition_variable cv_;
-  std::deque<Task> queue_;
-  int outstanding_ = 0;
-};
-
 void Summarise(const FitData& data, ModelComparison* m) {
   const FitResult& f = m->fit;
   // The chain's own parameters: the blows' tilts belong to the test and every chain has the
@@ -108,7 +67,7 @@ void Summarise(const FitData& data, ModelComparison* m) {
                                                  [&](const ParameterEstimate& p) { return !is_test(p); }));
   m->unpaired_modes = 0;
   for (const auto& mc : f.modes) m->unpaired_modes += mc.measured >= 0 && mc.model_pole < 0;
-  m->identifiable = f.ok;
+  m->identifiable = f.ok();
   m->worst_factor = 0;
   for (const ParameterEstimate& p : f.parameters) {
     if (is_test(p)) continue;
@@ -142,7 +101,8 @@ void RefineFromNested(const std::vector<FitResult>& snapshot, const FitData& dat
     const FitResult& inner = snapshot[a];
     // Worse by more than the 1 % within which the fit counts optima as the same (fit/fit.hpp): a
     // multistart that missed the optimum, not the bounds keeping an extra DOF from being rigid.
-    if (static_cast<int>(a) == b || !inner.ok || (own.ok && !(1.01 * inner.objective < own.objective))) continue;
+    if (static_cast<int>(a) == b || !inner.ok() || (own.ok() && !(kSameObjectiveRatio * inner.objective < own.objective)))
+      continue;
     if (!IsNested((*models)[a].model, outer.model)) continue;
     if (best < 0 || inner.objective < snapshot[static_cast<size_t>(best)].objective) best = static_cast<int>(a);
   }
@@ -152,9 +112,9 @@ void RefineFromNested(const std::vector<FitResult>& snapshot, const FitData& dat
   const FitResult& inner_fit = snapshot[static_cast<size_t>(best)];
   FitResult r = RefineFit(outer.model, data, NestedValues(inner_fit.fitted_model, inner_fit.values, outer.model), options);
   outer.seconds += Seconds(t0, Clock::now());
-  if (!r.ok || (own.ok && !(r.objective < own.objective))) return;
+  if (!r.ok() || (own.ok() && !(r.objective < own.objective))) return;
   r.warnings.insert(r.warnings.begin(),
-                    own.ok ? fmt::format("the multistart ended {:.3g} % above the optimum of the nested chain {}; refined "
+                    own.ok() ? fmt::format("the multistart ended {:.3g} % above the optimum of the nested chain {}; refined "
                                          "from that optimum with the extra DOFs rigid",
                                          100.0 * (own.objective / snapshot[static_cast<size_t>(best)].objective - 1.0),
                                          inner.label)
@@ -163,7 +123,7 @@ void RefineFromNested(const std::vector<FitResult>& snapshot, const FitData& dat
                                          inner.label));
   // The starts that reached the best optimum: those of the multistart if it was within 1 %.
   r.starts_total = own.starts_total;
-  r.starts_reached_best = own.ok && own.objective <= 1.01 * r.objective ? own.starts_reached_best : 0;
+  r.starts_reached_best = own.ok() && own.objective <= kSameObjectiveRatio * r.objective ? own.starts_reached_best : 0;
   r.start_costs = own.start_costs;
   r.start_values = own.start_values;
   r.start_reached_best.assign(own.start_reached_best.size(), false);
@@ -219,141 +179,161 @@ Comparison CompareTipPatterns(const std::vector<ChainModel>& models, const std::
   return out;
 }
 
-Comparison CompareModels(const std::vector<ChainModel>& models, const std::vector<std::string>& labels,
-                         const FitData& data, const CompareOptions& options, Progress* progress) {
-  assert(options.Validate().empty());
-  assert(models.size() == labels.size() && !models.empty());
-  const auto t0 = Clock::now();
-  const double cpu0 = ProcessCpuSeconds();
-  Comparison out = CompareTipPatterns(models, labels, data);
-  const int n = static_cast<int>(models.size());
-  out.threads = options.fit.threads > 0 ? options.fit.threads
-                                        : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+namespace {
 
-  // The cuts, and what each one's fit sees (shared by every chain).
-  if (options.heldout) {
-    if (options.excitation_splits)
-      for (auto& s : ExcitationSplits(data)) out.splits.push_back(s);
-    if (options.max_band_folds >= 2)
-      for (auto& s : BandFolds(data, options.max_band_folds)) out.splits.push_back(s);
-    if (out.splits.empty())
-      out.notes.push_back("no held-out fits: the data have one excitation direction and too few lines for band folds");
+// The cuts of the held-out fits (shared by every chain).
+void AddSplits(const FitData& data, const CompareOptions& options, Comparison* out) {
+  if (options.excitation_splits)
+    for (auto& s : ExcitationSplits(data)) out->splits.push_back(s);
+  if (options.max_band_folds >= 2)
+    for (auto& s : BandFolds(data, options.max_band_folds)) out->splits.push_back(s);
+  if (out->splits.empty())
+    out->notes.push_back("no held-out fits: the data have one excitation direction and too few lines for band folds");
+}
+
+// Every fit of a comparison as the tasks of one group, in three kinds:
+//  1. the full fit of a chain; the richest chains first: they take longest, and the group should
+//     not wait for one at the end. Each fit gets its share of the threads.
+//  2. once a chain's fit and the fits of every chain nested in it are done: the nested check (a
+//     chain that contains another can fit no worse than it; where its multistart ended more than
+//     1 % worse, it is refined from the smaller chain's optimum, its extra DOFs rigid), then
+//  3. its held-out fits, each warm-started from its full fit.
+// So the held-out fits of early chains fill the cores while the last full fits run. Each task
+// writes only its own chain's (or cut's) slot; the nested check reads the full fits as phase 1
+// left them, copied when the chain is released, so the order the tasks run in changes nothing.
+class ComparisonFits {
+ public:
+  ComparisonFits(const std::vector<ChainModel>& models, const FitData& data, const CompareOptions& options,
+                 Comparison* out, Progress* progress)
+      : data_(data), options_(options), out_(*out), progress_(progress),
+        n_(static_cast<int>(models.size())), S_(static_cast<int>(out->splits.size())),
+        phase1_(static_cast<size_t>(n_)), fitted_(static_cast<size_t>(n_), false), released_(static_cast<size_t>(n_), false),
+        inner_(static_cast<size_t>(n_)),
+        predictions_(static_cast<size_t>(n_), std::vector<Prediction>(static_cast<size_t>(S_))) {
+    for (const auto& split : out_.splits) training_.push_back(TrainingData(data, split));
+    for (int b = 0; b < n_; ++b)
+      for (int a = 0; a < n_; ++a)
+        if (a != b && IsNested(models[static_cast<size_t>(a)], models[static_cast<size_t>(b)]))
+          inner_[static_cast<size_t>(b)].push_back(a);
+    fit_options_ = options.fit;
+    fit_options_.threads = std::max(1, out_.threads / n_);
   }
-  const int S = static_cast<int>(out.splits.size());
-  std::vector<FitData> training;
-  for (const auto& s : out.splits) training.push_back(TrainingData(data, s));
 
-  // One pool for all the work, in three kinds of task:
-  //  1. the full fit of a chain; the richest chains first: they take longest, and the pool should
-  //     not wait for one at the end. Each fit gets its share of the threads.
-  //  2. once a chain's fit and the fits of every chain nested in it are done: the nested check (a
-  //     chain that contains another can fit no worse than it; where its multistart ended more than
-  //     1 % worse, it is refined from the smaller chain's optimum, its extra DOFs rigid), then
-  //  3. its held-out fits, each warm-started from its full fit.
-  // So the held-out fits of early chains fill the cores while the last full fits run.
-  std::vector<int> order(static_cast<size_t>(n));
-  for (int i = 0; i < n; ++i) order[static_cast<size_t>(i)] = i;
-  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
-    return out.models[static_cast<size_t>(a)].parameters > out.models[static_cast<size_t>(b)].parameters;
-  });
-  std::vector<std::vector<int>> inner(static_cast<size_t>(n));
-  for (int b = 0; b < n; ++b)
-    for (int a = 0; a < n; ++a)
-      if (a != b && IsNested(models[static_cast<size_t>(a)], models[static_cast<size_t>(b)])) inner[static_cast<size_t>(b)].push_back(a);
-  FitOptions fit_options = options.fit;
-  fit_options.threads = std::max(1, out.threads / n);
-  std::vector<FitResult> phase1(static_cast<size_t>(n));  // each fit as the multistart left it
-  std::vector<bool> fitted(static_cast<size_t>(n), false), released(static_cast<size_t>(n), false);
-  std::mutex mutex;
-  std::vector<std::vector<Prediction>> predictions(static_cast<size_t>(n), std::vector<Prediction>(static_cast<size_t>(S)));
-  if (progress) progress->Start("compare", n * (1 + S));
-
-  auto heldout_task = [&](int i, int s) {
-    return [&, i, s](TaskPool*) {
-      const auto ts = Clock::now();
-      const ModelComparison& m = out.models[static_cast<size_t>(i)];
-      RefineOptions ro;
-      ro.max_iterations = options.heldout_iterations;
-      ro.with_covariance = false;
-      // From the fit of the whole, in its own parameters (the chain's, and the blows' it freed).
-      const ChainModel& fitted = m.fit.fitted_model;
-      const FitResult r = RefineFit(fitted, training[static_cast<size_t>(s)], m.fit.values, options.fit, ro);
-      Prediction pr = Predict(fitted, data, out.splits[static_cast<size_t>(s)], r.ok ? r.values : m.fit.values);
-      pr.ok = pr.ok && r.ok;
-      pr.converged = r.converged;
-      pr.seconds = Seconds(ts, Clock::now());
-      predictions[static_cast<size_t>(i)][static_cast<size_t>(s)] = std::move(pr);
-      if (progress) progress->Step();
-    };
-  };
-  auto finish_task = [&](int b, std::vector<FitResult> snapshot) {
-    return [&, b, snapshot = std::move(snapshot)](TaskPool* pool) {
-      RefineFromNested(snapshot, data, options.fit, &out.models, b);
-      if (!out.models[static_cast<size_t>(b)].fit.ok) {
-        if (progress) progress->Step(S);
-        return;
-      }
-      for (int s = 0; s < S; ++s) pool->Push(heldout_task(b, s));
-    };
-  };
-  TaskPool pool;
-  for (int i : order)
-    pool.Push([&, i](TaskPool* p) {
-      ModelComparison& m = out.models[static_cast<size_t>(i)];
-      FitResult fit = Identify(m.model, data, fit_options, nullptr);
-      if (progress) progress->Step();
-      std::lock_guard<std::mutex> lock(mutex);
-      m.seconds += fit.seconds;
-      m.fit = fit;
-      phase1[static_cast<size_t>(i)] = std::move(fit);
-      fitted[static_cast<size_t>(i)] = true;
-      // Release every chain whose own fit and whose nested chains' fits are now done; it reads
-      // the phase-1 fits only (copied here, under the lock), never another chain's final fit.
-      for (int b = 0; b < n; ++b) {
-        if (released[static_cast<size_t>(b)] || !fitted[static_cast<size_t>(b)]) continue;
-        bool ready = true;
-        for (int a : inner[static_cast<size_t>(b)]) ready = ready && fitted[static_cast<size_t>(a)];
-        if (!ready) continue;
-        released[static_cast<size_t>(b)] = true;
-        std::vector<FitResult> snapshot(static_cast<size_t>(n));
-        snapshot[static_cast<size_t>(b)] = phase1[static_cast<size_t>(b)];
-        for (int a : inner[static_cast<size_t>(b)]) snapshot[static_cast<size_t>(a)] = phase1[static_cast<size_t>(a)];
-        p->Push(finish_task(b, std::move(snapshot)));
-      }
+  // Runs every fit; returns each chain's held-out predictions, one per cut.
+  std::vector<std::vector<Prediction>> Run() {
+    std::vector<int> order(static_cast<size_t>(n_));
+    for (int i = 0; i < n_; ++i) order[static_cast<size_t>(i)] = i;
+    std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+      return out_.models[static_cast<size_t>(a)].parameters > out_.models[static_cast<size_t>(b)].parameters;
     });
-  pool.Run(out.threads);
-  if (progress) progress->Finish();
-
-  // Held-out summaries.
-  for (int i = 0; i < n; ++i) {
-    ModelComparison& m = out.models[static_cast<size_t>(i)];
-    Summarise(data, &m);
-    if (!m.fit.ok || S == 0) continue;
-    double num = 0, den = 0, log_loss = 0;
-    bool all_ok = true;
-    for (int s = 0; s < S; ++s) {
-      const Prediction& p = predictions[static_cast<size_t>(i)][static_cast<size_t>(s)];
-      HeldOutFit h;
-      h.split = s;
-      h.ok = p.ok;
-      h.converged = p.converged;
-      h.misfit = p.den > 0 ? std::sqrt(p.num / p.den) : 0.0;
-      h.chi2 = p.count > 0 ? p.sum_e2 / (2.0 * p.count) : 0.0;
-      h.seconds = p.seconds;
-      m.heldout.push_back(h);
-      m.seconds += p.seconds;
-      all_ok = all_ok && p.ok && h.chi2 > 0;
-      num += p.num;
-      den += p.den;
-      log_loss += std::log(std::max(h.chi2, 1e-300));
-    }
-    if (!all_ok)
-      m.fit.warnings.push_back("a held-out fit failed; its cut is predicted from the full fit (not held out)");
-    m.heldout_misfit = den > 0 ? std::sqrt(num / den) : 0.0;
-    m.heldout_loss = std::exp(log_loss / S);
+    if (progress_) progress_->Start("compare", n_ * (1 + S_));
+    for (int i : order) group_.Add([this, i] { FullFit(i); });
+    group_.Run(out_.threads);
+    if (progress_) progress_->Finish();
+    return std::move(predictions_);
   }
 
-  // Correlation of the residuals, from the best in-sample fit; then the likelihood of each.
+ private:
+  // 1. Chain i's full fit, then the release of every chain it completes.
+  void FullFit(int i) {
+    ModelComparison& m = out_.models[static_cast<size_t>(i)];
+    FitResult fit = Identify(m.model, data_, fit_options_, nullptr);
+    if (progress_) progress_->Step();
+    const std::lock_guard<std::mutex> lock(mutex_);
+    m.seconds += fit.seconds;
+    m.fit = fit;
+    phase1_[static_cast<size_t>(i)] = std::move(fit);
+    fitted_[static_cast<size_t>(i)] = true;
+    ReleaseReady();
+  }
+
+  // Releases every chain whose own fit and whose nested chains' fits are now done; it reads the
+  // phase-1 fits only (copied here, under the lock), never another chain's final fit.
+  void ReleaseReady() {
+    for (int b = 0; b < n_; ++b) {
+      if (released_[static_cast<size_t>(b)] || !fitted_[static_cast<size_t>(b)]) continue;
+      bool ready = true;
+      for (int a : inner_[static_cast<size_t>(b)]) ready = ready && fitted_[static_cast<size_t>(a)];
+      if (!ready) continue;
+      released_[static_cast<size_t>(b)] = true;
+      std::vector<FitResult> snapshot(static_cast<size_t>(n_));
+      snapshot[static_cast<size_t>(b)] = phase1_[static_cast<size_t>(b)];
+      for (int a : inner_[static_cast<size_t>(b)]) snapshot[static_cast<size_t>(a)] = phase1_[static_cast<size_t>(a)];
+      group_.Add([this, b, snapshot = std::move(snapshot)] { Finish(b, snapshot); });
+    }
+  }
+
+  // 2. The nested check of chain b, then its held-out fits.
+  void Finish(int b, const std::vector<FitResult>& snapshot) {
+    RefineFromNested(snapshot, data_, options_.fit, &out_.models, b);
+    if (!out_.models[static_cast<size_t>(b)].fit.ok()) {
+      if (progress_) progress_->Step(S_);
+      return;
+    }
+    for (int s = 0; s < S_; ++s) group_.Add([this, b, s] { HeldOut(b, s); });
+  }
+
+  // 3. Chain i's fit of cut s, from the fit of the whole in its own parameters (the chain's, and
+  // the blows' it freed), and its prediction of what the cut left out.
+  void HeldOut(int i, int s) {
+    const auto ts = Clock::now();
+    const ModelComparison& m = out_.models[static_cast<size_t>(i)];
+    RefineOptions ro;
+    ro.max_iterations = options_.heldout_iterations;
+    ro.with_covariance = false;
+    const ChainModel& fitted = m.fit.fitted_model;
+    const FitResult r = RefineFit(fitted, training_[static_cast<size_t>(s)], m.fit.values, options_.fit, ro);
+    Prediction pr = Predict(fitted, data_, out_.splits[static_cast<size_t>(s)], r.ok() ? r.values : m.fit.values);
+    pr.ok = pr.ok && r.ok();
+    pr.converged = r.converged();
+    pr.seconds = Seconds(ts, Clock::now());
+    predictions_[static_cast<size_t>(i)][static_cast<size_t>(s)] = std::move(pr);
+    if (progress_) progress_->Step();
+  }
+
+  const FitData& data_;
+  const CompareOptions& options_;
+  Comparison& out_;
+  Progress* progress_;
+  const int n_, S_;
+  FitOptions fit_options_;
+  std::vector<FitData> training_;  // what each cut's fit sees
+  std::mutex mutex_;               // of phase1_, fitted_, released_
+  std::vector<FitResult> phase1_;  // each fit as the multistart left it
+  std::vector<bool> fitted_, released_;
+  std::vector<std::vector<int>> inner_;  // the chains nested in each
+  std::vector<std::vector<Prediction>> predictions_;
+  TaskGroup group_;
+};
+
+// The held-out summaries of a chain with a full fit, from its predictions of the cuts.
+void SummariseHeldOut(const std::vector<Prediction>& predictions, ModelComparison* m) {
+  double num = 0, den = 0, log_loss = 0;
+  bool all_ok = true;
+  for (size_t s = 0; s < predictions.size(); ++s) {
+    const Prediction& p = predictions[s];
+    HeldOutFit h;
+    h.split = static_cast<int>(s);
+    h.ok = p.ok;
+    h.converged = p.converged;
+    h.misfit = p.den > 0 ? std::sqrt(p.num / p.den) : 0.0;
+    h.chi2 = p.count > 0 ? p.sum_e2 / (2.0 * p.count) : 0.0;
+    h.seconds = p.seconds;
+    m->heldout.push_back(h);
+    m->seconds += p.seconds;
+    all_ok = all_ok && p.ok && h.chi2 > 0;
+    num += p.num;
+    den += p.den;
+    log_loss += std::log(std::max(h.chi2, 1e-300));
+  }
+  if (!all_ok) m->fit.warnings.push_back("a held-out fit failed; its cut is predicted from the full fit (not held out)");
+  m->heldout_misfit = den > 0 ? std::sqrt(num / den) : 0.0;
+  m->heldout_loss = std::exp(log_loss / static_cast<double>(predictions.size()));
+}
+
+// Correlation of the residuals, from the best in-sample fit; then the likelihood of each.
+void AddLikelihoods(const FitData& data, Comparison* out) {
+  const int n = static_cast<int>(out->models.size());
   std::vector<Eigen::MatrixXcd> residuals(static_cast<size_t>(n));
   std::vector<int> used;
   for (int c = 0; c < data.num_channels(); ++c)
@@ -361,32 +341,34 @@ Comparison CompareModels(const std::vector<ChainModel>& models, const std::vecto
   double best_rss = std::numeric_limits<double>::infinity();
   std::vector<double> rss(static_cast<size_t>(n), std::numeric_limits<double>::quiet_NaN());
   for (int i = 0; i < n; ++i) {
-    const ModelComparison& m = out.models[static_cast<size_t>(i)];
-    if (!m.fit.ok) continue;
+    const ModelComparison& m = out->models[static_cast<size_t>(i)];
+    if (!m.fit.ok()) continue;
     const Eigen::MatrixXcd e = StandardisedResiduals(m.fit.fitted_model, data, m.fit.values);
     if (e.size() == 0) continue;
     Eigen::MatrixXcd eu(e.rows(), static_cast<Eigen::Index>(used.size()));
     for (size_t k = 0; k < used.size(); ++k) eu.col(static_cast<Eigen::Index>(k)) = e.col(used[k]);
     rss[static_cast<size_t>(i)] = eu.squaredNorm();
-    if (rss[static_cast<size_t>(i)] < best_rss) best_rss = rss[static_cast<size_t>(i)], out.correlation_model = i;
+    if (rss[static_cast<size_t>(i)] < best_rss) best_rss = rss[static_cast<size_t>(i)], out->correlation_model = i;
     residuals[static_cast<size_t>(i)] = std::move(eu);
   }
-  if (out.correlation_model >= 0) {
-    out.correlation = EstimateResidualCorrelation(residuals[static_cast<size_t>(out.correlation_model)]);
-    for (int i = 0; i < n; ++i) {
-      ModelComparison& m = out.models[static_cast<size_t>(i)];
-      const double r = rss[static_cast<size_t>(i)];
-      if (std::isfinite(r) && r > 0)
-        m.criteria = ComputeInformationCriteria(r, out.correlation.n, out.correlation.n_eff, m.parameters);
-    }
+  if (out->correlation_model < 0) return;
+  out->correlation = EstimateResidualCorrelation(residuals[static_cast<size_t>(out->correlation_model)]);
+  for (int i = 0; i < n; ++i) {
+    ModelComparison& m = out->models[static_cast<size_t>(i)];
+    const double r = rss[static_cast<size_t>(i)];
+    if (std::isfinite(r) && r > 0)
+      m.criteria = ComputeInformationCriteria(r, out->correlation.n, out->correlation.n_eff, m.parameters);
   }
+}
 
+// What the ranking rule needs of each chain.
+std::vector<RankingCandidate> RankingCandidates(const Comparison& out) {
   std::vector<RankingCandidate> candidates;
   for (const ModelComparison& m : out.models) {
     RankingCandidate c;
     c.label = m.label;
     c.parameters = m.parameters;
-    c.ok = m.fit.ok && m.criteria.rss > 0;
+    c.ok = m.fit.ok() && m.criteria.rss > 0;
     c.misfit = m.fit.misfit_total;
     c.heldout_misfit = m.heldout_misfit;
     c.heldout_loss = m.heldout_loss;
@@ -397,9 +379,30 @@ Comparison CompareModels(const std::vector<ChainModel>& models, const std::vecto
     c.unpaired_modes = m.unpaired_modes;
     candidates.push_back(std::move(c));
   }
+  return candidates;
+}
+
+}  // namespace
+
+Comparison CompareModels(const std::vector<ChainModel>& models, const std::vector<std::string>& labels,
+                         const FitData& data, const CompareOptions& options, Progress* progress) {
+  assert(options.Validate().empty());
+  assert(models.size() == labels.size() && !models.empty());
+  const auto t0 = Clock::now();
+  const double cpu0 = ProcessCpuSeconds();
+  Comparison out = CompareTipPatterns(models, labels, data);
+  out.threads = ResolveThreads(options.fit.threads);
+  if (options.heldout) AddSplits(data, options, &out);
+  const std::vector<std::vector<Prediction>> predictions = ComparisonFits(models, data, options, &out, progress).Run();
+  for (size_t i = 0; i < out.models.size(); ++i) {
+    ModelComparison& m = out.models[i];
+    Summarise(data, &m);
+    if (m.fit.ok() && !out.splits.empty()) SummariseHeldOut(predictions[i], &m);
+  }
+  AddLikelihoods(data, &out);
   RankingOptions ro;
   ro.alpha = options.alpha;
-  out.ranking = RankModels(candidates, ro);
+  out.ranking = RankModels(RankingCandidates(out), ro);
   out.seconds = Seconds(t0, Clock::now());
   out.cpu_seconds = ProcessCpuSeconds() - cpu0;
   return out;

@@ -261,7 +261,7 @@ double IdentifiableDifference(const ChainModel& model, const ChainModel& truth, 
   options.starts = starts;
   options.threads = 1;
   const FitResult r = Identify(model, data, options, nullptr);
-  if (r.ok) best = std::min(best, ReceptanceDifference(truth, r.fitted_model));
+  if (r.ok()) best = std::min(best, ReceptanceDifference(truth, r.fitted_model));
   const ChainModel free_blows = WithFreeBlowDirections(model, data, options.blow_bound);
   FitData receptance_only = data;
   receptance_only.modes.clear();
@@ -409,7 +409,7 @@ Diagnosis Diagnose(const ChainModel& model, const FitData& data, const ModalEsti
   const auto t0 = std::chrono::steady_clock::now();
   Diagnosis out;
   out.base = Identify(model, data, options.fit, progress);
-  if (!out.base.ok) {
+  if (!out.base.ok()) {
     out.verdict = "unexplained";
     out.sentence = "the model could not be fitted at all, so no effect can be tested";
     return out;

@@ -30,16 +30,15 @@ FitResult RefineFit(const ChainModel& model, const FitData& data, const Eigen::V
   FitResult result;
   if (std::isfinite(r.cost)) {
     result = EvaluateAt(problem, r.x, options.with_covariance, fit_options);
-    result.converged = r.converged;
-    if (!r.converged)
-      result.warnings.push_back("the refinement stopped before meeting its tolerance" +
-                                (r.message.empty() ? std::string() : ": " + r.message));
+    internal::RecordRefinement(r, &result);
   } else {
+    result.termination = r.termination == FitTermination::kNoPhysicalStart ? FitTermination::kNoPhysicalStart
+                                                                           : FitTermination::kNotPhysical;
     result.free_names = problem.free_names();
     result.warnings.push_back(r.message.empty() ? std::string("the start is not a physical model") : r.message);
   }
   result.starts_total = 1;
-  result.starts_reached_best = result.ok ? 1 : 0;
+  result.starts_reached_best = result.ok() ? 1 : 0;
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   result.stage_seconds = {{"refinement", result.seconds}};
   return result;

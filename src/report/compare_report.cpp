@@ -29,7 +29,7 @@ const char* TierName(RankTier t) {
 }
 
 std::string Interval(const ModelComparison& m) {
-  if (!m.fit.ok || m.worst_parameter.empty()) return "-";
+  if (!m.fit.ok() || m.worst_parameter.empty()) return "-";
   for (const auto& p : m.fit.parameters)
     if (p.name == m.worst_parameter && p.at_bound) return m.worst_parameter + " at bound";
   if (!std::isfinite(m.worst_factor)) return m.worst_parameter + " undetermined";
@@ -40,7 +40,7 @@ std::string Interval(const ModelComparison& m) {
 double MinOf(const Comparison& c, double InformationCriteria::*field) {
   double best = std::numeric_limits<double>::infinity();
   for (const auto& m : c.models)
-    if (m.fit.ok && m.criteria.rss > 0) best = std::min(best, m.criteria.*field);
+    if (m.fit.ok() && m.criteria.rss > 0) best = std::min(best, m.criteria.*field);
   return best;
 }
 
@@ -156,14 +156,14 @@ std::string CompareResultText(const CompareRun& run) {
   int rank = 1;
   for (const RankedModel& r : c.ranking.order) {
     const ModelComparison& m = c.models[static_cast<size_t>(r.index)];
-    const bool has = m.fit.ok && m.criteria.rss > 0;
+    const bool has = m.fit.ok() && m.criteria.rss > 0;
     o += fmt::format("  {:>4}  {:<24} {:>6} {:>8} {:>9} {:>7} {:>8} {:>8}  {:<22} {:>5} {:>7}  {}\n", rank++, m.label,
                      m.parameters, has ? Percent(m.fit.misfit_total) : "-",
                      has && !m.heldout.empty() ? Percent(m.heldout_misfit) : "-",
                      has && !m.heldout.empty() ? fmt::format("{:.3g}", m.heldout_loss) : "-",
                      has ? fmt::format("{:.1f}", m.criteria.aic - aic0) : "-",
                      has ? fmt::format("{:.1f}", m.criteria.bic - bic0) : "-", Interval(m),
-                     m.fit.ok ? (m.identifiable ? "yes" : "no") : "-",
+                     m.fit.ok() ? (m.identifiable ? "yes" : "no") : "-",
                      fmt::format("{}/{}", m.fit.starts_reached_best, m.fit.starts_total), r.verdict);
   }
   o += "\nrecommendation: " + c.ranking.recommendation + "\n";
@@ -176,7 +176,7 @@ std::string CompareResultText(const CompareRun& run) {
   for (const auto& m : c.models) {
     o += fmt::format("  {:<24}", m.label);
     for (size_t k = 0; k < d.channels.size(); ++k)
-      o += fmt::format(" {:>9}", m.fit.ok && k < m.fit.channels.size() ? Percent(m.fit.channels[k].relative_rms) : "-");
+      o += fmt::format(" {:>9}", m.fit.ok() && k < m.fit.channels.size() ? Percent(m.fit.channels[k].relative_rms) : "-");
     o += "\n";
   }
   if (!c.splits.empty()) {
@@ -235,15 +235,15 @@ json CompareResultJson(const CompareRun& run) {
   int rank = 1;
   for (const RankedModel& r : (run.patterns_only ? std::vector<RankedModel>() : c.ranking.order)) {
     const ModelComparison& m = c.models[static_cast<size_t>(r.index)];
-    const bool has = m.fit.ok && m.criteria.rss > 0;
+    const bool has = m.fit.ok() && m.criteria.rss > 0;
     json e;
     e["rank"] = rank++;
     e["model"] = run.model_paths[static_cast<size_t>(r.index)];
     e["label"] = m.label;
     e["name"] = m.model.name;
     e["parameters"] = m.parameters;
-    e["ok"] = m.fit.ok;
-    e["converged"] = m.fit.converged;
+    e["ok"] = m.fit.ok();
+    e["converged"] = m.fit.converged();
     e["misfit"] = has ? json(m.fit.misfit_total) : json(nullptr);
     json ch = json::object();
     for (const auto& cm : m.fit.channels) ch[cm.name] = cm.relative_rms;
@@ -373,13 +373,13 @@ json CompareReportDocument(const CompareRun& run) {
     int rank = 1;
     for (const RankedModel& r : c.ranking.order) {
       const ModelComparison& m = c.models[static_cast<size_t>(r.index)];
-      const bool has = m.fit.ok && m.criteria.rss > 0;
+      const bool has = m.fit.ok() && m.criteria.rss > 0;
       rows.push_back({rank++, m.label, m.parameters, has ? NumberOrNull(100 * m.fit.misfit_total) : json(nullptr),
                       has && !m.heldout.empty() ? NumberOrNull(100 * m.heldout_misfit) : json(nullptr),
                       has && !m.heldout.empty() ? NumberOrNull(m.heldout_loss) : json(nullptr),
                       has ? NumberOrNull(m.criteria.aic - aic0) : json(nullptr),
                       has ? NumberOrNull(m.criteria.bic - bic0) : json(nullptr), Interval(m),
-                      m.fit.ok ? json(m.identifiable) : json(nullptr),
+                      m.fit.ok() ? json(m.identifiable) : json(nullptr),
                       fmt::format("{}/{}", m.fit.starts_reached_best, m.fit.starts_total), r.verdict});
       status.push_back(r.tier == RankTier::kSupported ? "ok" : r.tier == RankTier::kNoEstimate ? "error" : "warning");
     }
@@ -396,8 +396,8 @@ json CompareReportDocument(const CompareRun& run) {
 
     std::vector<double> misfit, heldout;
     for (const auto& m : c.models) {
-      misfit.push_back(m.fit.ok ? 100 * m.fit.misfit_total : NAN);
-      heldout.push_back(m.fit.ok && !m.heldout.empty() ? 100 * m.heldout_misfit : NAN);
+      misfit.push_back(m.fit.ok() ? 100 * m.fit.misfit_total : NAN);
+      heldout.push_back(m.fit.ok() && !m.heldout.empty() ? 100 * m.heldout_misfit : NAN);
     }
     std::vector<BarSeries> series = {{"in-sample misfit", misfit, {}}};
     if (!c.splits.empty()) series.push_back({"held-out misfit", heldout, {}});
@@ -408,7 +408,7 @@ json CompareReportDocument(const CompareRun& run) {
     // Per chain, best first: the measured receptance on the fitted band and the chain's fit.
     for (size_t k = 0; k < c.ranking.order.size(); ++k) {
       const ModelComparison& m = c.models[static_cast<size_t>(c.ranking.order[k].index)];
-      if (!m.fit.ok) continue;
+      if (!m.fit.ok()) continue;
       const Eigen::MatrixXcd H = FittedReceptance(m.fit.fitted_model, d, m.fit.values);
       if (H.size() == 0) continue;
       std::vector<FrfOverlayChannel> channels;
@@ -439,7 +439,7 @@ json CompareReportDocument(const CompareRun& run) {
       for (const auto& m : c.models) {
         std::vector<json> row = {m.label};
         for (size_t k = 0; k < d.channels.size(); ++k)
-          row.push_back(m.fit.ok && k < m.fit.channels.size() ? NumberOrNull(100 * m.fit.channels[k].relative_rms)
+          row.push_back(m.fit.ok() && k < m.fit.channels.size() ? NumberOrNull(100 * m.fit.channels[k].relative_rms)
                                                                : json(nullptr));
         r2.push_back(row);
       }
@@ -462,7 +462,7 @@ json CompareReportDocument(const CompareRun& run) {
     // Parameters of each chain.
     for (size_t i = 0; i < c.models.size(); ++i) {
       const ModelComparison& m = c.models[i];
-      if (!m.fit.ok) continue;
+      if (!m.fit.ok()) continue;
       std::vector<ParameterRow> prow;
       const auto params = ListParameters(m.model);
       for (const auto& p : m.fit.parameters) {

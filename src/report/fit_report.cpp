@@ -29,7 +29,7 @@ Curves ModelCurves(const FitRun& run) {
   const Eigen::VectorXd omega = 2.0 * std::numbers::pi * run.measured->freq_hz;
   FitWorkspace ws = problem.MakeWorkspace();
   if ((c.start_ok = problem.Evaluate(problem.StartX(), &ws))) c.start = problem.ModelReceptanceAt(ws, omega);
-  if (run.result->ok && (c.fitted_ok = problem.Evaluate(run.result->x, &ws))) {
+  if (run.result->ok() && (c.fitted_ok = problem.Evaluate(run.result->x, &ws))) {
     c.fitted = problem.ModelReceptanceAt(ws, omega);
     c.fitted_solution = ws.solution;
   }
@@ -60,7 +60,7 @@ std::string FitResultText(const FitRun& run) {
                    d.num_channels(), names.substr(1), d.num_lines(), d.band_lo_hz, d.band_hi_hz, d.averages,
                    d.modes.size());
   for (const auto& n : d.notes) o += "  note: " + n + "\n";
-  if (!r.ok) {
+  if (!r.ok()) {
     o += "\nno estimate: the fit found no usable optimum (the warnings say why)\n";
     for (const auto& w : r.warnings) o += "warning: " + w + "\n";
     return o;
@@ -145,8 +145,8 @@ nlohmann::json FitResultJson(const FitRun& run) {
   nlohmann::json j;
   j["model"] = run.model_path;
   j["measurement"] = run.frf_path;
-  j["ok"] = r.ok;
-  j["converged"] = r.converged;
+  j["ok"] = r.ok();
+  j["converged"] = r.converged();
   j["parameters"] = nlohmann::json::array();
   for (const auto& p : r.parameters)
     j["parameters"].push_back({{"name", p.name},

@@ -93,7 +93,7 @@ TEST(Compare, TipPatternsAloneNeedNoFit) {
   ASSERT_EQ(c.models.size(), 2u);
   EXPECT_EQ(c.patterns.size(), data.modes.size());
   EXPECT_EQ(c.models[0].parameters, 6);
-  EXPECT_FALSE(c.models[0].fit.ok);
+  EXPECT_FALSE(c.models[0].fit.ok());
   for (const auto& m : c.models) EXPECT_TRUE(m.tip.spans_all);
 }
 

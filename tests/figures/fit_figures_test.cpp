@@ -48,8 +48,8 @@ TEST(Figures, AVirtualHammerTestGivesBackTheTruth) {
   const FitData data = testing::VirtualTestFitData(truth, model, test);
   FitOptions options;  // the command's defaults
   const FitResult r = Identify(model, data, options, nullptr);
-  ASSERT_TRUE(r.ok);
-  EXPECT_TRUE(r.converged);
+  ASSERT_TRUE(r.ok());
+  EXPECT_TRUE(r.converged());
   const Eigen::VectorXd tv = TrueFreeValues(truth, r);
   for (size_t i = 0; i < r.parameters.size(); ++i) {
     const ParameterEstimate& e = r.parameters[i];
@@ -89,7 +89,7 @@ TEST(Figures, The95PercentIntervalsCoverTheTruthOver50Seeds) {
     test.seed = static_cast<std::uint64_t>(seed);
     const FitData data = testing::VirtualTestFitData(truth, model, test);
     const FitResult r = Identify(model, data, options, nullptr);
-    ASSERT_TRUE(r.ok) << "seed " << seed;
+    ASSERT_TRUE(r.ok()) << "seed " << seed;
     const Eigen::VectorXd tv = TrueFreeValues(truth, r);
     size_t m = 0;  // index among the machine's parameters
     for (size_t i = 0; i < r.parameters.size(); ++i) {
@@ -134,7 +134,7 @@ TEST(Figures, StartsOverTheWholeBoxReachTheSameOptimumOnTheShippedData) {
   options.starts = 64;
   options.start_spread_decades = 2.0;  // the model's bounds are start / 100 .. start x 100
   const FitResult r = Identify(model, fd, options, nullptr);
-  ASSERT_TRUE(r.ok);
+  ASSERT_TRUE(r.ok());
   std::printf("starts reaching the best: %d of %d (the fit's count)\n", r.starts_reached_best, r.starts_total);
   EXPECT_GE(r.starts_reached_best, 0.95 * 64);
   // Independently of the fit's bookkeeping: refine every distinct end point of a start on the
@@ -148,7 +148,7 @@ TEST(Figures, StartsOverTheWholeBoxReachTheSameOptimumOnTheShippedData) {
       if (v.size() == ends[e].size() && ((v.array() / ends[e].array()).log().abs() < 0.02).all()) obj = end_objective[e];
     if (!std::isfinite(obj) && v.size() > 0) {
       const FitResult rf = RefineFit(model, fd, v, options, RefineOptions{200, false});
-      obj = rf.ok ? rf.objective : obj;
+      obj = rf.ok() ? rf.objective : obj;
       ends.push_back(v);
       end_objective.push_back(obj);
     }

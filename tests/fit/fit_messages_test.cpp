@@ -33,7 +33,7 @@ TEST(FitMessages, AMeasuredModeTheModelCannotProduceIsUnpairedAndSaid) {
   FitOptions options;
   options.starts = 4;
   const FitResult r = Identify(model, data, options, nullptr);
-  ASSERT_TRUE(r.ok);
+  ASSERT_TRUE(r.ok());
   EXPECT_TRUE(HasWarningStartingWith(r, "measured mode at 300.00 Hz")) << ::testing::PrintToString(r.warnings);
   int unpaired = 0;
   for (const ModeComparison& m : r.modes) {

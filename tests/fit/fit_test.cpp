@@ -22,7 +22,7 @@ TEST(Fit, RecoversKnownParametersFromExactData) {
   FitOptions options;
   options.starts = 8;
   const FitResult r = Identify(testing::DroopRein(), data, options, nullptr);
-  ASSERT_TRUE(r.ok);
+  ASSERT_TRUE(r.ok());
   const auto params = ListParameters(truth);
   const Eigen::VectorXd true_values = StartValues(params);
   for (size_t i = 0; i < params.size(); ++i)
@@ -78,7 +78,7 @@ TEST(Fit, WithoutMeasuredModesTheSearchUsesTheReceptance) {
   FitOptions options;
   options.starts = 4;
   const FitResult r = Identify(testing::DroopRein(), data, options, nullptr);
-  ASSERT_TRUE(r.ok);
+  ASSERT_TRUE(r.ok());
   const Eigen::VectorXd true_values = StartValues(ListParameters(truth));
   for (Eigen::Index i = 0; i < true_values.size(); ++i)
     EXPECT_GT(LogRelativeError(r.values[i], true_values[i]), 3.0) << i;
@@ -90,7 +90,7 @@ TEST(Fit, IntervalsCoverTheTruthWithNoise) {
   FitOptions options;
   options.starts = 4;
   const FitResult r = Identify(testing::DroopRein(), data, options, nullptr);
-  ASSERT_TRUE(r.ok);
+  ASSERT_TRUE(r.ok());
   const auto params = ListParameters(truth);
   const Eigen::VectorXd tv = StartValues(params);
   int inside = 0;
@@ -111,8 +111,9 @@ TEST(Fit, ANonFiniteObjectiveIsReportedNotHidden) {
   FitOptions options;
   options.starts = 2;
   const FitResult r = Identify(testing::DroopRein(), data, options, nullptr);
-  EXPECT_FALSE(r.ok);
-  EXPECT_FALSE(r.converged);
+  EXPECT_FALSE(r.ok());
+  EXPECT_FALSE(r.converged());
+  EXPECT_EQ(r.termination, FitTermination::kObjectiveNotFinite);
   bool warned = false;
   for (const auto& w : r.warnings) warned = warned || w.rfind("the objective is not a finite number at these parameters", 0) == 0;
   EXPECT_TRUE(warned) << ::testing::PrintToString(r.warnings);
@@ -127,13 +128,76 @@ TEST(Fit, NoConvergenceWithinTheBudgetIsAWarning) {
   options.simplex_max_evaluations = 2;
   options.refine_max_iterations = 1;
   const FitResult r = Identify(testing::DroopRein(), data, options, nullptr);
-  ASSERT_TRUE(r.ok);
-  EXPECT_FALSE(r.converged);
+  ASSERT_TRUE(r.ok());
+  EXPECT_FALSE(r.converged());
+  EXPECT_EQ(r.termination, FitTermination::kIterationLimit);
+  EXPECT_NE(r.BriefReport().find("Termination: NO_CONVERGENCE"), std::string::npos) << r.BriefReport();
   EXPECT_NE(std::find(r.warnings.begin(), r.warnings.end(),
                       "the refinement stopped before meeting its tolerance: Levenberg-Marquardt used its budget of 1 "
                       "iterations"),
             r.warnings.end())
       << ::testing::PrintToString(r.warnings);
+}
+
+// Why a fit stopped is one of FitTermination's: ok() for the three that leave an estimate and
+// for an evaluation, converged() for convergence alone.
+TEST(FitResult, OkAndConvergedFollowTheTermination) {
+  FitResult r;
+  EXPECT_FALSE(r.ok());  // nothing evaluated yet
+  const std::vector<std::pair<FitTermination, std::pair<bool, bool>>> cases = {
+      {FitTermination::kConverged, {true, true}},          {FitTermination::kIterationLimit, {true, false}},
+      {FitTermination::kSolverFailure, {true, false}},     {FitTermination::kEvaluated, {true, false}},
+      {FitTermination::kNoPhysicalStart, {false, false}},  {FitTermination::kNotPhysical, {false, false}},
+      {FitTermination::kObjectiveNotFinite, {false, false}},
+  };
+  for (const auto& [termination, expected] : cases) {
+    r.termination = termination;
+    EXPECT_EQ(r.ok(), expected.first) << ToString(termination);
+    EXPECT_EQ(r.converged(), expected.second) << ToString(termination);
+  }
+  EXPECT_STREQ(ToString(FitTermination::kConverged), "CONVERGENCE");
+  EXPECT_STREQ(ToString(FitTermination::kIterationLimit), "NO_CONVERGENCE");
+}
+
+// The brief report is one line, the full one a few, both plain text in the manner of Ceres'
+// Solver::Summary; a fit without estimate says so and why it stopped.
+TEST(FitResult, BriefAndFullReportsSayWhyTheFitStoppedAndWhatItFound) {
+  const FitData data = testing::MakeSyntheticFitData(testing::KnownTruth(), 0.0);
+  FitOptions options;
+  options.starts = 2;
+  const FitResult r = Identify(testing::DroopRein(), data, options, nullptr);
+  ASSERT_TRUE(r.ok());
+  ASSERT_TRUE(r.converged());
+  EXPECT_EQ(r.termination, FitTermination::kConverged);
+  const std::string brief = r.BriefReport();
+  EXPECT_EQ(brief.find('\n'), std::string::npos) << brief;
+  EXPECT_EQ(brief.rfind("identify fit: Objective: ", 0), 0u) << brief;
+  EXPECT_NE(brief.find("Starts at best: " + std::to_string(r.starts_reached_best) + "/2"), std::string::npos) << brief;
+  EXPECT_NE(brief.find("Termination: CONVERGENCE"), std::string::npos) << brief;
+  const std::string full = r.FullReport();
+  for (const std::string& row : {std::string("Free parameters"), std::string("Objective"), std::string("Misfit"),
+                                 std::string("Identifiable parameters"), std::string("Starts at the best optimum"),
+                                 std::string("Time"), std::string("Termination                   CONVERGENCE")})
+    EXPECT_NE(full.find(row), std::string::npos) << row << " in\n" << full;
+
+  FitData broken = data;
+  broken.channels[0].H[10] = std::complex<double>(std::numeric_limits<double>::quiet_NaN(), 0.0);
+  const FitResult none = Identify(testing::DroopRein(), broken, options, nullptr);
+  ASSERT_FALSE(none.ok());
+  EXPECT_EQ(none.BriefReport(), "identify fit: no estimate, Termination: OBJECTIVE_NOT_FINITE");
+  EXPECT_NE(none.FullReport().find("Warning: the objective is not a finite number"), std::string::npos)
+      << none.FullReport();
+}
+
+// An evaluation without optimisation is a result with an estimate that did not converge.
+TEST(FitResult, EvaluateAtIsAnEvaluation) {
+  const ChainModel model = testing::DroopRein();
+  const FitData data = testing::MakeSyntheticFitData(testing::KnownTruth(), 0.0);
+  const IdentificationProblem problem(model, data, ObjectiveWeightsOf(model));
+  const FitResult r = EvaluateAt(problem, problem.StartX(), false, {});
+  EXPECT_EQ(r.termination, FitTermination::kEvaluated);
+  EXPECT_TRUE(r.ok());
+  EXPECT_FALSE(r.converged());
 }
 
 }  // namespace

@@ -20,8 +20,8 @@ TEST(RefineFit, FromNearTheOptimumItReachesTheTruthOfExactData) {
   Eigen::VectorXd start = tv;
   for (Eigen::Index q = 0; q < start.size(); ++q) start[q] *= q % 2 ? 1.08 : 0.93;  // a few per cent off
   const FitResult r = RefineFit(testing::DroopRein(), data, start, {});
-  ASSERT_TRUE(r.ok);
-  EXPECT_TRUE(r.converged);
+  ASSERT_TRUE(r.ok());
+  EXPECT_TRUE(r.converged());
   for (Eigen::Index q = 0; q < tv.size(); ++q)
     EXPECT_GT(LogRelativeError(r.values[q], tv[q]), 5.0) << params[static_cast<size_t>(q)].name;
   EXPECT_EQ(r.starts_total, 1);
@@ -36,7 +36,7 @@ TEST(RefineFit, WithoutCovarianceTheIntervalsAreUnknown) {
   o.with_covariance = false;
   o.max_iterations = 5;
   const FitResult r = RefineFit(testing::DroopRein(), data, StartValues(ListParameters(truth)), {}, o);
-  ASSERT_TRUE(r.ok);
+  ASSERT_TRUE(r.ok());
   for (const auto& p : r.parameters) {
     EXPECT_TRUE(std::isnan(p.std_x)) << p.name;
     EXPECT_FALSE(p.identifiable) << p.name;
@@ -53,7 +53,7 @@ TEST(RefineFit, StartValuesAreClampedToTheBounds) {
   RefineOptions o;
   o.max_iterations = 1;
   const FitResult r = RefineFit(model, data, v, {}, o);
-  ASSERT_TRUE(r.ok);
+  ASSERT_TRUE(r.ok());
   EXPECT_LE(r.values[0], params[0].spec.upper * (1 + 1e-12));
 }
 

@@ -12,8 +12,9 @@
 //   step (ii)     how the chain's G reproduces the measured tip patterns (tip_patterns.hpp);
 //
 // and ranks them (ranking.hpp). The fits run in parallel: every full fit and every held-out fit
-// is one task of a pool of `threads` workers, a chain's held-out fits queued once its full fit is
-// done; each full fit gets threads / (number of chains) threads of its own, at least one.
+// is one task of a TaskGroup (common/parallel.hpp) of `threads` workers, a chain's held-out fits
+// queued once its full fit is done; each full fit gets threads / (number of chains) threads of
+// its own, at least one.
 // All models must describe the same measurement point; each is fitted on the same FitData.
 #pragma once
 

@@ -27,6 +27,14 @@
 
 namespace identify {
 
+/// Two fit-variable vectors closer than this in every component (2 % in log p) are the same
+/// optimum: the multistart's end points, and the refined optima, are grouped by it.
+inline constexpr double kSameOptimumDistance = 0.02;
+/// Two optima whose objectives are within this ratio (1 %) are equally good: the starts within
+/// it of the best "reached the best optimum", and a nested chain's optimum must be better by
+/// more to count as a missed one (compare/).
+inline constexpr double kSameObjectiveRatio = 1.01;
+
 struct FitOptions {
   int starts = 64;              ///< multistart size (the first start is the model's start vector)
   unsigned long long seed = 1;  ///< of the space-filling design
@@ -35,6 +43,12 @@ struct FitOptions {
   double start_spread_decades = 0.0;
   int threads = 0;                  ///< 0: all cores
   int simplex_max_evaluations = 0;  ///< per start; 0: 30 per free parameter
+  /// Levenberg-Marquardt iterations after each start's simplex, on the search objective: they
+  /// take the simplex's end point the rest of the way to its minimum.
+  int search_iterations = 50;
+  /// Levenberg-Marquardt iterations of each polish on the modal terms with the measurement's own
+  /// uncertainties (of the distinct search optima, and after the assignment moves).
+  int polish_iterations = 100;
   int refine_max_iterations = 200;  ///< Levenberg-Marquardt iterations of the final refinement
   int refine_candidates = 3;        ///< distinct optima refined on the whole objective
   std::optional<ObjectiveWeights> weights;  ///< default: the model's fit.weights
@@ -44,7 +58,10 @@ struct FitOptions {
   /// parameter sets, and it is the residues (amplitude and direction at P) that tell them apart,
   /// so the search must not drown them. The refinement uses the measurement's own uncertainties.
   ModalUncertaintyFloor search_floors{0.05, 0.2, 0.1};
-  int assignment_screen_iterations = 6;
+  /// Rounds of assignment moves per basin, each keeping the best exchange and polishing it (they
+  /// stop earlier once no exchange improves the modal objective).
+  int assignment_rounds = 4;
+  int assignment_screen_iterations = 6;  ///< Levenberg-Marquardt iterations that screen one exchange
   /// A parameter is poorly identifiable when its 95 % interval spans more than this factor.
   double identifiable_factor = 2.0;
   /// Fit the mean tilt of the hammer blows of each measured excitation (blow_<b>_<c>, within
@@ -81,9 +98,38 @@ struct ChannelMisfit {
   double chi2_per_line = 0; ///< mean of |standardised residual|^2 over lines (2 per line)
 };
 
+/// Why the fit stopped, in the manner of Ceres' TerminationType. The first four leave an
+/// estimate (FitResult::ok()), the last three none.
+enum class FitTermination {
+  kConverged,           ///< the refinement met its tolerance
+  kIterationLimit,      ///< the refinement used its iterations before meeting its tolerance
+  kSolverFailure,       ///< the refinement stopped on a numerical failure; the estimate is where it stopped
+  kEvaluated,           ///< no optimisation: the result at given values (EvaluateAt)
+  kNoPhysicalStart,     ///< no start gave a physical model (every evaluation failed)
+  kNotPhysical,         ///< the model is not physical at the final values
+  kObjectiveNotFinite,  ///< the objective is NaN or infinite at the final values
+};
+
+/// "CONVERGENCE", "NO_CONVERGENCE", ... (Ceres' words where it has one), for the reports.
+const char* ToString(FitTermination termination);
+
+/// The fit's result, in the manner of Ceres' Solver::Summary: why it stopped, what it found, and
+/// BriefReport() / FullReport() in plain text (the tool's own report is report/fit_report.hpp's).
 struct FitResult {
-  bool ok = false;               ///< an estimate exists (false: no start gave a physical model)
-  bool converged = false;        ///< the refinement met its tolerance
+  FitTermination termination = FitTermination::kNotPhysical;
+  /// An estimate exists (Ceres' IsSolutionUsable); false: no start gave a physical model, or
+  /// the model is not physical or its objective not finite at the final values.
+  bool ok() const {
+    return termination == FitTermination::kConverged || termination == FitTermination::kIterationLimit ||
+           termination == FitTermination::kSolverFailure || termination == FitTermination::kEvaluated;
+  }
+  bool converged() const { return termination == FitTermination::kConverged; }  ///< met its tolerance
+  /// One line: termination, objective, misfit, starts at the best optimum.
+  std::string BriefReport() const;
+  /// A few lines: the termination, the objective's parts, the free parameters and residuals, the
+  /// multistart, the stages' times and the warnings.
+  std::string FullReport() const;
+
   std::vector<std::string> warnings;  ///< at bounds, unpaired modes, no convergence, ...
   std::vector<std::string> free_names;
   Eigen::VectorXd x;              ///< fit variables at the optimum
@@ -119,11 +165,12 @@ struct FitResult {
 /// Fits `model` to `data` (whose `modes` hold the estimator's measured modes): the multistart
 /// search and refinement of the machine's parameters, then, with options.blow_directions, the
 /// refinement of everything together with the blows' tilts. Never throws for numerical trouble:
-/// it is in ok/converged/warnings.
+/// it is in termination and warnings.
 FitResult Identify(const ChainModel& model, const FitData& data, const FitOptions& options, Progress* progress);
 
-/// The fit's result at given parameter values (no optimisation): modal table, misfit, and the
-/// covariance of x if `with_covariance`. Used for the start values and by compare/diagnose.
+/// The fit's result at given parameter values (no optimisation; termination kEvaluated, or why
+/// there is no estimate there): modal table, misfit, and the covariance of x if
+/// `with_covariance`. Used for the start values and by compare/diagnose.
 FitResult EvaluateAt(const IdentificationProblem& problem, const Eigen::VectorXd& x, bool with_covariance,
                      const FitOptions& options);
 

@@ -20,9 +20,9 @@ struct RefineOptions {
 /// in ListParameters order; clamped to the bounds). `fit_options` supplies the objective weights
 /// (default: the model's), the identifiability factor and the blow directions (freed as
 /// Identify frees them; start at the model's values); its multistart settings are unused.
-/// Never throws for numerical trouble: ok is false when `values` is not a physical model,
-/// converged false when the refinement stopped before its tolerance. starts_total is 1 and
-/// starts_reached_best 1 if ok.
+/// Never throws for numerical trouble: ok() is false when `values` is not a physical model,
+/// converged() false when the refinement stopped before its tolerance (termination says why).
+/// starts_total is 1 and starts_reached_best 1 if ok().
 FitResult RefineFit(const ChainModel& model, const FitData& data, const Eigen::VectorXd& values,
                     const FitOptions& fit_options, const RefineOptions& options = {});
 
