@@ -28,6 +28,37 @@ const char* TierName(RankTier t) {
   return "";
 }
 
+std::string PValue(double p) { return p < 0.001 ? std::string("p < 0.001") : fmt::format("p = {:.2g}", p); }
+
+// "a, b and c", "a, b, c and 2 more".
+std::string Names(const std::vector<std::string>& names, size_t max = 3) {
+  std::string s;
+  const size_t shown = std::min(names.size(), max);
+  for (size_t i = 0; i < shown; ++i)
+    s += (i == 0 ? "" : i + 1 == shown && names.size() <= max ? " and " : ", ") + names[i];
+  if (names.size() > max) s += fmt::format(" and {} more", names.size() - max);
+  return s;
+}
+
+// The ranking table's short phrase for a model: "best prediction", "worse prediction (2.1 x,
+// p = 0.002)", "not identifiable: k_z; misses 1 measured mode", ...
+std::string Verdict(const Ranking& ranking, const RankedModel& r) {
+  std::string v;
+  switch (r.tier) {
+    case RankTier::kNoEstimate: return "no estimate";
+    case RankTier::kWorsePrediction:
+      return fmt::format("worse prediction ({:.3g} x, {})", r.vs_best.ratio, PValue(r.vs_best.p_value));
+    case RankTier::kNotIdentifiable: v = "not identifiable: " + Names(r.not_identifiable); break;
+    case RankTier::kSupported:
+      v = !ranking.heldout ? "identifiable"
+          : r.reference    ? "best prediction"
+                           : fmt::format("prediction as good ({})", PValue(r.vs_best.p_value));
+      break;
+  }
+  if (r.unpaired_modes > 0) v += fmt::format("; misses {} measured mode{}", r.unpaired_modes, r.unpaired_modes > 1 ? "s" : "");
+  return v;
+}
+
 std::string Interval(const ModelComparison& m) {
   if (!m.fit.ok() || m.worst_parameter.empty()) return "-";
   for (const auto& p : m.fit.parameters)
@@ -164,7 +195,7 @@ std::string CompareResultText(const CompareRun& run) {
                      has ? fmt::format("{:.1f}", m.criteria.aic - aic0) : "-",
                      has ? fmt::format("{:.1f}", m.criteria.bic - bic0) : "-", Interval(m),
                      m.fit.ok() ? (m.identifiable ? "yes" : "no") : "-",
-                     fmt::format("{}/{}", m.fit.starts_reached_best, m.fit.starts_total), r.verdict);
+                     fmt::format("{}/{}", m.fit.starts_reached_best, m.fit.starts_total), Verdict(c.ranking, r));
   }
   o += "\nrecommendation: " + c.ranking.recommendation + "\n";
 
@@ -269,7 +300,7 @@ json CompareResultJson(const CompareRun& run) {
     else
       e["vs_reference"] = nullptr;
     e["tier"] = TierName(r.tier);
-    e["verdict"] = r.verdict;
+    e["verdict"] = Verdict(c.ranking, r);
     e["identifiable"] = m.identifiable;
     e["not_identifiable"] = m.not_identifiable;
     e["worst_interval"] = {{"parameter", m.worst_parameter.empty() ? json(nullptr) : json(m.worst_parameter)},
@@ -380,7 +411,7 @@ json CompareReportDocument(const CompareRun& run) {
                       has ? NumberOrNull(m.criteria.aic - aic0) : json(nullptr),
                       has ? NumberOrNull(m.criteria.bic - bic0) : json(nullptr), Interval(m),
                       m.fit.ok() ? json(m.identifiable) : json(nullptr),
-                      fmt::format("{}/{}", m.fit.starts_reached_best, m.fit.starts_total), r.verdict});
+                      fmt::format("{}/{}", m.fit.starts_reached_best, m.fit.starts_total), Verdict(c.ranking, r)});
       status.push_back(r.tier == RankTier::kSupported ? "ok" : r.tier == RankTier::kNoEstimate ? "error" : "warning");
     }
     json table = TableSection("ranking", "Ranking",
@@ -427,7 +458,7 @@ json CompareReportDocument(const CompareRun& run) {
       sec["description"] = fmt::format("Fitted band only (the lines every chain was fitted on). In-sample misfit {}, "
                                        "held-out misfit {}; {}.",
                                        Percent(m.fit.misfit_total), m.heldout.empty() ? "-" : Percent(m.heldout_misfit),
-                                       c.ranking.order[k].verdict);
+                                       Verdict(c.ranking, c.ranking.order[k]));
       doc["sections"].push_back(sec);
     }
 

@@ -130,6 +130,33 @@ TEST(Ranking, AChainWithoutEstimateIsLastAndTheWinnerSaysWhatItLacks) {
             "No chain gave a physical fit: check the models' bounds and the measurement.");
 }
 
+// Each ranked model carries what its verdict says (report/ writes the words): whether it is the
+// reference, the parameters it cannot identify, the measured modes it misses.
+TEST(Ranking, EachRankedModelCarriesWhatDecidedItsTier) {
+  std::vector<RankingCandidate> c = {
+      Candidate("reduction", 8, {40, 60, 30, 90, 50, 20, 70}, 0.26, 7000),
+      Candidate("right", 10, {7.0, 6.5, 8.1, 7.7, 6.2, 7.3, 6.9}, 0.1005, 0),
+      Candidate("extension", 12, {6.9, 6.6, 8.0, 7.9, 6.0, 7.4, 6.8}, 0.1004, 12, false),
+      Candidate("broken", 10, {1, 1, 1, 1, 1, 1, 1}, 0, 0),
+  };
+  c[2].unpaired_modes = 2;
+  c[3].ok = false;
+  c[3].unpaired_modes = 1;
+  const Ranking r = RankModels(c, {});
+  ASSERT_EQ(Order(r, c), (std::vector<std::string>{"right", "extension", "reduction", "broken"}));
+  // The extension predicts a hair better: it is the reference, and ranks second (not identifiable).
+  EXPECT_FALSE(r.order[0].reference);
+  EXPECT_TRUE(r.order[0].not_identifiable.empty());
+  EXPECT_TRUE(r.order[1].reference);
+  EXPECT_EQ(r.order[1].index, r.reference);
+  EXPECT_EQ(r.order[1].not_identifiable, (std::vector<std::string>{"k_extra"}));
+  EXPECT_EQ(r.order[1].unpaired_modes, 2);
+  EXPECT_EQ(r.order[2].tier, RankTier::kWorsePrediction);
+  EXPECT_GT(r.order[2].vs_best.ratio, 1.0);
+  EXPECT_EQ(r.order[3].tier, RankTier::kNoEstimate);
+  EXPECT_EQ(r.order[3].unpaired_modes, 0);  // no estimate: nothing it misses is known
+}
+
 TEST(Ranking, TheSignificanceLevelDecides) {
   const std::vector<RankingCandidate> c = {
       Candidate("a", 10, {5, 5.5, 6, 5.2, 5.8}, 0.1, 0),

@@ -54,11 +54,15 @@ enum class RankTier {
   kNoEstimate = 3,
 };
 
+/// Where a model ranks and what decided it: the table's verdict ("best prediction", "worse
+/// prediction (2.1 x, p = 0.002)", "not identifiable: k_z"; written by report/) in numbers.
 struct RankedModel {
   int index = -1;  ///< into the candidates
   RankTier tier = RankTier::kNoEstimate;
   PairedTest vs_best;  ///< this model's held-out losses against the reference's (t > 0: worse)
-  std::string verdict; ///< a short phrase for the table ("best prediction", "worse prediction (p = 0.002)")
+  bool reference = false;  ///< the reference itself (Ranking::reference)
+  std::vector<std::string> not_identifiable;  ///< the candidate's, for the verdict of kNotIdentifiable
+  int unpaired_modes = 0;  ///< the candidate's measured modes it cannot produce (0 for kNoEstimate)
 };
 
 struct Ranking {
