@@ -325,7 +325,7 @@ Diagnosis Diagnose(const ChainModel& model, const FitData& data, const ModalEsti
   Diagnosis out;
   if (!estimate.ok()) out.estimate_failure = estimate.message.empty() ? ToString(estimate.status) : estimate.message;
   out.base = Identify(model, data, options.fit, progress);
-  if (!out.base.ok) {
+  if (!out.base.ok()) {
     out.verdict = Verdict::kUnexplained;
     return out;
   }

@@ -108,7 +108,7 @@ double IdentifiableDifference(const ChainModel& model, const ChainModel& truth, 
   options.starts = starts;
   options.threads = 1;
   const FitResult r = Identify(model, data, options, nullptr);
-  if (r.ok) best = std::min(best, ReceptanceDifference(truth, r.fitted_model));
+  if (r.ok()) best = std::min(best, ReceptanceDifference(truth, r.fitted_model));
   const ChainModel free_blows = WithFreeBlowDirections(model, data, options.blow_bound);
   FitData receptance_only = data;
   receptance_only.modes.clear();

@@ -28,8 +28,39 @@ const char* TierName(RankTier t) {
   return "";
 }
 
+std::string PValue(double p) { return p < 0.001 ? std::string("p < 0.001") : fmt::format("p = {:.2g}", p); }
+
+// "a, b and c", "a, b, c and 2 more".
+std::string Names(const std::vector<std::string>& names, size_t max = 3) {
+  std::string s;
+  const size_t shown = std::min(names.size(), max);
+  for (size_t i = 0; i < shown; ++i)
+    s += (i == 0 ? "" : i + 1 == shown && names.size() <= max ? " and " : ", ") + names[i];
+  if (names.size() > max) s += fmt::format(" and {} more", names.size() - max);
+  return s;
+}
+
+// The ranking table's short phrase for a model: "best prediction", "worse prediction (2.1 x,
+// p = 0.002)", "not identifiable: k_z; misses 1 measured mode", ...
+std::string Verdict(const Ranking& ranking, const RankedModel& r) {
+  std::string v;
+  switch (r.tier) {
+    case RankTier::kNoEstimate: return "no estimate";
+    case RankTier::kWorsePrediction:
+      return fmt::format("worse prediction ({:.3g} x, {})", r.vs_best.ratio, PValue(r.vs_best.p_value));
+    case RankTier::kNotIdentifiable: v = "not identifiable: " + Names(r.not_identifiable); break;
+    case RankTier::kSupported:
+      v = !ranking.heldout ? "identifiable"
+          : r.reference    ? "best prediction"
+                           : fmt::format("prediction as good ({})", PValue(r.vs_best.p_value));
+      break;
+  }
+  if (r.unpaired_modes > 0) v += fmt::format("; misses {} measured mode{}", r.unpaired_modes, r.unpaired_modes > 1 ? "s" : "");
+  return v;
+}
+
 std::string Interval(const ModelComparison& m) {
-  if (!m.fit.ok || m.worst_parameter.empty()) return "-";
+  if (!m.fit.ok() || m.worst_parameter.empty()) return "-";
   for (const auto& p : m.fit.parameters)
     if (p.name == m.worst_parameter && p.at_bound) return m.worst_parameter + " at bound";
   if (!std::isfinite(m.worst_factor)) return m.worst_parameter + " undetermined";
@@ -40,7 +71,7 @@ std::string Interval(const ModelComparison& m) {
 double MinOf(const Comparison& c, double InformationCriteria::*field) {
   double best = std::numeric_limits<double>::infinity();
   for (const auto& m : c.models)
-    if (m.fit.ok && m.criteria.rss > 0) best = std::min(best, m.criteria.*field);
+    if (m.fit.ok() && m.criteria.rss > 0) best = std::min(best, m.criteria.*field);
   return best;
 }
 
@@ -156,15 +187,15 @@ std::string CompareResultText(const CompareRun& run) {
   int rank = 1;
   for (const RankedModel& r : c.ranking.order) {
     const ModelComparison& m = c.models[static_cast<size_t>(r.index)];
-    const bool has = m.fit.ok && m.criteria.rss > 0;
+    const bool has = m.fit.ok() && m.criteria.rss > 0;
     o += fmt::format("  {:>4}  {:<24} {:>6} {:>8} {:>9} {:>7} {:>8} {:>8}  {:<22} {:>5} {:>7}  {}\n", rank++, m.label,
                      m.parameters, has ? Percent(m.fit.misfit_total) : "-",
                      has && !m.heldout.empty() ? Percent(m.heldout_misfit) : "-",
                      has && !m.heldout.empty() ? fmt::format("{:.3g}", m.heldout_loss) : "-",
                      has ? fmt::format("{:.1f}", m.criteria.aic - aic0) : "-",
                      has ? fmt::format("{:.1f}", m.criteria.bic - bic0) : "-", Interval(m),
-                     m.fit.ok ? (m.identifiable ? "yes" : "no") : "-",
-                     fmt::format("{}/{}", m.fit.starts_reached_best, m.fit.starts_total), r.verdict);
+                     m.fit.ok() ? (m.identifiable ? "yes" : "no") : "-",
+                     fmt::format("{}/{}", m.fit.starts_reached_best, m.fit.starts_total), Verdict(c.ranking, r));
   }
   o += "\nrecommendation: " + c.ranking.recommendation + "\n";
 
@@ -176,7 +207,7 @@ std::string CompareResultText(const CompareRun& run) {
   for (const auto& m : c.models) {
     o += fmt::format("  {:<24}", m.label);
     for (size_t k = 0; k < d.channels.size(); ++k)
-      o += fmt::format(" {:>9}", m.fit.ok && k < m.fit.channels.size() ? Percent(m.fit.channels[k].relative_rms) : "-");
+      o += fmt::format(" {:>9}", m.fit.ok() && k < m.fit.channels.size() ? Percent(m.fit.channels[k].relative_rms) : "-");
     o += "\n";
   }
   if (!c.splits.empty()) {
@@ -235,15 +266,15 @@ json CompareResultJson(const CompareRun& run) {
   int rank = 1;
   for (const RankedModel& r : (run.patterns_only ? std::vector<RankedModel>() : c.ranking.order)) {
     const ModelComparison& m = c.models[static_cast<size_t>(r.index)];
-    const bool has = m.fit.ok && m.criteria.rss > 0;
+    const bool has = m.fit.ok() && m.criteria.rss > 0;
     json e;
     e["rank"] = rank++;
     e["model"] = run.model_paths[static_cast<size_t>(r.index)];
     e["label"] = m.label;
     e["name"] = m.model.name;
     e["parameters"] = m.parameters;
-    e["ok"] = m.fit.ok;
-    e["converged"] = m.fit.converged;
+    e["ok"] = m.fit.ok();
+    e["converged"] = m.fit.converged();
     e["misfit"] = has ? json(m.fit.misfit_total) : json(nullptr);
     json ch = json::object();
     for (const auto& cm : m.fit.channels) ch[cm.name] = cm.relative_rms;
@@ -269,7 +300,7 @@ json CompareResultJson(const CompareRun& run) {
     else
       e["vs_reference"] = nullptr;
     e["tier"] = TierName(r.tier);
-    e["verdict"] = r.verdict;
+    e["verdict"] = Verdict(c.ranking, r);
     e["identifiable"] = m.identifiable;
     e["not_identifiable"] = m.not_identifiable;
     e["worst_interval"] = {{"parameter", m.worst_parameter.empty() ? json(nullptr) : json(m.worst_parameter)},
@@ -373,14 +404,14 @@ json CompareReportDocument(const CompareRun& run) {
     int rank = 1;
     for (const RankedModel& r : c.ranking.order) {
       const ModelComparison& m = c.models[static_cast<size_t>(r.index)];
-      const bool has = m.fit.ok && m.criteria.rss > 0;
+      const bool has = m.fit.ok() && m.criteria.rss > 0;
       rows.push_back({rank++, m.label, m.parameters, has ? NumberOrNull(100 * m.fit.misfit_total) : json(nullptr),
                       has && !m.heldout.empty() ? NumberOrNull(100 * m.heldout_misfit) : json(nullptr),
                       has && !m.heldout.empty() ? NumberOrNull(m.heldout_loss) : json(nullptr),
                       has ? NumberOrNull(m.criteria.aic - aic0) : json(nullptr),
                       has ? NumberOrNull(m.criteria.bic - bic0) : json(nullptr), Interval(m),
-                      m.fit.ok ? json(m.identifiable) : json(nullptr),
-                      fmt::format("{}/{}", m.fit.starts_reached_best, m.fit.starts_total), r.verdict});
+                      m.fit.ok() ? json(m.identifiable) : json(nullptr),
+                      fmt::format("{}/{}", m.fit.starts_reached_best, m.fit.starts_total), Verdict(c.ranking, r)});
       status.push_back(r.tier == RankTier::kSupported ? "ok" : r.tier == RankTier::kNoEstimate ? "error" : "warning");
     }
     json table = TableSection("ranking", "Ranking",
@@ -396,8 +427,8 @@ json CompareReportDocument(const CompareRun& run) {
 
     std::vector<double> misfit, heldout;
     for (const auto& m : c.models) {
-      misfit.push_back(m.fit.ok ? 100 * m.fit.misfit_total : NAN);
-      heldout.push_back(m.fit.ok && !m.heldout.empty() ? 100 * m.heldout_misfit : NAN);
+      misfit.push_back(m.fit.ok() ? 100 * m.fit.misfit_total : NAN);
+      heldout.push_back(m.fit.ok() && !m.heldout.empty() ? 100 * m.heldout_misfit : NAN);
     }
     std::vector<BarSeries> series = {{"in-sample misfit", misfit, {}}};
     if (!c.splits.empty()) series.push_back({"held-out misfit", heldout, {}});
@@ -408,7 +439,7 @@ json CompareReportDocument(const CompareRun& run) {
     // Per chain, best first: the measured receptance on the fitted band and the chain's fit.
     for (size_t k = 0; k < c.ranking.order.size(); ++k) {
       const ModelComparison& m = c.models[static_cast<size_t>(c.ranking.order[k].index)];
-      if (!m.fit.ok) continue;
+      if (!m.fit.ok()) continue;
       const Eigen::MatrixXcd H = FittedReceptance(m.fit.fitted_model, d, m.fit.values);
       if (H.size() == 0) continue;
       std::vector<FrfOverlayChannel> channels;
@@ -427,7 +458,7 @@ json CompareReportDocument(const CompareRun& run) {
       sec["description"] = fmt::format("Fitted band only (the lines every chain was fitted on). In-sample misfit {}, "
                                        "held-out misfit {}; {}.",
                                        Percent(m.fit.misfit_total), m.heldout.empty() ? "-" : Percent(m.heldout_misfit),
-                                       c.ranking.order[k].verdict);
+                                       Verdict(c.ranking, c.ranking.order[k]));
       doc["sections"].push_back(sec);
     }
 
@@ -439,7 +470,7 @@ json CompareReportDocument(const CompareRun& run) {
       for (const auto& m : c.models) {
         std::vector<json> row = {m.label};
         for (size_t k = 0; k < d.channels.size(); ++k)
-          row.push_back(m.fit.ok && k < m.fit.channels.size() ? NumberOrNull(100 * m.fit.channels[k].relative_rms)
+          row.push_back(m.fit.ok() && k < m.fit.channels.size() ? NumberOrNull(100 * m.fit.channels[k].relative_rms)
                                                                : json(nullptr));
         r2.push_back(row);
       }
@@ -462,7 +493,7 @@ json CompareReportDocument(const CompareRun& run) {
     // Parameters of each chain.
     for (size_t i = 0; i < c.models.size(); ++i) {
       const ModelComparison& m = c.models[i];
-      if (!m.fit.ok) continue;
+      if (!m.fit.ok()) continue;
       std::vector<ParameterRow> prow;
       const auto params = ListParameters(m.model);
       for (const auto& p : m.fit.parameters) {
