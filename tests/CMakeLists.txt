@@ -91,7 +91,7 @@ identify_stage_tests(dynamics    dynamics    LINKS dynamics)
 identify_stage_tests(modal       modal       LINKS modal)
 identify_stage_tests(measurement measurement LINKS measurement)
 identify_stage_tests(estimation  estimation  LINKS estimation)
-identify_stage_tests(fit         fit         LINKS fit)
+identify_stage_tests(fit         fit         LINKS fit LONG "FitDeterminism.*")
 identify_stage_tests(simulate    simulate    LINKS simulate)
 identify_stage_tests(stability   stability   LINKS stability cli  # the command's tests run the main job
   LONG "SemiDiscretization.Converges*:PublishedBenchmark.*Boundary*")

@@ -6,7 +6,6 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
-#include <mutex>
 #include <random>
 #include <utility>
 
@@ -28,9 +27,9 @@ double Seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::d
 constexpr int kDesignCandidates = 20;
 // Simplex evaluations per free parameter and start where FitOptions leaves the budget open.
 constexpr int kSimplexEvaluationsPerParameter = 30;
-// A polished end point within this distance (5 % in log p) of an optimum the assignment moves
-// have already reached is that optimum. Looser than kSameOptimumDistance: it only decides where
-// the moves of a basin stop, not which optima count as distinct.
+// Two basins whose moves end within this distance (5 % in log p) have reached one optimum. Looser
+// than kSameOptimumDistance: it only decides which basin's end point names it, not which optima
+// count as distinct.
 constexpr double kKnownOptimumDistance = 0.05;
 
 // Latin hypercube of `count` points in [lo, hi] (each dimension cut into `count` strata, one
@@ -172,54 +171,33 @@ std::vector<LocalResult> Polish(const SearchProblems& p, const std::vector<Local
 
 // The optima the assignment moves of the basins have reached so far (polished), shared by the
 // workers; the moves of a basin stop once they reach one of them.
-class KnownOptima {
- public:
-  bool Contains(const Eigen::VectorXd& x) const {
-    const std::lock_guard<std::mutex> lock(mutex_);
-    return Find(x) != nullptr;
-  }
-  // The known optimum at x if there is one, else r, which becomes known.
-  LocalResult FindOrAdd(const LocalResult& r) {
-    const std::lock_guard<std::mutex> lock(mutex_);
-    if (const LocalResult* k = Find(r.x)) return *k;
-    known_.push_back(r);
-    return r;
-  }
-
- private:
-  const LocalResult* Find(const Eigen::VectorXd& x) const {
-    for (const LocalResult& k : known_)
-      if (Distance(k.x, x) < kKnownOptimumDistance) return &k;
-    return nullptr;
-  }
-  mutable std::mutex mutex_;
-  std::vector<LocalResult> known_;
-};
-
 // 2c. Assignment moves once per basin (every start in a basin would repeat the same
-// deterministic moves), then the polish again.
+// deterministic moves), then the polish again. The basins run side by side and each to its end;
+// where several reach one optimum, the best basin's result names it (basins are in cost order), so
+// that the fit does not depend on which thread finished first.
 std::vector<LocalResult> MoveAssignments(const SearchProblems& p, const std::vector<LocalResult>& polished,
                                          const std::vector<int>& basin_reps, const FitOptions& options,
                                          Progress* progress) {
   std::vector<LocalResult> moved(basin_reps.size());
-  KnownOptima known;
   const internal::AssignmentMoveOptions moves{options.assignment_rounds, options.assignment_screen_iterations,
                                               options.polish_iterations};
   if (progress) progress->Start("mode assignments", static_cast<int>(basin_reps.size()));
   ParallelFor(static_cast<int>(basin_reps.size()), options.threads, [&](int b) {
     LocalResult r = polished[static_cast<size_t>(basin_reps[static_cast<size_t>(b)])];
     if (options.assignment_moves && !p.search_receptance && std::isfinite(r.cost)) {  // moves pair modes
-      // Moves run on the search objective; "known" means: polishing from here gives a known optimum.
-      auto known_from = [&](const Eigen::VectorXd& x) {
-        return known.Contains(internal::LevenbergMarquardt(p.problem, x, false, options.polish_iterations).x);
-      };
-      r = internal::AssignmentMoves(p.search, r, moves, known_from);
-      r = known.FindOrAdd(internal::LevenbergMarquardt(p.problem, r.x, false, options.polish_iterations));
+      r = internal::AssignmentMoves(p.search, r, moves, nullptr);
+      r = internal::LevenbergMarquardt(p.problem, r.x, false, options.polish_iterations);
     }
     moved[static_cast<size_t>(b)] = r;
     if (progress) progress->Step();
   });
   if (progress) progress->Finish();
+  for (size_t b = 1; b < moved.size(); ++b)
+    for (size_t e = 0; e < b; ++e)
+      if (std::isfinite(moved[e].cost) && Distance(moved[e].x, moved[b].x) < kKnownOptimumDistance) {
+        moved[b] = moved[e];
+        break;
+      }
   return moved;
 }
 

@@ -180,7 +180,7 @@ std::string VerdictSentence(const Diagnosis& d) {
   switch (d.verdict) {
     case Verdict::kEffect: return EffectSentence(d);
     case Verdict::kUnexplained: {
-      if (!d.base.ok) return "the model could not be fitted at all, so no effect can be tested";
+      if (!d.base.ok()) return "the model could not be fitted at all, so no effect can be tested";
       const EffectScore* best = d.effects.empty() ? nullptr : &d.effects.front();
       return fmt::format("a significant gap remains that no candidate explains{}; it lies mostly in {}",
                          best && best->significant
