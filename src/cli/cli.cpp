@@ -112,6 +112,8 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
     return command->Run(io);
   } catch (const InputError& e) {
     return report(e.diagnostics(), kExitBadInput);
+  } catch (const IoError& e) {
+    return report(e.diagnostics(), kExitIoFailure);
   } catch (const NumericalError& e) {
     Diagnostics d;
     d.Error("", 0, "", std::string("numerical failure: ") + e.what());

@@ -147,6 +147,8 @@ class CompareCommand : public Command {
     Diagnostics fit_diagnostics;
     auto prepared = PrepareFitData(measured, models[0], data_options, &fit_diagnostics);
     FitData data = ValueOrThrow(std::move(prepared), fit_diagnostics);
+    if (!io.json)
+      for (const auto& w : WarningTexts(fit_diagnostics)) io.err << w << "\n";
 
     Progress progress(io.interactive);
     const ModalEstimate estimate = EstimateAndAttachModes(measured, &data, &progress);
@@ -198,6 +200,7 @@ class CompareCommand : public Command {
       nlohmann::json jj = j;
       std::vector<std::string> warnings = WarningTexts(diagnostics);
       for (auto& w : WarningTexts(frf_diagnostics)) warnings.push_back(std::move(w));
+      for (auto& w : WarningTexts(fit_diagnostics)) warnings.push_back(std::move(w));
       jj["warnings"] = warnings;
       jj["written"] = written;
       for (const auto& n : notes) jj["notes"].push_back(n);

@@ -112,6 +112,8 @@ class FitCommand : public Command {
     Diagnostics fit_diagnostics;
     auto prepared = PrepareFitData(measured, model, data_options, &fit_diagnostics);
     FitData data = ValueOrThrow(std::move(prepared), fit_diagnostics);
+    if (!io.json)
+      for (const auto& w : WarningTexts(fit_diagnostics)) io.err << w << "\n";
 
     // The measured modes: the rational-fraction (pLSCF + LSFD) estimate of the same FRFs.
     Progress progress(io.interactive);
@@ -155,6 +157,7 @@ class FitCommand : public Command {
       nlohmann::json j = FitResultJson(run);
       std::vector<std::string> first = WarningTexts(diagnostics);  // the readers', then the model's
       for (const auto& w : WarningTexts(frf_diagnostics)) first.push_back(w);
+      for (const auto& w : WarningTexts(fit_diagnostics)) first.push_back(w);
       for (const auto& w : model_warnings) first.push_back(w);
       for (auto w = first.rbegin(); w != first.rend(); ++w) j["warnings"].insert(j["warnings"].begin(), *w);
       j["written"] = written;

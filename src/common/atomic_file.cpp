@@ -64,9 +64,8 @@ void RemoveTemporariesAndDie(int sig) {
   ::raise(sig);
 }
 
-InputError WriteError(const fs::path& shown, const std::string& what, int err) {
-  return InputError(shown.string(), 0, "",
-                    what + ": " + std::strerror(err) + " (the previous file, if any, is unchanged)");
+IoError WriteError(const fs::path& shown, const std::string& what, int err) {
+  return IoError(shown.string(), what + ": " + std::strerror(err) + " (the previous file, if any, is unchanged)");
 }
 
 // Writes everything or returns false with errno set (a full disk gives ENOSPC here or at fsync).
@@ -115,7 +114,7 @@ void AtomicWriteBatch::Add(const fs::path& path, std::string_view contents) {
   std::error_code ec;
   const fs::file_status st = fs::status(path, ec);  // through symbolic links
   if (fs::exists(st)) {
-    if (fs::is_directory(st)) throw InputError(path.string(), 0, "", "is a directory; expected the path of a file to write");
+    if (fs::is_directory(st)) throw IoError(path.string(), "is a directory; expected the path of a file to write");
     if (!fs::is_regular_file(st)) {
       // A device or a pipe: nothing to replace atomically (and renaming over /dev/... would
       // replace the device itself).
@@ -132,7 +131,7 @@ void AtomicWriteBatch::Add(const fs::path& path, std::string_view contents) {
   }
   const fs::path parent = ParentOf(p.target);
   fs::create_directories(parent, ec);
-  if (ec) throw InputError(path.string(), 0, "", "cannot create directory '" + parent.string() + "': " + ec.message());
+  if (ec) throw IoError(path.string(), "cannot create directory '" + parent.string() + "': " + ec.message());
   struct stat old {};
   const bool replaces = ::stat(p.target.c_str(), &old) == 0;
 
@@ -245,15 +244,29 @@ void RefuseOverwritingInputs(const fs::path& output, const std::vector<fs::path>
   }
 }
 
-std::string ReadFileToString(const fs::path& path) {
+std::optional<std::string> ReadInputFile(const fs::path& path, Diagnostics* diagnostics) {
   std::error_code ec;
-  if (fs::is_directory(path, ec)) throw InputError(path.string(), 0, "", "is a directory, expected a file");
+  if (fs::is_directory(path, ec)) {
+    diagnostics->Error(path.string(), 0, "", "is a directory, expected a file");
+    return std::nullopt;
+  }
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path.string(), 0, "", std::string("cannot open for reading: ") + std::strerror(errno));
+  if (!in) {
+    diagnostics->Error(path.string(), 0, "", std::string("cannot open for reading: ") + std::strerror(errno));
+    return std::nullopt;
+  }
   std::ostringstream ss;
   ss << in.rdbuf();
-  if (in.bad()) throw InputError(path.string(), 0, "", "read error");
+  if (in.bad()) {
+    diagnostics->Error(path.string(), 0, "", "read error");
+    return std::nullopt;
+  }
   return ss.str();
+}
+
+std::string ReadFileToString(const fs::path& path) {
+  Diagnostics d;
+  return ValueOrThrow(ReadInputFile(path, &d), d);
 }
 
 }  // namespace identify

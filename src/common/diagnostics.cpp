@@ -60,4 +60,14 @@ InputError::InputError(std::string file, int line, std::string field, std::strin
         return d;
       }()) {}
 
+IoError::IoError(Diagnostics diagnostics)
+    : std::runtime_error(FirstErrorText(diagnostics)), diagnostics_(std::move(diagnostics)) {}
+
+IoError::IoError(std::string file, std::string message)
+    : IoError([&] {
+        Diagnostics d;
+        d.Error(std::move(file), 0, "", std::move(message));
+        return d;
+      }()) {}
+
 }  // namespace identify

@@ -109,7 +109,7 @@ void WriteStateSpaceMat(const std::filesystem::path& path, const ChainModel& mod
                                     fmt::format("identify-export-{}-{}.mat", static_cast<long>(::getpid()), counter++);
   mat_t* mat = Mat_CreateVer(tmp.c_str(), ("MATLAB 5.0 MAT-file, identify export statespace: " + model.name).c_str(),
                              MAT_FT_MAT5);
-  if (!mat) throw InputError(path.string(), 0, "", "cannot create a temporary .mat file at " + tmp.string());
+  if (!mat) throw IoError(path.string(), "cannot create a temporary .mat file at " + tmp.string());
   std::vector<Var> vars;
   vars.push_back(DoubleMatrix("A", ss.A));
   vars.push_back(DoubleMatrix("B", ss.B));
@@ -141,15 +141,11 @@ void WriteStateSpaceMat(const std::filesystem::path& path, const ChainModel& mod
   bool ok = true;
   for (const auto& v : vars) ok = ok && v && Mat_VarWrite(mat, v.get(), MAT_COMPRESSION_NONE) == 0;
   Mat_Close(mat);
-  std::string bytes;
-  try {
-    bytes = ReadFileToString(tmp);
-  } catch (const InputError&) {
-    ok = false;
-  }
+  Diagnostics read_back;
+  const std::optional<std::string> bytes = ReadInputFile(tmp, &read_back);
   std::filesystem::remove(tmp);
-  if (!ok) throw InputError(path.string(), 0, "", "could not write the .mat file (matio failed)");
-  WriteFileAtomically(path, bytes);
+  if (!ok || !bytes) throw IoError(path.string(), "could not write the .mat file (matio failed)");
+  WriteFileAtomically(path, *bytes);
 }
 
 }  // namespace identify

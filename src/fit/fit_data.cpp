@@ -4,11 +4,20 @@
 #include <cmath>
 #include <fmt/format.h>
 
+#include <limits>
+
+#include "common/text_numbers.hpp"
 #include "identify/dynamics/mbk.hpp"
 #include "identify/model/parameters.hpp"
 
 namespace identify {
 namespace {
+
+using measurement_detail::NumberStatus;
+using measurement_detail::ParseDouble;
+using measurement_detail::ParseInt;
+using measurement_detail::Quoted;
+using measurement_detail::Trim;
 
 int Direction(char c) { return c == 'x' ? 0 : c == 'y' ? 1 : c == 'z' ? 2 : -1; }
 
@@ -25,6 +34,41 @@ Eigen::VectorXd RunningMedian(const Eigen::VectorXd& v, int half) {
     out[i] = window[window.size() / 2];
   }
   return out;
+}
+
+// The number of averages of the H1 estimate (header `averages`): 1 when the header gives none.
+// A value that is not a positive integer is reported and taken as 1.
+int HeaderAverages(const FrfData& data, Diagnostics* diagnostics) {
+  const std::string text = data.HeaderValue("averages");
+  long long n = 0;
+  if (text.empty()) return 1;
+  if (ParseInt(text, &n) && n >= 1 && n <= std::numeric_limits<int>::max()) return static_cast<int>(n);
+  diagnostics->Warning(data.file, data.HeaderLine("averages"), "averages",
+                       fmt::format("averages {} is not a positive integer; the noise estimate takes 1 average",
+                                   Quoted(text)));
+  return 1;
+}
+
+// What the analyser did: an exponential window left uncorrected (header exp_window_correction
+// "none ...") adds 1/tau to every decay rate, tau the header's exp_window_tau_s. A tau of 0 is no
+// window; one that is not a time >= 0 is reported and taken as no window.
+void ReadHeaderWindow(const FrfData& data, FitData* fit, Diagnostics* diagnostics) {
+  const std::string correction = data.HeaderValue("exp_window_correction");
+  const std::string tau = data.HeaderValue("exp_window_tau_s");
+  if (correction.rfind("none", 0) != 0 || tau.empty()) return;
+  double t = 0;
+  if (ParseDouble(Trim(tau), &t) != NumberStatus::kOk || t < 0) {
+    diagnostics->Warning(data.file, data.HeaderLine("exp_window_tau_s"), "exp_window_tau_s",
+                         fmt::format("exp_window_tau_s {} is not a time >= 0 in s; the data are taken to carry no "
+                                     "exponential window",
+                                     Quoted(tau)));
+    return;
+  }
+  if (t == 0) return;
+  fit->header_window_decay = 1.0 / t;
+  fit->notes.push_back(fmt::format("the header says the exponential window (tau = {} s) is not corrected: the data "
+                                   "carry {:.4g} 1/s of extra decay on every pole",
+                                   tau, 1.0 / t));
 }
 
 }  // namespace
@@ -61,30 +105,8 @@ std::optional<FitData> PrepareFitData(const FrfData& data, const ChainModel& mod
   }
   FitData fit;
   fit.file = data.file;
-  const std::string averages = data.HeaderValue("averages", "1");
-  try {
-    fit.averages = std::max(1, std::stoi(averages));
-  } catch (...) {
-    fit.averages = 1;
-  }
-
-  // What the analyser did: an exponential window left uncorrected adds 1/tau to every decay rate.
-  {
-    const std::string corr = data.HeaderValue("exp_window_correction");
-    const std::string tau = data.HeaderValue("exp_window_tau_s");
-    if (corr.rfind("none", 0) == 0 && !tau.empty()) {
-      try {
-        const double t = std::stod(tau);
-        if (t > 0 && std::isfinite(t)) {
-          fit.header_window_decay = 1.0 / t;
-          fit.notes.push_back(fmt::format("the header says the exponential window (tau = {} s) is not corrected: the data "
-                                          "carry {:.4g} 1/s of extra decay on every pole",
-                                          tau, 1.0 / t));
-        }
-      } catch (...) {
-      }
-    }
-  }
+  fit.averages = HeaderAverages(data, diagnostics);
+  ReadHeaderWindow(data, &fit, diagnostics);
   {
     const std::string conversion = data.HeaderValue("conversion");
     if (conversion.find("accelerance") != std::string::npos) fit.window_power = 2;

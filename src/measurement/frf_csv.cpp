@@ -370,6 +370,7 @@ std::optional<FrfData> CsvParser::Parse() {
       key_lines_[key] = lines[i].number;
     }
     data_.header.emplace_back(key, value);
+    data_.header_lines.push_back(lines[i].number);
   }
   if (i >= lines.size()) {
     Error(lines.empty() ? 1 : lines.back().number + 1, "",

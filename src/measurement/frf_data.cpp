@@ -78,6 +78,12 @@ std::string FrfData::HeaderValue(const std::string& key, const std::string& fall
   return fallback;
 }
 
+int FrfData::HeaderLine(const std::string& key) const {
+  for (size_t i = 0; i < header.size(); ++i)
+    if (header[i].first == key) return i < header_lines.size() ? header_lines[i] : 0;
+  return 0;
+}
+
 FrfData ToReceptance(const FrfData& data) {
   FrfData out = data;
   if (data.quantity == FrfQuantity::kReceptance) return out;

@@ -545,14 +545,9 @@ std::optional<ChainModel> ParseChainModel(const std::string& text, const std::st
 }
 
 std::optional<ChainModel> LoadChainModel(const std::string& path, Diagnostics* diagnostics) {
-  std::string text;
-  try {
-    text = ReadFileToString(path);
-  } catch (const InputError& e) {
-    diagnostics->Append(e.diagnostics());
-    return std::nullopt;
-  }
-  return ParseChainModel(text, path, diagnostics);
+  const std::optional<std::string> text = ReadInputFile(path, diagnostics);
+  if (!text) return std::nullopt;
+  return ParseChainModel(*text, path, diagnostics);
 }
 
 ChainModel LoadChainModelOrThrow(const std::string& path) {

@@ -155,7 +155,7 @@ TEST_F(FitCommand, AWriteFailureLeavesThePreviousOutputsAndPrintsTheResult) {
   const CliRun r = RunIdentify({model, frf_, "-o", dir_ / "out", "--starts", "2"});
   ::setrlimit(RLIMIT_FSIZE, &old_limit);
   std::signal(SIGXFSZ, old_handler);
-  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(r.status, 3);  // an output that cannot be written: kExitIoFailure
   EXPECT_NE(r.err.find(dir_ / "out/report.html" + ": error: cannot write: File too large (the previous file, if any, "
                                                   "is unchanged)"),
             std::string::npos)
@@ -176,7 +176,8 @@ TEST_F(FitCommand, WritesItsOutputsAndNoTemporary) {
 }
 
 // Every command's errors are one JSON object with --json, whatever the error: a bad option, a
-// missing argument, a file that is not UTF-8.
+// missing argument, a file that is not UTF-8 (exit status 2), an output that cannot be written
+// (exit status 3).
 TEST_F(FitCommand, ErrorsOfEveryCommandAreJsonWithJson) {
   const std::string model = Model(Range(5e5), Range(2e6));
   testing::WriteText(dir_ / "latin1.csv",
@@ -201,7 +202,7 @@ TEST_F(FitCommand, ErrorsOfEveryCommandAreJsonWithJson) {
     std::string line;
     for (const auto& a : args) line += a + " ";
     const CliRun r = RunIdentify(args);
-    EXPECT_EQ(r.status, 2) << line << r.out;
+    EXPECT_EQ(r.status, args.size() > 2 && args[2] == "-o" ? 3 : 2) << line << r.out;
     json j;
     ASSERT_NO_THROW(j = json::parse(r.out)) << line << "\n" << r.out;
     ASSERT_TRUE(j.contains("error")) << line << r.out;

@@ -36,6 +36,7 @@ class AtomicFile : public ::testing::Test {
   }
   static void Write(const fs::path& p, const std::string& text) { std::ofstream(p, std::ios::binary) << text; }
   static std::string Message(const InputError& e) { return e.diagnostics().first_error().ToString(); }
+  static std::string Message(const IoError& e) { return e.diagnostics().first_error().ToString(); }
 
   fs::path dir_;
 };
@@ -102,7 +103,7 @@ TEST_F(AtomicFile, AWriteThatFailsHalfWayLeavesEveryOldFile) {
     batch.Add(dir_ / "a", "new a");                   // fits
     batch.Add(dir_ / "b", std::string(100000, 'x'));  // does not
     batch.Commit();
-  } catch (const InputError& e) {
+  } catch (const IoError& e) {
     message = Message(e);
   }
   ::setrlimit(RLIMIT_FSIZE, &old_limit);
@@ -127,8 +128,8 @@ TEST_F(AtomicFile, WritesADeviceDirectlyAndReportsAFullOne) {
   WriteFileAtomically("/dev/null", "discarded");
   try {
     WriteFileAtomically("/dev/full", "no room");  // writes fail with ENOSPC, as on a full disk
-    FAIL() << "expected InputError";
-  } catch (const InputError& e) {
+    FAIL() << "expected IoError";
+  } catch (const IoError& e) {
     EXPECT_EQ(Message(e), "/dev/full: error: cannot write: No space left on device (the previous file, if any, is "
                           "unchanged)");
   }
@@ -138,14 +139,40 @@ TEST_F(AtomicFile, WritesADeviceDirectlyAndReportsAFullOne) {
 TEST_F(AtomicFile, RefusesAFolder) {
   try {
     WriteFileAtomically(dir_, "x");
-    FAIL() << "expected InputError";
-  } catch (const InputError& e) {
+    FAIL() << "expected IoError";
+  } catch (const IoError& e) {
     EXPECT_EQ(Message(e), dir_.string() + ": error: is a directory; expected the path of a file to write");
   }
 }
 
-TEST_F(AtomicFile, UnwritableDirectoryIsAnInputError) {
-  EXPECT_THROW(WriteFileAtomically("/proc/identify_cannot_write_here/x", "x"), InputError);
+TEST_F(AtomicFile, UnwritableDirectoryIsAnIoError) {
+  EXPECT_THROW(WriteFileAtomically("/proc/identify_cannot_write_here/x", "x"), IoError);
+  // A folder that cannot be created (a file is in the way): the error names the path, nothing is left.
+  Write(dir_ / "file", "a file");
+  try {
+    WriteFileAtomically(dir_ / "file" / "sub" / "x", "x");
+    FAIL() << "expected IoError";
+  } catch (const IoError& e) {
+    EXPECT_EQ(Message(e).rfind((dir_ / "file" / "sub" / "x").string() + ": error: cannot create directory '", 0), 0u)
+        << Message(e);
+  }
+  EXPECT_EQ(Entries(), 1);
+}
+
+TEST_F(AtomicFile, ReadsAnInputFileOrReportsWhyNot) {
+  Write(dir_ / "in.txt", "contents");
+  Diagnostics d;
+  EXPECT_EQ(ReadInputFile(dir_ / "in.txt", &d), "contents");
+  EXPECT_FALSE(ReadInputFile(dir_ / "missing.txt", &d));
+  EXPECT_FALSE(ReadInputFile(dir_, &d));
+  EXPECT_EQ(d.ToString(), (dir_ / "missing.txt").string() + ": error: cannot open for reading: No such file or directory\n" +
+                              dir_.string() + ": error: is a directory, expected a file\n");
+  try {
+    ReadFileToString(dir_ / "missing.txt");
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_EQ(Message(e), (dir_ / "missing.txt").string() + ": error: cannot open for reading: No such file or directory");
+  }
 }
 
 TEST_F(AtomicFile, RefusesToOverwriteAnInput) {

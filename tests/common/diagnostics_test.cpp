@@ -26,6 +26,17 @@ TEST(Diagnostics, ValueOrThrowCarriesTheFindings) {
   }
 }
 
+TEST(Diagnostics, IoErrorNamesThePathItCouldNotWrite) {
+  try {
+    throw IoError("out/report.html", "cannot write: No space left on device");
+  } catch (const IoError& e) {
+    ASSERT_EQ(e.diagnostics().num_errors(), 1);
+    EXPECT_EQ(e.diagnostics().first_error().file, "out/report.html");
+    EXPECT_EQ(e.diagnostics().first_error().line, 0);
+    EXPECT_STREQ(e.what(), "out/report.html: error: cannot write: No space left on device");
+  }
+}
+
 TEST(JsonReader, SuggestsTheNearestKnownKey) {
   Diagnostics d;
   const auto j = nlohmann::json::parse(R"({"mass": 1, "cgo": [0, 0, 0]})");

@@ -145,9 +145,9 @@ TEST(StateSpaceExport, HystereticModelCarriesItsLadder) {
   EXPECT_EQ(j["states"].size(), 10 + j["hysteresis"][0]["k_m"].size());
 }
 
-TEST(StateSpaceExport, UnwritablePathIsAnInputError) {
+TEST(StateSpaceExport, UnwritablePathIsAnIoError) {
   const ChainModel model = testing::DroopRein();
-  EXPECT_THROW(WriteStateSpaceMat("/proc/no/such/dir/x.mat", model, RealiseStateSpace(model)), InputError);
+  EXPECT_THROW(WriteStateSpaceMat("/proc/no/such/dir/x.mat", model, RealiseStateSpace(model)), IoError);
 }
 
 }  // namespace

@@ -227,6 +227,40 @@ TEST(FitData, TheHeaderGivesTheAveragesTheWindowAndTheConversion) {
   EXPECT_EQ(PrepareOrFail(data, model, options).window_power, 0);
 }
 
+// A header value the fit cannot read is a warning naming the file, the header line and the key;
+// the fit goes on with what an absent key means (1 average, no window decay).
+TEST(FitData, AMalformedAveragesOrWindowIsAWarningNamingFileLineAndKey) {
+  FrfData data = ConstantReceptance({{"Hxx", 2e-7, 0.9}});
+  data.header = {{"averages", "many"}, {"exp_window_correction", "none (the window is in the data)"},
+                 {"exp_window_tau_s", "soon"}};
+  data.header_lines = {3, 4, 5};
+  Diagnostics d;
+  const auto fit = PrepareFitData(data, TranslatingBody(), WholeBandNoScatter(), &d);
+  ASSERT_TRUE(fit) << d.ToString();
+  EXPECT_EQ(fit->averages, 1);
+  EXPECT_EQ(fit->header_window_decay, 0.0);
+  EXPECT_EQ(d.ToString(),
+            "flat.csv:3: warning: field 'averages': averages \"many\" is not a positive integer; the noise estimate "
+            "takes 1 average\n"
+            "flat.csv:5: warning: field 'exp_window_tau_s': exp_window_tau_s \"soon\" is not a time >= 0 in s; the "
+            "data are taken to carry no exponential window\n");
+  // Zero or negative averages are as wrong; a tau of 0 is no window, and says nothing.
+  data.header = {{"averages", "0"}, {"exp_window_correction", "none"}, {"exp_window_tau_s", "0"}};
+  Diagnostics zero;
+  ASSERT_TRUE(PrepareFitData(data, TranslatingBody(), WholeBandNoScatter(), &zero));
+  EXPECT_EQ(zero.ToString(),
+            "flat.csv:3: warning: field 'averages': averages \"0\" is not a positive integer; the noise estimate takes "
+            "1 average\n");
+  // Well-formed values, or none: no finding.
+  data.header = {{"averages", "5"}, {"exp_window_correction", "none"}, {"exp_window_tau_s", "0.4"}};
+  Diagnostics good;
+  const auto read = PrepareFitData(data, TranslatingBody(), WholeBandNoScatter(), &good);
+  ASSERT_TRUE(read);
+  EXPECT_EQ(read->averages, 5);
+  EXPECT_EQ(read->header_window_decay, 2.5);
+  EXPECT_TRUE(good.items().empty()) << good.ToString();
+}
+
 TEST(FitData, ChannelWeightsComeFromTheOptionsThenTheModelAndZeroLeavesAChannelOut) {
   const FrfData data = ConstantReceptance({{"Hxx", 2e-7, 0.9}, {"Hxy", 1e-7, 0.9}, {"Hyy", 2e-7, 0.9}, {"Hzx", 1e-7, 0.9}});
   ChainModel model = TranslatingBody();

@@ -57,6 +57,10 @@ TEST(FrfCsv, ReadsThePointLayoutOfTheFormatsExample) {
   EXPECT_EQ(data->quantity, FrfQuantity::kReceptance);
   EXPECT_EQ(data->units, "m/N");
   EXPECT_EQ(data->HeaderValue("machine"), "DROOP & REIN no486/1 reference machine");
+  EXPECT_EQ(data->HeaderLine("format"), 1);  // each header key's line, for later messages
+  EXPECT_EQ(data->HeaderLine("averages"), 8);
+  EXPECT_EQ(data->HeaderLine("no_such_key"), 0);
+  EXPECT_EQ(data->header_lines.size(), data->header.size());
   ASSERT_EQ(data->num_lines(), 2);
   ASSERT_EQ(data->num_channels(), 6);
   EXPECT_EQ(data->freq_hz[0], 0.625);

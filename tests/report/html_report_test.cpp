@@ -201,8 +201,8 @@ TEST(HtmlReport, WriteIsAtomic) {
   EXPECT_THROW(WriteHtmlReport(path.string(), bad), std::invalid_argument);
   EXPECT_EQ(ReadFileToString(path), first);
   EXPECT_EQ(std::distance(fs::directory_iterator(path.parent_path()), fs::directory_iterator()), 1);
-  // A path that cannot be written is an InputError naming it.
-  EXPECT_THROW(WriteHtmlReport((path / "x.html").string(), MinimalFrfDocument()), InputError);
+  // A path that cannot be written is an IoError naming it.
+  EXPECT_THROW(WriteHtmlReport((path / "x.html").string(), MinimalFrfDocument()), IoError);
   fs::remove_all(dir);
 }
 

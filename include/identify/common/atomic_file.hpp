@@ -8,9 +8,12 @@
 #pragma once
 
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
+
+#include "identify/common/diagnostics.hpp"
 
 namespace identify {
 
@@ -23,8 +26,8 @@ namespace identify {
 /// A target that is a symbolic link is written through the link (the file it points to is
 /// replaced); a target that exists and is a device or a pipe (/dev/stdout) is written directly at
 /// Commit(), there being nothing to replace atomically; a folder is refused. Add() and Commit()
-/// throw InputError naming the path and the system's reason, adding that the previous file, if
-/// any, is unchanged.
+/// throw IoError naming the path and the system's reason, adding that the previous file, if any,
+/// is unchanged.
 class AtomicWriteBatch {
  public:
   AtomicWriteBatch() = default;
@@ -49,7 +52,7 @@ class AtomicWriteBatch {
   std::vector<Pending> pending_;
 };
 
-/// One file through an AtomicWriteBatch. Creates missing parent directories. Throws InputError
+/// One file through an AtomicWriteBatch. Creates missing parent directories. Throws IoError
 /// naming the path when it cannot write (read-only directory, full disk); the old file, if any,
 /// is then left untouched.
 void WriteFileAtomically(const std::filesystem::path& path, std::string_view contents);
@@ -69,12 +72,18 @@ void UnregisterTemporary(int slot);
 }  // namespace internal
 
 /// Refuses an output path that is one of the inputs (same file after resolving links), so that
-/// an input is never overwritten. Throws InputError naming the option and the path.
+/// an input is never overwritten. A check of the command line's options: throws InputError
+/// naming the option and the path.
 void RefuseOverwritingInputs(const std::filesystem::path& output,
                              const std::vector<std::filesystem::path>& inputs,
                              const std::string& option_name);
 
-/// Reads a whole file; throws InputError naming the file when it cannot be read.
+/// Reads a whole input file; one that cannot be read (missing, unreadable, a folder) appends an
+/// error naming it and returns nullopt.
+std::optional<std::string> ReadInputFile(const std::filesystem::path& path, Diagnostics* diagnostics);
+
+/// ReadInputFile() or throw its findings as an InputError (ValueOrThrow): for the command line
+/// and tests.
 std::string ReadFileToString(const std::filesystem::path& path);
 
 }  // namespace identify

@@ -1,5 +1,22 @@
-// Bad input is a value, never a crash: readers append Diagnostics and return an empty optional;
-// the command line turns them into a message and exit status 2 (kExitBadInput, cli/cli.hpp).
+// The one error rule of the tool, in src/ and for its library users:
+//
+//  * Bad input is a value, never a crash. Readers of files and validators of options report a
+//    malformed file, a missing field, an impossible value or a bad option as Diagnostics (file,
+//    line, field, what was expected) and return an empty optional (a validator: a problem text).
+//    Only the command line turns findings into an InputError: directly, or through ValueOrThrow
+//    and the `...OrThrow` and `ReadFileToString` forms built on it (for the command line, tests
+//    and scripts). Exit status 2 (kExitBadInput, cli/cli.hpp).
+//  * A computation whose numerical outcome cannot be trusted (no convergence, a singular matrix,
+//    poles that fail) throws NumericalError, unless its result says so itself (FitResult::ok).
+//    Exit status 1.
+//  * A failure to write an output (a read-only or missing folder, a full disk, a folder where the
+//    file should be) is an IoError naming the path and the system's reason; the previous file, if
+//    any, is left as it was. Exit status 3.
+//  * A violated precondition of a library call by the program itself is a logic error (an assert,
+//    std::logic_error): a bug, reported as an internal error with exit status 1.
+//
+// The command line's single catch (cli/cli.cpp) maps each to its status and, with --json, to one
+// {"error": {"file", "line", "field", "message"}} object.
 #pragma once
 
 #include <optional>
@@ -51,8 +68,9 @@ class Diagnostics {
   std::vector<Diagnostic> items_;
 };
 
-/// Thrown (only) by the command-line layer and by `ValueOrThrow` to carry bad-input findings to
-/// the single catch at the CLI entry, which prints them and exits with status 2.
+/// Bad-input findings on their way to the command line's single catch, which prints them and
+/// exits with status 2. Thrown only by the command-line layer and by `ValueOrThrow` (and the
+/// forms built on it): the library reports bad input as Diagnostics.
 class InputError : public std::runtime_error {
  public:
   explicit InputError(Diagnostics diagnostics);
@@ -68,6 +86,19 @@ class InputError : public std::runtime_error {
 class NumericalError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
+};
+
+/// An output that could not be written: one error naming the path (`file`) and the system's
+/// reason; exit status 3. Thrown by the atomic writes (common/atomic_file.hpp) and the writers
+/// built on them.
+class IoError : public std::runtime_error {
+ public:
+  IoError(std::string file, std::string message);
+  const Diagnostics& diagnostics() const { return diagnostics_; }
+
+ private:
+  explicit IoError(Diagnostics diagnostics);
+  Diagnostics diagnostics_;
 };
 
 /// Unwraps a reader's result, or throws the collected findings as an InputError.

@@ -30,7 +30,7 @@ inline constexpr const char* kStateSpaceFormat = "identify-statespace/1";
 nlohmann::json StateSpaceToJson(const ChainModel& model, const StateSpaceModel& ss);
 
 /// Writes the .mat file atomically (matio writes a temporary file, which then replaces `path`).
-/// Throws InputError naming the path if it cannot be written.
+/// Throws IoError naming the path if it cannot be written.
 void WriteStateSpaceMat(const std::filesystem::path& path, const ChainModel& model, const StateSpaceModel& ss);
 
 }  // namespace identify

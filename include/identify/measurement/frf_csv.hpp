@@ -37,7 +37,7 @@ std::optional<FrfData> ReadFrfCsv(const std::filesystem::path& path, Diagnostics
 /// Precondition: the channels have num_lines() values (and coherence, if any).
 std::string FormatFrfCsv(const FrfData& data);
 
-/// FormatFrfCsv() to `path` through WriteFileAtomically (throws InputError if it cannot write).
+/// FormatFrfCsv() to `path` through WriteFileAtomically (throws IoError if it cannot write).
 void WriteFrfCsv(const std::filesystem::path& path, const FrfData& data);
 
 /// The exact column header row of the point layout (without line end).

@@ -49,6 +49,9 @@ struct FrfData {
   std::string file;  ///< path as given by the user (for messages)
   /// Header keys in file order (`# key: value`), including format/quantity/units.
   std::vector<std::pair<std::string, std::string>> header;
+  /// The line of each header entry in its file (same order as `header`), for messages; shorter
+  /// than `header` (or empty) where the entries come from no line of text.
+  std::vector<int> header_lines;
   bool point_layout = false;  ///< the 19-column point layout of FORMATS.md
   FrfQuantity quantity = FrfQuantity::kReceptance;
   std::string units;          ///< as written by the source
@@ -63,6 +66,8 @@ struct FrfData {
   int FindChannel(const std::string& name) const;
   /// Header value for `key`, or `fallback`.
   std::string HeaderValue(const std::string& key, const std::string& fallback = "") const;
+  /// Line of the header entry `key` in the file (as HeaderValue finds it), or 0 if not known.
+  int HeaderLine(const std::string& key) const;
 };
 
 /// The same data as receptance [m/N]: mobility / (i w), accelerance / (-w^2). Coherence is kept.

@@ -45,7 +45,7 @@ enum class Uff58Encoding {
 /// columns (wider only if they need more than 12 characters).
 std::string FormatUff58(const FrfData& data, Uff58Encoding encoding);
 
-/// FormatUff58() to `path` through WriteFileAtomically (throws InputError if it cannot write).
+/// FormatUff58() to `path` through WriteFileAtomically (throws IoError if it cannot write).
 void WriteUff58(const std::filesystem::path& path, const FrfData& data, Uff58Encoding encoding);
 
 }  // namespace identify

@@ -23,7 +23,8 @@ std::optional<ChainModel> LoadChainModel(const std::string& path, Diagnostics* d
 /// The same from JSON text; `file` is used in messages.
 std::optional<ChainModel> ParseChainModel(const std::string& text, const std::string& file, Diagnostics* diagnostics);
 
-/// LoadChainModel or throw InputError.
+/// LoadChainModel or throw its findings as an InputError (ValueOrThrow): for the command line,
+/// tests and scripts.
 ChainModel LoadChainModelOrThrow(const std::string& path);
 
 /// The model as JSON in the same schema (round trip: ParseChainModel(ChainModelToJson(m)) == m).

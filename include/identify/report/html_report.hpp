@@ -174,7 +174,7 @@ bool ValidateReportDocument(const nlohmann::json& document, Diagnostics* diagnos
 std::string RenderHtmlReport(const nlohmann::json& document);
 
 /// RenderHtmlReport written atomically to `path` (WriteFileAtomically: the old file stays if the
-/// write fails). Throws as RenderHtmlReport, and InputError naming the path if it cannot write.
+/// write fails). Throws as RenderHtmlReport, and IoError naming the path if it cannot write.
 void WriteHtmlReport(const std::string& path, const nlohmann::json& document);
 
 // ---------------------------------------------------------------------------------------------
