@@ -98,9 +98,17 @@ class CsvParser {
     Error(line, field, message);
     return false;
   }
+  size_t ReadHeaderKeys(const std::vector<Line>& lines);
   bool ParseColumnRow(const Line& row);
+  bool AddCoherenceColumn(const Line& row, const std::string& name);
+  bool AddChannelColumns(const Line& row, const std::vector<std::string>& names, bool in_coherence,
+                         std::set<std::string>* seen_channels, size_t* i);
   void CheckHeader(int row_line);
+  void DescribeChannels();
+  void ReadDataRows(const std::vector<Line>& lines, size_t first, int row_line, bool ends_with_newline);
   bool ParseDataRow(const Line& line, bool cut);
+  bool CheckLineCount(int last_line, int row_line);
+  std::optional<FrfData> TakeData(int row_line);
 
   std::string_view text_;
   std::string file_;
@@ -119,19 +127,24 @@ class CsvParser {
   std::map<std::string, int> key_lines_;  // line of each header key's first appearance
 };
 
+// The names of the column row, split at commas and trimmed.
+std::vector<std::string> SplitColumnNames(std::string_view text) {
+  std::vector<std::string> names;
+  size_t start = 0;
+  while (true) {
+    const size_t comma = text.find(',', start);
+    names.emplace_back(Trim(text.substr(start, comma == std::string_view::npos ? std::string_view::npos : comma - start)));
+    if (comma == std::string_view::npos) break;
+    start = comma + 1;
+  }
+  return names;
+}
+
+// The column row: freq_hz, then the <name>_re,<name>_im pairs, then the coh_<name> columns.
 bool CsvParser::ParseColumnRow(const Line& row) {
   const std::string_view text = Trim(row.text);
   data_.point_layout = text == kPointLayoutHeaderRow;
-  std::vector<std::string> names;
-  {
-    size_t start = 0;
-    while (true) {
-      const size_t comma = text.find(',', start);
-      names.emplace_back(Trim(text.substr(start, comma == std::string_view::npos ? std::string_view::npos : comma - start)));
-      if (comma == std::string_view::npos) break;
-      start = comma + 1;
-    }
-  }
+  const std::vector<std::string> names = SplitColumnNames(text);
   if (names.front() != "freq_hz") {
     Error(row.number, names.front(),
           fmt::format("the column header row must start with 'freq_hz', found {}", Quoted(names.front())));
@@ -142,69 +155,66 @@ bool CsvParser::ParseColumnRow(const Line& row) {
   bool in_coherence = false;
   bool ok = true;
   for (size_t i = 1; i < names.size(); ++i) {
-    const std::string& n = names[i];
-    if (n.rfind("coh_", 0) == 0) {
+    if (names[i].rfind("coh_", 0) == 0) {
       in_coherence = true;
-      // Point layout: coh_ab belongs to Hab; general layout: coh_<name> to <name>.
-      std::string channel = n.substr(4);
-      if (data_.point_layout) channel = "H" + channel;
-      const int c = data_.FindChannel(channel);
-      if (c < 0) {
-        ok = Fail(row.number, n,
-                   fmt::format("coherence column {} names no channel of this file (expected coh_<name> for a "
-                               "channel with <name>_re,<name>_im columns)",
-                               Quoted(n)));
-        continue;
-      }
-      if (has_coherence_[static_cast<size_t>(c)]) {
-        ok = Fail(row.number, n, fmt::format("coherence column {} appears twice", Quoted(n)));
-        continue;
-      }
-      has_coherence_[static_cast<size_t>(c)] = true;
-      columns_.push_back({Column::kCoherence, c, n});
-      continue;
+      ok = AddCoherenceColumn(row, names[i]) && ok;
+    } else {
+      ok = AddChannelColumns(row, names, in_coherence, &seen_channels, &i) && ok;
     }
-    const bool re = n.size() > 3 && n.compare(n.size() - 3, 3, "_re") == 0;
-    if (!re) {
-      ok = Fail(row.number, n,
-                 fmt::format("column {} is not <name>_re, <name>_im or coh_<name> (each channel is a pair "
-                             "<name>_re,<name>_im)",
-                             Quoted(n)));
-      continue;
-    }
-    const std::string channel = n.substr(0, n.size() - 3);
-    if (in_coherence) {
-      ok = Fail(row.number, n,
-                 fmt::format("column {}: every <name>_re,<name>_im pair must come before the coh_ columns", Quoted(n)));
-    }
-    if (!IsChannelName(channel)) {
-      ok = Fail(row.number, n,
-                 fmt::format("channel name {} must be letters, digits and underscores", Quoted(channel)));
-    }
-    if (i + 1 >= names.size() || names[i + 1] != channel + "_im") {
-      ok = Fail(row.number, n,
-                 fmt::format("column {} must be followed by {}", Quoted(n), Quoted(channel + "_im")));
-      continue;
-    }
-    if (!seen_channels.insert(channel).second) {
-      ok = Fail(row.number, n, fmt::format("channel {} appears twice", Quoted(channel)));
-      ++i;
-      continue;
-    }
-    FrfChannel ch;
-    ch.name = channel;
-    SetDirectionsFromName(&ch);
-    data_.channels.push_back(std::move(ch));
-    has_coherence_.push_back(false);
-    const int c = data_.num_channels() - 1;
-    columns_.push_back({Column::kReal, c, n});
-    columns_.push_back({Column::kImag, c, names[i + 1]});
-    ++i;
   }
   if (ok && data_.channels.empty())
     ok = Fail(row.number, "", "the column header row names no channel (expected freq_hz,<name>_re,<name>_im,...)");
   values_.resize(data_.channels.size());
   coherence_.resize(data_.channels.size());
+  return ok;
+}
+
+// coh_<name>: the coherence of a channel named before it (point layout: coh_ab of Hab).
+bool CsvParser::AddCoherenceColumn(const Line& row, const std::string& n) {
+  std::string channel = n.substr(4);
+  if (data_.point_layout) channel = "H" + channel;
+  const int c = data_.FindChannel(channel);
+  if (c < 0) {
+    return Fail(row.number, n,
+                fmt::format("coherence column {} names no channel of this file (expected coh_<name> for a channel with "
+                            "<name>_re,<name>_im columns)",
+                            Quoted(n)));
+  }
+  if (has_coherence_[static_cast<size_t>(c)]) return Fail(row.number, n, fmt::format("coherence column {} appears twice", Quoted(n)));
+  has_coherence_[static_cast<size_t>(c)] = true;
+  columns_.push_back({Column::kCoherence, c, n});
+  return true;
+}
+
+// names[*i] = <name>_re and names[*i + 1] = <name>_im: a new channel. *i is left on the last
+// column the pair takes. False after a finding (a misplaced or misnamed pair may still be read).
+bool CsvParser::AddChannelColumns(const Line& row, const std::vector<std::string>& names, bool in_coherence,
+                                  std::set<std::string>* seen_channels, size_t* i) {
+  const std::string& n = names[*i];
+  if (!(n.size() > 3 && n.compare(n.size() - 3, 3, "_re") == 0)) {
+    return Fail(row.number, n,
+                fmt::format("column {} is not <name>_re, <name>_im or coh_<name> (each channel is a pair "
+                            "<name>_re,<name>_im)",
+                            Quoted(n)));
+  }
+  bool ok = true;
+  const std::string channel = n.substr(0, n.size() - 3);
+  if (in_coherence)
+    ok = Fail(row.number, n, fmt::format("column {}: every <name>_re,<name>_im pair must come before the coh_ columns", Quoted(n)));
+  if (!IsChannelName(channel))
+    ok = Fail(row.number, n, fmt::format("channel name {} must be letters, digits and underscores", Quoted(channel)));
+  if (*i + 1 >= names.size() || names[*i + 1] != channel + "_im")
+    return Fail(row.number, n, fmt::format("column {} must be followed by {}", Quoted(n), Quoted(channel + "_im")));
+  ++*i;
+  if (!seen_channels->insert(channel).second) return Fail(row.number, n, fmt::format("channel {} appears twice", Quoted(channel)));
+  FrfChannel ch;
+  ch.name = channel;
+  SetDirectionsFromName(&ch);
+  data_.channels.push_back(std::move(ch));
+  has_coherence_.push_back(false);
+  const int c = data_.num_channels() - 1;
+  columns_.push_back({Column::kReal, c, n});
+  columns_.push_back({Column::kImag, c, names[*i]});
   return ok;
 }
 
@@ -341,10 +351,9 @@ bool CsvParser::ParseDataRow(const Line& line, bool cut) {
   return true;
 }
 
-std::optional<FrfData> CsvParser::Parse() {
-  data_.file = file_;
-  bool ends_with_newline = true;
-  const std::vector<Line> lines = SplitLines(text_, &ends_with_newline);
+// The '# key: value' lines before the column row (blank lines and free comments skipped); the
+// index of the first other line.
+size_t CsvParser::ReadHeaderKeys(const std::vector<Line>& lines) {
   size_t i = 0;
   std::set<std::string> keys;
   for (; i < lines.size(); ++i) {
@@ -372,17 +381,11 @@ std::optional<FrfData> CsvParser::Parse() {
     data_.header.emplace_back(key, value);
     data_.header_lines.push_back(lines[i].number);
   }
-  if (i >= lines.size()) {
-    Error(lines.empty() ? 1 : lines.back().number + 1, "",
-          "no column header row (expected freq_hz,<name>_re,<name>_im,... after the '# key: value' lines): empty or "
-          "truncated file");
-    return std::nullopt;
-  }
-  const Line& row = lines[i++];
-  const bool columns_ok = ParseColumnRow(row);
-  CheckHeader(row.number);
-  if (!columns_ok) return std::nullopt;
-  // Channel descriptions; the point layout is one point, so the DOFs are that point's x, y, z.
+  return i;
+}
+
+// Channel descriptions; the point layout is one point, so the DOFs are that point's x, y, z.
+void CsvParser::DescribeChannels() {
   for (auto& ch : data_.channels) {
     ch.description = data_.HeaderValue("channel_" + ch.name);
     if (data_.point_layout && ch.response != 0) {
@@ -391,12 +394,15 @@ std::optional<FrfData> CsvParser::Parse() {
       ch.excitation_dof = point + ":" + ch.excitation;
     }
   }
+}
 
-  // Trailing blank lines are harmless; a blank line inside the data is not.
+// The data rows from lines[first] on. Trailing blank lines are harmless; a blank line inside the
+// data is not.
+void CsvParser::ReadDataRows(const std::vector<Line>& lines, size_t first, int row_line, bool ends_with_newline) {
   size_t end = lines.size();
-  while (end > i && Trim(lines[end - 1].text).empty()) --end;
+  while (end > first && Trim(lines[end - 1].text).empty()) --end;
   int rows = 0;
-  for (; i < end && errors_ < kMaxErrors; ++i) {
+  for (size_t i = first; i < end && errors_ < kMaxErrors; ++i) {
     const Line& l = lines[i];
     ++rows;
     if (Trim(l.text).empty()) {
@@ -409,28 +415,28 @@ std::optional<FrfData> CsvParser::Parse() {
     }
     if (!ParseDataRow(l, !ends_with_newline && i + 1 == lines.size())) break;
   }
-  if (rows == 0) {
-    Error(row.number + 1, "", "no data rows after the column header row: truncated file?");
-  }
+  if (rows == 0) Error(row_line + 1, "", "no data rows after the column header row: truncated file?");
   if (errors_ == 0 && !ends_with_newline && end == lines.size()) {
     // A last row without its line end is often the sign of a cut file; the row itself parsed.
     diagnostics_->Warning(file_, lines.back().number, "", "the last line has no line end: truncated file?");
   }
-  if (errors_ > 0) return std::nullopt;
+}
 
+// The rows read against the header's `lines` key, if any; at least one line other than 0 Hz.
+bool CsvParser::CheckLineCount(int last_line, int row_line) {
   long long header_lines = 0;
   const std::string lines_key = data_.HeaderValue("lines");
   if (!lines_key.empty() && ParseInt(lines_key, &header_lines) && header_lines != static_cast<long long>(freq_.size())) {
-    Error(lines.back().number, "lines",
-          fmt::format("the header says {} lines but the file holds {} data rows{}: truncated file?", header_lines,
-                      freq_.size(), zero_lines_skipped_ ? " after the 0 Hz line" : ""));
-    return std::nullopt;
+    return Fail(last_line, "lines",
+                fmt::format("the header says {} lines but the file holds {} data rows{}: truncated file?", header_lines,
+                            freq_.size(), zero_lines_skipped_ ? " after the 0 Hz line" : ""));
   }
-  if (freq_.empty()) {
-    Error(row.number + 1, "", "no frequency line other than 0 Hz");
-    return std::nullopt;
-  }
+  if (freq_.empty()) return Fail(row_line + 1, "", "no frequency line other than 0 Hz");
+  return true;
+}
 
+// The values read, per channel, into the result; a channel that is zero on every line is an error.
+std::optional<FrfData> CsvParser::TakeData(int row_line) {
   data_.freq_hz = Eigen::Map<const Eigen::VectorXd>(freq_.data(), static_cast<Eigen::Index>(freq_.size()));
   for (size_t c = 0; c < data_.channels.size(); ++c) {
     auto& ch = data_.channels[c];
@@ -438,12 +444,33 @@ std::optional<FrfData> CsvParser::Parse() {
     if (has_coherence_[c])
       ch.coherence = Eigen::Map<const Eigen::VectorXd>(coherence_[c].data(), static_cast<Eigen::Index>(coherence_[c].size()));
     if (ch.values.cwiseAbs().maxCoeff() == 0.0) {
-      Error(row.number, ch.name + "_re",
-            fmt::format("channel '{}' is zero on every line (a dead or unconnected channel?)", ch.name));
+      Error(row_line, ch.name + "_re", fmt::format("channel '{}' is zero on every line (a dead or unconnected channel?)", ch.name));
     }
   }
   if (errors_ > 0) return std::nullopt;
   return std::move(data_);
+}
+
+std::optional<FrfData> CsvParser::Parse() {
+  data_.file = file_;
+  bool ends_with_newline = true;
+  const std::vector<Line> lines = SplitLines(text_, &ends_with_newline);
+  size_t i = ReadHeaderKeys(lines);
+  if (i >= lines.size()) {
+    Error(lines.empty() ? 1 : lines.back().number + 1, "",
+          "no column header row (expected freq_hz,<name>_re,<name>_im,... after the '# key: value' lines): empty or "
+          "truncated file");
+    return std::nullopt;
+  }
+  const Line& row = lines[i++];
+  const bool columns_ok = ParseColumnRow(row);
+  CheckHeader(row.number);
+  if (!columns_ok) return std::nullopt;
+  DescribeChannels();
+  ReadDataRows(lines, i, row.number, ends_with_newline);
+  if (errors_ > 0) return std::nullopt;
+  if (!CheckLineCount(lines.back().number, row.number)) return std::nullopt;
+  return TakeData(row.number);
 }
 
 bool IsPointChannelSet(const FrfData& data) {

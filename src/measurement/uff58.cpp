@@ -25,6 +25,8 @@ using measurement_detail::ShortestText;
 using measurement_detail::Trim;
 
 constexpr int kHeaderRecords = 11;  // records 1..11 before the data (record 12)
+// More points than any measurement has: a larger count is a misread record 7, not a size to allocate.
+constexpr long long kMaxPoints = 100'000'000;
 
 // ---------------------------------------------------------------------------------------------
 // Text helpers
@@ -218,12 +220,21 @@ class UffParser {
     diagnostics_->Error(file_, line, field, message);
     ++errors_;
   }
+  void ReadDatasets(std::vector<Dataset>* frfs, std::vector<Dataset>* coherences);
   bool ReadDataset(int start_line, std::string_view number_line, Dataset* ds);
   bool ReadHeader(Dataset* ds);
+  bool ReadDofRecord(std::string_view s, int line, Dataset* ds);
+  bool ReadDataFormRecord(std::string_view s, int line, Dataset* ds);
+  bool ReadAxisRecord(std::string_view s, int line, int k, Dataset* ds);
   bool ReadAsciiData(Dataset* ds, size_t count);
   bool ReadBinaryData(Dataset* ds, size_t count, long long byte_order, long long n_bytes);
   void SkipDataset(int start_line, std::string_view number);
   std::optional<FrfQuantity> QuantityOf(const Dataset& ds);
+  std::optional<FrfQuantity> CommonAxisAndQuantity(const std::vector<Dataset>& frfs);
+  std::optional<size_t> CheckFrequencyAxis(const Dataset& first);
+  void AddChannels(const std::vector<Dataset>& frfs, Eigen::Index lines, FrfData* data);
+  void AttachCoherences(const std::vector<Dataset>& coherences, const std::vector<Dataset>& frfs, Eigen::Index lines,
+                        FrfData* data);
 
   Cursor cursor_;
   std::string file_;
@@ -241,6 +252,7 @@ void UffParser::SkipDataset(int start_line, std::string_view number) {
   Error(start_line, "", fmt::format("dataset {} has no closing '    -1' line: truncated file?", number));
 }
 
+// The 11 header records (their lines), read as records 1-5 (the ID lines), 6, 7 and 8-11.
 bool UffParser::ReadHeader(Dataset* ds) {
   std::array<std::string_view, kHeaderRecords> r;
   std::array<int, kHeaderRecords> line{};
@@ -260,95 +272,101 @@ bool UffParser::ReadHeader(Dataset* ds) {
     while (!s.empty() && (s.back() == ' ' || s.back() == '\t')) s.remove_suffix(1);
     ds->id[static_cast<size_t>(i)] = ToUtf8(s);
   }
-  // Record 6: Format(2(I5,I10),2(1X,10A1,I10,I4)): function type, id, version, load case,
-  // response entity, node, direction, reference entity, node, direction.
-  {
-    const std::string_view s = r[5];
-    long long f[6];
-    bool ok = IntAt(s, 0, 5, &ds->function_type) && IntAt(s, 41, 10, &f[0]) && IntAt(s, 51, 4, &f[1]) &&
-              IntAt(s, 66, 10, &f[2]) && IntAt(s, 76, 4, &f[3]);
-    if (ok) {
-      ds->response = {std::string(Trim(Columns(s, 30, 11))), f[0], static_cast<int>(f[1])};
-      ds->reference = {std::string(Trim(Columns(s, 55, 11))), f[2], static_cast<int>(f[3])};
-    } else {
-      // Not in the standard columns: accept ten blank-separated fields.
-      const auto t = Tokens(s);
-      ok = t.size() == 10 && ParseInt(t[0], &ds->function_type) && ParseInt(t[5], &f[0]) && ParseInt(t[6], &f[1]) &&
-           ParseInt(t[8], &f[2]) && ParseInt(t[9], &f[3]);
-      if (ok) {
-        ds->response = {std::string(t[4]), f[0], static_cast<int>(f[1])};
-        ds->reference = {std::string(t[7]), f[2], static_cast<int>(f[3])};
-      }
-    }
-    if (!ok) {
-      Error(line[5], "record 6",
-            fmt::format("{} is not a DOF identification record (expected function type, id, version, load case, "
-                        "response entity, node, direction, reference entity, node, direction)",
-                        Quoted(Trim(s))));
-      return false;
-    }
-  }
-  // Record 7: Format(3I10,3E13.5): ordinate data type, number of points, spacing, minimum,
-  // increment, z value. Read as blank-separated numbers (some writers use wider fields).
-  {
-    ds->record7_line = line[6];
-    const auto t = Tokens(r[6]);
-    static const std::array<const char*, 6> names = {"ordinate data type", "number of points", "abscissa spacing",
-                                                     "abscissa minimum", "abscissa increment", "z-axis value"};
-    if (t.size() < 5) {
-      Error(line[6], "record 7",
-            fmt::format("{} is not a data form record (expected ordinate data type, number of points, abscissa "
-                        "spacing, abscissa minimum, increment, z-axis value)",
-                        Quoted(Trim(r[6]))));
-      return false;
-    }
-    long long* ints[3] = {&ds->ordinate_type, &ds->num_points, &ds->spacing};
-    double zvalue = 0.0;
-    double* reals[3] = {&ds->x_min, &ds->x_increment, &zvalue};
-    for (size_t k = 0; k < std::min<size_t>(t.size(), 6); ++k) {
-      const bool ok = k < 3 ? ParseInt(t[k], ints[k]) : ParseDouble(t[k], reals[k - 3]) == NumberStatus::kOk;
-      if (!ok) {
-        Error(line[6], fmt::format("record 7: {}", names[k]),
-              fmt::format("{} is not {}", Quoted(t[k]), k < 3 ? "an integer" : "a finite number"));
-        return false;
-      }
-    }
-    if (ds->ordinate_type != 2 && ds->ordinate_type != 4 && ds->ordinate_type != 5 && ds->ordinate_type != 6) {
-      Error(line[6], "record 7: ordinate data type",
-            fmt::format("{} is not 2, 4, 5 or 6 (real single, real double, complex single, complex double)",
-                        ds->ordinate_type));
-      return false;
-    }
-    if (ds->num_points < 1 || ds->num_points > 100'000'000) {
-      Error(line[6], "record 7: number of points", fmt::format("{} is not a number of points", ds->num_points));
-      return false;
-    }
-    if (ds->spacing != 0 && ds->spacing != 1) {
-      Error(line[6], "record 7: abscissa spacing", fmt::format("{} is not 0 (uneven) or 1 (even)", ds->spacing));
-      return false;
-    }
-    if (ds->spacing == 1 && ds->num_points > 1 && !(ds->x_increment > 0.0)) {
-      Error(line[6], "record 7: abscissa increment",
-            fmt::format("{} must be greater than 0 for an even abscissa", ShortestText(ds->x_increment)));
-      return false;
-    }
-  }
-  // Records 8..11: Format(I10,3I5,2(1X,20A1)): data type, unit exponents, axis label, units label.
-  for (int k = 0; k < 4; ++k) {
-    const std::string_view s = r[static_cast<size_t>(7 + k)];
-    const auto t = Tokens(Columns(s, 0, 25));
-    AxisRecord& a = ds->axes[static_cast<size_t>(k)];
-    if (t.empty() || !ParseInt(t[0], &a.type)) {
-      Error(line[static_cast<size_t>(7 + k)], fmt::format("record {}", 8 + k),
-            fmt::format("{} is not a data characteristics record (expected the specific data type, three unit "
-                        "exponents, the axis label and the units label)",
-                        Quoted(Trim(s))));
-      return false;
-    }
-    a.label = ToUtf8(Trim(Columns(s, 26, 20)));
-    a.units = ToUtf8(Trim(Columns(s, 47, 20)));
-  }
+  if (!ReadDofRecord(r[5], line[5], ds) || !ReadDataFormRecord(r[6], line[6], ds)) return false;
+  for (int k = 0; k < 4; ++k)
+    if (!ReadAxisRecord(r[static_cast<size_t>(7 + k)], line[static_cast<size_t>(7 + k)], k, ds)) return false;
   ds->record9_line = line[8];
+  return true;
+}
+
+// Record 6: Format(2(I5,I10),2(1X,10A1,I10,I4)): function type, id, version, load case,
+// response entity, node, direction, reference entity, node, direction.
+bool UffParser::ReadDofRecord(std::string_view s, int line, Dataset* ds) {
+  long long f[6];
+  bool ok = IntAt(s, 0, 5, &ds->function_type) && IntAt(s, 41, 10, &f[0]) && IntAt(s, 51, 4, &f[1]) &&
+            IntAt(s, 66, 10, &f[2]) && IntAt(s, 76, 4, &f[3]);
+  if (ok) {
+    ds->response = {std::string(Trim(Columns(s, 30, 11))), f[0], static_cast<int>(f[1])};
+    ds->reference = {std::string(Trim(Columns(s, 55, 11))), f[2], static_cast<int>(f[3])};
+    return true;
+  }
+  // Not in the standard columns: accept ten blank-separated fields.
+  const auto t = Tokens(s);
+  ok = t.size() == 10 && ParseInt(t[0], &ds->function_type) && ParseInt(t[5], &f[0]) && ParseInt(t[6], &f[1]) &&
+       ParseInt(t[8], &f[2]) && ParseInt(t[9], &f[3]);
+  if (ok) {
+    ds->response = {std::string(t[4]), f[0], static_cast<int>(f[1])};
+    ds->reference = {std::string(t[7]), f[2], static_cast<int>(f[3])};
+    return true;
+  }
+  Error(line, "record 6",
+        fmt::format("{} is not a DOF identification record (expected function type, id, version, load case, "
+                    "response entity, node, direction, reference entity, node, direction)",
+                    Quoted(Trim(s))));
+  return false;
+}
+
+// Record 7: Format(3I10,3E13.5): ordinate data type, number of points, spacing, minimum,
+// increment, z value. Read as blank-separated numbers (some writers use wider fields).
+bool UffParser::ReadDataFormRecord(std::string_view s, int line, Dataset* ds) {
+  ds->record7_line = line;
+  const auto t = Tokens(s);
+  static const std::array<const char*, 6> names = {"ordinate data type", "number of points", "abscissa spacing",
+                                                   "abscissa minimum", "abscissa increment", "z-axis value"};
+  if (t.size() < 5) {
+    Error(line, "record 7",
+          fmt::format("{} is not a data form record (expected ordinate data type, number of points, abscissa "
+                      "spacing, abscissa minimum, increment, z-axis value)",
+                      Quoted(Trim(s))));
+    return false;
+  }
+  long long* ints[3] = {&ds->ordinate_type, &ds->num_points, &ds->spacing};
+  double zvalue = 0.0;
+  double* reals[3] = {&ds->x_min, &ds->x_increment, &zvalue};
+  for (size_t k = 0; k < std::min<size_t>(t.size(), 6); ++k) {
+    const bool ok = k < 3 ? ParseInt(t[k], ints[k]) : ParseDouble(t[k], reals[k - 3]) == NumberStatus::kOk;
+    if (!ok) {
+      Error(line, fmt::format("record 7: {}", names[k]),
+            fmt::format("{} is not {}", Quoted(t[k]), k < 3 ? "an integer" : "a finite number"));
+      return false;
+    }
+  }
+  if (ds->ordinate_type != 2 && ds->ordinate_type != 4 && ds->ordinate_type != 5 && ds->ordinate_type != 6) {
+    Error(line, "record 7: ordinate data type",
+          fmt::format("{} is not 2, 4, 5 or 6 (real single, real double, complex single, complex double)",
+                      ds->ordinate_type));
+    return false;
+  }
+  if (ds->num_points < 1 || ds->num_points > kMaxPoints) {
+    Error(line, "record 7: number of points", fmt::format("{} is not a number of points", ds->num_points));
+    return false;
+  }
+  if (ds->spacing != 0 && ds->spacing != 1) {
+    Error(line, "record 7: abscissa spacing", fmt::format("{} is not 0 (uneven) or 1 (even)", ds->spacing));
+    return false;
+  }
+  if (ds->spacing == 1 && ds->num_points > 1 && !(ds->x_increment > 0.0)) {
+    Error(line, "record 7: abscissa increment",
+          fmt::format("{} must be greater than 0 for an even abscissa", ShortestText(ds->x_increment)));
+    return false;
+  }
+  return true;
+}
+
+// Records 8..11 (k = 0..3: abscissa, numerator, denominator, z axis): Format(I10,3I5,2(1X,20A1)):
+// data type, unit exponents, axis label, units label.
+bool UffParser::ReadAxisRecord(std::string_view s, int line, int k, Dataset* ds) {
+  const auto t = Tokens(Columns(s, 0, 25));
+  AxisRecord& a = ds->axes[static_cast<size_t>(k)];
+  if (t.empty() || !ParseInt(t[0], &a.type)) {
+    Error(line, fmt::format("record {}", 8 + k),
+          fmt::format("{} is not a data characteristics record (expected the specific data type, three unit "
+                      "exponents, the axis label and the units label)",
+                      Quoted(Trim(s))));
+    return false;
+  }
+  a.label = ToUtf8(Trim(Columns(s, 26, 20)));
+  a.units = ToUtf8(Trim(Columns(s, 47, 20)));
   return true;
 }
 
@@ -582,21 +600,22 @@ std::optional<FrfQuantity> UffParser::QuantityOf(const Dataset& ds) {
   }
 }
 
-std::optional<FrfData> UffParser::Parse() {
-  std::vector<Dataset> frfs, coherences;
+// Every dataset of the file: the datasets 58 of FRFs and of coherences read, the others skipped
+// with a note. Stops at the first error.
+void UffParser::ReadDatasets(std::vector<Dataset>* frfs, std::vector<Dataset>* coherences) {
   while (!cursor_.AtEnd() && errors_ == 0) {
     const std::string_view l = cursor_.Next();
     if (Trim(l).empty()) continue;
     if (Trim(l) != "-1") {
       Error(cursor_.line, "", fmt::format("expected the '    -1' line that starts a dataset, found {}", Quoted(Trim(l))));
-      break;
+      return;
     }
     const int start = cursor_.line;
     // The dataset number (blank lines before it are tolerated).
     std::string_view number_line;
     while (!cursor_.AtEnd() && Trim(number_line = cursor_.Next()).empty()) {
     }
-    if (Trim(number_line).empty()) break;  // a trailing delimiter
+    if (Trim(number_line).empty()) return;  // a trailing delimiter
     const auto t = Tokens(number_line);
     const std::string number(t[0]);
     if (number != "58" && number != "58b" && number.rfind("58b", 0) != 0) {
@@ -604,11 +623,11 @@ std::optional<FrfData> UffParser::Parse() {
       continue;
     }
     Dataset ds;
-    if (!ReadDataset(start, number_line, &ds)) break;
+    if (!ReadDataset(start, number_line, &ds)) return;
     if (ds.function_type == 4) {
-      frfs.push_back(std::move(ds));
+      frfs->push_back(std::move(ds));
     } else if (ds.function_type == 6) {
-      coherences.push_back(std::move(ds));
+      coherences->push_back(std::move(ds));
     } else {
       diagnostics_->Note(file_, start, "record 6: function type",
                          fmt::format("dataset 58 of function type {} skipped (only 4, frequency response function, "
@@ -616,15 +635,10 @@ std::optional<FrfData> UffParser::Parse() {
                                      ds.function_type));
     }
   }
-  if (errors_ > 0) return std::nullopt;
-  if (frfs.empty()) {
-    Error(cursor_.line, "", "no dataset 58 of function type 4 (frequency response function) in the file");
-    return std::nullopt;
-  }
+}
 
-  FrfData data;
-  data.file = file_;
-  // One frequency axis and one quantity for the whole file.
+// The quantity of the file: every FRF on the first one's frequency axis and of its quantity.
+std::optional<FrfQuantity> UffParser::CommonAxisAndQuantity(const std::vector<Dataset>& frfs) {
   const Dataset& first = frfs.front();
   const auto quantity = QuantityOf(first);
   if (!quantity) return std::nullopt;
@@ -646,7 +660,12 @@ std::optional<FrfData> UffParser::Parse() {
       return std::nullopt;
     }
   }
-  // The axis: in Hz, increasing, 0 Hz skipped.
+  return quantity;
+}
+
+// The axis: in Hz, positive and increasing; a 0 Hz first line is skipped. Returns the number of
+// lines skipped (0 or 1), nullopt after an error.
+std::optional<size_t> UffParser::CheckFrequencyAxis(const Dataset& first) {
   const AxisRecord& abscissa = first.axes[0];
   if (abscissa.type != 0 && abscissa.type != 1 && abscissa.type != 18) {
     Error(first.record7_line + 1, "record 8: specific data type",
@@ -655,8 +674,7 @@ std::optional<FrfData> UffParser::Parse() {
   }
   size_t skip = 0;
   if (first.x[0] == 0.0) {
-    diagnostics_->Note(file_, first.data_line, "record 12",
-                       "the 0 Hz line carries no dynamic information and is skipped");
+    diagnostics_->Note(file_, first.data_line, "record 12", "the 0 Hz line carries no dynamic information and is skipped");
     skip = 1;
   }
   for (size_t i = 0; i < first.x.size(); ++i) {
@@ -673,23 +691,13 @@ std::optional<FrfData> UffParser::Parse() {
     Error(first.record7_line, "record 7", "no frequency line other than 0 Hz");
     return std::nullopt;
   }
-  const auto lines = static_cast<Eigen::Index>(first.x.size() - skip);
-  data.freq_hz = Eigen::Map<const Eigen::VectorXd>(first.x.data() + skip, lines);
-  data.quantity = *quantity;
-  data.units = SiUnits(*quantity);
-  data.point_layout = false;
-  data.header = {{"format", first.binary ? "uff-58b" : "uff-58"},
-                 {"quantity", ToString(*quantity)},
-                 {"units", data.units},
-                 {"source", "universal file " + file_ + " (datasets 58)"}};
-  const std::string labelled = first.axes[1].units;
-  if (!labelled.empty() && labelled != "NONE")
-    data.header.emplace_back("units_as_labelled",
-                             labelled + (first.axes[2].units.empty() || first.axes[2].units == "NONE"
-                                             ? std::string()
-                                             : " / " + first.axes[2].units));
+  return skip;
+}
 
-  // Names: record 1 if every record 1 is a valid, distinct name; else from the DOFs.
+// One channel per FRF, on the last `lines` lines. Names: record 1 if every record 1 is a valid,
+// distinct name; else from the DOFs.
+void UffParser::AddChannels(const std::vector<Dataset>& frfs, Eigen::Index lines, FrfData* data) {
+  const Dataset& first = frfs.front();
   std::set<std::string> ids;
   bool use_ids = true;
   for (const Dataset& ds : frfs) use_ids = use_ids && IsChannelName(ds.id[0]) && ds.id[0] != "NONE" && ids.insert(ds.id[0]).second;
@@ -718,16 +726,22 @@ std::optional<FrfData> UffParser::Parse() {
     for (const auto& s : ds.id)
       if (!s.empty() && s != "NONE" && s != ch.name) id += (id.empty() ? "" : "; ") + s;
     ch.description = use_ids ? (ds.id[1] == "NONE" ? std::string() : ds.id[1])
-                         : fmt::format("response {} node {} {} / reference {} node {} {}{}", ds.response.entity,
-                                       ds.response.node, DirectionCode(ds.response.dir), ds.reference.entity,
-                                       ds.reference.node, DirectionCode(ds.reference.dir),
-                                       id.empty() ? std::string() : " (" + id + ")");
+                             : fmt::format("response {} node {} {} / reference {} node {} {}{}", ds.response.entity,
+                                           ds.response.node, DirectionCode(ds.response.dir), ds.reference.entity,
+                                           ds.reference.node, DirectionCode(ds.reference.dir),
+                                           id.empty() ? std::string() : " (" + id + ")");
     ch.values = ds.values.tail(lines);
     if (ch.values.cwiseAbs().maxCoeff() == 0.0) {
       Error(ds.start_line, ch.name, fmt::format("channel '{}' is zero on every line (a dead or unconnected channel?)", ch.name));
     }
-    data.channels.push_back(std::move(ch));
+    data->channels.push_back(std::move(ch));
   }
+}
+
+// Each coherence to the FRF of the same response and reference DOF (one that matches none is
+// skipped with a note).
+void UffParser::AttachCoherences(const std::vector<Dataset>& coherences, const std::vector<Dataset>& frfs,
+                                 Eigen::Index lines, FrfData* data) {
   for (const Dataset& ds : coherences) {
     int match = -1;
     for (size_t c = 0; c < frfs.size(); ++c)
@@ -736,7 +750,7 @@ std::optional<FrfData> UffParser::Parse() {
       diagnostics_->Note(file_, ds.start_line, "", "coherence dataset matches no FRF's response and reference DOF: skipped");
       continue;
     }
-    if (ds.x != first.x) {
+    if (ds.x != frfs.front().x) {
       Error(ds.record7_line, "record 7", "the coherence's frequency axis differs from the FRFs'");
       continue;
     }
@@ -745,8 +759,44 @@ std::optional<FrfData> UffParser::Parse() {
       Error(ds.data_line, "record 12", "coherence outside 0 to 1");
       continue;
     }
-    data.channels[static_cast<size_t>(match)].coherence = coh.cwiseMin(1.0);
+    data->channels[static_cast<size_t>(match)].coherence = coh.cwiseMin(1.0);
   }
+}
+
+std::optional<FrfData> UffParser::Parse() {
+  std::vector<Dataset> frfs, coherences;
+  ReadDatasets(&frfs, &coherences);
+  if (errors_ > 0) return std::nullopt;
+  if (frfs.empty()) {
+    Error(cursor_.line, "", "no dataset 58 of function type 4 (frequency response function) in the file");
+    return std::nullopt;
+  }
+  // One frequency axis and one quantity for the whole file.
+  const auto quantity = CommonAxisAndQuantity(frfs);
+  if (!quantity) return std::nullopt;
+  const Dataset& first = frfs.front();
+  const auto skip = CheckFrequencyAxis(first);
+  if (!skip) return std::nullopt;
+
+  FrfData data;
+  data.file = file_;
+  const auto lines = static_cast<Eigen::Index>(first.x.size() - *skip);
+  data.freq_hz = Eigen::Map<const Eigen::VectorXd>(first.x.data() + *skip, lines);
+  data.quantity = *quantity;
+  data.units = SiUnits(*quantity);
+  data.point_layout = false;
+  data.header = {{"format", first.binary ? "uff-58b" : "uff-58"},
+                 {"quantity", ToString(*quantity)},
+                 {"units", data.units},
+                 {"source", "universal file " + file_ + " (datasets 58)"}};
+  const std::string labelled = first.axes[1].units;
+  if (!labelled.empty() && labelled != "NONE")
+    data.header.emplace_back("units_as_labelled",
+                             labelled + (first.axes[2].units.empty() || first.axes[2].units == "NONE"
+                                             ? std::string()
+                                             : " / " + first.axes[2].units));
+  AddChannels(frfs, lines, &data);
+  AttachCoherences(coherences, frfs, lines, &data);
   if (errors_ > 0) return std::nullopt;
   return data;
 }
@@ -791,16 +841,12 @@ void AppendDouble(std::string* out, double v) {
   out->append(reinterpret_cast<const char*>(b), 8);
 }
 
-void AppendDataset(std::string* out, const FrfData& data, int c, bool coherence, const std::vector<double>& axis_min_inc,
-                   Uff58Encoding encoding) {
+// The delimiter, the dataset number line and records 1-11 of channel c's FRF (or coherence).
+void AppendHeaderRecords(std::string* out, const FrfData& data, int c, bool coherence,
+                         const std::vector<double>& axis_min_inc, bool binary, size_t n_bytes) {
   const FrfChannel& ch = data.channels[static_cast<size_t>(c)];
-  const bool binary = encoding == Uff58Encoding::kBinary;
   const bool even = !axis_min_inc.empty();
-  const int n = data.num_lines();
   const int ordinate_type = coherence ? 4 : 6;
-  const size_t per_point = (coherence ? 1 : 2) + (even ? 0 : 1);
-  const size_t n_bytes = static_cast<size_t>(n) * per_point * 8;
-
   *out += "    -1\n";
   if (binary) {
     *out += fmt::format("{:>6}b{:>6}{:>6}{:>12}{:>12}{:>6}{:>6}{:>12}{:>12}\n", 58, 1, 2, kHeaderRecords, n_bytes, 0, 0, 0, 0);
@@ -817,7 +863,7 @@ void AppendDataset(std::string* out, const FrfData& data, int c, bool coherence,
   const UffDof e = DofOf(ch.excitation_dof, ch.excitation, c);
   *out += fmt::format("{:>5}{:>10}{:>5}{:>10} {:<10}{:>10}{:>4} {:<10}{:>10}{:>4}\n", coherence ? 6 : 4, 0, 0, 0, "NONE",
                       r.node, r.dir, "NONE", e.node, e.dir);
-  *out += fmt::format("{:>10}{:>10}{:>10}{}{}{}\n", ordinate_type, n, even ? 1 : 0,
+  *out += fmt::format("{:>10}{:>10}{:>10}{}{}{}\n", ordinate_type, data.num_lines(), even ? 1 : 0,
                       ExactField(even ? axis_min_inc[0] : 0.0, 13), ExactField(even ? axis_min_inc[1] : 0.0, 13),
                       ExactField(0.0, 13));
   auto axis = [&](int type, int len, int force, const char* label, const char* units) {
@@ -836,9 +882,12 @@ void AppendDataset(std::string* out, const FrfData& data, int c, bool coherence,
     axis(13, 0, 1, "Force", "N");
   }
   axis(0, 0, 0, "NONE", "NONE");
+}
 
+// Record 12 of channel ch: binary doubles, or the text fields of an even or uneven abscissa.
+void AppendValues(std::string* out, const FrfData& data, const FrfChannel& ch, bool coherence, bool even, bool binary) {
+  const int n = data.num_lines();
   if (binary) {
-    out->reserve(out->size() + n_bytes + 8);
     for (int l = 0; l < n; ++l) {
       if (!even) AppendDouble(out, data.freq_hz[l]);
       if (coherence) {
@@ -875,6 +924,17 @@ void AppendDataset(std::string* out, const FrfData& data, int c, bool coherence,
     for (int l = 0; l < n; ++l)
       *out += ExactField(data.freq_hz[l], 13) + fmt::format("{:20.12e}{:20.12e}\n", ch.values[l].real(), ch.values[l].imag());
   }
+}
+
+void AppendDataset(std::string* out, const FrfData& data, int c, bool coherence, const std::vector<double>& axis_min_inc,
+                   Uff58Encoding encoding) {
+  const bool binary = encoding == Uff58Encoding::kBinary;
+  const bool even = !axis_min_inc.empty();
+  const size_t per_point = (coherence ? 1 : 2) + (even ? 0 : 1);
+  const size_t n_bytes = static_cast<size_t>(data.num_lines()) * per_point * 8;
+  AppendHeaderRecords(out, data, c, coherence, axis_min_inc, binary, n_bytes);
+  if (binary) out->reserve(out->size() + n_bytes + 8);
+  AppendValues(out, data, data.channels[static_cast<size_t>(c)], coherence, even, binary);
   *out += "    -1\n";
 }
 

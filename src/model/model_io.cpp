@@ -152,6 +152,472 @@ std::optional<Eigen::Vector3d> ReadAxis(JsonObject& o, const std::string& key) {
   return a->normalized();
 }
 
+// --- identity: format, name, description -----------------------------------------------------
+void ReadIdentity(JsonObject& root, ChainModel* m) {
+  if (auto f = root.GetString("format", true); f && *f != kModelFormat)
+    root.Error("format", "expected \"" + std::string(kModelFormat) + "\", found \"" + *f + "\"");
+  m->name = root.GetString("name", true).value_or("");
+  m->description = root.GetString("description", false).value_or("");
+  root.GetString("frame", false);
+}
+
+// --- bodies: read all, then order parents first -----------------------------------------------
+// A body as the file gives it: its carrier by name, resolved once every body is read.
+struct RawBody {
+  RigidBody body;
+  std::string carried_by;
+  bool carrier_read = false;  // false: missing or not a string, already reported
+  size_t index = 0;
+};
+
+// mass: a number, or a parameter to fit ({"start", "lower", "upper"}).
+void ReadMass(JsonObject& o, RigidBody* body) {
+  if (o.Has("mass") && o.Get("mass", true)->is_object()) {
+    if (auto spec = ReadParameter(o, "mass", true, true, "in kg")) {
+      if (spec->start <= 0.0) o.Error("mass", "expected a mass > 0 kg, found " + Num(spec->start));
+      body->mass = spec->start;
+      body->mass_spec = *spec;
+    }
+  } else if (auto mass = o.GetNumber("mass", true, "a mass in kg")) {
+    if (*mass <= 0.0) o.Error("mass", "expected a mass > 0 kg, found " + Num(*mass));
+    body->mass = *mass;
+  }
+}
+
+// cog: [x, y, z], each a number or a parameter to fit.
+void ReadCog(JsonObject& o, RigidBody* body) {
+  const json* c = o.Get("cog", true);
+  if (!c) return;
+  if (!c->is_array() || c->size() != 3) {
+    o.Error("cog", "expected three numbers [x, y, z] of the centre of gravity in m");
+    return;
+  }
+  for (size_t a = 0; a < 3; ++a) {
+    const std::string path = o.PathOf("cog") + "[" + std::to_string(a) + "]";
+    if ((*c)[a].is_object()) {
+      if (auto spec = ReadParameterValue(&(*c)[a], path, o.file(), o.diagnostics(), false, "in m")) {
+        body->cog[static_cast<Eigen::Index>(a)] = spec->start;
+        body->cog_spec[a] = *spec;
+      }
+    } else if (auto x = JsonToFinite((*c)[a], path, o.file(), o.diagnostics(), "a coordinate in m")) {
+      body->cog[static_cast<Eigen::Index>(a)] = *x;
+    }
+  }
+}
+
+// bodies[i]; nullopt if it is not an object or has no name (reported). `read`: the bodies before it.
+std::optional<RawBody> ReadBody(const json& value, size_t i, const std::vector<RawBody>& read, const std::string& file,
+                                Diagnostics* d) {
+  JsonObject o(value, Index("bodies", i), file, d);
+  if (!o.ok()) return std::nullopt;
+  RawBody rb;
+  rb.index = i;
+  rb.body.name = o.GetString("name", true).value_or("");
+  rb.body.description = o.GetString("description", false).value_or("");
+  const auto carried_by = o.GetString("carried_by", true);
+  rb.carried_by = carried_by.value_or("");
+  rb.carrier_read = carried_by.has_value();
+  ReadMass(o, &rb.body);
+  ReadCog(o, &rb.body);
+  if (auto I = ReadInertia(o, d)) rb.body.inertia = *I;
+  o.Finish();
+  if (rb.body.name.empty()) {
+    o.Error("name", "expected a non-empty body name");
+    return std::nullopt;
+  }
+  if (rb.body.name == "ground") o.Error("name", "'ground' is reserved for the rigid base");
+  for (const auto& other : read)
+    if (other.body.name == rb.body.name) o.Error("name", "duplicate body name \"" + rb.body.name + "\"");
+  return rb;
+}
+
+std::vector<RawBody> ReadRawBodies(JsonObject& root) {
+  std::vector<RawBody> raw;
+  const json* bodies = root.Get("bodies", true);
+  if (!bodies) return raw;
+  if (!bodies->is_array() || bodies->empty()) {
+    root.Error("bodies", "expected a non-empty array of bodies");
+    return raw;
+  }
+  for (size_t i = 0; i < bodies->size(); ++i)
+    if (auto rb = ReadBody((*bodies)[i], i, raw, root.file(), root.diagnostics())) raw.push_back(std::move(*rb));
+  return raw;
+}
+
+// The carrier of each body (index into `raw`, -1: the ground). False when a carrier is unknown,
+// the body itself or was not read (each defect reported once).
+bool ResolveCarriers(const std::vector<RawBody>& raw, const std::string& file, Diagnostics* d, std::vector<int>* parent) {
+  std::map<std::string, size_t> by_name;
+  for (size_t i = 0; i < raw.size(); ++i) by_name[raw[i].body.name] = i;
+  parent->assign(raw.size(), -1);
+  bool ok = true;
+  for (size_t i = 0; i < raw.size(); ++i) {
+    const std::string path = Index("bodies", raw[i].index) + ".carried_by";
+    if (raw[i].carried_by == "ground") continue;
+    if (!raw[i].carrier_read) {  // one error per defect
+      ok = false;
+      continue;
+    }
+    auto it = by_name.find(raw[i].carried_by);
+    if (it == by_name.end()) {
+      d->Error(file, 0, path,
+               "no body named \"" + raw[i].carried_by + "\" carries this body; expected \"ground\" or a body name");
+      ok = false;
+    } else if (it->second == i) {
+      d->Error(file, 0, path, "a body cannot carry itself");
+      ok = false;
+    } else {
+      (*parent)[i] = static_cast<int>(it->second);
+    }
+  }
+  return ok;
+}
+
+// False (the first cycle reported) unless every body's chain of carriers ends at the ground:
+// walking up, more steps than bodies means a cycle.
+bool ChainsEndAtGround(const std::vector<RawBody>& raw, const std::vector<int>& parent, const std::string& file,
+                       Diagnostics* d) {
+  for (size_t i = 0; i < raw.size(); ++i) {
+    size_t steps = 0;
+    std::string trail = raw[i].body.name;
+    for (int b = parent[i]; b >= 0; b = parent[static_cast<size_t>(b)]) {
+      trail += " -> " + raw[static_cast<size_t>(b)].body.name;
+      if (++steps > raw.size()) {
+        d->Error(file, 0, Index("bodies", raw[i].index) + ".carried_by",
+                 "cycle in the kinematic chain (" + trail.substr(0, 200) + " ...): every chain must end at \"ground\"");
+        return false;
+      }
+    }
+  }
+  return true;
+}
+
+// Stable topological order: keep the file's order where it already has parents first.
+std::vector<RigidBody> ParentsFirst(const std::vector<RawBody>& raw, const std::vector<int>& parent) {
+  std::vector<RigidBody> bodies;
+  std::vector<int> new_index(raw.size(), -1);
+  while (bodies.size() < raw.size()) {
+    for (size_t i = 0; i < raw.size(); ++i) {
+      if (new_index[i] >= 0) continue;
+      if (parent[i] >= 0 && new_index[static_cast<size_t>(parent[i])] < 0) continue;
+      new_index[i] = static_cast<int>(bodies.size());
+      RigidBody b = raw[i].body;
+      b.parent = parent[i] >= 0 ? new_index[static_cast<size_t>(parent[i])] : -1;
+      bodies.push_back(b);
+    }
+  }
+  return bodies;
+}
+
+// The bodies, parents first, once carried_by names a body or the ground and the chain has no cycle.
+void ReadBodies(JsonObject& root, ChainModel* m) {
+  const std::vector<RawBody> raw = ReadRawBodies(root);
+  std::vector<int> parent;
+  if (ResolveCarriers(raw, root.file(), root.diagnostics(), &parent) &&
+      ChainsEndAtGround(raw, parent, root.file(), root.diagnostics()))
+    m->bodies = ParentsFirst(raw, parent);
+}
+
+// --- points -----------------------------------------------------------------------------------
+NamedPoint ReadPoint(JsonObject& o, const ChainModel& m) {
+  NamedPoint p;
+  p.name = o.GetString("name", true).value_or("");
+  p.description = o.GetString("description", false).value_or("");
+  if (auto b = o.GetString("body", true)) {
+    p.body = *b == "ground" ? -1 : m.FindBody(*b);
+    if (*b != "ground" && p.body < 0 && !m.bodies.empty())
+      o.Error("body", "no body named \"" + *b + "\"; expected \"ground\" or a body name");
+  }
+  if (auto x = o.GetVector3("position", true, "[x, y, z] in m")) p.position = *x;
+  o.Finish();
+  if (p.name.empty()) o.Error("name", "expected a non-empty point name");
+  if (m.FindPoint(p.name) >= 0) o.Error("name", "duplicate point name \"" + p.name + "\"");
+  return p;
+}
+
+// The named points, then which of them is the measurement point P.
+void ReadPoints(JsonObject& root, ChainModel* m) {
+  if (const json* points = root.Get("points", true)) {
+    if (!points->is_array()) {
+      root.Error("points", "expected an array of points [{\"name\": \"P\", \"body\": ..., \"position\": [...]}]");
+    } else {
+      for (size_t i = 0; i < points->size(); ++i) {
+        JsonObject o((*points)[i], Index("points", i), root.file(), root.diagnostics());
+        if (o.ok()) m->points.push_back(ReadPoint(o, *m));
+      }
+    }
+  }
+  if (auto mp = root.GetString("measurement_point", true)) {
+    m->measurement_point = m->FindPoint(*mp);
+    if (m->measurement_point < 0) root.Error("measurement_point", "no point named \"" + *mp + "\" in 'points'");
+  }
+}
+
+// --- gravity ----------------------------------------------------------------------------------
+void ReadGravity(JsonObject& root, Gravity* gravity) {
+  const json* g = root.Get("gravity", true);
+  if (!g) return;
+  JsonObject o(*g, "gravity", root.file(), root.diagnostics());
+  if (!o.ok()) return;
+  if (auto x = o.GetNumber("g", true, "g in m/s^2")) {
+    if (*x < 0.0) o.Error("g", "expected g >= 0 m/s^2");
+    gravity->g = *x;
+  }
+  if (auto dir = o.GetVector3("direction", false, "[x, y, z], the direction gravity acts in")) {
+    if (dir->norm() < 1e-12)
+      o.Error("direction", "direction has zero length");
+    else
+      gravity->direction = dir->normalized();
+  }
+  gravity->include_stiffness = o.GetBool("include_stiffness", true).value_or(false);
+  if (o.Has("stiffness_scale"))
+    if (auto sc = ReadParameter(o, "stiffness_scale", false, false, "(factor on Kp)")) gravity->stiffness_scale = *sc;
+  o.Finish();
+}
+
+// --- compliant DOFs ---------------------------------------------------------------------------
+// kind, axis and pivot (a rotation's, given by name or coordinates; a translation has none).
+void ReadDofGeometry(JsonObject& o, const ChainModel& m, CompliantDof* dof) {
+  if (auto k = o.GetString("kind", true)) {
+    if (*k == "rotation")
+      dof->kind = DofKind::kRotation;
+    else if (*k == "translation")
+      dof->kind = DofKind::kTranslation;
+    else
+      o.Error("kind", "expected \"rotation\" or \"translation\", found \"" + *k + "\"");
+  }
+  if (auto a = ReadAxis(o, "axis")) dof->axis = *a;
+  if (dof->kind == DofKind::kRotation) {
+    if (auto p = ReadPointRef(o, "pivot", m)) dof->pivot = *p;
+  } else if (o.Has("pivot")) {
+    o.Error("pivot", "a translation has no pivot; remove it or make the DOF a rotation");
+  }
+}
+
+// A hysteretic joint: its loss factor, the frequency where k is its storage stiffness (causal
+// joints only), and an optional viscous damping beside it (fixed at 0 when absent).
+void ReadHystereticDamping(JsonObject& o, CompliantDof* dof) {
+  const bool rot = dof->kind == DofKind::kRotation;
+  dof->damping_model = DampingModel::kHysteretic;
+  if (auto eta = ReadParameter(o, "loss_factor", true, true, "(loss factor, dimensionless)")) dof->loss_factor = *eta;
+  if (o.Has("reference_frequency_hz")) {
+    const auto f = o.GetNumber("reference_frequency_hz", true,
+                               "the frequency [Hz] at which a causal hysteretic joint's storage stiffness is k");
+    if (f && !(*f > 0.0 && std::isfinite(*f)))
+      o.Error("reference_frequency_hz", "expected a frequency > 0 Hz (omit it for the frequency-independent k (1 + i eta))");
+    else if (f)
+      dof->reference_hz = *f;
+  }
+  if (o.Has("damping")) {
+    if (auto b = ReadParameter(o, "damping", false, false, rot ? "in N m s/rad" : "in N s/m")) dof->damping = *b;
+  } else {
+    dof->damping = {0.0, 0.0, 0.0, true};
+  }
+}
+
+// stiffness, then the damping of the joint's damping_model (viscous unless said otherwise).
+void ReadDofSpring(JsonObject& o, CompliantDof* dof) {
+  const bool rot = dof->kind == DofKind::kRotation;
+  if (auto k = ReadParameter(o, "stiffness", true, true, rot ? "in N m/rad" : "in N/m")) dof->stiffness = *k;
+  const std::string model = o.GetString("damping_model", false).value_or("viscous");
+  if (model == "viscous") {
+    if (auto b = ReadParameter(o, "damping", true, true, rot ? "in N m s/rad" : "in N s/m")) dof->damping = *b;
+  } else if (model == "hysteretic") {
+    ReadHystereticDamping(o, dof);
+  } else {
+    o.Error("damping_model", "expected \"viscous\" or \"hysteretic\", found \"" + model + "\"");
+  }
+}
+
+CompliantDof ReadDof(JsonObject& o, const ChainModel& m) {
+  CompliantDof dof;
+  dof.name = o.GetString("name", true).value_or("");
+  dof.description = o.GetString("description", false).value_or("");
+  ReadDofGeometry(o, m, &dof);
+  if (auto b = o.GetString("moves", true)) {
+    dof.body = m.FindBody(*b);
+    if (dof.body < 0 && !m.bodies.empty()) o.Error("moves", "no body named \"" + *b + "\"; expected the body this DOF moves");
+  }
+  ReadDofSpring(o, &dof);
+  o.Finish();
+  if (dof.name.empty()) o.Error("name", "expected a non-empty DOF name");
+  if (m.FindDof(dof.name) >= 0) o.Error("name", "duplicate DOF name \"" + dof.name + "\"");
+  return dof;
+}
+
+void ReadDofs(JsonObject& root, ChainModel* m) {
+  const json* dofs = root.Get("dofs", true);
+  if (!dofs) return;
+  if (!dofs->is_array() || dofs->empty()) {
+    root.Error("dofs", "expected a non-empty array of compliant DOFs");
+    return;
+  }
+  for (size_t i = 0; i < dofs->size(); ++i) {
+    JsonObject o((*dofs)[i], Index("dofs", i), root.file(), root.diagnostics());
+    if (o.ok()) m->dofs.push_back(ReadDof(o, *m));
+  }
+}
+
+// --- couplings --------------------------------------------------------------------------------
+StiffnessCoupling ReadCoupling(JsonObject& o, const ChainModel& m) {
+  StiffnessCoupling c;
+  const json* names = o.Get("dofs", true);
+  if (names && names->is_array() && names->size() == 2 && (*names)[0].is_string() && (*names)[1].is_string()) {
+    c.dof_i = m.FindDof((*names)[0].get<std::string>());
+    c.dof_j = m.FindDof((*names)[1].get<std::string>());
+    if (c.dof_i < 0 || c.dof_j < 0 || c.dof_i == c.dof_j) o.Error("dofs", "expected the names of two different DOFs of 'dofs'");
+  } else if (names) {
+    o.Error("dofs", "expected two DOF names, e.g. [\"beta\", \"alpha\"]");
+  }
+  if (auto p = ReadParameter(o, "coefficient", true, false, "(dimensionless, |c| < 1)")) {
+    if (std::max(std::abs(p->lower), std::abs(p->upper)) >= 1.0)
+      o.Error("coefficient", "expected |c| < 1 (K_ij = c sqrt(k_i k_j) keeps K positive definite)");
+    c.coefficient = *p;
+  }
+  o.Finish();
+  return c;
+}
+
+void ReadCouplings(JsonObject& root, ChainModel* m) {
+  const json* cs = root.Get("couplings", false);
+  if (!cs) return;
+  if (!cs->is_array()) root.Error("couplings", "expected an array");
+  for (size_t i = 0; cs->is_array() && i < cs->size(); ++i) {
+    JsonObject o((*cs)[i], Index("couplings", i), root.file(), root.diagnostics());
+    if (o.ok()) m->couplings.push_back(ReadCoupling(o, *m));
+  }
+}
+
+// --- observation (how the test sees the machine) ----------------------------------------------
+void ReadObservation(JsonObject& root, Observation* observation) {
+  const json* ob = root.Get("observation", false);
+  if (!ob) return;
+  JsonObject o(*ob, "observation", root.file(), root.diagnostics());
+  if (!o.ok()) return;
+  observation->active = true;
+  const ParameterSpec zero{0, 0, 0, true};
+  observation->sensor_angle_x = ReadParameter(o, "sensor_angle_x", false, false, "in rad").value_or(zero);
+  observation->sensor_angle_y = ReadParameter(o, "sensor_angle_y", false, false, "in rad").value_or(zero);
+  observation->sensor_angle_z = ReadParameter(o, "sensor_angle_z", false, false, "in rad").value_or(zero);
+  observation->window_decay = ReadParameter(o, "window_decay", false, false, "in 1/s").value_or(zero);
+  for (int b = 0; b < 3; ++b)
+    for (int c = 0; c < 3; ++c)
+      if (b != c)
+        observation->blow[static_cast<size_t>(b)][static_cast<size_t>(c)] =
+            ReadParameter(o, BlowParameterName(b, c), false, false, "in rad").value_or(zero);
+  o.Finish();
+}
+
+// --- fit settings -----------------------------------------------------------------------------
+// fit.weights: a1..a4 of the objective, each >= 0.
+void ReadObjectiveWeights(const json& w, const std::string& file, Diagnostics* d, FitSettings* fit) {
+  JsonObject wo(w, "fit.weights", file, d);
+  auto read = [&](const char* key, double* out) {
+    if (auto x = wo.GetNumber(key, false, "a weight >= 0")) {
+      if (*x < 0) wo.Error(key, "expected a weight >= 0");
+      *out = *x;
+    }
+  };
+  read("frequency", &fit->weight_frequency);
+  read("damping", &fit->weight_damping);
+  read("receptance", &fit->weight_receptance);
+  read("residue", &fit->weight_residue);
+  wo.Finish();
+}
+
+// fit.channel_weights: {"Hxx": 1, ...}, each >= 0.
+void ReadChannelWeights(JsonObject& o, FitSettings* fit) {
+  const json* cw = o.Get("channel_weights", false);
+  if (!cw) return;
+  if (!cw->is_object()) o.Error("channel_weights", "expected an object {\"Hxx\": 1, ...}");
+  for (auto it = cw->begin(); cw->is_object() && it != cw->end(); ++it) {
+    const std::string path = "fit.channel_weights." + it.key();
+    auto x = JsonToFinite(it.value(), path, o.file(), o.diagnostics(), "a weight >= 0");
+    if (x && *x < 0) o.diagnostics()->Error(o.file(), 0, path, "expected a weight >= 0");
+    if (x) fit->channel_weights.emplace_back(it.key(), *x);
+  }
+}
+
+// fit.band_hz: [lo, hi] with 0 <= lo < hi.
+void ReadBand(JsonObject& o, FitSettings* fit) {
+  const json* band = o.Get("band_hz", false);
+  if (!band) return;
+  if (!band->is_array() || band->size() != 2 || !(*band)[0].is_number() || !(*band)[1].is_number()) {
+    o.Error("band_hz", "expected [lo, hi] in Hz");
+    return;
+  }
+  fit->band_lo_hz = (*band)[0].get<double>();
+  fit->band_hi_hz = (*band)[1].get<double>();
+  if (!(fit->band_lo_hz >= 0) || !(fit->band_hi_hz > fit->band_lo_hz)) o.Error("band_hz", "expected 0 <= lo < hi");
+}
+
+void ReadFitSettings(JsonObject& root, FitSettings* fit) {
+  const json* f = root.Get("fit", false);
+  if (!f) return;
+  JsonObject o(*f, "fit", root.file(), root.diagnostics());
+  if (!o.ok()) return;
+  if (const json* w = o.Get("weights", false)) ReadObjectiveWeights(*w, root.file(), root.diagnostics(), fit);
+  ReadChannelWeights(o, fit);
+  ReadBand(o, fit);
+  o.Finish();
+}
+
+// --- a fitted model's covariance --------------------------------------------------------------
+// fitted.covariance: {"names": [...], "matrix": [[...], ...]}, square and matching the names.
+void ReadCovarianceMatrix(const json& cov, const std::string& file, Diagnostics* d, std::vector<std::string>* names_out,
+                          Eigen::MatrixXd* matrix_out) {
+  JsonObject co(cov, "fitted.covariance", file, d);
+  const json* names = co.Get("names", true);
+  const json* matrix = co.Get("matrix", true);
+  co.Finish();
+  if (!names || !matrix) return;
+  if (!names->is_array() || !matrix->is_array() || matrix->size() != names->size()) {
+    co.Error("matrix", "expected a square array of numbers matching 'names'");
+    return;
+  }
+  const Eigen::Index n = static_cast<Eigen::Index>(names->size());
+  matrix_out->resize(n, n);
+  for (Eigen::Index r = 0; r < n; ++r) {
+    const json& row = (*matrix)[static_cast<size_t>(r)];
+    const json& name = (*names)[static_cast<size_t>(r)];
+    names_out->push_back(name.is_string() ? name.get<std::string>() : "");
+    for (Eigen::Index c = 0; c < n; ++c) {
+      const bool ok = row.is_array() && row.size() == names->size() && row[static_cast<size_t>(c)].is_number();
+      (*matrix_out)(r, c) = ok ? row[static_cast<size_t>(c)].get<double>() : 0.0;
+      if (!ok) {
+        co.Error("matrix", "expected a square array of numbers matching 'names'");
+        return;
+      }
+    }
+  }
+}
+
+// The "fitted" block the fit writes: only its covariance is read back (the rest is a record).
+void ReadFitted(JsonObject& root, ChainModel* m) {
+  const json* fitted = root.Get("fitted", false);
+  if (!fitted) return;
+  JsonObject o(*fitted, "fitted", root.file(), root.diagnostics());
+  if (!o.ok()) return;
+  for (const char* record : {"measurement", "objective", "tool", "date", "parameters"}) o.Get(record, false);
+  if (const json* cov = o.Get("covariance", false))
+    ReadCovarianceMatrix(*cov, root.file(), root.diagnostics(), &m->covariance_names, &m->covariance);
+  o.Finish();
+}
+
+// --- what a valid model tells the user --------------------------------------------------------
+// A measurement point on the ground, and bodies no compliant DOF moves.
+void NoteWhatNoDofMoves(const ChainModel& m, const std::string& file, Diagnostics* d) {
+  if (m.measurement_point >= 0 && m.point(m.measurement_point).body < 0)
+    d->Warning(file, 0, "measurement_point", "the measurement point is on the ground: every receptance is zero");
+  for (int b = 0; b < m.num_bodies(); ++b) {
+    bool moved = false;
+    for (int i = 0; i < m.num_dofs(); ++i) moved = moved || m.Carries(i, b);
+    if (!moved)
+      d->Note(file, 0, "bodies", "body \"" + m.bodies[static_cast<size_t>(b)].name +
+                                     "\" is moved by no compliant DOF: it is rigidly fixed to the ground");
+  }
+}
+
 }  // namespace
 
 std::optional<ChainModel> ParseChainModel(const std::string& text, const std::string& file, Diagnostics* d) {
@@ -163,384 +629,20 @@ std::optional<ChainModel> ParseChainModel(const std::string& text, const std::st
 
   ChainModel m;
   m.source_file = file;
-  if (auto f = root.GetString("format", true); f && *f != kModelFormat)
-    root.Error("format", "expected \"" + std::string(kModelFormat) + "\", found \"" + *f + "\"");
-  m.name = root.GetString("name", true).value_or("");
-  m.description = root.GetString("description", false).value_or("");
-  root.GetString("frame", false);
-
-  // --- bodies: read all, then order parents first -------------------------------------------
-  struct RawBody {
-    RigidBody body;
-    std::string carried_by;
-    bool carrier_read = false;  // false: missing or not a string, already reported
-    size_t index;
-  };
-  std::vector<RawBody> raw;
-  if (const json* bodies = root.Get("bodies", true)) {
-    if (!bodies->is_array() || bodies->empty()) {
-      root.Error("bodies", "expected a non-empty array of bodies");
-    } else {
-      for (size_t i = 0; i < bodies->size(); ++i) {
-        JsonObject o((*bodies)[i], Index("bodies", i), file, d);
-        if (!o.ok()) continue;
-        RawBody rb;
-        rb.index = i;
-        rb.body.name = o.GetString("name", true).value_or("");
-        rb.body.description = o.GetString("description", false).value_or("");
-        const auto carried_by = o.GetString("carried_by", true);
-        rb.carried_by = carried_by.value_or("");
-        rb.carrier_read = carried_by.has_value();
-        // mass: a number, or a parameter to fit ({"start", "lower", "upper"}).
-        if (o.Has("mass") && o.Get("mass", true)->is_object()) {
-          if (auto spec = ReadParameter(o, "mass", true, true, "in kg")) {
-            if (spec->start <= 0.0) o.Error("mass", "expected a mass > 0 kg, found " + Num(spec->start));
-            rb.body.mass = spec->start;
-            rb.body.mass_spec = *spec;
-          }
-        } else if (auto mass = o.GetNumber("mass", true, "a mass in kg")) {
-          if (*mass <= 0.0) o.Error("mass", "expected a mass > 0 kg, found " + Num(*mass));
-          rb.body.mass = *mass;
-        }
-        // cog: [x, y, z], each a number or a parameter to fit.
-        if (const json* c = o.Get("cog", true)) {
-          if (!c->is_array() || c->size() != 3) {
-            o.Error("cog", "expected three numbers [x, y, z] of the centre of gravity in m");
-          } else {
-            for (size_t a = 0; a < 3; ++a) {
-              const std::string path = o.PathOf("cog") + "[" + std::to_string(a) + "]";
-              if ((*c)[a].is_object()) {
-                if (auto spec = ReadParameterValue(&(*c)[a], path, file, d, false, "in m")) {
-                  rb.body.cog[static_cast<Eigen::Index>(a)] = spec->start;
-                  rb.body.cog_spec[a] = *spec;
-                }
-              } else if (auto x = JsonToFinite((*c)[a], path, file, d, "a coordinate in m")) {
-                rb.body.cog[static_cast<Eigen::Index>(a)] = *x;
-              }
-            }
-          }
-        }
-        if (auto I = ReadInertia(o, d)) rb.body.inertia = *I;
-        o.Finish();
-        if (rb.body.name.empty()) {
-          o.Error("name", "expected a non-empty body name");
-          continue;
-        }
-        if (rb.body.name == "ground") o.Error("name", "'ground' is reserved for the rigid base");
-        for (const auto& other : raw)
-          if (other.body.name == rb.body.name) o.Error("name", "duplicate body name \"" + rb.body.name + "\"");
-        raw.push_back(rb);
-      }
-    }
-  }
-  // Resolve carried_by and sort parents first; detect unknown parents and cycles.
-  {
-    std::map<std::string, size_t> by_name;
-    for (size_t i = 0; i < raw.size(); ++i) by_name[raw[i].body.name] = i;
-    std::vector<int> parent(raw.size(), -1);
-    bool chain_ok = true;
-    for (size_t i = 0; i < raw.size(); ++i) {
-      const std::string path = Index("bodies", raw[i].index) + ".carried_by";
-      if (raw[i].carried_by == "ground") continue;
-      if (!raw[i].carrier_read) {  // one error per defect
-        chain_ok = false;
-        continue;
-      }
-      auto it = by_name.find(raw[i].carried_by);
-      if (it == by_name.end()) {
-        d->Error(file, 0, path,
-                 "no body named \"" + raw[i].carried_by + "\" carries this body; expected \"ground\" or a body name");
-        chain_ok = false;
-      } else if (it->second == i) {
-        d->Error(file, 0, path, "a body cannot carry itself");
-        chain_ok = false;
-      } else {
-        parent[i] = static_cast<int>(it->second);
-      }
-    }
-    if (chain_ok) {
-      for (size_t i = 0; i < raw.size(); ++i) {  // walk up; more steps than bodies means a cycle
-        size_t steps = 0;
-        std::string trail = raw[i].body.name;
-        for (int b = parent[i]; b >= 0; b = parent[static_cast<size_t>(b)]) {
-          trail += " -> " + raw[static_cast<size_t>(b)].body.name;
-          if (++steps > raw.size()) {
-            d->Error(file, 0, Index("bodies", raw[i].index) + ".carried_by",
-                     "cycle in the kinematic chain (" + trail.substr(0, 200) +
-                         " ...): every chain must end at \"ground\"");
-            chain_ok = false;
-            break;
-          }
-        }
-        if (!chain_ok) break;
-      }
-    }
-    if (chain_ok) {
-      // Stable topological order: keep the file's order where it already has parents first.
-      std::vector<int> new_index(raw.size(), -1);
-      while (static_cast<int>(m.bodies.size()) < static_cast<int>(raw.size())) {
-        for (size_t i = 0; i < raw.size(); ++i) {
-          if (new_index[i] >= 0) continue;
-          if (parent[i] >= 0 && new_index[static_cast<size_t>(parent[i])] < 0) continue;
-          new_index[i] = static_cast<int>(m.bodies.size());
-          RigidBody b = raw[i].body;
-          b.parent = parent[i] >= 0 ? new_index[static_cast<size_t>(parent[i])] : -1;
-          m.bodies.push_back(b);
-        }
-      }
-    }
-  }
-
-  // --- points ---------------------------------------------------------------------------------
-  if (const json* points = root.Get("points", true)) {
-    if (!points->is_array()) {
-      root.Error("points", "expected an array of points [{\"name\": \"P\", \"body\": ..., \"position\": [...]}]");
-    } else {
-      for (size_t i = 0; i < points->size(); ++i) {
-        JsonObject o((*points)[i], Index("points", i), file, d);
-        if (!o.ok()) continue;
-        NamedPoint p;
-        p.name = o.GetString("name", true).value_or("");
-        p.description = o.GetString("description", false).value_or("");
-        if (auto b = o.GetString("body", true)) {
-          p.body = *b == "ground" ? -1 : m.FindBody(*b);
-          if (*b != "ground" && p.body < 0 && !m.bodies.empty())
-            o.Error("body", "no body named \"" + *b + "\"; expected \"ground\" or a body name");
-        }
-        if (auto x = o.GetVector3("position", true, "[x, y, z] in m")) p.position = *x;
-        o.Finish();
-        if (p.name.empty()) o.Error("name", "expected a non-empty point name");
-        if (m.FindPoint(p.name) >= 0) o.Error("name", "duplicate point name \"" + p.name + "\"");
-        m.points.push_back(p);
-      }
-    }
-  }
-  if (auto mp = root.GetString("measurement_point", true)) {
-    m.measurement_point = m.FindPoint(*mp);
-    if (m.measurement_point < 0)
-      root.Error("measurement_point", "no point named \"" + *mp + "\" in 'points'");
-  }
-
-  // --- gravity --------------------------------------------------------------------------------
-  if (const json* g = root.Get("gravity", true)) {
-    JsonObject o(*g, "gravity", file, d);
-    if (o.ok()) {
-      if (auto x = o.GetNumber("g", true, "g in m/s^2")) {
-        if (*x < 0.0) o.Error("g", "expected g >= 0 m/s^2");
-        m.gravity.g = *x;
-      }
-      if (auto dir = o.GetVector3("direction", false, "[x, y, z], the direction gravity acts in")) {
-        if (dir->norm() < 1e-12)
-          o.Error("direction", "direction has zero length");
-        else
-          m.gravity.direction = dir->normalized();
-      }
-      m.gravity.include_stiffness = o.GetBool("include_stiffness", true).value_or(false);
-      if (o.Has("stiffness_scale"))
-        if (auto sc = ReadParameter(o, "stiffness_scale", false, false, "(factor on Kp)")) m.gravity.stiffness_scale = *sc;
-      o.Finish();
-    }
-  }
-
-  // --- compliant DOFs -------------------------------------------------------------------------
-  if (const json* dofs = root.Get("dofs", true)) {
-    if (!dofs->is_array() || dofs->empty()) {
-      root.Error("dofs", "expected a non-empty array of compliant DOFs");
-    } else {
-      for (size_t i = 0; i < dofs->size(); ++i) {
-        JsonObject o((*dofs)[i], Index("dofs", i), file, d);
-        if (!o.ok()) continue;
-        CompliantDof dof;
-        dof.name = o.GetString("name", true).value_or("");
-        dof.description = o.GetString("description", false).value_or("");
-        if (auto k = o.GetString("kind", true)) {
-          if (*k == "rotation")
-            dof.kind = DofKind::kRotation;
-          else if (*k == "translation")
-            dof.kind = DofKind::kTranslation;
-          else
-            o.Error("kind", "expected \"rotation\" or \"translation\", found \"" + *k + "\"");
-        }
-        if (auto a = ReadAxis(o, "axis")) dof.axis = *a;
-        if (dof.kind == DofKind::kRotation) {
-          if (auto p = ReadPointRef(o, "pivot", m)) dof.pivot = *p;
-        } else if (o.Has("pivot")) {
-          o.Error("pivot", "a translation has no pivot; remove it or make the DOF a rotation");
-        }
-        if (auto b = o.GetString("moves", true)) {
-          dof.body = m.FindBody(*b);
-          if (dof.body < 0 && !m.bodies.empty())
-            o.Error("moves", "no body named \"" + *b + "\"; expected the body this DOF moves");
-        }
-        const bool rot = dof.kind == DofKind::kRotation;
-        if (auto k = ReadParameter(o, "stiffness", true, true, rot ? "in N m/rad" : "in N/m")) dof.stiffness = *k;
-        std::string model = o.GetString("damping_model", false).value_or("viscous");
-        if (model == "viscous") {
-          if (auto b = ReadParameter(o, "damping", true, true, rot ? "in N m s/rad" : "in N s/m")) dof.damping = *b;
-        } else if (model == "hysteretic") {
-          dof.damping_model = DampingModel::kHysteretic;
-          if (auto eta = ReadParameter(o, "loss_factor", true, true, "(loss factor, dimensionless)"))
-            dof.loss_factor = *eta;
-          if (o.Has("reference_frequency_hz")) {
-            const auto f = o.GetNumber("reference_frequency_hz", true,
-                                       "the frequency [Hz] at which a causal hysteretic joint's storage stiffness is k");
-            if (f && !(*f > 0.0 && std::isfinite(*f)))
-              o.Error("reference_frequency_hz", "expected a frequency > 0 Hz (omit it for the frequency-independent k (1 + i eta))");
-            else if (f)
-              dof.reference_hz = *f;
-          }
-          if (o.Has("damping")) {
-            if (auto b = ReadParameter(o, "damping", false, false, rot ? "in N m s/rad" : "in N s/m")) dof.damping = *b;
-          } else {
-            dof.damping = {0.0, 0.0, 0.0, true};
-          }
-        } else {
-          o.Error("damping_model", "expected \"viscous\" or \"hysteretic\", found \"" + model + "\"");
-        }
-        o.Finish();
-        if (dof.name.empty()) o.Error("name", "expected a non-empty DOF name");
-        if (m.FindDof(dof.name) >= 0) o.Error("name", "duplicate DOF name \"" + dof.name + "\"");
-        m.dofs.push_back(dof);
-      }
-    }
-  }
-
-  // --- couplings ------------------------------------------------------------------------------
-  if (const json* cs = root.Get("couplings", false)) {
-    if (!cs->is_array()) root.Error("couplings", "expected an array");
-    for (size_t i = 0; cs->is_array() && i < cs->size(); ++i) {
-      JsonObject o((*cs)[i], Index("couplings", i), file, d);
-      if (!o.ok()) continue;
-      StiffnessCoupling c;
-      const json* names = o.Get("dofs", true);
-      if (names && names->is_array() && names->size() == 2 && (*names)[0].is_string() && (*names)[1].is_string()) {
-        c.dof_i = m.FindDof((*names)[0].get<std::string>());
-        c.dof_j = m.FindDof((*names)[1].get<std::string>());
-        if (c.dof_i < 0 || c.dof_j < 0 || c.dof_i == c.dof_j)
-          o.Error("dofs", "expected the names of two different DOFs of 'dofs'");
-      } else if (names) {
-        o.Error("dofs", "expected two DOF names, e.g. [\"beta\", \"alpha\"]");
-      }
-      if (auto p = ReadParameter(o, "coefficient", true, false, "(dimensionless, |c| < 1)")) {
-        if (std::max(std::abs(p->lower), std::abs(p->upper)) >= 1.0)
-          o.Error("coefficient", "expected |c| < 1 (K_ij = c sqrt(k_i k_j) keeps K positive definite)");
-        c.coefficient = *p;
-      }
-      o.Finish();
-      m.couplings.push_back(c);
-    }
-  }
-
-  // --- observation (how the test sees the machine) --------------------------------------------
-  if (const json* ob = root.Get("observation", false)) {
-    JsonObject o(*ob, "observation", file, d);
-    if (o.ok()) {
-      m.observation.active = true;
-      auto zero = ParameterSpec{0, 0, 0, true};
-      m.observation.sensor_angle_x = ReadParameter(o, "sensor_angle_x", false, false, "in rad").value_or(zero);
-      m.observation.sensor_angle_y = ReadParameter(o, "sensor_angle_y", false, false, "in rad").value_or(zero);
-      m.observation.sensor_angle_z = ReadParameter(o, "sensor_angle_z", false, false, "in rad").value_or(zero);
-      m.observation.window_decay = ReadParameter(o, "window_decay", false, false, "in 1/s").value_or(zero);
-      for (int b = 0; b < 3; ++b)
-        for (int c = 0; c < 3; ++c)
-          if (b != c)
-            m.observation.blow[static_cast<size_t>(b)][static_cast<size_t>(c)] =
-                ReadParameter(o, BlowParameterName(b, c), false, false, "in rad").value_or(zero);
-      o.Finish();
-    }
-  }
-
-  // --- fit settings ---------------------------------------------------------------------------
-  if (const json* f = root.Get("fit", false)) {
-    JsonObject o(*f, "fit", file, d);
-    if (o.ok()) {
-      if (const json* w = o.Get("weights", false)) {
-        JsonObject wo(*w, "fit.weights", file, d);
-        auto read = [&](const char* key, double* out) {
-          if (auto x = wo.GetNumber(key, false, "a weight >= 0")) {
-            if (*x < 0) wo.Error(key, "expected a weight >= 0");
-            *out = *x;
-          }
-        };
-        read("frequency", &m.fit.weight_frequency);
-        read("damping", &m.fit.weight_damping);
-        read("receptance", &m.fit.weight_receptance);
-        read("residue", &m.fit.weight_residue);
-        wo.Finish();
-      }
-      if (const json* cw = o.Get("channel_weights", false)) {
-        if (!cw->is_object()) o.Error("channel_weights", "expected an object {\"Hxx\": 1, ...}");
-        for (auto it = cw->begin(); cw->is_object() && it != cw->end(); ++it) {
-          auto x = JsonToFinite(it.value(), "fit.channel_weights." + it.key(), file, d, "a weight >= 0");
-          if (x && *x < 0) d->Error(file, 0, "fit.channel_weights." + it.key(), "expected a weight >= 0");
-          if (x) m.fit.channel_weights.emplace_back(it.key(), *x);
-        }
-      }
-      if (const json* band = o.Get("band_hz", false)) {
-        if (!band->is_array() || band->size() != 2 || !(*band)[0].is_number() || !(*band)[1].is_number()) {
-          o.Error("band_hz", "expected [lo, hi] in Hz");
-        } else {
-          m.fit.band_lo_hz = (*band)[0].get<double>();
-          m.fit.band_hi_hz = (*band)[1].get<double>();
-          if (!(m.fit.band_lo_hz >= 0) || !(m.fit.band_hi_hz > m.fit.band_lo_hz))
-            o.Error("band_hz", "expected 0 <= lo < hi");
-        }
-      }
-      o.Finish();
-    }
-  }
-
-  // --- a fitted model's covariance ------------------------------------------------------------
-  if (const json* fitted = root.Get("fitted", false)) {
-    JsonObject o(*fitted, "fitted", file, d);
-    if (o.ok()) {
-      o.Get("measurement", false);
-      o.Get("objective", false);
-      o.Get("tool", false);
-      o.Get("date", false);
-      o.Get("parameters", false);
-      if (const json* cov = o.Get("covariance", false)) {
-        JsonObject co(*cov, "fitted.covariance", file, d);
-        const json* names = co.Get("names", true);
-        const json* matrix = co.Get("matrix", true);
-        co.Finish();
-        if (names && matrix && names->is_array() && matrix->is_array() && matrix->size() == names->size()) {
-          const Eigen::Index n = static_cast<Eigen::Index>(names->size());
-          m.covariance.resize(n, n);
-          for (Eigen::Index r = 0; r < n; ++r) {
-            const json& row = (*matrix)[static_cast<size_t>(r)];
-            m.covariance_names.push_back((*names)[static_cast<size_t>(r)].is_string()
-                                             ? (*names)[static_cast<size_t>(r)].get<std::string>()
-                                             : "");
-            for (Eigen::Index c = 0; c < n; ++c) {
-              const bool ok = row.is_array() && row.size() == names->size() && row[static_cast<size_t>(c)].is_number();
-              m.covariance(r, c) = ok ? row[static_cast<size_t>(c)].get<double>() : 0.0;
-              if (!ok) {
-                co.Error("matrix", "expected a square array of numbers matching 'names'");
-                r = n;
-                break;
-              }
-            }
-          }
-        } else if (names && matrix) {
-          co.Error("matrix", "expected a square array of numbers matching 'names'");
-        }
-      }
-      o.Finish();
-    }
-  }
+  // In this order: a section refers to names the sections before it define.
+  ReadIdentity(root, &m);
+  ReadBodies(root, &m);
+  ReadPoints(root, &m);
+  ReadGravity(root, &m.gravity);
+  ReadDofs(root, &m);
+  ReadCouplings(root, &m);
+  ReadObservation(root, &m.observation);
+  ReadFitSettings(root, &m.fit);
+  ReadFitted(root, &m);
   root.Finish();
 
   if (d->num_errors() > errors_before) return std::nullopt;
-  if (m.measurement_point >= 0 && m.point(m.measurement_point).body < 0)
-    d->Warning(file, 0, "measurement_point", "the measurement point is on the ground: every receptance is zero");
-  for (int b = 0; b < m.num_bodies(); ++b) {
-    bool moved = false;
-    for (int i = 0; i < m.num_dofs(); ++i) moved = moved || m.Carries(i, b);
-    if (!moved)
-      d->Note(file, 0, "bodies", "body \"" + m.bodies[static_cast<size_t>(b)].name +
-                                     "\" is moved by no compliant DOF: it is rigidly fixed to the ground");
-  }
+  NoteWhatNoDofMoves(m, file, d);
   return m;
 }
 
@@ -555,16 +657,15 @@ ChainModel LoadChainModelOrThrow(const std::string& path) {
   return ValueOrThrow(LoadChainModel(path, &d), d);
 }
 
-json ChainModelToJson(const ChainModel& m) {
-  json j;
-  j["format"] = kModelFormat;
-  j["name"] = m.name;
-  if (!m.description.empty()) j["description"] = m.description;
-  j["gravity"] = {{"g", m.gravity.g}, {"direction", VecToJson(m.gravity.direction)},
-                  {"include_stiffness", m.gravity.include_stiffness}};
-  if (!(m.gravity.stiffness_scale.fixed && m.gravity.stiffness_scale.start == 1.0))
-    j["gravity"]["stiffness_scale"] = ParameterToJson(m.gravity.stiffness_scale);
-  j["measurement_point"] = m.measurement_point >= 0 ? m.point(m.measurement_point).name : "";
+namespace {
+
+json GravityToJson(const Gravity& g) {
+  json j{{"g", g.g}, {"direction", VecToJson(g.direction)}, {"include_stiffness", g.include_stiffness}};
+  if (!(g.stiffness_scale.fixed && g.stiffness_scale.start == 1.0)) j["stiffness_scale"] = ParameterToJson(g.stiffness_scale);
+  return j;
+}
+
+json PointsToJson(const ChainModel& m) {
   json points = json::array();
   for (const auto& p : m.points) {
     json jp{{"name", p.name}, {"body", p.body >= 0 ? m.bodies[static_cast<size_t>(p.body)].name : "ground"},
@@ -572,76 +673,108 @@ json ChainModelToJson(const ChainModel& m) {
     if (!p.description.empty()) jp["description"] = p.description;
     points.push_back(jp);
   }
-  j["points"] = points;
+  return points;
+}
+
+// A fixed mass or coordinate as a number, a fitted one as its parameter.
+json ValueOrParameter(double value, const ParameterSpec& spec) { return spec.fixed ? json(value) : ParameterToJson(spec); }
+
+json BodiesToJson(const ChainModel& m) {
   json bodies = json::array();
   for (const auto& b : m.bodies) {
     json jb{{"name", b.name},
             {"carried_by", b.parent >= 0 ? m.bodies[static_cast<size_t>(b.parent)].name : "ground"},
-            {"mass", b.mass_spec.fixed ? json(b.mass) : ParameterToJson(b.mass_spec)},
-            {"cog", json::array({b.cog_spec[0].fixed ? json(b.cog.x()) : ParameterToJson(b.cog_spec[0]),
-                                 b.cog_spec[1].fixed ? json(b.cog.y()) : ParameterToJson(b.cog_spec[1]),
-                                 b.cog_spec[2].fixed ? json(b.cog.z()) : ParameterToJson(b.cog_spec[2])})},
+            {"mass", ValueOrParameter(b.mass, b.mass_spec)},
+            {"cog", json::array({ValueOrParameter(b.cog.x(), b.cog_spec[0]), ValueOrParameter(b.cog.y(), b.cog_spec[1]),
+                                 ValueOrParameter(b.cog.z(), b.cog_spec[2])})},
             {"inertia", InertiaToJson(b.inertia)}};
     if (!b.description.empty()) jb["description"] = b.description;
     bodies.push_back(jb);
   }
-  j["bodies"] = bodies;
-  json dofs = json::array();
-  for (const auto& dof : m.dofs) {
-    json jd{{"name", dof.name}, {"kind", ToString(dof.kind)}, {"axis", VecToJson(dof.axis)},
-            {"moves", m.bodies[static_cast<size_t>(dof.body)].name}, {"stiffness", ParameterToJson(dof.stiffness)}};
-    if (!dof.description.empty()) jd["description"] = dof.description;
-    if (dof.kind == DofKind::kRotation) jd["pivot"] = VecToJson(dof.pivot);
-    if (dof.damping_model == DampingModel::kHysteretic) {
-      jd["damping_model"] = "hysteretic";
-      jd["loss_factor"] = ParameterToJson(dof.loss_factor);
-      if (dof.reference_hz > 0) jd["reference_frequency_hz"] = dof.reference_hz;
-      if (!(dof.damping.fixed && dof.damping.start == 0.0)) jd["damping"] = ParameterToJson(dof.damping);
-    } else {
-      jd["damping"] = ParameterToJson(dof.damping);
+  return bodies;
+}
+
+json DofToJson(const ChainModel& m, const CompliantDof& dof) {
+  json jd{{"name", dof.name}, {"kind", ToString(dof.kind)}, {"axis", VecToJson(dof.axis)},
+          {"moves", m.bodies[static_cast<size_t>(dof.body)].name}, {"stiffness", ParameterToJson(dof.stiffness)}};
+  if (!dof.description.empty()) jd["description"] = dof.description;
+  if (dof.kind == DofKind::kRotation) jd["pivot"] = VecToJson(dof.pivot);
+  if (dof.damping_model == DampingModel::kHysteretic) {
+    jd["damping_model"] = "hysteretic";
+    jd["loss_factor"] = ParameterToJson(dof.loss_factor);
+    if (dof.reference_hz > 0) jd["reference_frequency_hz"] = dof.reference_hz;
+    if (!(dof.damping.fixed && dof.damping.start == 0.0)) jd["damping"] = ParameterToJson(dof.damping);
+  } else {
+    jd["damping"] = ParameterToJson(dof.damping);
+  }
+  return jd;
+}
+
+json CouplingsToJson(const ChainModel& m) {
+  json cs = json::array();
+  for (const auto& c : m.couplings)
+    cs.push_back({{"dofs", {m.dofs[static_cast<size_t>(c.dof_i)].name, m.dofs[static_cast<size_t>(c.dof_j)].name}},
+                  {"coefficient", ParameterToJson(c.coefficient)}});
+  return cs;
+}
+
+// The sensor angles and the window decay always; a blow tilt only when it is fitted or not 0.
+json ObservationToJson(const Observation& o) {
+  json j{{"sensor_angle_x", ParameterToJson(o.sensor_angle_x)},
+         {"sensor_angle_y", ParameterToJson(o.sensor_angle_y)},
+         {"sensor_angle_z", ParameterToJson(o.sensor_angle_z)},
+         {"window_decay", ParameterToJson(o.window_decay)}};
+  for (int b = 0; b < 3; ++b)
+    for (int c = 0; c < 3; ++c) {
+      const ParameterSpec& spec = o.blow[static_cast<size_t>(b)][static_cast<size_t>(c)];
+      if (b != c && !(spec.fixed && spec.start == 0.0)) j[BlowParameterName(b, c)] = ParameterToJson(spec);
     }
-    dofs.push_back(jd);
-  }
-  j["dofs"] = dofs;
-  if (!m.couplings.empty()) {
-    json cs = json::array();
-    for (const auto& c : m.couplings)
-      cs.push_back({{"dofs", {m.dofs[static_cast<size_t>(c.dof_i)].name, m.dofs[static_cast<size_t>(c.dof_j)].name}},
-                    {"coefficient", ParameterToJson(c.coefficient)}});
-    j["couplings"] = cs;
-  }
-  if (m.observation.active) {
-    j["observation"] = {{"sensor_angle_x", ParameterToJson(m.observation.sensor_angle_x)},
-                        {"sensor_angle_y", ParameterToJson(m.observation.sensor_angle_y)},
-                        {"sensor_angle_z", ParameterToJson(m.observation.sensor_angle_z)},
-                        {"window_decay", ParameterToJson(m.observation.window_decay)}};
-    for (int b = 0; b < 3; ++b)
-      for (int c = 0; c < 3; ++c) {
-        const ParameterSpec& spec = m.observation.blow[static_cast<size_t>(b)][static_cast<size_t>(c)];
-        if (b != c && !(spec.fixed && spec.start == 0.0)) j["observation"][BlowParameterName(b, c)] = ParameterToJson(spec);
-      }
-  }
+  return j;
+}
+
+json FitSettingsToJson(const FitSettings& settings) {
   json fit;
-  fit["weights"] = {{"frequency", m.fit.weight_frequency},
-                    {"damping", m.fit.weight_damping},
-                    {"receptance", m.fit.weight_receptance},
-                    {"residue", m.fit.weight_residue}};
-  if (!m.fit.channel_weights.empty()) {
+  fit["weights"] = {{"frequency", settings.weight_frequency},
+                    {"damping", settings.weight_damping},
+                    {"receptance", settings.weight_receptance},
+                    {"residue", settings.weight_residue}};
+  if (!settings.channel_weights.empty()) {
     json cw = json::object();
-    for (const auto& [k, v] : m.fit.channel_weights) cw[k] = v;
+    for (const auto& [k, v] : settings.channel_weights) cw[k] = v;
     fit["channel_weights"] = cw;
   }
-  if (m.fit.band_hi_hz > 0) fit["band_hz"] = {m.fit.band_lo_hz, m.fit.band_hi_hz};
-  j["fit"] = fit;
-  if (!m.covariance_names.empty()) {
-    json mat = json::array();
-    for (Eigen::Index r = 0; r < m.covariance.rows(); ++r) {
-      json row = json::array();
-      for (Eigen::Index c = 0; c < m.covariance.cols(); ++c) row.push_back(m.covariance(r, c));
-      mat.push_back(row);
-    }
-    j["fitted"] = {{"covariance", {{"names", m.covariance_names}, {"matrix", mat}}}};
+  if (settings.band_hi_hz > 0) fit["band_hz"] = {settings.band_lo_hz, settings.band_hi_hz};
+  return fit;
+}
+
+json CovarianceToJson(const std::vector<std::string>& names, const Eigen::MatrixXd& covariance) {
+  json mat = json::array();
+  for (Eigen::Index r = 0; r < covariance.rows(); ++r) {
+    json row = json::array();
+    for (Eigen::Index c = 0; c < covariance.cols(); ++c) row.push_back(covariance(r, c));
+    mat.push_back(row);
   }
+  return {{"names", names}, {"matrix", mat}};
+}
+
+}  // namespace
+
+json ChainModelToJson(const ChainModel& m) {
+  json j;
+  j["format"] = kModelFormat;
+  j["name"] = m.name;
+  if (!m.description.empty()) j["description"] = m.description;
+  j["gravity"] = GravityToJson(m.gravity);
+  j["measurement_point"] = m.measurement_point >= 0 ? m.point(m.measurement_point).name : "";
+  j["points"] = PointsToJson(m);
+  j["bodies"] = BodiesToJson(m);
+  json dofs = json::array();
+  for (const auto& dof : m.dofs) dofs.push_back(DofToJson(m, dof));
+  j["dofs"] = dofs;
+  if (!m.couplings.empty()) j["couplings"] = CouplingsToJson(m);
+  if (m.observation.active) j["observation"] = ObservationToJson(m.observation);
+  j["fit"] = FitSettingsToJson(m.fit);
+  if (!m.covariance_names.empty()) j["fitted"] = {{"covariance", CovarianceToJson(m.covariance_names, m.covariance)}};
   return j;
 }
 
