@@ -138,8 +138,10 @@ class BlindtestCommand : public Command {
 
   int Run(CliIo& io) override {
     Diagnostics diagnostics;
-    auto loaded = LoadChainModel(model_path_, &diagnostics);
+    FitRecord record;
+    auto loaded = LoadChainModel(model_path_, &diagnostics, &record);
     const ChainModel model = ValueOrThrow(std::move(loaded), diagnostics);
+    options_.data.settings = record.settings;
     if (!effects_.empty()) options_.kinds = ParseEffectKinds(effects_, "--effects");
     Progress progress(io.interactive);
     const BlindTestResult result = RunBlindTest(model, options_, &progress);

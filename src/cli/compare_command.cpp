@@ -114,9 +114,13 @@ class CompareCommand : public Command {
     // Inputs first: a bad file costs nothing.
     Diagnostics diagnostics;
     std::vector<ChainModel> models;
+    std::vector<FitRecord> records;
     for (const auto& p : model_paths) {
-      auto m = LoadChainModel(p, &diagnostics);
-      if (m) models.push_back(std::move(*m));
+      FitRecord record;
+      auto m = LoadChainModel(p, &diagnostics, &record);
+      if (!m) continue;
+      models.push_back(std::move(*m));
+      records.push_back(std::move(record));
     }
     if (diagnostics.has_errors() || models.size() != model_paths.size()) throw InputError(diagnostics);
     for (size_t i = 0; i < models.size(); ++i) {
@@ -140,10 +144,11 @@ class CompareCommand : public Command {
         if (d.severity != Severity::kNote) io.err << d.ToString() << "\n";
     }
     FitDataOptions data_options;
+    data_options.settings = records[0].settings;
     if (!band_.empty()) std::tie(data_options.band_lo_hz, data_options.band_hi_hz) = ParseBand(band_, "--band");
     for (const auto& cw : channel_weights_) data_options.channel_weights.push_back(ParseNamedValue(cw, "--channel-weight"));
-    // One data set for every chain (the first model's band and channel weights): a comparison on
-    // different data would compare the data.
+    // One data set for every chain (the first model file's band, channel weights and objective
+    // weights): a comparison on different data or objectives would compare those.
     Diagnostics fit_diagnostics;
     auto prepared = PrepareFitData(measured, models[0], data_options, &fit_diagnostics);
     FitData data = ValueOrThrow(std::move(prepared), fit_diagnostics);
@@ -162,10 +167,15 @@ class CompareCommand : public Command {
         comparison.notes.push_back(fmt::format("{} describes another machine than {} ({}): the comparison is of the "
                                                "models, not only of the chains",
                                                labels[i], labels[0], diff));
-      const FitSettings &a = models[0].fit, &b = models[i].fit;
+      const FitSettings &a = records[0].settings, &b = records[i].settings;
       if (a.band_lo_hz != b.band_lo_hz || a.band_hi_hz != b.band_hi_hz || a.channel_weights != b.channel_weights)
         comparison.notes.push_back(fmt::format("{} asks for another band or channel weights than {}: every chain is "
                                                "fitted on the data of the first",
+                                               labels[i], labels[0]));
+      if (a.weight_frequency != b.weight_frequency || a.weight_damping != b.weight_damping ||
+          a.weight_receptance != b.weight_receptance || a.weight_residue != b.weight_residue)
+        comparison.notes.push_back(fmt::format("{} asks for other objective weights than {}: every chain is fitted "
+                                               "with the weights of the first",
                                                labels[i], labels[0]));
     }
 

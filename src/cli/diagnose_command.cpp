@@ -48,7 +48,8 @@ class DiagnoseCommand : public Command {
 
   int Run(CliIo& io) override {
     Diagnostics diagnostics;
-    auto loaded = LoadChainModel(model_path_, &diagnostics);
+    FitRecord record;
+    auto loaded = LoadChainModel(model_path_, &diagnostics, &record);
     const ChainModel model = ValueOrThrow(std::move(loaded), diagnostics);
     Diagnostics frf_diagnostics;
     auto read = ReadFrfFile(frf_path_, &frf_diagnostics);
@@ -61,6 +62,7 @@ class DiagnoseCommand : public Command {
         if (d.severity != Severity::kNote) io.err << d.ToString() << "\n";
     }
     FitDataOptions data_options;
+    data_options.settings = record.settings;
     if (!band_.empty()) std::tie(data_options.band_lo_hz, data_options.band_hi_hz) = ParseBand(band_, "--band");
     if (!effects_.empty()) options_.kinds = ParseEffectKinds(effects_, "--effects");
     const fs::path out(out_dir_);
@@ -89,7 +91,7 @@ class DiagnoseCommand : public Command {
       const ChainModel& m = diagnosis.verdict_effect == 0 && diagnosis.best_two
                                 ? diagnosis.best_two->fitted
                                 : diagnosis.effects[static_cast<size_t>(diagnosis.verdict_effect)].fitted;
-      outputs.Add(model_out, ChainModelToJson(m).dump(2) + "\n");
+      outputs.Add(model_out, ChainModelToJson(m, {record.settings, diagnosis.base.fitted_covariance}).dump(2) + "\n");
       written.push_back(model_out.string());
     }
     if (!no_report_) {

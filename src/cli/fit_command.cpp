@@ -63,7 +63,8 @@ class FitCommand : public Command {
   int Run(CliIo& io) override {
     // Inputs first: a bad file or option costs nothing.
     Diagnostics diagnostics;
-    auto loaded_model = LoadChainModel(model_path_, &diagnostics);
+    FitRecord record;
+    auto loaded_model = LoadChainModel(model_path_, &diagnostics, &record);
     const ChainModel model = ValueOrThrow(std::move(loaded_model), diagnostics);
     Diagnostics frf_diagnostics;
     auto read = ReadFrfFile(frf_path_, &frf_diagnostics);
@@ -74,6 +75,7 @@ class FitCommand : public Command {
         if (d.severity != Severity::kNote) io.err << d.ToString() << "\n";
     }
     FitDataOptions data_options;
+    data_options.settings = record.settings;
     if (!band_.empty()) std::tie(data_options.band_lo_hz, data_options.band_hi_hz) = ParseBand(band_, "--band");
     for (const auto& cw : channel_weights_) data_options.channel_weights.push_back(ParseNamedValue(cw, "--channel-weight"));
     if (!weights_.empty()) {

@@ -98,7 +98,8 @@ class StabilityCommand : public Command {
     }
 
     Diagnostics diagnostics;
-    const ChainModel model = ValueOrThrow(LoadChainModel(model_path_, &diagnostics), diagnostics);
+    FitRecord record;
+    const ChainModel model = ValueOrThrow(LoadChainModel(model_path_, &diagnostics, &record), diagnostics);
     std::vector<std::string> warnings = WarningTexts(diagnostics);
     std::optional<FrfData> data;
     if (!frf_path_.empty()) {
@@ -114,7 +115,7 @@ class StabilityCommand : public Command {
     options_.method = method_ == "sd" ? StabilityMethod::kSemiDiscretization : StabilityMethod::kZeroOrder;
     options_.band = !no_band_;
     const auto started = std::chrono::steady_clock::now();
-    const StabilityResult result = ModelStability(model, options_);
+    const StabilityResult result = ModelStability(model, options_, record.covariance);
     std::optional<StabilityResult> measured;
     if (data) measured = MeasuredStability(MeasuredTipReceptance(*data), options_);
 

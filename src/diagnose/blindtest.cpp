@@ -116,7 +116,7 @@ BlindTestResult RunBlindTest(const ChainModel& model, const BlindTestOptions& op
       HammerTestOptions hammer = options.hammer;
       hammer.seed = z;
       const FrfData measured = SimulateHammerTest(t.withheld.model, hammer);
-      const Diagnosis dg = DiagnoseMeasurement(model, measured, {}, diagnosis, nullptr);
+      const Diagnosis dg = DiagnoseMeasurement(model, measured, options.data, diagnosis, nullptr);
       t.verdict = dg.verdict;
       t.gap_ratio = dg.gap.reference_chi2 > 0 ? dg.gap.total / dg.gap.reference_chi2 : 0.0;
       for (const EffectScore& e : dg.effects)  // best first: the first scored on held-out lines

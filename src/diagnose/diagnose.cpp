@@ -83,7 +83,7 @@ struct Refit {
 // Refits a candidate from the current fit: every start set of its new parameters, Levenberg-
 // Marquardt on the whole objective; the best.
 Refit RefitCandidate(const EffectCandidate& c, const FitData& data) {
-  const IdentificationProblem p(c.model, data, ObjectiveWeightsOf(c.model));
+  const IdentificationProblem p(c.model, data, ObjectiveWeightsOf(data));
   std::vector<Eigen::VectorXd> starts;
   if (c.start_sets.empty()) starts.push_back(p.StartX());
   for (const auto& set : c.start_sets) {
@@ -118,7 +118,7 @@ EffectScore Score(const EffectCandidate& c, const FitData& data, const ModalEsti
   s.gap_before = gap0.total;
   const Refit r = RefitCandidate(c, data);
   if (!std::isfinite(r.cost)) return s;
-  const IdentificationProblem p(c.model, data, ObjectiveWeightsOf(c.model));
+  const IdentificationProblem p(c.model, data, ObjectiveWeightsOf(data));
   s.ok = true;
   s.x = r.x;
   s.fitted = WithParameterValues(c.model, p.parameters(), p.Values(r.x));
@@ -153,7 +153,7 @@ EffectScore Score(const EffectCandidate& c, const FitData& data, const ModalEsti
 // fitted model without it).
 void FillSize(const ChainModel& base, const FitData& data, const DiagnosisOptions& options, EffectScore* s) {
   s->identifiable_size = IdentifiableDifference(base, s->fitted);
-  const IdentificationProblem p(s->fitted, data, ObjectiveWeightsOf(s->fitted));
+  const IdentificationProblem p(s->fitted, data, ObjectiveWeightsOf(data));
   const FitResult at = EvaluateAt(p, p.StartX(), true, options.fit);
   s->size.clear();
   for (const auto& e : at.parameters)
@@ -415,7 +415,7 @@ Diagnosis Diagnose(const ChainModel& model, const FitData& data, const ModalEsti
     return out;
   }
   const ChainModel fitted = out.base.fitted_model;
-  const IdentificationProblem p0(fitted, data, ObjectiveWeightsOf(fitted));
+  const IdentificationProblem p0(fitted, data, ObjectiveWeightsOf(data));
   out.gap = AnalyseGap(p0, p0.StartX(), estimate);
   int heldout_residuals = 0;
   out.heldout_base = HeldOut(fitted, data, &heldout_residuals);
@@ -473,7 +473,7 @@ Diagnosis Diagnose(const ChainModel& model, const FitData& data, const ModalEsti
   ChainModel accepted = fitted;
   if (best && best->significant) {
     accepted = best->fitted;
-    const IdentificationProblem pb(best->fitted, data, ObjectiveWeightsOf(best->fitted));
+    const IdentificationProblem pb(best->fitted, data, ObjectiveWeightsOf(data));
     const GapBreakdown gap1 = AnalyseGap(pb, pb.StartX(), estimate);
     const double heldout1 = best->heldout;
     std::vector<std::pair<EffectKind, std::string>> seconds;
@@ -496,7 +496,7 @@ Diagnosis Diagnose(const ChainModel& model, const FitData& data, const ModalEsti
     if (out.best_two) FillSize(fitted, data, options, &*out.best_two);
     if (out.best_two) accepted = out.best_two->fitted;
   }
-  const IdentificationProblem pa(accepted, data, ObjectiveWeightsOf(accepted));
+  const IdentificationProblem pa(accepted, data, ObjectiveWeightsOf(data));
   out.gap_after = AnalyseGap(pa, pa.StartX(), estimate);
 
   // Verdict.

@@ -249,8 +249,8 @@ FitResult EvaluateAt(const IdentificationProblem& problem, const Eigen::VectorXd
   // The fitted model: values and their covariance in SI (dp = p dx for log-scaled parameters).
   res.fitted_model = WithParameterValues(problem.model(), params, res.values);
   const Eigen::VectorXd dpdx = problem.ValueDerivative(x);
-  res.fitted_model.covariance_names = res.free_names;
-  res.fitted_model.covariance = dpdx.asDiagonal() * res.covariance_x * dpdx.asDiagonal();
+  res.fitted_covariance.names = res.free_names;
+  res.fitted_covariance.matrix = dpdx.asDiagonal() * res.covariance_x * dpdx.asDiagonal();
   return res;
 }
 
@@ -259,7 +259,7 @@ namespace {
 // The machine's identification: multistart search, then refinement of the best optima.
 FitResult IdentifyMachine(const ChainModel& model, const FitData& data, const FitOptions& options, Progress* progress) {
   const auto t0 = std::chrono::steady_clock::now();
-  const ObjectiveWeights weights = ObjectiveWeightsOf(model, options.weights);
+  const ObjectiveWeights weights = ObjectiveWeightsOf(data, options.weights);
   const IdentificationProblem problem(model, data, weights);
   // The search runs on the modal residuals alone (cheap, smooth); without measured modes it
   // needs the receptance.
@@ -546,7 +546,7 @@ FitResult Identify(const ChainModel& model, const FitData& data, const FitOption
     for (size_t c = 0; c < 3; ++c)
       if (!model.observation.blow[b][c].fixed) at_optimum.observation.blow[b][c] = model.observation.blow[b][c];
   if (options.blow_directions) at_optimum = WithFreeBlowDirections(at_optimum, data, options.blow_bound);
-  const IdentificationProblem problem(at_optimum, data, ObjectiveWeightsOf(at_optimum, options.weights));
+  const IdentificationProblem problem(at_optimum, data, ObjectiveWeightsOf(data, options.weights));
   if (problem.num_free() == static_cast<int>(stage.free_names.size())) return stage;  // nothing to add
   const internal::LocalResult r =
       internal::LevenbergMarquardt(problem, problem.StartX(), true, std::max(1, options.refine_max_iterations));

@@ -128,13 +128,12 @@ int WindowPower(const FrfData& data) {
   return 2;
 }
 
-// The lines of the band (option, else the model's fit.band_hz, else automatic from the
+// The lines of the band (option, else the model file's fit.band_hz, else automatic from the
 // coherence), stored in `fit`; nullopt with an error if it holds fewer than kMinLines.
-std::optional<std::vector<Eigen::Index>> SelectBand(const FrfData& data, const ChainModel& model,
-                                                    const FitDataOptions& options, FitData* fit,
+std::optional<std::vector<Eigen::Index>> SelectBand(const FrfData& data, const FitDataOptions& options, FitData* fit,
                                                     Diagnostics* diagnostics) {
-  double lo = options.band_lo_hz > 0 ? options.band_lo_hz : model.fit.band_lo_hz;
-  double hi = options.band_hi_hz > 0 ? options.band_hi_hz : model.fit.band_hi_hz;
+  double lo = options.band_lo_hz > 0 ? options.band_lo_hz : options.settings.band_lo_hz;
+  double hi = options.band_hi_hz > 0 ? options.band_hi_hz : options.settings.band_hi_hz;
   if (lo <= 0) {
     lo = AutomaticBandStart(data);
     fit->notes.push_back(fmt::format("band starts at {:.4g} Hz, where the driving-point coherence becomes high "
@@ -191,14 +190,15 @@ FitChannel MakeFitChannel(const FrfChannel& ch, int response, int excitation, do
   return fc;
 }
 
-// The channels to fit, weighted (options first, then the model's fit.channel_weights; weight 0
-// leaves a channel out with a note). A channel whose directions are not x, y or z is an error.
+// The channels to fit, weighted (options first, then the model file's fit.channel_weights;
+// weight 0 leaves a channel out with a note). A channel whose directions are not x, y or z is an
+// error.
 void AddChannels(const FrfData& data, const ChainModel& model, const FitDataOptions& options,
                  const std::vector<Eigen::Index>& lines, FitData* fit, Diagnostics* diagnostics) {
   auto weight_of = [&](const std::string& name) {
     for (const auto& [n, w] : options.channel_weights)
       if (n == name) return w;
-    for (const auto& [n, w] : model.fit.channel_weights)
+    for (const auto& [n, w] : options.settings.channel_weights)
       if (n == name) return w;
     return 1.0;
   };
@@ -287,10 +287,11 @@ std::optional<FitData> PrepareFitData(const FrfData& data, const ChainModel& mod
   }
   FitData fit;
   fit.file = data.file;
+  fit.settings = options.settings;
   fit.averages = HeaderAverages(data, diagnostics);
   ReadHeaderWindow(data, &fit, diagnostics);
   fit.window_power = WindowPower(data);
-  const auto lines = SelectBand(data, model, options, &fit, diagnostics);
+  const auto lines = SelectBand(data, options, &fit, diagnostics);
   if (!lines) return std::nullopt;
   AddChannels(data, model, options, *lines, &fit, diagnostics);
   AddBlowScatter(options.impact_scatter_deg, &fit);

@@ -548,9 +548,10 @@ Eigen::MatrixXcd IdentificationProblem::ModelReceptance(const FitWorkspace& ws) 
   return ModelReceptanceAt(ws, data_.omega);
 }
 
-ObjectiveWeights ObjectiveWeightsOf(const ChainModel& model, const std::optional<ObjectiveWeights>& override) {
+ObjectiveWeights ObjectiveWeightsOf(const FitData& data, const std::optional<ObjectiveWeights>& override) {
   if (override) return *override;
-  return {model.fit.weight_frequency, model.fit.weight_damping, model.fit.weight_receptance, model.fit.weight_residue};
+  const FitSettings& s = data.settings;
+  return {s.weight_frequency, s.weight_damping, s.weight_receptance, s.weight_residue};
 }
 
 }  // namespace identify

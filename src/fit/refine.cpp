@@ -12,7 +12,7 @@ namespace identify {
 FitResult RefineFit(const ChainModel& model, const FitData& data, const Eigen::VectorXd& values,
                     const FitOptions& fit_options, const RefineOptions& options) {
   const auto t0 = std::chrono::steady_clock::now();
-  const ObjectiveWeights weights = ObjectiveWeightsOf(model, fit_options.weights);
+  const ObjectiveWeights weights = ObjectiveWeightsOf(data, fit_options.weights);
   // The blows' tilts are refined with the rest, as Identify does.
   const ChainModel refined =
       fit_options.blow_directions ? WithFreeBlowDirections(model, data, fit_options.blow_bound) : model;

@@ -592,15 +592,15 @@ void ReadCovarianceMatrix(const json& cov, const std::string& file, Diagnostics*
   }
 }
 
-// The "fitted" block the fit writes: only its covariance is read back (the rest is a record).
-void ReadFitted(JsonObject& root, ChainModel* m) {
+// The "fitted" block the fit writes: only its covariance is read back (the rest is for people).
+void ReadFitted(JsonObject& root, FittedCovariance* covariance) {
   const json* fitted = root.Get("fitted", false);
   if (!fitted) return;
   JsonObject o(*fitted, "fitted", root.file(), root.diagnostics());
   if (!o.ok()) return;
   for (const char* record : {"measurement", "objective", "tool", "date", "parameters"}) o.Get(record, false);
   if (const json* cov = o.Get("covariance", false))
-    ReadCovarianceMatrix(*cov, root.file(), root.diagnostics(), &m->covariance_names, &m->covariance);
+    ReadCovarianceMatrix(*cov, root.file(), root.diagnostics(), &covariance->names, &covariance->matrix);
   o.Finish();
 }
 
@@ -620,7 +620,8 @@ void NoteWhatNoDofMoves(const ChainModel& m, const std::string& file, Diagnostic
 
 }  // namespace
 
-std::optional<ChainModel> ParseChainModel(const std::string& text, const std::string& file, Diagnostics* d) {
+std::optional<ChainModel> ParseChainModel(const std::string& text, const std::string& file, Diagnostics* d,
+                                          FitRecord* record) {
   const int errors_before = d->num_errors();
   auto root_json = ParseJson(text, file, d);
   if (!root_json) return std::nullopt;
@@ -629,6 +630,7 @@ std::optional<ChainModel> ParseChainModel(const std::string& text, const std::st
 
   ChainModel m;
   m.source_file = file;
+  FitRecord read;
   // In this order: a section refers to names the sections before it define.
   ReadIdentity(root, &m);
   ReadBodies(root, &m);
@@ -637,24 +639,25 @@ std::optional<ChainModel> ParseChainModel(const std::string& text, const std::st
   ReadDofs(root, &m);
   ReadCouplings(root, &m);
   ReadObservation(root, &m.observation);
-  ReadFitSettings(root, &m.fit);
-  ReadFitted(root, &m);
+  ReadFitSettings(root, &read.settings);
+  ReadFitted(root, &read.covariance);
   root.Finish();
 
   if (d->num_errors() > errors_before) return std::nullopt;
   NoteWhatNoDofMoves(m, file, d);
+  if (record) *record = std::move(read);
   return m;
 }
 
-std::optional<ChainModel> LoadChainModel(const std::string& path, Diagnostics* diagnostics) {
+std::optional<ChainModel> LoadChainModel(const std::string& path, Diagnostics* diagnostics, FitRecord* record) {
   const std::optional<std::string> text = ReadInputFile(path, diagnostics);
   if (!text) return std::nullopt;
-  return ParseChainModel(*text, path, diagnostics);
+  return ParseChainModel(*text, path, diagnostics, record);
 }
 
-ChainModel LoadChainModelOrThrow(const std::string& path) {
+ChainModel LoadChainModelOrThrow(const std::string& path, FitRecord* record) {
   Diagnostics d;
-  return ValueOrThrow(LoadChainModel(path, &d), d);
+  return ValueOrThrow(LoadChainModel(path, &d, record), d);
 }
 
 namespace {
@@ -747,19 +750,19 @@ json FitSettingsToJson(const FitSettings& settings) {
   return fit;
 }
 
-json CovarianceToJson(const std::vector<std::string>& names, const Eigen::MatrixXd& covariance) {
+json CovarianceToJson(const FittedCovariance& covariance) {
   json mat = json::array();
-  for (Eigen::Index r = 0; r < covariance.rows(); ++r) {
+  for (Eigen::Index r = 0; r < covariance.matrix.rows(); ++r) {
     json row = json::array();
-    for (Eigen::Index c = 0; c < covariance.cols(); ++c) row.push_back(covariance(r, c));
+    for (Eigen::Index c = 0; c < covariance.matrix.cols(); ++c) row.push_back(covariance.matrix(r, c));
     mat.push_back(row);
   }
-  return {{"names", names}, {"matrix", mat}};
+  return {{"names", covariance.names}, {"matrix", mat}};
 }
 
 }  // namespace
 
-json ChainModelToJson(const ChainModel& m) {
+json ChainModelToJson(const ChainModel& m, const FitRecord& record) {
   json j;
   j["format"] = kModelFormat;
   j["name"] = m.name;
@@ -773,8 +776,8 @@ json ChainModelToJson(const ChainModel& m) {
   j["dofs"] = dofs;
   if (!m.couplings.empty()) j["couplings"] = CouplingsToJson(m);
   if (m.observation.active) j["observation"] = ObservationToJson(m.observation);
-  j["fit"] = FitSettingsToJson(m.fit);
-  if (!m.covariance_names.empty()) j["fitted"] = {{"covariance", CovarianceToJson(m.covariance_names, m.covariance)}};
+  j["fit"] = FitSettingsToJson(record.settings);
+  if (!record.covariance.empty()) j["fitted"] = {{"covariance", CovarianceToJson(record.covariance)}};
   return j;
 }
 

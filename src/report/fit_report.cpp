@@ -206,7 +206,7 @@ nlohmann::json FitResultJson(const FitRun& run) {
 
 nlohmann::json FittedModelJson(const FitRun& run) {
   const FitResult& r = *run.result;
-  nlohmann::json j = ChainModelToJson(r.fitted_model);
+  nlohmann::json j = ChainModelToJson(r.fitted_model, {run.data->settings, r.fitted_covariance});
   nlohmann::json params = nlohmann::json::array();
   for (const auto& p : r.parameters)
     params.push_back({{"name", p.name}, {"value", p.value}, {"ci95", {NumberOrNull(p.ci95_lo), NumberOrNull(p.ci95_hi)}},

@@ -26,12 +26,13 @@ struct CovariantParameter {
   int param = -1, row = -1;
   double sigma = 0;
 };
-std::vector<CovariantParameter> CovariantParameters(const ChainModel& model, const std::vector<ParameterInfo>& params) {
+std::vector<CovariantParameter> CovariantParameters(const FittedCovariance& covariance,
+                                                    const std::vector<ParameterInfo>& params) {
   std::vector<CovariantParameter> out;
-  if (model.covariance.rows() != static_cast<Eigen::Index>(model.covariance_names.size())) return out;
-  for (size_t r = 0; r < model.covariance_names.size(); ++r) {
-    const int p = FindParameter(params, model.covariance_names[r]);
-    const double var = model.covariance(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(r));
+  if (covariance.matrix.rows() != static_cast<Eigen::Index>(covariance.names.size())) return out;
+  for (size_t r = 0; r < covariance.names.size(); ++r) {
+    const int p = FindParameter(params, covariance.names[r]);
+    const double var = covariance.matrix(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(r));
     if (p < 0 || !IsMachineParameter(params[static_cast<size_t>(p)].kind) || !(var > 0)) continue;
     out.push_back({p, static_cast<int>(r), std::sqrt(var)});
   }
@@ -74,10 +75,10 @@ void SetBand(const Eigen::MatrixXd& J, const Eigen::MatrixXd& sigma, StabilityRe
   }
 }
 
-Eigen::MatrixXd SubCovariance(const ChainModel& model, const std::vector<CovariantParameter>& cov) {
+Eigen::MatrixXd SubCovariance(const FittedCovariance& covariance, const std::vector<CovariantParameter>& cov) {
   Eigen::MatrixXd S(cov.size(), cov.size());
   for (size_t a = 0; a < cov.size(); ++a)
-    for (size_t b = 0; b < cov.size(); ++b) S(a, b) = model.covariance(cov[a].row, cov[b].row);
+    for (size_t b = 0; b < cov.size(); ++b) S(a, b) = covariance.matrix(cov[a].row, cov[b].row);
   return S;
 }
 
@@ -94,7 +95,7 @@ StabilityBoundary ZeroOrderAt(const ChainModel& model, const std::vector<Paramet
 
 void ZeroOrderBand(const ChainModel& model, const std::vector<ParameterInfo>& params, const Eigen::VectorXd& values,
                    const Eigen::VectorXd& omega, const StabilityOptions& o, const std::vector<CovariantParameter>& cov,
-                   StabilityResult* r) {
+                   const FittedCovariance& covariance, StabilityResult* r) {
   Eigen::MatrixXd J(o.rpm.size(), cov.size());
   for (size_t c = 0; c < cov.size(); ++c) {
     const int p = cov[c].param;
@@ -104,7 +105,7 @@ void ZeroOrderBand(const ChainModel& model, const std::vector<ParameterInfo>& pa
     const StabilityBoundary bu = ZeroOrderAt(model, params, up, omega, o), bd = ZeroOrderAt(model, params, down, omega, o);
     for (size_t i = 0; i < o.rpm.size(); ++i) J(i, c) = (bu.depth_m[i] - bd.depth_m[i]) / (2 * h);
   }
-  SetBand(J, SubCovariance(model, cov), r);
+  SetBand(J, SubCovariance(covariance, cov), r);
 }
 
 CuttingStructure StructureAt(const ChainModel& model, const std::vector<ParameterInfo>& params,
@@ -114,7 +115,8 @@ CuttingStructure StructureAt(const ChainModel& model, const std::vector<Paramete
 
 void SemiDiscretizationBand(const ChainModel& model, const std::vector<ParameterInfo>& params,
                             const Eigen::VectorXd& values, const StabilityOptions& o,
-                            const std::vector<CovariantParameter>& cov, const CuttingStructure& nominal,
+                            const std::vector<CovariantParameter>& cov, const FittedCovariance& covariance,
+                            const CuttingStructure& nominal,
                             StabilityResult* r) {
   std::vector<CuttingStructure> up(cov.size()), down(cov.size());
   std::vector<double> steps(cov.size());
@@ -137,7 +139,7 @@ void SemiDiscretizationBand(const ChainModel& model, const std::vector<Parameter
     for (size_t c = 0; c < cov.size(); ++c)
       J(i, static_cast<Eigen::Index>(c)) = -(f(up[c], a) - f(down[c], a)) / (2 * steps[c]) / slope;
   });
-  SetBand(J, SubCovariance(model, cov), r);
+  SetBand(J, SubCovariance(covariance, cov), r);
 }
 
 void Finish(StabilityResult* r) {
@@ -154,7 +156,7 @@ void Finish(StabilityResult* r) {
 
 const char* ToString(StabilityMethod method) { return method == StabilityMethod::kZeroOrder ? "zoa" : "sd"; }
 
-StabilityResult ModelStability(const ChainModel& model, const StabilityOptions& o) {
+StabilityResult ModelStability(const ChainModel& model, const StabilityOptions& o, const FittedCovariance& covariance) {
   if (model.measurement_point < 0)
     throw InputError(model.source_file, 0, "measurement_point",
                      "the model has no measurement point P: the stability analysis needs the tool tip");
@@ -181,18 +183,18 @@ StabilityResult ModelStability(const ChainModel& model, const StabilityOptions& 
       if (!std::isfinite(f)) f = r.min_depth_chatter_hz;
     r.boundary = SemiDiscretizationLobes(structure, o.cut, o.rpm, r.boundary.depth_m, near, o.sd);
   }
-  const auto cov = CovariantParameters(model, params);
+  const auto cov = CovariantParameters(covariance, params);
   r.band_parameters = static_cast<int>(cov.size());
   if (!o.band) {
     r.band_method = "not asked for";
   } else if (cov.empty()) {
     r.band_method = "none: the model carries no covariance of its machine parameters (fit it to get one)";
   } else if (o.method == StabilityMethod::kZeroOrder) {
-    ZeroOrderBand(model, params, values, omega, o, cov, &r);
+    ZeroOrderBand(model, params, values, omega, o, cov, covariance, &r);
     r.band_method = fmt::format("linearisation of the fit's covariance ({} machine parameters, central differences "
                                 "of half a standard deviation): depth +- 1.96 sd", cov.size());
   } else {
-    SemiDiscretizationBand(model, params, values, o, cov, structure, &r);
+    SemiDiscretizationBand(model, params, values, o, cov, covariance, structure, &r);
     r.band_method = fmt::format("linearisation of the fit's covariance ({} machine parameters; implicit function "
                                 "rho(a, theta) = 1, central differences): depth +- 1.96 sd", cov.size());
   }

@@ -8,6 +8,8 @@
 #include <cmath>
 #include <numbers>
 
+#include "identify/fit/identification_problem.hpp"
+
 namespace identify {
 namespace {
 
@@ -148,10 +150,12 @@ TEST(FitData, HammerScatterLeaksTheOtherExcitationOfTheSameResponse) {
 TEST(FitData, TheBandOptionOverridesTheModelsAndTakesTheLinesInside) {
   FrfData data = ConstantReceptance({{"Hxx", 2e-7, 0.9}});
   for (int l = 0; l < data.num_lines(); ++l) data.channels[0].values[l] = cdouble(l, -l);
-  ChainModel model = TranslatingBody();
-  model.fit.band_lo_hz = 15;
-  model.fit.band_hi_hz = 40;
+  const ChainModel model = TranslatingBody();
+  FitSettings settings;  // the model file's band
+  settings.band_lo_hz = 15;
+  settings.band_hi_hz = 40;
   FitDataOptions options;
+  options.settings = settings;
   options.band_lo_hz = 20.5;  // between lines: the band starts at the next one
   options.band_hi_hz = 30;
   const FitData fit = PrepareOrFail(data, model, options);
@@ -161,7 +165,9 @@ TEST(FitData, TheBandOptionOverridesTheModelsAndTakesTheLinesInside) {
   EXPECT_EQ(fit.f_hz[0], 21);
   EXPECT_DOUBLE_EQ(fit.omega[9], 2 * std::numbers::pi * 30);
   EXPECT_EQ(fit.channels[0].H[0], cdouble(11, -11));  // the measurement's line 11 is 21 Hz
-  const FitData by_model = PrepareOrFail(data, model, {});
+  FitDataOptions by_file;
+  by_file.settings = settings;
+  const FitData by_model = PrepareOrFail(data, model, by_file);
   EXPECT_EQ(by_model.num_lines(), 26);  // 15 .. 40 Hz, both ends included
   EXPECT_EQ(by_model.band_lo_hz, 15);
   EXPECT_EQ(by_model.band_hi_hz, 40);
@@ -261,11 +267,33 @@ TEST(FitData, AMalformedAveragesOrWindowIsAWarningNamingFileLineAndKey) {
   EXPECT_TRUE(good.items().empty()) << good.ToString();
 }
 
+// The model file's fit settings ride with the data they prepared: their objective weights are
+// the fit's unless a command line overrides them, and a subset of the lines keeps them.
+TEST(FitData, CarriesTheModelFilesSettingsAndTheirObjectiveWeights) {
+  FitDataOptions options = WholeBandNoScatter();
+  options.settings.weight_frequency = 2.0;
+  options.settings.weight_damping = 0.5;
+  options.settings.weight_receptance = 3.0;
+  options.settings.weight_residue = 0.0;
+  options.settings.band_hi_hz = 40;
+  const FitData fit = PrepareOrFail(ConstantReceptance({{"Hxx", 2e-7, 0.9}}), TranslatingBody(), options);
+  EXPECT_EQ(fit.settings.band_hi_hz, 40);
+  EXPECT_EQ(fit.band_hi_hz, 40);
+  const ObjectiveWeights w = ObjectiveWeightsOf(fit);
+  EXPECT_EQ(w.frequency, 2.0);
+  EXPECT_EQ(w.damping, 0.5);
+  EXPECT_EQ(w.receptance, 3.0);
+  EXPECT_EQ(w.residue, 0.0);
+  EXPECT_EQ(ObjectiveWeightsOf(fit, ObjectiveWeights{1, 1, 1, 1}).frequency, 1.0);  // the command line's
+  EXPECT_EQ(ObjectiveWeightsOf(SelectLines(fit, {0, 1, 2}, false)).receptance, 3.0);
+  EXPECT_EQ(ObjectiveWeightsOf(FitData{}).frequency, 1.0);  // no settings: every weight 1
+}
+
 TEST(FitData, ChannelWeightsComeFromTheOptionsThenTheModelAndZeroLeavesAChannelOut) {
   const FrfData data = ConstantReceptance({{"Hxx", 2e-7, 0.9}, {"Hxy", 1e-7, 0.9}, {"Hyy", 2e-7, 0.9}, {"Hzx", 1e-7, 0.9}});
-  ChainModel model = TranslatingBody();
-  model.fit.channel_weights = {{"Hxx", 2.0}, {"Hyy", 0.5}, {"Hzx", 0.0}};
+  const ChainModel model = TranslatingBody();
   FitDataOptions options = WholeBandNoScatter();
+  options.settings.channel_weights = {{"Hxx", 2.0}, {"Hyy", 0.5}, {"Hzx", 0.0}};  // the model file's
   options.channel_weights = {{"Hxx", 3.0}};
   const FitData fit = PrepareOrFail(data, model, options);
   ASSERT_EQ(fit.num_channels(), 3);

@@ -198,17 +198,20 @@ inline std::string CheckChainModel(const ChainModel& m) {
 inline std::string ModelJsonTarget(std::string_view bytes) {
   return NoThrow("model reader", [&]() -> std::string {
     Diagnostics d;
-    const auto model = ParseChainModel(std::string(bytes), kFuzzFile, &d);
+    FitRecord record;
+    const auto model = ParseChainModel(std::string(bytes), kFuzzFile, &d, &record);
     if (auto problem = CheckFindings(d, model.has_value(), "ParseChainModel"); !problem.empty()) return problem;
     if (!model) return {};
     if (auto problem = CheckChainModel(*model); !problem.empty()) return "ParseChainModel: " + problem;
 
-    // The model as the tool writes it (a fitted model is passed on) reads back to the same model.
-    const nlohmann::json written = ChainModelToJson(*model);
+    // The model and its fit record as the tool writes them (a fitted model is passed on) read
+    // back to the same model and record.
+    const nlohmann::json written = ChainModelToJson(*model, record);
     Diagnostics d2;
-    const auto again = ParseChainModel(written.dump(), kFuzzFile, &d2);
+    FitRecord record_again;
+    const auto again = ParseChainModel(written.dump(), kFuzzFile, &d2, &record_again);
     if (!again) return "ChainModelToJson wrote a model ParseChainModel rejects:\n" + d2.ToString();
-    if (!JsonNear(written, ChainModelToJson(*again))) return "the model's JSON round trip changed the model";
+    if (!JsonNear(written, ChainModelToJson(*again, record_again))) return "the model's JSON round trip changed the model";
 
     // identify check: M, B, K at the start values, the physical checks, the poles.
     const auto params = ListParameters(*model);

@@ -1,7 +1,11 @@
 #include "identify/model/model_io.hpp"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
+#include <cstdio>
+
+#include "identify/common/atomic_file.hpp"
 #include "support/test_models.hpp"
 
 namespace identify {
@@ -56,6 +60,56 @@ TEST(ModelIo, RoundTripThroughJson) {
     EXPECT_EQ(b->dofs[static_cast<size_t>(i)].pivot, a.dofs[static_cast<size_t>(i)].pivot);
     EXPECT_EQ(b->dofs[static_cast<size_t>(i)].stiffness.start, a.dofs[static_cast<size_t>(i)].stiffness.start);
   }
+}
+
+// A fitted model file (every_feature.json: its own objective weights, channel weights, band and
+// a covariance): the machine, the fit settings and the covariance come back from load, write to
+// a file and load again, each beside the other.
+TEST(ModelIo, LoadWriteLoadKeepsTheMachineTheFitSettingsAndTheCovariance) {
+  FitRecord first;
+  const ChainModel a = LoadChainModelOrThrow(testing::SourcePath("tests/fuzz/corpus/model_json/every_feature.json"), &first);
+  EXPECT_EQ(first.settings.weight_damping, 0.5);
+  EXPECT_EQ(first.settings.weight_receptance, 2.0);
+  EXPECT_EQ(first.settings.channel_weights, (std::vector<std::pair<std::string, double>>{{"Hxx", 1.0}, {"Hzy", 0.0}}));
+  EXPECT_EQ(first.settings.band_lo_hz, 5.0);
+  EXPECT_EQ(first.settings.band_hi_hz, 400.0);
+  ASSERT_EQ(first.covariance.names, (std::vector<std::string>{"k_ry", "b_ry"}));
+  EXPECT_EQ(first.covariance.matrix(0, 1), -2e9);
+
+  const std::string path = ::testing::TempDir() + "identify_model_io_round_trip_" + std::to_string(::getpid()) + ".json";
+  WriteFileAtomically(path, ChainModelToJson(a, first).dump(2));
+  FitRecord second;
+  Diagnostics d;
+  const auto b = LoadChainModel(path, &d, &second);
+  std::remove(path.c_str());
+  ASSERT_TRUE(b) << d.ToString();
+  EXPECT_EQ(ChainModelToJson(*b), ChainModelToJson(a));  // the machine
+  EXPECT_EQ(second.settings.weight_frequency, first.settings.weight_frequency);
+  EXPECT_EQ(second.settings.weight_damping, first.settings.weight_damping);
+  EXPECT_EQ(second.settings.weight_receptance, first.settings.weight_receptance);
+  EXPECT_EQ(second.settings.weight_residue, first.settings.weight_residue);
+  EXPECT_EQ(second.settings.channel_weights, first.settings.channel_weights);
+  EXPECT_EQ(second.settings.band_lo_hz, first.settings.band_lo_hz);
+  EXPECT_EQ(second.settings.band_hi_hz, first.settings.band_hi_hz);
+  EXPECT_EQ(second.covariance.names, first.covariance.names);
+  EXPECT_EQ(second.covariance.matrix, first.covariance.matrix);
+  EXPECT_EQ(ChainModelToJson(*b, second), ChainModelToJson(a, first));
+}
+
+// The machine alone: the record's defaults are written (no "fitted"), and a loader that asks for
+// no record still checks the file's fit sections.
+TEST(ModelIo, TheFitSectionsAreCheckedWithOrWithoutARecord) {
+  const ChainModel m = ParseOk(Model(kBody, kDof));
+  const nlohmann::json j = ChainModelToJson(m);
+  EXPECT_FALSE(j.contains("fitted"));
+  EXPECT_EQ(j["fit"]["weights"]["frequency"], 1.0);
+  FitRecord record;
+  Diagnostics d;
+  ASSERT_TRUE(ParseChainModel(Model(kBody, kDof, R"(, "fit": {"band_hz": [10, 90]})"), "t.json", &d, &record));
+  EXPECT_EQ(record.settings.band_hi_hz, 90.0);
+  EXPECT_TRUE(record.covariance.empty());
+  EXPECT_NE(ParseError(Model(kBody, kDof, R"(, "fit": {"band_hz": [90, 10]})")).find("field 'fit.band_hz': expected 0 <= lo < hi"),
+            std::string::npos);
 }
 
 const std::string kCausalDof =

@@ -52,22 +52,23 @@ TEST(ModelStability, BySemiDiscretizationAgreesWithTheZeroOrderSolutionOnATwoDof
     EXPECT_NEAR(sd.boundary.depth_m[i] / zoa.boundary.depth_m[i] - 1, 0, 0.05) << o.rpm[i] << " rpm";
 }
 
-/// The model with a covariance on k_x and b_x: relative standard deviations 2 % and 5 %, correlation 0.3.
-ChainModel WithCovariance(ChainModel model, double scale = 1.0) {
+/// A covariance of the model's k_x and b_x: relative standard deviations 2 % and 5 %, correlation 0.3.
+FittedCovariance CovarianceOf(const ChainModel& model, double scale = 1.0) {
   const auto params = ListParameters(model);
   const Eigen::VectorXd v = StartValues(params);
   const double sk = 0.02 * v[FindParameter(params, "k_x")], sb = 0.05 * v[FindParameter(params, "b_x")];
-  model.covariance_names = {"k_x", "b_x"};
-  model.covariance.resize(2, 2);
-  model.covariance << sk * sk, 0.3 * sk * sb, 0.3 * sk * sb, sb * sb;
-  model.covariance *= scale;
-  return model;
+  FittedCovariance covariance;
+  covariance.names = {"k_x", "b_x"};
+  covariance.matrix.resize(2, 2);
+  covariance.matrix << sk * sk, 0.3 * sk * sb, 0.3 * sk * sb, sb * sb;
+  covariance.matrix *= scale;
+  return covariance;
 }
 
 TEST(ModelStability, BandFromTheCovarianceHoldsTheDepthAndScalesWithTheStandardDeviation) {
   const StabilityOptions o = Slotting(3, 200, 2000, 100);
-  const StabilityResult r = ModelStability(WithCovariance(Translations(false)), o);
-  const StabilityResult r4 = ModelStability(WithCovariance(Translations(false), 4.0), o);
+  const StabilityResult r = ModelStability(Translations(false), o, CovarianceOf(Translations(false)));
+  const StabilityResult r4 = ModelStability(Translations(false), o, CovarianceOf(Translations(false), 4.0));
   ASSERT_EQ(r.depth_lo_m.size(), o.rpm.size());
   EXPECT_EQ(r.band_parameters, 2);
   EXPECT_NE(r.band_method.find("linearisation"), std::string::npos);
@@ -89,9 +90,10 @@ TEST(ModelStability, BandFromTheCovarianceHoldsTheDepthAndScalesWithTheStandardD
 TEST(ModelStability, BandAgreesWithSamplingTheCovarianceAtTheLowestSpeedOfTheLobes) {
   // 400 draws of (k_x, b_x) from the covariance: the 2.5 and 97.5 % quantiles of the critical depth
   // at the speed of the lowest boundary match the linearised band within 15 % of its width.
-  const ChainModel model = WithCovariance(Translations(false));
+  const ChainModel model = Translations(false);
+  const FittedCovariance covariance = CovarianceOf(model);
   StabilityOptions o = Slotting(3, 200, 2000, 100);
-  const StabilityResult r = ModelStability(model, o);
+  const StabilityResult r = ModelStability(model, o, covariance);
   size_t at = 0;
   for (size_t i = 0; i < o.rpm.size(); ++i)
     if (r.boundary.depth_m[i] < r.boundary.depth_m[at]) at = i;
@@ -99,7 +101,7 @@ TEST(ModelStability, BandAgreesWithSamplingTheCovarianceAtTheLowestSpeedOfTheLob
   o.band = false;
   const auto params = ListParameters(model);
   const Eigen::VectorXd v = StartValues(params);
-  const Eigen::Matrix2d L = model.covariance.llt().matrixL();
+  const Eigen::Matrix2d L = covariance.matrix.llt().matrixL();
   std::mt19937 rng(7);
   std::normal_distribution<double> z;
   std::vector<double> depths;

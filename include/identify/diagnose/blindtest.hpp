@@ -30,6 +30,7 @@ struct BlindTestOptions {
   std::vector<EffectKind> kinds;  ///< effect classes (empty: the whole library); "none" is always one
   int threads = 0;                ///< trials run in parallel, one thread each (0: all cores)
   DiagnosisOptions diagnosis;     ///< its thread counts are set to 1
+  FitDataOptions data;            ///< how each trial's data are prepared (settings: the model file's)
   HammerTestOptions hammer;       ///< its seed is set per trial
 };
 

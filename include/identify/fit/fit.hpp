@@ -37,7 +37,7 @@ struct FitOptions {
   int simplex_max_evaluations = 0;  ///< per start; 0: 30 per free parameter
   int refine_max_iterations = 200;  ///< Levenberg-Marquardt iterations of the final refinement
   int refine_candidates = 3;        ///< distinct optima refined on the whole objective
-  std::optional<ObjectiveWeights> weights;  ///< default: the model's fit.weights
+  std::optional<ObjectiveWeights> weights;  ///< default: the model file's fit.weights (FitData::settings)
   bool assignment_moves = true;     ///< step 2's DOF exchanges (off: the plain multistart)
   /// Uncertainties the global stage (steps 1-2) assumes for the modal terms. Wider than the
   /// measurement's, for frequencies above all: the measured frequencies alone are met by many
@@ -113,7 +113,8 @@ struct FitResult {
   std::optional<std::pair<double, Eigen::VectorXd>> alternative;  ///< values in the input model's order
   double seconds = 0;
   std::vector<std::pair<std::string, double>> stage_seconds;  ///< multistart, refinement, intervals
-  ChainModel fitted_model;        ///< the input model with the fitted values and covariance
+  ChainModel fitted_model;        ///< the input model with the fitted values
+  FittedCovariance fitted_covariance;  ///< of fitted_model's free parameters in SI (its model file's)
 };
 
 /// Fits `model` to `data` (whose `modes` hold the estimator's measured modes): the multistart

@@ -13,6 +13,7 @@
 #include "identify/measurement/frf_data.hpp"
 #include "identify/estimation/modal_estimation.hpp"
 #include "identify/model/chain_model.hpp"
+#include "identify/model/fit_record.hpp"
 
 namespace identify {
 
@@ -57,15 +58,21 @@ struct FitData {
   int window_power = 2;
   double band_lo_hz = 0, band_hi_hz = 0;
   std::vector<std::string> notes;  ///< what was decided on reading (band, channels left out)
+  /// The model file's fit settings the data were prepared with (FitDataOptions::settings): their
+  /// objective weights are the fit's (ObjectiveWeightsOf), and a fitted model file carries them on.
+  FitSettings settings;
 
   int num_lines() const { return static_cast<int>(f_hz.size()); }
   int num_channels() const { return static_cast<int>(channels.size()); }
 };
 
 struct FitDataOptions {
-  double band_lo_hz = 0;  ///< 0: from the model's fit.band_hz, else automatic from coherence
-  double band_hi_hz = 0;  ///< 0: model's, else the last line
-  /// Channel weights rho_w by name, overriding the model's fit.channel_weights.
+  /// The model file's fit settings (FitRecord::settings of model/fit_record.hpp): their band and
+  /// channel weights apply where the fields below give none; FitData carries them on.
+  FitSettings settings;
+  double band_lo_hz = 0;  ///< 0: from settings.band_lo_hz (fit.band_hz), else automatic from coherence
+  double band_hi_hz = 0;  ///< 0: from settings.band_hi_hz, else the last line
+  /// Channel weights rho_w by name, overriding settings.channel_weights (fit.channel_weights).
   std::vector<std::pair<std::string, double>> channel_weights;
   /// RMS angle between a hammer blow and its nominal direction [deg]. Averaging n blows leaves
   /// a mean deviation of that size / sqrt(n) that leaks the other excitation columns into each

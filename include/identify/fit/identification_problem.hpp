@@ -35,8 +35,9 @@ struct ObjectiveWeights {
   double residue = 1.0;     ///< a4 (the residue term the paper's conclusion asks for)
 };
 
-/// The weights of the model's "fit" section, or `override` where given (a command line's).
-ObjectiveWeights ObjectiveWeightsOf(const ChainModel& model, const std::optional<ObjectiveWeights>& override = {});
+/// The weights of the model file's "fit" section the data were prepared with (FitData::settings),
+/// or `override` where given (a command line's).
+ObjectiveWeights ObjectiveWeightsOf(const FitData& data, const std::optional<ObjectiveWeights>& override = {});
 
 /// Floors of the modal uncertainties (relative), used where the estimator's spread is smaller:
 /// the spread over model orders understates what a rational-fraction fit really knows.

@@ -18,7 +18,7 @@ struct RefineOptions {
 
 /// Refines all free parameters of `model` against `data` from `values` (all parameter values,
 /// in ListParameters order; clamped to the bounds). `fit_options` supplies the objective weights
-/// (default: the model's), the identifiability factor and the blow directions (freed as
+/// (default: the model file's, FitData::settings), the identifiability factor and the blow directions (freed as
 /// Identify frees them; start at the model's values); its multistart settings are unused.
 /// Never throws for numerical trouble: ok is false when `values` is not a physical model,
 /// converged false when the refinement stopped before its tolerance. starts_total is 1 and

@@ -1,6 +1,8 @@
 // The description of a machine: rigid bodies carried by one another, the compliant degrees of
-// freedom between them, named points, gravity. Immutable once loaded (like Pinocchio's Model);
-// everything computed from it lives elsewhere (dynamics/, modal/).
+// freedom between them, named points, gravity, and how the test observes it. Immutable once
+// loaded (like Pinocchio's Model); everything computed from it lives elsewhere (dynamics/,
+// modal/), and what a model file holds besides the machine, the fit's settings and a fitted
+// model's covariance, is a FitRecord (model/fit_record.hpp).
 //
 // Frames: one global frame (for DROOP & REIN the gantry frame: x along the guideways, y along the
 // crossbeam, z up). All coordinates are given in the unstrained state, in metres.
@@ -111,19 +113,6 @@ struct Observation {
   bool active = false;         ///< any of the above present in the model file
 };
 
-/// Weights of the fit's objective (the paper's eq. 9 made sound; see ObjectiveWeights in
-/// fit/identification_problem.hpp).
-struct FitSettings {
-  double weight_frequency = 1.0;   ///< a1
-  double weight_damping = 1.0;     ///< a2
-  double weight_receptance = 1.0;  ///< a3
-  double weight_residue = 1.0;     ///< the residue term the paper's conclusion asks for
-  /// rho_w per channel name (Hxx, Hyx, ...); channels absent here have weight 1.
-  std::vector<std::pair<std::string, double>> channel_weights;
-  double band_lo_hz = 0.0;  ///< lines below are not fitted (0: from the data's coherence)
-  double band_hi_hz = 0.0;  ///< lines above are not fitted (0: all)
-};
-
 /// The whole description. Bodies are stored parents first; DOFs in the file's order, which is
 /// the order of X in every matrix the tool prints.
 class ChainModel {
@@ -138,12 +127,6 @@ class ChainModel {
   int measurement_point = -1;   ///< index into points: where the FRFs are measured (P)
   Gravity gravity;
   Observation observation;
-  FitSettings fit;
-  /// Fitted parameters' covariance, as written by the fit (empty if none) [SI^2], rows and
-  /// columns named by `covariance_names` (the free parameters, named as ListParameters of
-  /// model/parameters.hpp names them); kept so that a fitted model can be passed on.
-  std::vector<std::string> covariance_names;
-  Eigen::MatrixXd covariance;
 
   int num_dofs() const { return static_cast<int>(dofs.size()); }
   int num_bodies() const { return static_cast<int>(bodies.size()); }

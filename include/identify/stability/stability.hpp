@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "identify/model/chain_model.hpp"
+#include "identify/model/fit_record.hpp"
 #include "identify/simulate/state_space.hpp"
 #include "identify/stability/milling.hpp"
 #include "identify/stability/semi_discretization.hpp"
@@ -49,9 +50,11 @@ struct StabilityResult {
   std::string source;        ///< "model" or the measurement's file
 };
 
-/// The lobes of the model at its (fitted) parameter values. Throws InputError when the model has
-/// no measurement point or its matrices are not physical, NumericalError when its poles fail.
-StabilityResult ModelStability(const ChainModel& model, const StabilityOptions& options);
+/// The lobes of the model at its (fitted) parameter values, with the band of `covariance` (a
+/// fitted model file's, FitRecord::covariance; none if empty). Throws InputError when the model
+/// has no measurement point or its matrices are not physical, NumericalError when its poles fail.
+StabilityResult ModelStability(const ChainModel& model, const StabilityOptions& options,
+                               const FittedCovariance& covariance = {});
 
 /// The zero-order lobes of a measured tip receptance (no band).
 StabilityResult MeasuredStability(const TipReceptance& tip, const StabilityOptions& options);
