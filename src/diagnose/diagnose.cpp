@@ -91,7 +91,7 @@ struct Refit {
 // Refits a candidate from the current fit: every start set of its new parameters, Levenberg-
 // Marquardt on the whole objective; the best.
 Refit RefitCandidate(const EffectCandidate& c, const FitData& data) {
-  const IdentificationProblem p(c.model, data, ObjectiveWeightsOf(c.model));
+  const IdentificationProblem p(c.model, data, ObjectiveWeightsOf(data));
   std::vector<Eigen::VectorXd> starts;
   if (c.start_sets.empty()) starts.push_back(p.StartX());
   for (const auto& set : c.start_sets) {
@@ -126,7 +126,7 @@ EffectScore Score(const EffectCandidate& c, const FitData& data, const ModalEsti
   s.gap_before = gap0.total;
   const Refit r = RefitCandidate(c, data);
   if (!std::isfinite(r.cost)) return s;
-  const IdentificationProblem p(c.model, data, ObjectiveWeightsOf(c.model));
+  const IdentificationProblem p(c.model, data, ObjectiveWeightsOf(data));
   s.ok = true;
   s.x = r.x;
   s.fitted = WithParameterValues(c.model, p.parameters(), p.Values(r.x));
@@ -162,7 +162,7 @@ EffectScore Score(const EffectCandidate& c, const FitData& data, const ModalEsti
 // fitted model without it).
 void FillSize(const ChainModel& base, const FitData& data, const DiagnosisOptions& options, EffectScore* s) {
   s->identifiable_size = IdentifiableDifference(base, s->fitted);
-  const IdentificationProblem p(s->fitted, data, ObjectiveWeightsOf(s->fitted));
+  const IdentificationProblem p(s->fitted, data, ObjectiveWeightsOf(data));
   const FitResult at = EvaluateAt(p, p.StartX(), true, options.fit);
   s->size.clear();
   for (const auto& e : at.parameters)
@@ -193,7 +193,7 @@ struct Baseline {
 Baseline MeasureBaseline(const ChainModel& fitted, const FitData& data, const ModalEstimate& estimate) {
   Baseline b;
   b.fitted = fitted;
-  const IdentificationProblem p0(fitted, data, ObjectiveWeightsOf(fitted));
+  const IdentificationProblem p0(fitted, data, ObjectiveWeightsOf(data));
   b.gap = AnalyseGap(p0, p0.StartX(), estimate);
   int heldout_residuals = 0;
   b.heldout = HeldOut(fitted, data, &heldout_residuals);
@@ -259,7 +259,7 @@ std::optional<EffectScore> BestSecondEffect(const std::vector<EffectScore>& effe
                                             const FitData& data, const ModalEstimate& estimate,
                                             const DiagnosisOptions& options) {
   const EffectScore& best = effects.front();
-  const IdentificationProblem pb(best.fitted, data, ObjectiveWeightsOf(best.fitted));
+  const IdentificationProblem pb(best.fitted, data, ObjectiveWeightsOf(data));
   const EffectHints hints1 = Hints(AnalyseGap(pb, pb.StartX(), estimate), data);
   std::vector<const EffectScore*> seconds;
   for (size_t i = 1; i < effects.size() && static_cast<int>(seconds.size()) < options.second_candidates; ++i)
@@ -347,7 +347,7 @@ Diagnosis Diagnose(const ChainModel& model, const FitData& data, const ModalEsti
     out.best_two = BestSecondEffect(out.effects, base, data, estimate, options);
     if (out.best_two) accepted = out.best_two->fitted;
   }
-  const IdentificationProblem pa(accepted, data, ObjectiveWeightsOf(accepted));
+  const IdentificationProblem pa(accepted, data, ObjectiveWeightsOf(data));
   out.gap_after = AnalyseGap(pa, pa.StartX(), estimate);
   Judge(base, options, &out);
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -264,8 +264,8 @@ FitResult EvaluateAt(const IdentificationProblem& problem, const Eigen::VectorXd
   // The fitted model: values and their covariance in SI (dp = p dx for log-scaled parameters).
   res.fitted_model = WithParameterValues(problem.model(), problem.parameters(), res.values);
   const Eigen::VectorXd dpdx = problem.ValueDerivative(x);
-  res.fitted_model.covariance_names = res.free_names;
-  res.fitted_model.covariance = dpdx.asDiagonal() * res.covariance_x * dpdx.asDiagonal();
+  res.fitted_covariance.names = res.free_names;
+  res.fitted_covariance.matrix = dpdx.asDiagonal() * res.covariance_x * dpdx.asDiagonal();
   return res;
 }
 

@@ -75,7 +75,7 @@ double Distance(const Eigen::VectorXd& a, const Eigen::VectorXd& b) { return (a 
 // floors, or, without measured modes, with the receptance.
 struct SearchProblems {
   SearchProblems(const ChainModel& model, const FitData& data, const FitOptions& options)
-      : weights(ObjectiveWeightsOf(model, options.weights)),
+      : weights(ObjectiveWeightsOf(data, options.weights)),
         search_receptance(data.modes.empty()),
         problem(model, data, weights),
         search(model, data, SearchWeights(weights, search_receptance), options.search_floors) {}
@@ -398,7 +398,7 @@ FitResult Identify(const ChainModel& model, const FitData& data, const FitOption
     for (size_t c = 0; c < 3; ++c)
       if (!model.observation.blow[b][c].fixed) at_optimum.observation.blow[b][c] = model.observation.blow[b][c];
   if (options.blow_directions) at_optimum = WithFreeBlowDirections(at_optimum, data, options.blow_bound);
-  const IdentificationProblem problem(at_optimum, data, ObjectiveWeightsOf(at_optimum, options.weights));
+  const IdentificationProblem problem(at_optimum, data, ObjectiveWeightsOf(data, options.weights));
   if (problem.num_free() == static_cast<int>(stage.free_names.size())) return stage;  // nothing to add
   const internal::LocalResult r =
       internal::LevenbergMarquardt(problem, problem.StartX(), true, std::max(1, options.refine_max_iterations));

@@ -193,7 +193,7 @@ TEST(FitResult, BriefAndFullReportsSayWhyTheFitStoppedAndWhatItFound) {
 TEST(FitResult, EvaluateAtIsAnEvaluation) {
   const ChainModel model = testing::DroopRein();
   const FitData data = testing::MakeSyntheticFitData(testing::KnownTruth(), 0.0);
-  const IdentificationProblem problem(model, data, ObjectiveWeightsOf(model));
+  const IdentificationProblem problem(model, data, ObjectiveWeightsOf(data));
   const FitResult r = EvaluateAt(problem, problem.StartX(), false, {});
   EXPECT_EQ(r.termination, FitTermination::kEvaluated);
   EXPECT_TRUE(r.ok());
