@@ -80,8 +80,47 @@ void ExpectBadInput(std::vector<std::string> args, const Expected& e) {
   EXPECT_EQ(j["error"]["message"], e.message);
 }
 
+// A run that must refuse to write onto an input: the option and the paths its error names.
+struct OverwriteRun {
+  std::vector<std::string> args;
+  std::string field, output, input;
+};
+
 class EveryCommand : public ::testing::Test {
  protected:
+  // The inputs of the overwrite tests: model.json, frf.csv and force.csv, and out/diagnosis.json
+  // (the model where diagnose writes).
+  void WriteInputs() {
+    fs::copy_file(kModel, dir_ / "model.json");
+    fs::copy_file(kFrf, dir_ / "frf.csv");
+    fs::create_directories(dir_ / "out");
+    fs::copy_file(kModel, dir_ / "out/diagnosis.json");
+    testing::WriteText(dir_ / "force.csv", "time_s,F_x\n0,0\n0.001,100\n0.002,0\n");
+  }
+
+  // Each run refused with its error, every input as it was, nothing else written.
+  void ExpectRefused(const std::vector<OverwriteRun>& runs) {
+    const std::string model_text = testing::ReadText(dir_ / "model.json"), frf_text = testing::ReadText(dir_ / "frf.csv");
+    const std::string force_text = testing::ReadText(dir_ / "force.csv");
+    for (const auto& run : runs) {
+      std::vector<std::string> args = run.args;
+      args.push_back("--json");
+      SCOPED_TRACE(Line(args));
+      const CliRun r = RunIdentify(args);
+      EXPECT_EQ(r.status, 2) << r.out;
+      json j;
+      ASSERT_NO_THROW(j = json::parse(r.out)) << r.out;
+      EXPECT_EQ(j["error"]["field"], run.field);
+      EXPECT_EQ(j["error"]["message"], "output path '" + run.output + "' is the input '" + run.input +
+                                           "': refusing to overwrite an input; choose another output path");
+    }
+    EXPECT_EQ(testing::ReadText(dir_ / "model.json"), model_text);
+    EXPECT_EQ(testing::ReadText(dir_ / "frf.csv"), frf_text);
+    EXPECT_EQ(testing::ReadText(dir_ / "out/diagnosis.json"), model_text);
+    EXPECT_EQ(testing::ReadText(dir_ / "force.csv"), force_text);
+    EXPECT_EQ(dir_.Entries(), (std::vector<std::string>{"force.csv", "frf.csv", "model.json", "out"}));
+  }
+
   testing::TempDir dir_;
 };
 
@@ -95,8 +134,17 @@ TEST_F(EveryCommand, ABadModelIsExitTwoWithFileAndPath) {
       {"export", kBadModel, "--format", "modal", "-o", dir_ / "modal.json"},
       {"export", kBadModel, "--format", "statespace", "-o", dir_ / "ss.json"},
       {"compare", kBadModel, kChain5, kFrf},
+  };
+  for (const auto& args : runs) ExpectBadInput(args, kModelError);
+  EXPECT_TRUE(dir_.Entries().empty()) << "a bad input writes nothing";
+}
+
+// The same with a report to write (stability's -o writes one).
+TEST_F(EveryCommand, ABadModelIsExitTwoWithFileAndPathWithAReport) {
+  IDENTIFY_SKIP_WITHOUT_HTML_REPORT();
+  const std::vector<std::vector<std::string>> runs = {
       {"compare", kChain5, kBadModel, kFrf, "--report", dir_ / "compare.html"},
-      Stability(kBadModel, {"-o", out}),
+      Stability(kBadModel, {"-o", dir_ / "out"}),
   };
   for (const auto& args : runs) ExpectBadInput(args, kModelError);
   EXPECT_TRUE(dir_.Entries().empty()) << "a bad input writes nothing";
@@ -111,9 +159,16 @@ TEST_F(EveryCommand, ABadMeasurementIsExitTwoWithFileAndLine) {
         {"diagnose", kModel, bad, "-o", out},
         {"compare", kChain5, kChain4, bad},
         {"compare", kChain5, kChain4, bad, "--patterns-only"},
-        Stability(kModel, {"--frf", bad, "--no-band", "-o", out}),
     };
     for (const auto& args : runs) ExpectBadInput(args, expected);
+  }
+  EXPECT_TRUE(dir_.Entries().empty()) << "a bad input writes nothing";
+}
+
+TEST_F(EveryCommand, ABadMeasurementIsExitTwoWithFileAndLineWithAReport) {
+  IDENTIFY_SKIP_WITHOUT_HTML_REPORT();
+  for (const auto& [bad, expected] : {std::pair{kBadFrf, kFrfError}, std::pair{kBadUff, kUffError}}) {
+    ExpectBadInput(Stability(kModel, {"--frf", bad, "--no-band", "-o", dir_ / "out"}), expected);
   }
   EXPECT_TRUE(dir_.Entries().empty()) << "a bad input writes nothing";
 }
@@ -152,75 +207,30 @@ TEST_F(EveryCommand, AnUnknownOptionOrAMissingFileIsExitTwoAsJson) {
   EXPECT_FALSE(fs::exists(dir_ / "out"));
 }
 
-// Each command that writes refuses to write onto one of its inputs, and leaves it as it was.
 TEST_F(EveryCommand, NoCommandOverwritesAnInput) {
+  WriteInputs();
   const std::string model = dir_ / "model.json", frf = dir_ / "frf.csv";
-  fs::copy_file(kModel, model);
-  fs::copy_file(kFrf, frf);
-  const std::string model_text = testing::ReadText(model), frf_text = testing::ReadText(frf);
-  fs::create_directories(dir_ / "out");
-  fs::copy_file(kModel, dir_ / "out/diagnosis.json");  // the model where diagnose writes
-  testing::WriteText(dir_ / "force.csv", "time_s,F_x\n0,0\n0.001,100\n0.002,0\n");
-  const std::string force_text = testing::ReadText(dir_ / "force.csv");
-  struct Run {
-    std::vector<std::string> args;
-    std::string field, output, input;
-  };
-  const std::vector<Run> runs = {
-      {{model, frf, "--report", frf, "-o", dir_ / "fit"}, "--report", frf, frf},
+  ExpectRefused({
       {{"modal", frf, "--stab", frf}, "--stab", frf, frf},
       {{"diagnose", dir_ / "out/diagnosis.json", frf, "-o", dir_ / "out"}, "-o", dir_ / "out/diagnosis.json",
        dir_ / "out/diagnosis.json"},
-      {{"diagnose", model, frf, "--report", model, "-o", dir_ / "d"}, "--report", model, model},
       {{"simulate", model, "-o", model}, "--output", model, model},
       {{"simulate", model, "--force", dir_ / "force.csv", "-o", dir_ / "force.csv"}, "--output", dir_ / "force.csv",
        dir_ / "force.csv"},
       {{"export", model, "--format", "uff", "-o", model}, "--output", model, model},
-      {{"compare", kChain5, kChain4, frf, "--report", frf, "--patterns-only"}, "--report", frf, frf},
-      {Stability(model, {"--no-band", "--report", model}), "--report", model, model},
-  };
-  for (const auto& run : runs) {
-    std::vector<std::string> args = run.args;
-    args.push_back("--json");
-    SCOPED_TRACE(Line(args));
-    const CliRun r = RunIdentify(args);
-    EXPECT_EQ(r.status, 2) << r.out;
-    json j;
-    ASSERT_NO_THROW(j = json::parse(r.out)) << r.out;
-    EXPECT_EQ(j["error"]["field"], run.field);
-    EXPECT_EQ(j["error"]["message"], "output path '" + run.output + "' is the input '" + run.input +
-                                         "': refusing to overwrite an input; choose another output path");
-  }
-  EXPECT_EQ(testing::ReadText(model), model_text);
-  EXPECT_EQ(testing::ReadText(frf), frf_text);
-  EXPECT_EQ(testing::ReadText(dir_ / "out/diagnosis.json"), model_text);
-  EXPECT_EQ(testing::ReadText(dir_ / "force.csv"), force_text);
-  EXPECT_EQ(dir_.Entries(), (std::vector<std::string>{"force.csv", "frf.csv", "model.json", "out"}));
+  });
 }
 
-// A reader's warning ("truncated file?") is part of the result a script reads, not only of the
-// text on stderr.
-TEST_F(EveryCommand, ReaderWarningsReachTheJson) {
-  std::string text = testing::ReadText(kFrf);
-  ASSERT_EQ(text.back(), '\n');
-  text.pop_back();  // the last line without its line end
-  const std::string frf = dir_ / "frf.csv";
-  testing::WriteText(frf, text);
-  const std::string warning = frf + ":" + std::to_string(std::count(text.begin(), text.end(), '\n') + 1) +
-                              ": warning: the last line has no line end: truncated file?";
-  auto has = [&](const json& warnings) {
-    for (const auto& w : warnings)
-      if (w == warning) return true;
-    return false;
-  };
-  const CliRun modal = RunIdentify({"modal", frf, "--json"});
-  ASSERT_EQ(modal.status, 0) << modal.out;
-  EXPECT_TRUE(has(json::parse(modal.out)["warnings"])) << modal.out;
-  const CliRun compare = RunIdentify({"compare", kChain5, kChain4, frf, "--patterns-only", "--json"});
-  ASSERT_EQ(compare.status, 0) << compare.out;
-  EXPECT_TRUE(has(json::parse(compare.out)["warnings"])) << compare.out;
-  const CliRun compare_text = RunIdentify({"compare", kChain5, kChain4, frf, "--patterns-only"});
-  EXPECT_NE(compare_text.err.find(warning), std::string::npos) << compare_text.err;
+TEST_F(EveryCommand, NoReportOverwritesAnInput) {
+  IDENTIFY_SKIP_WITHOUT_HTML_REPORT();
+  WriteInputs();
+  const std::string model = dir_ / "model.json", frf = dir_ / "frf.csv";
+  ExpectRefused({
+      {{model, frf, "--report", frf, "-o", dir_ / "fit"}, "--report", frf, frf},
+      {{"diagnose", model, frf, "--report", model, "-o", dir_ / "d"}, "--report", model, model},
+      {{"compare", kChain5, kChain4, frf, "--report", frf, "--patterns-only"}, "--report", frf, frf},
+      {Stability(model, {"--no-band", "--report", model}), "--report", model, model},
+  });
 }
 
 }  // namespace

@@ -117,6 +117,15 @@ TEST_F(FitCommand, NeverOverwritesAnInput) {
                 "': refusing to overwrite an input; choose another output path");
   EXPECT_EQ(testing::ReadText(model), before);
 
+  // identify modal --stab onto its input.
+  const CliRun stab = RunIdentify({"modal", frf_, "--stab", frf_, "--json"});
+  EXPECT_EQ(stab.status, 2);
+  EXPECT_EQ(json::parse(stab.out)["error"]["field"], "--stab");
+  EXPECT_EQ(testing::ReadText(frf_).substr(0, 19), "# format: frf-csv/1");
+}
+
+TEST_F(FitCommand, NeverWritesTheReportOntoAnInputOrAnotherOutput) {
+  IDENTIFY_SKIP_WITHOUT_HTML_REPORT();
   // The report onto the measurement, through a symbolic link, and onto another output.
   fs::create_symlink(frf_, dir_ / "link.csv");
   const CliRun report = RunIdentify({Model(Range(5e5), Range(2e6)), frf_, "--report", dir_ / "link.csv"});
@@ -131,17 +140,13 @@ TEST_F(FitCommand, NeverOverwritesAnInput) {
                            "' is where the fit writes 'frf_fit.csv'; choose another report path"),
             std::string::npos)
       << clash.err;
-
-  // identify modal --stab onto its input.
-  const CliRun stab = RunIdentify({"modal", frf_, "--stab", frf_, "--json"});
-  EXPECT_EQ(stab.status, 2);
-  EXPECT_EQ(json::parse(stab.out)["error"]["field"], "--stab");
   EXPECT_EQ(testing::ReadText(frf_).substr(0, 19), "# format: frf-csv/1");
 }
 
 // A full disk while writing (simulated by a file-size limit that the report exceeds): the
 // previous run's files stay together, no temporary is left, and the fit's result was printed.
 TEST_F(FitCommand, AWriteFailureLeavesThePreviousOutputsAndPrintsTheResult) {
+  IDENTIFY_SKIP_WITHOUT_HTML_REPORT();  // the report is the output too large to write
   const std::string model = Model(Range(5e5), Range(2e6));
   fs::create_directories(dir_ / "out");
   for (const char* name : {"fitted_model.json", "frf_fit.csv", "report.html"})
@@ -168,6 +173,7 @@ TEST_F(FitCommand, AWriteFailureLeavesThePreviousOutputsAndPrintsTheResult) {
 }
 
 TEST_F(FitCommand, WritesItsOutputsAndNoTemporary) {
+  IDENTIFY_SKIP_WITHOUT_HTML_REPORT();
   const CliRun r = RunIdentify({Model(Range(5e5), Range(2e6)), frf_, "-o", dir_ / "out", "--starts", "2"});
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_EQ(dir_.Entries("out"), (std::vector<std::string>{"fitted_model.json", "frf_fit.csv", "report.html"}));

@@ -20,6 +20,7 @@
 #include <sstream>
 
 #include "support/cli_files.hpp"
+#include "support/run_cli.hpp"
 #include "support/test_models.hpp"
 
 extern char** environ;
@@ -159,6 +160,7 @@ TEST_F(Interrupt, SigintInTheMultistartLeavesThePreviousOutputs) {
 // While writing: the outputs are prepared, the program waits to write the report into a pipe.
 // Neither an interrupt nor a kill (no handler runs) leaves a temporary or a changed file.
 TEST_F(Interrupt, AnyKillWhileWritingLeavesThePreviousOutputs) {
+  IDENTIFY_SKIP_WITHOUT_HTML_REPORT();  // the program waits in writing the report
   for (const int sig : {SIGTERM, SIGINT, SIGKILL}) {
     SCOPED_TRACE(sig);
     const std::string fifo = dir_ / "report.fifo";
@@ -177,6 +179,7 @@ TEST_F(Interrupt, AnyKillWhileWritingLeavesThePreviousOutputs) {
 
 // Left to finish, the same run replaces all three files with complete new ones.
 TEST_F(Interrupt, AnUninterruptedRunReplacesEveryOutput) {
+  IDENTIFY_SKIP_WITHOUT_HTML_REPORT();  // the report is one of the three
   Start({testing::SourcePath("models/droop_rein.json"), testing::SourcePath("measurements/droop_rein/frf.csv"), "-o",
          dir_ / "out", "--starts", "2"});
   WaitForOutput("\nwrote: ");

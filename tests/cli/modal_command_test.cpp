@@ -17,7 +17,7 @@ using testing::RunIdentify;
 using testing::SourcePath;
 
 TEST(ModalCommand, ReportOfTheShippedMeasurement) {
-  if (!HtmlReportAvailable()) GTEST_SKIP() << HtmlReportUnavailableMessage();
+  IDENTIFY_SKIP_WITHOUT_HTML_REPORT();
   testing::TempDir dir;
   const std::string frf = SourcePath("measurements/droop_rein/frf.csv");
   const CliRun r = RunIdentify({"modal", frf, "--report", dir / "modal.html", "--stab", dir / "stab.csv", "--json"});
@@ -36,7 +36,7 @@ TEST(ModalCommand, ReportOfTheShippedMeasurement) {
 }
 
 TEST(ModalCommand, ReportRefusesInputsAndTheStabFile) {
-  if (!HtmlReportAvailable()) GTEST_SKIP() << HtmlReportUnavailableMessage();
+  IDENTIFY_SKIP_WITHOUT_HTML_REPORT();
   testing::TempDir dir;
   const std::string frf = SourcePath("measurements/droop_rein/frf.csv");
   const CliRun onto_input = RunIdentify({"modal", frf, "--report", frf});

@@ -21,6 +21,7 @@
 #include "identify/common/atomic_file.hpp"
 #include "report/compare_demo.hpp"
 #include "report/report_demo.hpp"
+#include "support/run_cli.hpp"
 
 namespace identify {
 namespace {
@@ -200,7 +201,7 @@ class BrowserTest : public ::testing::Test {
     if (chromium_.empty()) {
       GTEST_SKIP() << "no Chromium found (install Debian's: apt-get install -y chromium, or set IDENTIFY_CHROMIUM)";
     }
-    if (!HtmlReportAvailable()) GTEST_SKIP() << HtmlReportUnavailableMessage();
+    IDENTIFY_SKIP_WITHOUT_HTML_REPORT();
   }
 
   /// Renders `doc` to <demo>/<name>.html, checks it in the browser, screenshots it.
