@@ -145,9 +145,7 @@ std::string DiagnosisText(const DiagnoseRun& run) {
 
 nlohmann::json DiagnosisJson(const DiagnoseRun& run) {
   const Diagnosis& d = *run.diagnosis;
-  nlohmann::json j;
-  j["model"] = run.model_path;
-  j["measurement"] = run.frf_path;
+  nlohmann::json j = {{"model", run.model_path}, {"measurement", run.frf_path}};
   j["verdict"] = d.verdict;
   j["sentence"] = d.sentence;
   j["effects"] = nlohmann::json::array();
@@ -164,34 +162,45 @@ nlohmann::json DiagnosisJson(const DiagnoseRun& run) {
   return j;
 }
 
-nlohmann::json DiagnoseReportDocument(const DiagnoseRun& run) {
-  const Diagnosis& d = *run.diagnosis;
-  nlohmann::json doc = NewReportDocument("Diagnosis of " + run.model->name, run.command,
-                                         {{"model", run.model_path}, {"measurement", run.frf_path}, {"verdict", d.verdict}});
-  std::vector<SummaryItem> items;
-  items.push_back({"verdict", d.verdict, "", d.verdict == "none" ? "ok" : "warning", ""});  // the sentence: beneath
-  items.push_back({"gap", d.gap.total, "", "", "standardised misfit beyond the modal estimate's"});
-  if (!d.effects.empty() && d.effects.front().significant)
-    items.push_back({"gap removed", 100 * d.effects.front().reduction, "%", "ok", EffectName(d.effects.front().kind)});
-  items.push_back({"time", d.seconds, "s", "", ""});
-  doc["sections"].push_back(SummarySection("summary", "Summary", items));
-  doc["sections"].push_back(TextSection("verdict", "Verdict", {d.sentence}));
+namespace {
 
-  // The gap map: channel x band.
+/// The candidates shown in the report: the first of the ranking.
+constexpr size_t kCandidatesShown = 20;
+
+void AddSummarySections(const DiagnoseRun& run, nlohmann::json* doc) {
+  const Diagnosis& d = *run.diagnosis;
+  std::vector<SummaryItem> items;
+  items.push_back({"verdict", d.verdict, "", d.verdict == "none" ? ReportStatus::kOk : ReportStatus::kWarning,
+                   ""});  // the sentence: beneath
+  items.push_back({"gap", d.gap.total, "", ReportStatus::kNone, "standardised misfit beyond the modal estimate's"});
+  if (!d.effects.empty() && d.effects.front().significant)
+    items.push_back({"gap removed", 100 * d.effects.front().reduction, "%", ReportStatus::kOk,
+                     EffectName(d.effects.front().kind)});
+  items.push_back({"time", d.seconds, "s", ReportStatus::kNone, ""});
+  (*doc)["sections"].push_back(SummarySection("summary", "Summary", items));
+  (*doc)["sections"].push_back(TextSection("verdict", "Verdict", {d.sentence}));
+}
+
+// The gap map: channel x band.
+nlohmann::json GapMapSection(const Diagnosis& d) {
   std::vector<std::string> band_labels;
   for (const auto& b : d.gap.bands) band_labels.push_back(b.label);
   nlohmann::json gap_map = HeatmapSection("gap-map", "Where the gap lies: share per channel and band [%]",
-                                          d.gap.channel_names, band_labels, 100.0 * d.gap.map, "sequential", true);
+                                          d.gap.channel_names, band_labels, 100.0 * d.gap.map,
+                                          HeatmapScale::kSequential, true);
   gap_map["nav_title"] = "Gap map";
   gap_map["colorbar_title"] = "share of the gap [%]";
   gap_map["x_title"] = "frequency band";
   gap_map["y_title"] = "channel";
-  doc["sections"].push_back(gap_map);
-  // Candidates ranked by gap removed (the first 20 of the ranking), the winner emphasised; then
-  // the held-out gain of the same candidates in the order of the ranking.
+  return gap_map;
+}
+
+// Candidates ranked by gap removed (the first of the ranking), the winner emphasised; then the
+// held-out gain of the same candidates in the order of the ranking.
+void AddCandidateSections(const Diagnosis& d, nlohmann::json* doc) {
   std::vector<const EffectScore*> shown;
   for (const auto& e : d.effects)
-    if (e.ok && shown.size() < 20) shown.push_back(&e);
+    if (e.ok && shown.size() < kCandidatesShown) shown.push_back(&e);
   std::vector<const EffectScore*> by_removed = shown;
   std::stable_sort(by_removed.begin(), by_removed.end(),
                    [](const EffectScore* a, const EffectScore* b) { return a->reduction > b->reduction; });
@@ -214,41 +223,46 @@ nlohmann::json DiagnoseReportDocument(const DiagnoseRun& run) {
   effects["description"] =
       "Share of the gap each candidate effect removes when it is added to the model and refitted; the winner of "
       "the ranking (held-out gain over its significance margin) is emphasised.";
-  doc["sections"].push_back(effects);
+  (*doc)["sections"].push_back(effects);
   nlohmann::json significance =
       BarsSection("significance", "Held-out gain over the significance margin (>1: significant)", ranking_labels,
                   {{"gain / margin", gain, {}}}, "gain / margin", ranking_labels.empty() ? -1 : 0, true);
   significance["nav_title"] = "Significance";
   significance["description"] = "In the order of the ranking (held-out gain minus the margin), best first.";
-  doc["sections"].push_back(significance);
+  (*doc)["sections"].push_back(significance);
+}
 
-  // FRFs before and after the winning effect.
-  if (!d.effects.empty() && d.effects.front().ok) {
-    const EffectScore& b = d.best_two ? *d.best_two : d.effects.front();
-    const IdentificationProblem before(d.base.fitted_model, *run.data, {});
-    const IdentificationProblem after(b.fitted, *run.data, {});
-    FitWorkspace wb = before.MakeWorkspace(), wa = after.MakeWorkspace();
-    const Eigen::VectorXd omega = 2.0 * std::numbers::pi * run.measured->freq_hz;
-    if (before.Evaluate(before.StartX(), &wb) && after.Evaluate(after.StartX(), &wa)) {
-      const Eigen::MatrixXcd Hb = before.ModelReceptanceAt(wb, omega), Ha = after.ModelReceptanceAt(wa, omega);
-      std::vector<FrfOverlayChannel> channels;
-      for (int k = 0; k < run.data->num_channels(); ++k) {
-        const int idx = run.measured->FindChannel(run.data->channels[static_cast<size_t>(k)].name);
-        FrfOverlayChannel ch;
-        ch.name = run.data->channels[static_cast<size_t>(k)].name;
-        ch.curves.push_back({"measured", "measured", run.measured->channels[static_cast<size_t>(idx)].values, {}});
-        ch.curves.push_back({"fitted model", "before", Hb.col(k), {}});
-        ch.curves.push_back({std::string("with ") + EffectName(b.kind), "after", Ha.col(k), {}});
-        ch.coherence = run.measured->channels[static_cast<size_t>(idx)].coherence;
-        channels.push_back(ch);
-      }
-      nlohmann::json frf = FrfOverlaySection("frf", std::string("Receptance before and after adding ") + EffectName(b.kind),
-                                             run.measured->freq_hz, channels, "m/N",
-                                             {run.data->band_lo_hz, run.data->band_hi_hz});
-      frf["nav_title"] = "FRFs";
-      doc["sections"].push_back(frf);
-    }
+// FRFs before and after the winning effect (with the second one when the best two were
+// refitted together); none when either model cannot be evaluated.
+void AddBeforeAndAfterSection(const DiagnoseRun& run, nlohmann::json* doc) {
+  const Diagnosis& d = *run.diagnosis;
+  const EffectScore& b = d.best_two ? *d.best_two : d.effects.front();
+  const IdentificationProblem before(d.base.fitted_model, *run.data, {});
+  const IdentificationProblem after(b.fitted, *run.data, {});
+  FitWorkspace wb = before.MakeWorkspace(), wa = after.MakeWorkspace();
+  const Eigen::VectorXd omega = 2.0 * std::numbers::pi * run.measured->freq_hz;
+  if (!before.Evaluate(before.StartX(), &wb) || !after.Evaluate(after.StartX(), &wa)) return;
+  const Eigen::MatrixXcd Hb = before.ModelReceptanceAt(wb, omega), Ha = after.ModelReceptanceAt(wa, omega);
+  std::vector<FrfOverlayChannel> channels;
+  for (int k = 0; k < run.data->num_channels(); ++k) {
+    const int idx = run.measured->FindChannel(run.data->channels[static_cast<size_t>(k)].name);
+    FrfOverlayChannel ch;
+    ch.name = run.data->channels[static_cast<size_t>(k)].name;
+    const FrfChannel& measured = run.measured->channels[static_cast<size_t>(idx)];
+    ch.curves.push_back({"measured", CurveRole::kMeasured, measured.values, {}});
+    ch.curves.push_back({"fitted model", CurveRole::kBefore, Hb.col(k), {}});
+    ch.curves.push_back({std::string("with ") + EffectName(b.kind), CurveRole::kAfter, Ha.col(k), {}});
+    ch.coherence = measured.coherence;
+    channels.push_back(ch);
   }
+  nlohmann::json frf = FrfOverlaySection("frf", std::string("Receptance before and after adding ") + EffectName(b.kind),
+                                         run.measured->freq_hz, channels, "m/N",
+                                         {run.data->band_lo_hz, run.data->band_hi_hz});
+  frf["nav_title"] = "FRFs";
+  (*doc)["sections"].push_back(frf);
+}
+
+nlohmann::json ModesSection(const Diagnosis& d) {
   std::vector<std::vector<nlohmann::json>> rows;
   for (const auto& m : d.gap.modes)
     rows.push_back({m.status, m.measured >= 0 ? nlohmann::json(m.f_measured) : nlohmann::json(nullptr),
@@ -261,7 +275,20 @@ nlohmann::json DiagnoseReportDocument(const DiagnoseRun& run) {
                                        "gap share [%]"},
                                       rows);
   modes["nav_title"] = "Modes";
-  doc["sections"].push_back(modes);
+  return modes;
+}
+
+}  // namespace
+
+nlohmann::json DiagnoseReportDocument(const DiagnoseRun& run) {
+  const Diagnosis& d = *run.diagnosis;
+  nlohmann::json doc = NewReportDocument("Diagnosis of " + run.model->name, run.command,
+                                         {{"model", run.model_path}, {"measurement", run.frf_path}, {"verdict", d.verdict}});
+  AddSummarySections(run, &doc);
+  doc["sections"].push_back(GapMapSection(d));
+  AddCandidateSections(d, &doc);
+  if (!d.effects.empty() && d.effects.front().ok) AddBeforeAndAfterSection(run, &doc);
+  doc["sections"].push_back(ModesSection(d));
   return doc;
 }
 

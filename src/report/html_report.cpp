@@ -10,7 +10,7 @@
 #include <stdexcept>
 
 #include "identify/common/atomic_file.hpp"
-#include "identify/model/kinematics.hpp"
+#include "identify/modal/mode_shape_geometry.hpp"
 #include "report/web_assets.hpp"
 
 #ifndef IDENTIFY_WEB_DIR
@@ -50,22 +50,10 @@ class Checker {
     return &*it;
   }
   bool String(const json& o, const std::string& path, const std::string& key, bool required) {
-    const json* v = Member(o, path, key, required);
-    if (!v) return !required;
-    if (!v->is_string()) {
-      Error(Join(path, key), "expected a string, got " + std::string(v->type_name()));
-      return false;
-    }
-    return true;
+    return Scalar(o, path, key, required, &json::is_string, "a string");
   }
   bool Number(const json& o, const std::string& path, const std::string& key, bool required) {
-    const json* v = Member(o, path, key, required);
-    if (!v) return !required;
-    if (!v->is_number()) {
-      Error(Join(path, key), "expected a number, got " + std::string(v->type_name()));
-      return false;
-    }
-    return true;
+    return Scalar(o, path, key, required, &json::is_number, "a number");
   }
   /// An array (of `length` entries unless length < 0); returns it or nullptr.
   const json* Array(const json& o, const std::string& path, const std::string& key, bool required,
@@ -85,27 +73,12 @@ class Checker {
   /// An array of numbers or nulls.
   const json* Numbers(const json& o, const std::string& path, const std::string& key, bool required,
                       long length = -1) {
-    const json* v = Array(o, path, key, required, length);
-    if (!v) return nullptr;
-    for (size_t i = 0; i < v->size(); ++i) {
-      if (!(*v)[i].is_number() && !(*v)[i].is_null()) {
-        Error(fmt::format("{}[{}]", Join(path, key), i), "expected a number or null");
-        return nullptr;
-      }
-    }
-    return v;
+    return ArrayOf(o, path, key, required, length, [](const json& v) { return v.is_number() || v.is_null(); },
+                   "expected a number or null");
   }
   const json* Strings(const json& o, const std::string& path, const std::string& key, bool required,
                       long length = -1) {
-    const json* v = Array(o, path, key, required, length);
-    if (!v) return nullptr;
-    for (size_t i = 0; i < v->size(); ++i) {
-      if (!(*v)[i].is_string()) {
-        Error(fmt::format("{}[{}]", Join(path, key), i), "expected a string");
-        return nullptr;
-      }
-    }
-    return v;
+    return ArrayOf(o, path, key, required, length, [](const json& v) { return v.is_string(); }, "expected a string");
   }
   /// Each entry of an array of objects, with its path.
   template <typename F>
@@ -119,6 +92,13 @@ class Checker {
       }
       check((*array)[i], p);
     }
+  }
+  /// A required array of objects that is not empty (else "has no <what>"), each entry checked.
+  template <typename F>
+  void NonEmptyObjects(const json& o, const std::string& path, const std::string& key, const char* what, F&& check) {
+    const json* array = Array(o, path, key, true);
+    if (array && array->empty()) Error(Join(path, key), std::string("has no ") + what);
+    Objects(array, Join(path, key), check);
   }
   bool OneOf(const json& o, const std::string& path, const std::string& key, const std::set<std::string>& allowed) {
     const json* v = Member(o, path, key, false);
@@ -137,6 +117,32 @@ class Checker {
   }
 
  private:
+  /// The member `key`, absent (fine unless required) or of the type `is` checks.
+  bool Scalar(const json& o, const std::string& path, const std::string& key, bool required, bool (json::*is)() const,
+              const char* expected) {
+    const json* v = Member(o, path, key, required);
+    if (!v) return !required;
+    if (!(v->*is)()) {
+      Error(Join(path, key), std::string("expected ") + expected + ", got " + std::string(v->type_name()));
+      return false;
+    }
+    return true;
+  }
+  /// An array (see Array) whose every entry passes `ok`; the first that does not is an error.
+  template <typename Ok>
+  const json* ArrayOf(const json& o, const std::string& path, const std::string& key, bool required, long length,
+                      Ok ok, const char* message) {
+    const json* v = Array(o, path, key, required, length);
+    if (!v) return nullptr;
+    for (size_t i = 0; i < v->size(); ++i) {
+      if (!ok((*v)[i])) {
+        Error(fmt::format("{}[{}]", Join(path, key), i), message);
+        return nullptr;
+      }
+    }
+    return v;
+  }
+
   Diagnostics* diagnostics_;
   bool ok_ = true;
 };
@@ -191,14 +197,10 @@ void CheckFrfOverlay(Checker& c, const json& s, const std::string& path) {
   c.String(s, path, "unit", false);
   c.OneOf(s, path, "x_scale", {"linear", "log"});
   c.Numbers(s, path, "band_hz", false, 2);
-  const json* channels = c.Array(s, path, "channels", true);
-  if (channels && channels->empty()) c.Error(path + ".channels", "has no channel");
-  c.Objects(channels, path + ".channels", [&](const json& ch, const std::string& p) {
+  c.NonEmptyObjects(s, path, "channels", "channel", [&](const json& ch, const std::string& p) {
     c.String(ch, p, "name", true);
     c.Numbers(ch, p, "coherence", false, lines);
-    const json* curves = c.Array(ch, p, "curves", true);
-    if (curves && curves->empty()) c.Error(p + ".curves", "has no curve");
-    c.Objects(curves, p + ".curves", [&](const json& curve, const std::string& q) {
+    c.NonEmptyObjects(ch, p, "curves", "curve", [&](const json& curve, const std::string& q) {
       c.String(curve, q, "label", true);
       c.OneOf(curve, q, "role", {"", "measured", "initial", "fitted", "before", "after"});
       long n = lines;
@@ -293,9 +295,7 @@ void CheckBars(Checker& c, const json& s, const std::string& path) {
   c.OneOf(s, path, "orientation", {"vertical", "horizontal"});
   if (!labels) return;
   const long n = static_cast<long>(labels->size());
-  const json* series = c.Array(s, path, "series", true);
-  if (series && series->empty()) c.Error(path + ".series", "has no series");
-  c.Objects(series, path + ".series", [&](const json& ser, const std::string& p) {
+  c.NonEmptyObjects(s, path, "series", "series", [&](const json& ser, const std::string& p) {
     c.String(ser, p, "name", true);
     c.Numbers(ser, p, "values", true, n);
     c.Numbers(ser, p, "errors", false, n);
@@ -309,9 +309,7 @@ void CheckLobes(Checker& c, const json& s, const std::string& path) {
   const json* rpm = c.Numbers(s, path, "rpm", true);
   if (!rpm) return;
   const long n = static_cast<long>(rpm->size());
-  const json* curves = c.Array(s, path, "curves", true);
-  if (curves && curves->empty()) c.Error(path + ".curves", "has no curves");
-  c.Objects(curves, path + ".curves", [&](const json& curve, const std::string& p) {
+  c.NonEmptyObjects(s, path, "curves", "curves", [&](const json& curve, const std::string& p) {
     c.String(curve, p, "label", true);
     c.OneOf(curve, p, "role", {"model", "measured", ""});
     c.Numbers(curve, p, "depth_mm", true, n);
@@ -504,6 +502,13 @@ json Rounded(const std::vector<double>& v) {
   return a;
 }
 
+/// The document's name of an enumerator: names[value], the names in the enumerators' order.
+template <typename Enum, size_t N>
+const char* NameOf(Enum value, const char* const (&names)[N]) {
+  const auto i = static_cast<size_t>(value);
+  return i < N ? names[i] : "";
+}
+
 json Section(const std::string& type, const std::string& id, const std::string& title) {
   json s = {{"type", type}, {"title", title}};
   if (!id.empty()) s["id"] = id;
@@ -611,6 +616,14 @@ void WriteHtmlReport(const std::string& path, const json& document) {
 // ---------------------------------------------------------------------------------------------
 // Builders.
 
+const char* ToString(ReportStatus status) { return NameOf(status, {"", "ok", "warning", "error"}); }
+
+const char* ToString(CurveRole role) { return NameOf(role, {"", "measured", "initial", "fitted", "before", "after"}); }
+
+const char* ToString(PoleStability stability) { return NameOf(stability, {"stable", "frequency", "damping", "new"}); }
+
+const char* ToString(HeatmapScale scale) { return NameOf(scale, {"diverging", "sequential"}); }
+
 json NewReportDocument(const std::string& title, const std::string& command,
                        const std::vector<std::pair<std::string, std::string>>& meta) {
   json doc = {{"format", kReportFormat}, {"title", title}, {"version", IDENTIFY_VERSION}, {"sections", json::array()}};
@@ -635,7 +648,7 @@ json SummarySection(const std::string& id, const std::string& title, const std::
   for (const auto& item : items) {
     json j = {{"label", item.label}, {"value", item.value.is_number() ? Round(item.value.get<double>()) : item.value}};
     if (!item.unit.empty()) j["unit"] = item.unit;
-    if (!item.status.empty()) j["status"] = item.status;
+    if (item.status != ReportStatus::kNone) j["status"] = ToString(item.status);
     if (!item.note.empty()) j["note"] = item.note;
     s["items"].push_back(j);
   }
@@ -669,7 +682,7 @@ json FrfOverlaySection(const std::string& id, const std::string& title, const Ei
     if (!ch.description.empty()) c["description"] = ch.description;
     if (ch.coherence.size() > 0) c["coherence"] = Rounded(ch.coherence);
     for (const auto& curve : ch.curves) {
-      json k = {{"label", curve.label}, {"role", curve.role}};
+      json k = {{"label", curve.label}, {"role", ToString(curve.role)}};
       if (curve.freq_hz.size() > 0) k["freq_hz"] = Rounded(curve.freq_hz);
       k["re"] = Rounded(Eigen::VectorXd(curve.values.real()));
       k["im"] = Rounded(Eigen::VectorXd(curve.values.imag()));
@@ -689,7 +702,7 @@ json StabilisationSection(const std::string& id, const std::string& title, const
     order.push_back(p.order);
     f.push_back(Round(p.f_hz));
     zeta.push_back(Round(p.zeta));
-    cls.push_back(p.stability);
+    cls.push_back(ToString(p.stability));
   }
   s["poles"] = {{"order", order}, {"f_hz", f}, {"zeta", zeta}, {"class", cls}};
   s["selected"] = json::array();
@@ -728,18 +741,18 @@ json ParametersSection(const std::string& id, const std::string& title, const st
 }
 
 json HeatmapSection(const std::string& id, const std::string& title, const std::vector<std::string>& rows,
-                    const std::vector<std::string>& columns, const Eigen::MatrixXd& values, const std::string& scale,
+                    const std::vector<std::string>& columns, const Eigen::MatrixXd& values, HeatmapScale scale,
                     bool annotate) {
   assert(values.rows() == static_cast<Eigen::Index>(rows.size()));
   assert(values.cols() == static_cast<Eigen::Index>(columns.size()));
   json s = Section("heatmap", id, title);
   s["rows"] = rows;
   s["columns"] = columns;
-  s["scale"] = scale;
+  s["scale"] = ToString(scale);
   s["annotate"] = annotate;
   s["values"] = json::array();
   for (Eigen::Index i = 0; i < values.rows(); ++i) s["values"].push_back(Rounded(Eigen::VectorXd(values.row(i).transpose())));
-  if (scale == "diverging") {
+  if (scale == HeatmapScale::kDiverging) {
     double m = 0.0;
     for (Eigen::Index i = 0; i < values.size(); ++i) {
       if (std::isfinite(values.data()[i])) m = std::max(m, std::abs(values.data()[i]));
@@ -802,207 +815,74 @@ std::vector<ModeComparisonRow> ModelModeRows(const ModalSolution& solution) {
 
 namespace {
 
-/// A point of the 3D drawing and the linear map from the DOFs to its displacement.
-struct DrawnPoint {
-  std::string name{};
-  std::string kind{};  ///< "point", "pivot", "cog", "ground"
-  int body = -1;
-  Eigen::Vector3d xyz = Eigen::Vector3d::Zero();
-  Eigen::MatrixXd map{};  ///< 3 x n [m per unit DOF]
-  std::vector<std::string> joints{};
-  bool label = false, measurement = false, grounded = false;
-};
-
-class Drawing {
- public:
-  explicit Drawing(const ChainModel& model) : model_(model) {
-    for (const auto& b : model.bodies) Extend(b.cog);
-    for (const auto& p : model.points) Extend(p.position);
-    for (const auto& d : model.dofs) {
-      if (d.kind == DofKind::kRotation) Extend(d.pivot);
-    }
-  }
-
-  /// Adds a point of `body` (-1: ground), or returns the one already drawn at the same place
-  /// that moves alike.
-  int Add(DrawnPoint p) {
-    p.map = p.body >= 0 ? LinearDisplacementMap(model_, p.body, p.xyz) : Eigen::MatrixXd::Zero(3, model_.num_dofs());
-    const double tol = 1e-9 * std::max(size(), 1.0);
-    for (size_t i = 0; i < points_.size(); ++i) {
-      DrawnPoint& q = points_[i];
-      if ((q.xyz - p.xyz).norm() <= tol && (q.map - p.map).norm() <= tol) {
-        q.grounded = q.grounded || p.grounded || p.kind == "ground";
-        q.joints.insert(q.joints.end(), p.joints.begin(), p.joints.end());
-        q.measurement = q.measurement || p.measurement;
-        return static_cast<int>(i);
-      }
-    }
-    if (p.kind == "ground") p.grounded = true;
-    points_.push_back(std::move(p));
-    return static_cast<int>(points_.size() - 1);
-  }
-
-  void Line(int a, int b, int body) {
-    if (a == b) return;
-    const auto key = std::minmax(a, b);
-    for (const auto& l : lines_) {
-      if (std::minmax(l[0], l[1]) == key) return;
-    }
-    lines_.push_back({a, b, body});
-  }
-
-  double size() const { return hi_.allFinite() ? (hi_ - lo_).norm() : 1.0; }
-  const std::vector<DrawnPoint>& points() const { return points_; }
-  const std::vector<std::array<int, 3>>& lines() const { return lines_; }
-
- private:
-  void Extend(const Eigen::Vector3d& v) {
-    lo_ = lo_.cwiseMin(v);
-    hi_ = hi_.cwiseMax(v);
-  }
-  const ChainModel& model_;
-  std::vector<DrawnPoint> points_;
-  std::vector<std::array<int, 3>> lines_;
-  Eigen::Vector3d lo_ = Eigen::Vector3d::Constant(INFINITY), hi_ = Eigen::Vector3d::Constant(-INFINITY);
-};
-
 json Vector3Json(const Eigen::Vector3d& v) { return {Round(v.x()), Round(v.y()), Round(v.z())}; }
+
+// A point of the drawing, named with the joints that pivot at it: "J (zeta, gamma)" for a named
+// point, "beta, gamma" for a pivot of two joints.
+json ChainPointJson(const ChainPoint& p) {
+  std::string name = p.name;
+  if (!p.joints.empty()) {
+    std::string list;
+    for (const auto& j : p.joints) list += (list.empty() ? "" : ", ") + j;
+    name += p.kind == ChainPointKind::kPoint ? " (" + list + ")" : ", " + list;
+  }
+  json j = {{"name", name}, {"xyz", Vector3Json(p.xyz)}, {"kind", ToString(p.kind)}, {"label", p.label}};
+  if (p.body >= 0) j["body"] = p.body;
+  if (p.measurement) j["measurement"] = true;
+  if (p.grounded) j["grounded"] = true;
+  return j;
+}
+
+json GeometryJson(const ChainModel& model, const ChainGeometry& geometry) {
+  json points = json::array();
+  for (const auto& p : geometry.points) points.push_back(ChainPointJson(p));
+  json lines = json::array();
+  for (const auto& l : geometry.segments) lines.push_back({{"from", l.from}, {"to", l.to}, {"body", l.body}});
+  json bodies = json::array();
+  for (const auto& b : model.bodies) bodies.push_back(b.name);
+  return {{"points", points}, {"lines", lines}, {"bodies", bodies}, {"up", Vector3Json(geometry.up)}};
+}
+
+// The mode's entry: "Mode <number>" (counted among the modes shown), its deflections, and where
+// it moves P.
+json ModeShapeJson(const ModeDeflection& shape, int number) {
+  const ModeSummary& row = shape.mode;
+  json re = json::array(), im = json::array();
+  for (const auto& w : shape.displacement) {
+    re.push_back(Vector3Json(w.real()));
+    im.push_back(Vector3Json(w.imag()));
+  }
+  std::string note;
+  if (row.overdamped) {
+    note = "overdamped (real pole)";
+  } else {
+    const int a = row.dominant_direction - 'x';
+    note = fmt::format("moves P mostly along {} ({:.0f} %)", row.dominant_direction,
+                       100.0 * row.direction_share[std::clamp(a, 0, 2)]);
+  }
+  return {{"label", fmt::format("Mode {}", number)},
+          {"f_hz", Round(row.f_hz)},
+          {"zeta", Round(row.zeta)},
+          {"note", note},
+          {"re", re},
+          {"im", im}};
+}
 
 }  // namespace
 
 json ModeShapeSection(const ChainModel& model, const ModalSolution& solution, const ModeShapeOptions& options,
                       const std::string& id, const std::string& title) {
-  const int n = model.num_dofs();
-  Drawing drawing(model);
-
-  // Named points first (their names label the drawing), then the joints, the COGs, the ground.
-  std::vector<int> named(model.points.size());
-  for (size_t i = 0; i < model.points.size(); ++i) {
-    const NamedPoint& p = model.points[i];
-    named[i] = drawing.Add({.name = p.name, .kind = "point", .body = p.body, .xyz = p.position, .label = true,
-                            .measurement = static_cast<int>(i) == model.measurement_point});
-  }
-  std::vector<int> pivot(static_cast<size_t>(n), -1);
-  for (int i = 0; i < n; ++i) {
-    const CompliantDof& d = model.dofs[static_cast<size_t>(i)];
-    if (d.kind != DofKind::kRotation) continue;
-    pivot[static_cast<size_t>(i)] =
-        drawing.Add({.name = d.name, .kind = "pivot", .body = d.body, .xyz = d.pivot, .joints = {d.name}, .label = true});
-  }
-  std::vector<int> cog(model.bodies.size());
-  for (size_t b = 0; b < model.bodies.size(); ++b) {
-    cog[b] = drawing.Add({.name = "COG " + model.bodies[b].name, .kind = "cog", .body = static_cast<int>(b),
-                          .xyz = model.bodies[b].cog});
-  }
-  // The joint nearest to the ground of each root body is anchored there.
-  for (size_t b = 0; b < model.bodies.size(); ++b) {
-    if (model.bodies[b].parent >= 0) continue;
-    bool anchored = false;
-    for (int i = 0; i < n && !anchored; ++i) {
-      const CompliantDof& d = model.dofs[static_cast<size_t>(i)];
-      if (d.body != static_cast<int>(b) || d.kind != DofKind::kRotation) continue;
-      const int g = drawing.Add({.name = "ground", .kind = "ground", .body = -1, .xyz = d.pivot});
-      drawing.Line(g, pivot[static_cast<size_t>(i)], static_cast<int>(b));
-      anchored = true;
-    }
-  }
-  // Lines: each body's COG to its joints, its named points and the joints of the bodies it carries.
-  for (size_t b = 0; b < model.bodies.size(); ++b) {
-    const int bi = static_cast<int>(b);
-    for (int i = 0; i < n; ++i) {
-      const CompliantDof& d = model.dofs[static_cast<size_t>(i)];
-      const bool own = d.body == bi;
-      const bool child = d.body >= 0 && model.bodies[static_cast<size_t>(d.body)].parent == bi;
-      if (!own && !child) continue;
-      if (pivot[static_cast<size_t>(i)] >= 0) {
-        drawing.Line(cog[b], pivot[static_cast<size_t>(i)], bi);
-      } else if (child) {  // a translation: from this body's COG to the carried body's
-        drawing.Line(cog[b], cog[static_cast<size_t>(d.body)], bi);
-      }
-    }
-    for (size_t p = 0; p < model.points.size(); ++p) {
-      if (model.points[p].body == bi) drawing.Line(cog[b], named[p], bi);
-    }
-  }
-
+  const ChainGeometry geometry = KinematicChainGeometry(model);
   json s = Section("mode_shapes", id, title);
-  json points = json::array();
-  for (const auto& p : drawing.points()) {
-    std::string name = p.name;
-    std::vector<std::string> joints;
-    for (const auto& j : p.joints) {
-      if (j != p.name && std::find(joints.begin(), joints.end(), j) == joints.end()) joints.push_back(j);
-    }
-    if (!joints.empty()) {
-      std::string list;
-      for (const auto& j : joints) list += (list.empty() ? "" : ", ") + j;
-      name += p.kind == "point" ? " (" + list + ")" : ", " + list;
-    }
-    json j = {{"name", name}, {"xyz", Vector3Json(p.xyz)}, {"kind", p.kind}, {"label", p.label}};
-    if (p.body >= 0) j["body"] = p.body;
-    if (p.measurement) j["measurement"] = true;
-    if (p.grounded) j["grounded"] = true;
-    points.push_back(j);
-  }
-  json lines = json::array();
-  for (const auto& l : drawing.lines()) lines.push_back({{"from", l[0]}, {"to", l[1]}, {"body", l[2]}});
-  json bodies = json::array();
-  for (const auto& b : model.bodies) bodies.push_back(b.name);
-  json up = Vector3Json(-model.gravity.direction.normalized());
-  s["geometry"] = {{"points", points}, {"lines", lines}, {"bodies", bodies}, {"up", up}};
-  s["scale"] = Round(options.display_fraction * drawing.size());
+  s["geometry"] = GeometryJson(model, geometry);
+  s["scale"] = Round(options.display_fraction * geometry.size);
   s["description"] =
       "The kinematic chain as lines from the ground through each body (COG to joints and named points), "
       "one mode at a time. Colours: the bodies.";
-
   json modes = json::array();
-  if (solution.s.size() > 0 && solution.U.rows() == n) {
-    const auto table = ModalTable(solution);
-    int shown = 0;
-    for (size_t m = 0; m < table.size() && shown < options.max_modes; ++m) {
-      const ModeSummary& row = table[m];
-      if (row.overdamped && !options.include_overdamped) continue;
-      const Eigen::VectorXcd U = solution.U.col(row.pole);
-      std::vector<Eigen::Vector3cd> u;
-      double largest = 0.0;
-      std::complex<double> phase = 1.0;
-      for (const auto& p : drawing.points()) {
-        u.push_back(p.map.cast<std::complex<double>>() * U);
-        largest = std::max(largest, u.back().norm());
-      }
-      // Phase from the largest component overall, size from the largest point.
-      double biggest = 0.0;
-      for (const auto& v : u) {
-        for (int a = 0; a < 3; ++a) {
-          if (std::abs(v[a]) > biggest) {
-            biggest = std::abs(v[a]);
-            phase = v[a] / biggest;
-          }
-        }
-      }
-      const std::complex<double> norm = largest > 0.0 ? phase * largest : 1.0;
-      json re = json::array(), im = json::array();
-      for (const auto& v : u) {
-        const Eigen::Vector3cd w = v / norm;
-        re.push_back(Vector3Json(w.real()));
-        im.push_back(Vector3Json(w.imag()));
-      }
-      ++shown;
-      std::string note;
-      if (row.overdamped) {
-        note = "overdamped (real pole)";
-      } else {
-        const int a = row.dominant_direction - 'x';
-        note = fmt::format("moves P mostly along {} ({:.0f} %)", row.dominant_direction,
-                           100.0 * row.direction_share[std::clamp(a, 0, 2)]);
-      }
-      modes.push_back({{"label", fmt::format("Mode {}", shown)},
-                       {"f_hz", Round(row.f_hz)},
-                       {"zeta", Round(row.zeta)},
-                       {"note", note},
-                       {"re", re},
-                       {"im", im}});
-    }
+  for (const ModeDeflection& shape :
+       ModeDeflections(solution, geometry, options.max_modes, options.include_overdamped)) {
+    modes.push_back(ModeShapeJson(shape, static_cast<int>(modes.size()) + 1));
   }
   s["modes"] = modes;
   return s;

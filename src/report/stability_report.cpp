@@ -130,18 +130,21 @@ json StabilityReportDocument(const StabilityRun& run) {
   doc["subtitle"] = fmt::format("{} teeth, Kt {:.4g} N/m^2, Kr {:.3g}, immersion {:.4g}..{:.4g} deg from +y; {}",
                                 cut.teeth, cut.kt, cut.kr, cut.entry_deg, cut.exit_deg, MethodName(r.method));
   std::vector<SummaryItem> items;
-  items.push_back({"lowest critical depth", std::isfinite(r.min_depth_m) ? json(1e3 * r.min_depth_m) : json("none"), "mm", "",
-                   fmt::format("chatter at {:.4g} Hz", r.min_depth_chatter_hz)});
+  items.push_back({"lowest critical depth", std::isfinite(r.min_depth_m) ? json(1e3 * r.min_depth_m) : json("none"), "mm",
+                   ReportStatus::kNone, fmt::format("chatter at {:.4g} Hz", r.min_depth_chatter_hz)});
   if (!r.pockets.empty()) {
     const size_t i = static_cast<size_t>(r.pockets.front());
-    items.push_back({"deepest stable pocket", 1e3 * r.boundary.depth_m[i], "mm", "ok", fmt::format("at {:.0f} rpm", r.boundary.rpm[i])});
+    items.push_back({"deepest stable pocket", 1e3 * r.boundary.depth_m[i], "mm", ReportStatus::kOk,
+                     fmt::format("at {:.0f} rpm", r.boundary.rpm[i])});
   }
-  items.push_back({"95 % band", r.depth_lo_m.empty() ? "none" : "present", "", r.depth_lo_m.empty() ? "warning" : "ok", r.band_method});
+  items.push_back({"95 % band", r.depth_lo_m.empty() ? "none" : "present", "",
+                   r.depth_lo_m.empty() ? ReportStatus::kWarning : ReportStatus::kOk, r.band_method});
   if (run.measured) {
     items.push_back({"measured: lowest critical depth", std::isfinite(run.measured->min_depth_m) ? json(1e3 * run.measured->min_depth_m) : json("none"),
-                     "mm", "", run.frf_path});
+                     "mm", ReportStatus::kNone, run.frf_path});
     items.push_back({"speed ranges outside the band", static_cast<int>(run.disagreements.size()), "",
-                     run.disagreements.empty() ? "ok" : "warning", "measured lobes outside the model's 95 % band"});
+                     run.disagreements.empty() ? ReportStatus::kOk : ReportStatus::kWarning,
+                     "measured lobes outside the model's 95 % band"});
   }
   doc["sections"].push_back(SummarySection("summary", "Summary", items));
   doc["sections"].push_back(LobesSection(run));

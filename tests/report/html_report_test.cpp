@@ -9,6 +9,7 @@
 #include "identify/common/atomic_file.hpp"
 #include "identify/model/kinematics.hpp"
 #include "report/report_demo.hpp"
+#include "support/run_cli.hpp"
 
 namespace identify {
 namespace {
@@ -26,7 +27,7 @@ json MinimalFrfDocument() {
   json doc = NewReportDocument("t");
   Eigen::VectorXd f(3);
   f << 1, 2, 3;
-  FrfOverlayChannel ch{"Hxx", "", {{"measured", "measured", Eigen::VectorXcd::Constant(3, {1e-7, -2e-7}), {}}},
+  FrfOverlayChannel ch{"Hxx", "", {{"measured", CurveRole::kMeasured, Eigen::VectorXcd::Constant(3, {1e-7, -2e-7}), {}}},
                        Eigen::VectorXd::Constant(3, 0.9)};
   doc["sections"].push_back(FrfOverlaySection("frf", "FRF", f, {ch}));
   return doc;
@@ -65,13 +66,53 @@ TEST(ReportDocument, FindingsNameTheJsonPath) {
 TEST(ReportDocument, BuildersRoundAndReplaceNonFinite) {
   Eigen::VectorXd f(2);
   f << 1.0 / 3.0, NAN;
-  FrfOverlayChannel ch{"Hxx", "", {{"m", "measured", Eigen::VectorXcd::Constant(2, {M_PI, 1e-300}), {}}}, {}};
+  FrfOverlayChannel ch{"Hxx", "", {{"m", CurveRole::kMeasured, Eigen::VectorXcd::Constant(2, {M_PI, 1e-300}), {}}}, {}};
   const json s = FrfOverlaySection("", "FRF", f, {ch});
   EXPECT_EQ(s["freq_hz"][0].get<double>(), 0.333333);
   EXPECT_TRUE(s["freq_hz"][1].is_null());
   EXPECT_EQ(s["channels"][0]["curves"][0]["re"][0].get<double>(), 3.14159);
   EXPECT_FALSE(s.contains("id"));
   EXPECT_FALSE(s["channels"][0].contains("coherence"));
+}
+
+// The builders write the enumerators as the schema's strings.
+TEST(ReportDocument, KindsAreWrittenAsTheSchemasStrings) {
+  const json summary = SummarySection("s", "S", {{"a", 1.0, "", ReportStatus::kOk, ""},
+                                                 {"b", 2.0, "", ReportStatus::kNone, ""},
+                                                 {"c", "x", "", ReportStatus::kError, ""}});
+  EXPECT_EQ(summary["items"][0]["status"], "ok");
+  EXPECT_FALSE(summary["items"][1].contains("status"));
+  EXPECT_EQ(summary["items"][2]["status"], "error");
+  EXPECT_STREQ(ToString(ReportStatus::kWarning), "warning");
+
+  Eigen::VectorXd f(1);
+  f << 1.0;
+  const Eigen::VectorXcd h = Eigen::VectorXcd::Constant(1, {1e-7, 0.0});
+  const FrfOverlayChannel ch{"Hxx", "", {{"m", CurveRole::kMeasured, h, {}}, {"x", CurveRole::kOther, h, {}},
+                                         {"a", CurveRole::kAfter, h, {}}}, {}};
+  const json frf = FrfOverlaySection("f", "F", f, {ch});
+  EXPECT_EQ(frf["channels"][0]["curves"][0]["role"], "measured");
+  EXPECT_EQ(frf["channels"][0]["curves"][1]["role"], "");
+  EXPECT_EQ(frf["channels"][0]["curves"][2]["role"], "after");
+  for (CurveRole role : {CurveRole::kInitial, CurveRole::kFitted, CurveRole::kBefore}) {
+    EXPECT_NE(std::string(ToString(role)), "");
+  }
+
+  const json stab = StabilisationSection("st", "St",
+                                         {{2, 10.0, 0.01, PoleStability::kNew}, {4, 10.0, 0.01, PoleStability::kFrequency},
+                                          {6, 10.0, 0.01, PoleStability::kDamping}, {8, 10.0, 0.01, PoleStability::kStable}},
+                                         {}, Eigen::VectorXd(), {});
+  EXPECT_EQ(stab["poles"]["class"], json({"new", "frequency", "damping", "stable"}));
+
+  const Eigen::MatrixXd m = Eigen::MatrixXd::Constant(1, 1, 0.5);
+  EXPECT_EQ(HeatmapSection("h", "H", {"a"}, {"b"}, m, HeatmapScale::kSequential)["scale"], "sequential");
+  const json diverging = HeatmapSection("h", "H", {"a"}, {"b"}, m);
+  EXPECT_EQ(diverging["scale"], "diverging");
+  EXPECT_EQ(diverging["zmin"], -1.0);  // values within [-1, 1]: the full scale
+  EXPECT_FALSE(HeatmapSection("h", "H", {"a"}, {"b"}, m, HeatmapScale::kSequential).contains("zmin"));
+  json doc = NewReportDocument("t");
+  for (const json& s : {summary, frf, stab, diverging}) doc["sections"].push_back(s);
+  EXPECT_EQ(Findings(doc), "");
 }
 
 TEST(ReportDocument, CorrelationHeatmapUsesTheFullScale) {
@@ -147,7 +188,7 @@ TEST(HtmlReport, UnavailableWithoutLibrariesSaysHowToInstall) {
 }
 
 TEST(HtmlReport, PageInlinesLibrariesAndData) {
-  if (!HtmlReportAvailable()) GTEST_SKIP() << HtmlReportUnavailableMessage();
+  IDENTIFY_SKIP_WITHOUT_HTML_REPORT();
   json doc = MinimalFrfDocument();
   doc["title"] = "A <b>title</b>";
   doc["command"] = "identify m.json d.csv";
@@ -188,7 +229,7 @@ TEST(HtmlReport, InvalidDocumentIsRefusedWithItsPath) {
 }
 
 TEST(HtmlReport, WriteIsAtomic) {
-  if (!HtmlReportAvailable()) GTEST_SKIP() << HtmlReportUnavailableMessage();
+  IDENTIFY_SKIP_WITHOUT_HTML_REPORT();
   const fs::path dir = fs::temp_directory_path() / ("identify_report_test_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   const fs::path path = dir / "sub" / "report.html";
@@ -207,7 +248,7 @@ TEST(HtmlReport, WriteIsAtomic) {
 }
 
 TEST(HtmlReport, DemoPageWeighsLessThanFiveMegabytes) {
-  if (!HtmlReportAvailable()) GTEST_SKIP() << HtmlReportUnavailableMessage();
+  IDENTIFY_SKIP_WITHOUT_HTML_REPORT();
   const std::string html = RenderHtmlReport(testing::DroopReinDemoDocument());
   EXPECT_LT(html.size(), 5u * 1000 * 1000);
 }

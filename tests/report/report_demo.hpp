@@ -75,9 +75,9 @@ inline nlohmann::json DroopReinDemoDocument() {
     FrfOverlayChannel ch;
     ch.name = n;
     ch.description = std::string("displacement along ") + n[1] + " per force along " + n[2] + " at P";
-    FrfCurve measured{"measured", "measured", Eigen::VectorXcd(data.freq_hz.size()), {}};
+    FrfCurve measured{"measured", CurveRole::kMeasured, Eigen::VectorXcd(data.freq_hz.size()), {}};
     for (size_t i = 0; i < re.size(); ++i) measured.values[static_cast<Eigen::Index>(i)] = {re[i], im[i]};
-    FrfCurve start{"start model", "initial", H.col(ReceptanceColumn(n[1] - 'x', n[2] - 'x')).matrix(), {}};
+    FrfCurve start{"start model", CurveRole::kInitial, H.col(ReceptanceColumn(n[1] - 'x', n[2] - 'x')).matrix(), {}};
     ch.curves = {measured, start};
     ch.coherence = Eigen::Map<const Eigen::VectorXd>(coh.data(), static_cast<Eigen::Index>(coh.size()));
     channels.push_back(ch);
@@ -90,11 +90,11 @@ inline nlohmann::json DroopReinDemoDocument() {
   const auto table = ModalTable(solution);
   doc["sections"].push_back(SummarySection(
       "summary", "Summary",
-      {{"bodies", model.num_bodies(), "", "", ""},
-       {"compliant joints", model.num_dofs(), "", "", ""},
-       {"parameters", static_cast<int>(params.size()), "", "", "k and b per joint"},
-       {"lowest mode", table.front().f_hz, "Hz", "ok", "start model"},
-       {"frequency lines", static_cast<int>(data.freq_hz.size()), "", "", "0.625 - 500 Hz"}}));
+      {{"bodies", model.num_bodies(), "", ReportStatus::kNone, ""},
+       {"compliant joints", model.num_dofs(), "", ReportStatus::kNone, ""},
+       {"parameters", static_cast<int>(params.size()), "", ReportStatus::kNone, "k and b per joint"},
+       {"lowest mode", table.front().f_hz, "Hz", ReportStatus::kOk, "start model"},
+       {"frequency lines", static_cast<int>(data.freq_hz.size()), "", ReportStatus::kNone, "0.625 - 500 Hz"}}));
   doc["sections"].push_back(FrfOverlaySection("frf", "FRFs at P: measured and start model", data.freq_hz, channels, "m/N"));
   doc["sections"].push_back(ModalComparisonSection("modes", "Modal table", ModelModeRows(solution), "measured", "start model"));
   doc["sections"].push_back(ModeShapeSection(model, solution));
@@ -132,9 +132,12 @@ inline nlohmann::json GalleryDocument() {
     for (int k = 0; k < 3 && k < order / 2; ++k) {
       const double drift = 3.0 / order;
       poles.push_back({order, f0[k] * (1 + 0.01 * drift), 0.02 + 0.002 * drift,
-                       order < 6 ? "new" : (order < 10 ? "frequency" : (order < 14 ? "damping" : "stable"))});
+                       order < 6    ? PoleStability::kNew
+                       : order < 10 ? PoleStability::kFrequency
+                       : order < 14 ? PoleStability::kDamping
+                                    : PoleStability::kStable});
     }
-    poles.push_back({order, 30.0 + 17.0 * order, 0.08, "new"});
+    poles.push_back({order, 30.0 + 17.0 * order, 0.08, PoleStability::kNew});
   }
   Eigen::VectorXd f = Eigen::VectorXd::LinSpaced(400, 1.0, 200.0);
   std::vector<Eigen::VectorXd> cmif(2, Eigen::VectorXd(f.size()));
@@ -166,7 +169,7 @@ inline nlohmann::json GalleryDocument() {
   gap << 0.1, 0.2, 0.9, 0.3, 0.1, 0.05, 0.1, 0.4, 0.2, 0.1, 0.0, 0.3, 0.7, 0.6, 0.2;
   doc["sections"].push_back(HeatmapSection("gap-map", "Gap map", {"Hxx", "Hyy", "Hzy"},
                                            {"0-100 Hz", "100-200 Hz", "200-300 Hz", "300-400 Hz", "400-500 Hz"}, gap,
-                                           "sequential", true));
+                                           HeatmapScale::kSequential, true));
   doc["sections"].push_back(BarsSection("ranking", "Ranking", {"model A", "model B", "model C"},
                                         {{"misfit", {0.012, 0.020, 0.031}, {}}, {"held-out misfit", {0.015, 0.029, 0.05}, {0.002, 0.003, 0.004}}},
                                         "misfit [-]", 0));

@@ -188,11 +188,15 @@ nlohmann::json NewReportDocument(const std::string& title, const std::string& co
 nlohmann::json TextSection(const std::string& id, const std::string& title, const std::vector<std::string>& paragraphs,
                            const std::string& preformatted = "");
 
+/// How a key figure or a table row came out: its colour on the page.
+enum class ReportStatus { kNone, kOk, kWarning, kError };
+const char* ToString(ReportStatus status);  ///< "" | "ok" | "warning" | "error"
+
 struct SummaryItem {
   std::string label;
   nlohmann::json value;  ///< number or string
   std::string unit;
-  std::string status;  ///< "", "ok", "warning", "error"
+  ReportStatus status = ReportStatus::kNone;
   std::string note;
 };
 nlohmann::json SummarySection(const std::string& id, const std::string& title, const std::vector<SummaryItem>& items);
@@ -201,10 +205,14 @@ nlohmann::json SummarySection(const std::string& id, const std::string& title, c
 nlohmann::json TableSection(const std::string& id, const std::string& title, const std::vector<std::string>& columns,
                             const std::vector<std::vector<nlohmann::json>>& rows, int digits = 4);
 
+/// What a curve of an FRF overlay is: its style on the page.
+enum class CurveRole { kOther, kMeasured, kInitial, kFitted, kBefore, kAfter };
+const char* ToString(CurveRole role);  ///< "" | "measured" | "initial" | "fitted" | "before" | "after"
+
 /// One curve of an FRF overlay: H at each line, in the section's unit.
 struct FrfCurve {
   std::string label;         ///< legend text: "measured", "start model", "fitted model"
-  std::string role;          ///< style: "measured", "initial", "fitted", "before", "after", ""
+  CurveRole role = CurveRole::kOther;
   Eigen::VectorXcd values;   ///< H [unit of the section]
   Eigen::VectorXd freq_hz;   ///< its own frequency lines [Hz]; empty: the section's
 };
@@ -219,12 +227,21 @@ nlohmann::json FrfOverlaySection(const std::string& id, const std::string& title
                                  const std::vector<FrfOverlayChannel>& channels, const std::string& unit = "m/N",
                                  std::pair<double, double> band_hz = {0.0, 0.0});
 
+/// What a pole of a stabilisation diagram shares with the poles of the order below.
+enum class PoleStability {
+  kStable,     ///< f, zeta and shape
+  kFrequency,  ///< f only
+  kDamping,    ///< f and zeta
+  kNew,        ///< neither
+};
+const char* ToString(PoleStability stability);  ///< "stable" | "frequency" | "damping" | "new"
+
 /// One pole of a stabilisation diagram.
 struct StabilisationPoint {
   int order = 0;
   double f_hz = 0.0;  ///< [Hz]
   double zeta = 0.0;  ///< [-]
-  std::string stability;  ///< "stable", "frequency", "damping", "new"
+  PoleStability stability = PoleStability::kNew;
 };
 struct SelectedPole {
   double f_hz = 0.0, zeta = 0.0;
@@ -250,11 +267,18 @@ nlohmann::json ParametersSection(const std::string& id, const std::string& title
                                  const std::vector<ParameterRow>& parameters,
                                  const std::string& interval_label = "95 % interval");
 
-/// A matrix as a heat map. NaN entries are drawn as no value. scale: "diverging" (symmetric
-/// about 0, e.g. correlations in [-1, 1]) or "sequential".
+/// The colour scale of a heat map.
+enum class HeatmapScale {
+  kDiverging,   ///< symmetric about 0, e.g. correlations in [-1, 1]
+  kSequential,  ///< from the smallest value to the largest
+};
+const char* ToString(HeatmapScale scale);  ///< "diverging" | "sequential"
+
+/// A matrix as a heat map. NaN entries are drawn as no value. A diverging map of values within
+/// [-1, 1] (a correlation matrix) spans the full scale -1 .. 1.
 nlohmann::json HeatmapSection(const std::string& id, const std::string& title, const std::vector<std::string>& rows,
                               const std::vector<std::string>& columns, const Eigen::MatrixXd& values,
-                              const std::string& scale = "diverging", bool annotate = true);
+                              HeatmapScale scale = HeatmapScale::kDiverging, bool annotate = true);
 
 struct BarSeries {
   std::string name;
@@ -286,14 +310,11 @@ struct ModeShapeOptions {
   double display_fraction = 0.06;  ///< largest drawn displacement / size of the drawing
 };
 
-/// The mode shapes of the chain in 3D. Geometry from the model: each body's COG, the pivot of
-/// each rotation, the named points, the ground; lines along the chain from the ground through
-/// each body (a body's COG to its joints, its named points and the joints of the bodies it
-/// carries). Points that coincide and move alike (a named point at a pivot) are drawn once.
-/// Displacement of a point r of body b in mode j: LinearDisplacementMap(model, b, r) * U_j,
-/// normalised per mode (largest point displacement 1, phase of that entry 0); "scale" makes the
-/// largest drawn displacement display_fraction of the drawing's diagonal. Modes in the order of
-/// ModalTable(solution). Precondition: the solution's poles were computed for `model`.
+/// The mode shapes of the chain in 3D: the drawing and deflections of modal/mode_shape_geometry.hpp
+/// (KinematicChainGeometry, ModeDeflections), a point named with the joints that pivot at it;
+/// "scale" makes the largest drawn displacement display_fraction of the drawing's diagonal.
+/// Modes in the order of ModalTable(solution). Precondition: the solution's poles were computed
+/// for `model`.
 nlohmann::json ModeShapeSection(const ChainModel& model, const ModalSolution& solution,
                                 const ModeShapeOptions& options = {}, const std::string& id = "mode-shapes",
                                 const std::string& title = "Mode shapes");
