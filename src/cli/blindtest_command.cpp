@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 
 #include "cli/command.hpp"
+#include "cli/command_inputs.hpp"
 #include "cli/options.hpp"
 #include "identify/cli/cli.hpp"
 #include "identify/common/progress.hpp"
@@ -116,12 +117,8 @@ nlohmann::json BlindTestJson(const BlindTestResult& r, const BlindTestSummary& s
 
 class BlindtestCommand : public Command {
  public:
-  std::string name() const override { return "blindtest"; }
-  std::string summary() const override {
-    return "the diagnosis checked on simulated data whose effect is withheld from it";
-  }
   void AddOptions(CLI::App& app) override {
-    app.add_option("MODEL", model_path_, "Model file (identify-model/1 JSON)")->required();
+    AddModelArgument(app, &model_path_);
     app.add_option("--trials", options_.trials, "Number of trials (classes take turns)")->capture_default_str()->check(CLI::Range(1, 100000));
     app.add_option("--seed", options_.seed, "Seed of the effects and the noise")->capture_default_str();
     app.add_option("--effects", effects_, "Only these effect classes, comma separated (default: all; 'none' is always one)");
@@ -138,8 +135,7 @@ class BlindtestCommand : public Command {
 
   int Run(CliIo& io) override {
     Diagnostics diagnostics;
-    auto loaded = LoadChainModel(model_path_, &diagnostics);
-    const ChainModel model = ValueOrThrow(std::move(loaded), diagnostics);
+    const ChainModel model = LoadModel(model_path_, &diagnostics);
     if (!effects_.empty()) options_.kinds = ParseEffectKinds(effects_, "--effects");
     Progress progress(io.interactive);
     const BlindTestResult result = RunBlindTest(model, options_, &progress);

@@ -12,22 +12,33 @@ namespace identify {
 namespace {
 
 using cli::Command;
-using Factory = std::unique_ptr<Command> (*)();
 
-// Every subcommand, in the order `identify --help` lists them. The first is the main job.
-const std::vector<Factory>& Factories() {
-  static const std::vector<Factory> factories = {
-      &cli::MakeFitCommand,
-      &cli::MakeCheckCommand,
-      &cli::MakeModalCommand,
-      &cli::MakeDiagnoseCommand,
-      &cli::MakeSimulateCommand,
-      &cli::MakeStabilityCommand,
-      &cli::MakeExportCommand,
-      &cli::MakeCompareCommand,
-      &cli::MakeBlindtestCommand,
+struct Subcommand {
+  const char* name;
+  const char* summary;  ///< its line in `identify --help`
+  std::unique_ptr<Command> (*make)();
+};
+
+// Every subcommand, in the order `identify --help` lists them. The first is the main job: the
+// fit, also run when the first argument is not a subcommand.
+const std::vector<Subcommand>& Subcommands() {
+  static const std::vector<Subcommand> subcommands = {
+      {"fit", "fit joint stiffness and damping to measured FRFs (the main job)", &cli::MakeFitCommand},
+      {"check", "print the model as understood: bodies, DOFs, M, B, K, Kp, G, modes", &cli::MakeCheckCommand},
+      {"modal", "modes of measured FRFs: pLSCF stabilisation, f, zeta, residues, fit quality, CMIF",
+       &cli::MakeModalCommand},
+      {"diagnose", "the sim-to-real gap: where the misfit lies, which unmodelled effect explains it",
+       &cli::MakeDiagnoseCommand},
+      {"simulate", "virtual hammer test of a model (FRFs as measured), or its response to a force history",
+       &cli::MakeSimulateCommand},
+      {"stability", "chatter stability lobes of a model (and of measured FRFs) for a milling cut",
+       &cli::MakeStabilityCommand},
+      {"export", "write the model as a state space, modal data, UFF or MBDyn file", &cli::MakeExportCommand},
+      {"compare", "fit several kinematic chains to one measurement and rank them", &cli::MakeCompareCommand},
+      {"blindtest", "the diagnosis checked on simulated data whose effect is withheld from it",
+       &cli::MakeBlindtestCommand},
   };
-  return factories;
+  return subcommands;
 }
 
 nlohmann::json ErrorJson(const Diagnostic& d) {
@@ -44,9 +55,9 @@ std::string Usage() {
       "identify: joint stiffness and damping of a machine tool from hammer-test FRFs\n\n"
       "usage: identify MODEL.json FRF_FILE [options]     fit the model to the measurement (main job)\n"
       "       identify <command> [options]\n\ncommands:\n";
-  for (auto f : Factories()) {
-    auto c = f();
-    s += "  " + c->name() + std::string(12 - std::min<size_t>(11, c->name().size()), ' ') + c->summary() + "\n";
+  for (const Subcommand& c : Subcommands()) {
+    const std::string name = c.name;
+    s += "  " + name + std::string(12 - std::min<size_t>(11, name.size()), ' ') + c.summary + "\n";
   }
   s += "\nRun 'identify <command> --help' for the options of a command.\n";
   return s;
@@ -81,19 +92,19 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
       out << "identify " << IDENTIFY_VERSION << "\n";
       return kExitSuccess;
     }
-    std::unique_ptr<Command> command;
+    const Subcommand* chosen = &Subcommands().front();  // the main job: identify MODEL FRF
     std::vector<std::string> rest = args;
-    for (auto f : Factories()) {
-      auto c = f();
-      if (c->name() == args[0]) {
-        command = std::move(c);
+    for (const Subcommand& c : Subcommands()) {
+      if (c.name == args[0]) {
+        chosen = &c;
         rest.erase(rest.begin());
         break;
       }
     }
-    if (!command) command = Factories().front()();  // the main job: identify MODEL FRF
+    const std::string name = chosen->name;
+    const std::unique_ptr<Command> command = chosen->make();
 
-    CLI::App app{command->summary(), "identify " + (command->name() == "fit" ? std::string() : command->name())};
+    CLI::App app{chosen->summary, "identify " + (name == "fit" ? std::string() : name)};
     app.set_help_flag("-h,--help", "Print this help and exit");
     app.add_flag("--json", io.json, "Print one JSON document on stdout (for scripts), no progress");
     command->AddOptions(app);
@@ -105,7 +116,7 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
       return kExitSuccess;
     } catch (const CLI::ParseError& e) {
       Diagnostics d;
-      d.Error("", 0, "", std::string(e.what()) + " (see 'identify " + command->name() + " --help')");
+      d.Error("", 0, "", std::string(e.what()) + " (see 'identify " + name + " --help')");
       return report(d, kExitBadInput);
     }
     io.interactive = !io.json && ::isatty(STDERR_FILENO);

@@ -1,5 +1,5 @@
 // One subcommand of `identify`. Each lives in its own src/cli/<name>_command.cpp and is listed
-// once in cli.cpp.
+// once in cli.cpp, with its name and summary.
 #pragma once
 
 #include <CLI/CLI.hpp>
@@ -35,13 +35,10 @@ inline std::vector<std::string> WarningTexts(const Diagnostics& diagnostics) {
   return out;
 }
 
+/// What a subcommand does; cli.cpp names it, with its line in `identify --help`.
 class Command {
  public:
   virtual ~Command() = default;
-  /// Subcommand name (`check`); the main job (the fit) has the name "fit" and is also the
-  /// default when the first argument is not a subcommand.
-  virtual std::string name() const = 0;
-  virtual std::string summary() const = 0;
   /// Declares the options and positionals on `app` (which already has --json).
   virtual void AddOptions(CLI::App& app) = 0;
   /// Runs after parsing. Returns an exit status; bad input is thrown as InputError.

@@ -7,23 +7,25 @@
 #include <set>
 
 #include "cli/command.hpp"
+#include "cli/command_inputs.hpp"
 #include "cli/options.hpp"
 #include "identify/cli/cli.hpp"
 #include "identify/common/atomic_file.hpp"
 #include "identify/common/progress.hpp"
 #include "identify/compare/compare.hpp"
 #include "identify/dynamics/mbk.hpp"
-#include "identify/measurement/frf_file.hpp"
 #include "identify/estimation/modal_estimation.hpp"
 #include "identify/model/model_io.hpp"
 #include "identify/model/parameters.hpp"
 #include "identify/report/compare_report.hpp"
-#include "identify/report/html_report.hpp"
 
 namespace identify::cli {
 namespace {
 
 namespace fs = std::filesystem;
+
+/// Two positions closer than this [m] are the same point.
+constexpr double kSamePosition = 1e-9;
 
 // Labels for the tables: the file stems, or the paths where two stems are the same.
 std::vector<std::string> Labels(const std::vector<std::string>& paths) {
@@ -53,22 +55,58 @@ std::string MachineDifference(const ChainModel& a, const ChainModel& b) {
   return "";
 }
 
+// The model files, each checked at its start values and measured at the same point as the first.
+std::vector<ChainModel> LoadModels(const std::vector<std::string>& paths, Diagnostics* diagnostics) {
+  std::vector<ChainModel> models;
+  for (const auto& p : paths) {
+    auto m = LoadChainModel(p, diagnostics);
+    if (m) models.push_back(std::move(*m));
+  }
+  if (diagnostics->has_errors() || models.size() != paths.size()) throw InputError(*diagnostics);
+  for (size_t i = 0; i < models.size(); ++i) {
+    const ChainModel& m = models[i];
+    CheckedStartMbk(m, paths[i]);
+    const Eigen::Vector3d p0 = models[0].point(models[0].measurement_point).position;
+    const Eigen::Vector3d pi = m.point(m.measurement_point).position;
+    if ((p0 - pi).norm() > kSamePosition)
+      throw InputError(paths[i], 0, "measurement_point",
+                       fmt::format("the measurement point is at ({:g}, {:g}, {:g}) m, but in {} at ({:g}, {:g}, "
+                                   "{:g}) m: the chains must describe the same measurement",
+                                   pi.x(), pi.y(), pi.z(), paths[0], p0.x(), p0.y(), p0.z()));
+  }
+  return models;
+}
+
+// Notes where a chain describes another machine than the first, or asks for other data.
+void AddModelNotes(const std::vector<ChainModel>& models, const std::vector<std::string>& labels,
+                   Comparison* comparison) {
+  for (size_t i = 1; i < models.size(); ++i) {
+    const std::string diff = MachineDifference(models[0], models[i]);
+    if (!diff.empty())
+      comparison->notes.push_back(fmt::format("{} describes another machine than {} ({}): the comparison is of the "
+                                              "models, not only of the chains",
+                                              labels[i], labels[0], diff));
+    const FitSettings &a = models[0].fit, &b = models[i].fit;
+    if (a.band_lo_hz != b.band_lo_hz || a.band_hi_hz != b.band_hi_hz || a.channel_weights != b.channel_weights)
+      comparison->notes.push_back(fmt::format("{} asks for another band or channel weights than {}: every chain is "
+                                              "fitted on the data of the first",
+                                              labels[i], labels[0]));
+  }
+}
+
 class CompareCommand : public Command {
  public:
-  std::string name() const override { return "compare"; }
-  std::string summary() const override { return "fit several kinematic chains to one measurement and rank them"; }
   void AddOptions(CLI::App& app) override {
     app.add_option("FILES", files_, "Two or more model files (identify-model/1 JSON), then the measured FRF file")
         ->required();
     // As `identify fit` and `identify diagnose`, but the folder is optional: the ranking table is
     // the answer, the files are for keeping it.
     app.add_option("-o,--out", out_dir_, "Output folder: comparison.json (the --json document) and report.html");
-    app.add_option("--report", report_path_, "HTML report path (default OUT_DIR/report.html; without -o: no report)");
-    app.add_flag("--no-report", no_report_, "Do not write the HTML report");
+    AddReportOptions(app, &report_path_, &no_report_,
+                     "HTML report path (default OUT_DIR/report.html; without -o: no report)");
     app.add_option("--starts", options_.fit.starts, "Starts of each chain's multistart fit")->capture_default_str()
         ->check(CLI::Range(1, 100000));
-    app.add_flag("--nominal-blows{false}", options_.fit.blow_directions,
-                 "Take the hammer blows along their nominal directions (default: fit their mean tilt, blow_<b>_<c>)");
+    AddNominalBlowsFlag(app, &options_.fit);
     app.add_option("--seed", options_.fit.seed, "Seed of the start design")->capture_default_str();
     app.add_option("--threads", options_.fit.threads, "Worker threads of the whole comparison (0: all cores)")
         ->capture_default_str()
@@ -86,17 +124,9 @@ class CompareCommand : public Command {
   }
 
   int Run(CliIo& io) override {
-    if (files_.size() < 3)
-      throw InputError("", 0, "FILES",
-                       fmt::format("expected two or more model files and then the FRF file, found {} file{}",
-                                   files_.size(), files_.size() == 1 ? "" : "s"));
+    CheckOptions();
     const std::vector<std::string> model_paths(files_.begin(), files_.end() - 1);
     const std::string frf_path = files_.back();
-    if (!no_heldout_ && options_.max_band_folds == 1)
-      throw InputError("", 0, "--folds", "--folds 1 leaves nothing to fit: expected 0 (no band folds) or at least 2");
-    options_.heldout = !no_heldout_;
-    if (const std::string problem = options_.Validate(); !problem.empty()) throw InputError("", 0, "", problem);
-    if (no_report_ && !report_path_.empty()) throw InputError("", 0, "--report", "--report and --no-report contradict each other");
     const fs::path json_path = out_dir_.empty() ? fs::path() : fs::path(out_dir_) / "comparison.json";
     const fs::path report_path = no_report_              ? fs::path()
                                  : !report_path_.empty() ? fs::path(report_path_)
@@ -107,45 +137,17 @@ class CompareCommand : public Command {
       if (!json_path.empty()) RefuseOverwritingInputs(json_path, inputs, "-o");
       if (!report_path.empty()) RefuseOverwritingInputs(report_path, inputs, report_path_.empty() ? "-o" : "--report");
     }
-    // An explicit --report without the libraries is an error; the default report of -o is skipped
-    // with a note (as `identify fit` does).
-    if (!report_path_.empty() && !HtmlReportAvailable()) throw InputError("", 0, "--report", HtmlReportUnavailableMessage());
+    if (!report_path_.empty()) RequireHtmlReport();
 
     // Inputs first: a bad file costs nothing.
-    Diagnostics diagnostics;
-    std::vector<ChainModel> models;
-    for (const auto& p : model_paths) {
-      auto m = LoadChainModel(p, &diagnostics);
-      if (m) models.push_back(std::move(*m));
-    }
-    if (diagnostics.has_errors() || models.size() != model_paths.size()) throw InputError(diagnostics);
-    for (size_t i = 0; i < models.size(); ++i) {
-      const ChainModel& m = models[i];
-      const std::string problem = CheckMbk(m, AssembleMbk(m, ListParameters(m), StartValues(ListParameters(m))));
-      if (!problem.empty()) throw InputError(model_paths[i], 0, "", problem);
-      const Eigen::Vector3d p0 = models[0].point(models[0].measurement_point).position;
-      const Eigen::Vector3d pi = m.point(m.measurement_point).position;
-      if ((p0 - pi).norm() > 1e-9)
-        throw InputError(model_paths[i], 0, "measurement_point",
-                         fmt::format("the measurement point is at ({:g}, {:g}, {:g}) m, but in {} at ({:g}, {:g}, "
-                                     "{:g}) m: the chains must describe the same measurement",
-                                     pi.x(), pi.y(), pi.z(), model_paths[0], p0.x(), p0.y(), p0.z()));
-    }
-    Diagnostics frf_diagnostics;
-    auto read = ReadFrfFile(frf_path, &frf_diagnostics);
-    const FrfData measured = ToReceptance(ValueOrThrow(std::move(read), frf_diagnostics));
-    if (!io.json) {
-      for (const auto& d : diagnostics.items()) io.err << d.ToString() << "\n";
-      for (const auto& d : frf_diagnostics.items())
-        if (d.severity != Severity::kNote) io.err << d.ToString() << "\n";
-    }
-    FitDataOptions data_options;
-    if (!band_.empty()) std::tie(data_options.band_lo_hz, data_options.band_hi_hz) = ParseBand(band_, "--band");
-    for (const auto& cw : channel_weights_) data_options.channel_weights.push_back(ParseNamedValue(cw, "--channel-weight"));
+    InputFindings findings;
+    const std::vector<ChainModel> models = LoadModels(model_paths, &findings.model);
+    const FrfData measured = ReadReceptance(frf_path, &findings.measurement);
+    findings.Print(io);
     // One data set for every chain (the first model's band and channel weights): a comparison on
     // different data would compare the data.
     Diagnostics fit_diagnostics;
-    auto prepared = PrepareFitData(measured, models[0], data_options, &fit_diagnostics);
+    auto prepared = PrepareFitData(measured, models[0], ParseFitDataOptions(band_, channel_weights_), &fit_diagnostics);
     FitData data = ValueOrThrow(std::move(prepared), fit_diagnostics);
 
     Progress progress(io.interactive);
@@ -154,18 +156,7 @@ class CompareCommand : public Command {
     const std::vector<std::string> labels = Labels(model_paths);
     Comparison comparison = patterns_only_ ? CompareTipPatterns(models, labels, data)
                                            : CompareModels(models, labels, data, options_, &progress);
-    for (size_t i = 1; i < models.size(); ++i) {
-      const std::string diff = MachineDifference(models[0], models[i]);
-      if (!diff.empty())
-        comparison.notes.push_back(fmt::format("{} describes another machine than {} ({}): the comparison is of the "
-                                               "models, not only of the chains",
-                                               labels[i], labels[0], diff));
-      const FitSettings &a = models[0].fit, &b = models[i].fit;
-      if (a.band_lo_hz != b.band_lo_hz || a.band_hi_hz != b.band_hi_hz || a.channel_weights != b.channel_weights)
-        comparison.notes.push_back(fmt::format("{} asks for another band or channel weights than {}: every chain is "
-                                               "fitted on the data of the first",
-                                               labels[i], labels[0]));
-    }
+    AddModelNotes(models, labels, &comparison);
 
     CompareRun run;
     run.model_paths = model_paths;
@@ -177,39 +168,20 @@ class CompareCommand : public Command {
     run.options = options_;
     run.patterns_only = patterns_only_;
 
-    // One batch: all outputs replace the previous run's, or none does.
-    std::vector<std::string> written, notes;
-    AtomicWriteBatch outputs;
     const nlohmann::json j = CompareResultJson(run);
-    if (!json_path.empty()) {
-      outputs.Add(json_path, j.dump(2) + "\n");
-      written.push_back(json_path.string());
-    }
-    if (!report_path.empty()) {
-      if (HtmlReportAvailable()) {
-        outputs.Add(report_path, RenderHtmlReport(CompareReportDocument(run)));
-        written.push_back(report_path.string());
-      } else {
-        notes.push_back("no HTML report: " + HtmlReportUnavailableMessage());
-      }
-    }
+    CommandOutputs outputs;
+    if (!json_path.empty()) outputs.Add(json_path, j.dump(2) + "\n");
+    if (!report_path.empty()) outputs.AddReport(report_path, [&] { return CompareReportDocument(run); });
     outputs.Commit();
     if (io.json) {
       nlohmann::json jj = j;
-      std::vector<std::string> warnings = WarningTexts(diagnostics);
-      for (auto& w : WarningTexts(frf_diagnostics)) warnings.push_back(std::move(w));
-      jj["warnings"] = warnings;
-      jj["written"] = written;
-      for (const auto& n : notes) jj["notes"].push_back(n);
+      jj["warnings"] = findings.Warnings();
+      jj["written"] = outputs.written();
+      for (const auto& n : outputs.notes()) jj["notes"].push_back(n);
       io.PrintJson(jj);
     } else {
       io.out << CompareResultText(run);
-      if (!written.empty()) {
-        io.out << "wrote:";
-        for (const auto& w : written) io.out << " " << w;
-        io.out << "\n";
-      }
-      for (const auto& n : notes) io.err << "note: " << n << "\n";
+      outputs.Print(io);
     }
     if (patterns_only_) return kExitSuccess;
     const bool any = !comparison.ranking.order.empty() &&
@@ -218,6 +190,19 @@ class CompareCommand : public Command {
   }
 
  private:
+  // The files and options that contradict each other or the comparison.
+  void CheckOptions() {
+    if (files_.size() < 3)
+      throw InputError("", 0, "FILES",
+                       fmt::format("expected two or more model files and then the FRF file, found {} file{}",
+                                   files_.size(), files_.size() == 1 ? "" : "s"));
+    if (!no_heldout_ && options_.max_band_folds == 1)
+      throw InputError("", 0, "--folds", "--folds 1 leaves nothing to fit: expected 0 (no band folds) or at least 2");
+    options_.heldout = !no_heldout_;
+    if (const std::string problem = options_.Validate(); !problem.empty()) throw InputError("", 0, "", problem);
+    if (no_report_ && !report_path_.empty()) throw InputError("", 0, "--report", "--report and --no-report contradict each other");
+  }
+
   std::vector<std::string> files_, channel_weights_;
   std::string out_dir_, report_path_, band_;
   bool no_heldout_ = false, patterns_only_ = false, no_report_ = false;

@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 
 #include "cli/command.hpp"
+#include "cli/command_inputs.hpp"
 #include "cli/options.hpp"
 #include "identify/cli/cli.hpp"
 #include "identify/common/atomic_file.hpp"
@@ -19,10 +20,8 @@ namespace {
 
 class ExportCommand : public Command {
  public:
-  std::string name() const override { return "export"; }
-  std::string summary() const override { return "write the model as a state space, modal data, UFF or MBDyn file"; }
   void AddOptions(CLI::App& app) override {
-    app.add_option("MODEL", model_path_, "Model file (identify-model/1 JSON), fitted or not")->required();
+    AddModelArgument(app, &model_path_, "Model file (identify-model/1 JSON), fitted or not");
     app.add_option("--format", format_, "statespace | modal | uff | mbdyn")
         ->required()
         ->check(CLI::IsMember({"statespace", "modal", "uff", "mbdyn"}));
@@ -43,15 +42,12 @@ class ExportCommand : public Command {
   int Run(CliIo& io) override {
     RefuseOverwritingInputs(output_, {model_path_}, "--output");
     Diagnostics diagnostics;
-    const ChainModel model = ValueOrThrow(LoadChainModel(model_path_, &diagnostics), diagnostics);
-    if (!io.json)
-      for (const auto& d : diagnostics.items()) io.err << d.ToString() << "\n";
+    const ChainModel model = LoadModel(model_path_, &diagnostics);
+    PrintFindings(io, diagnostics);
     if (band_.size() == 2) hysteresis_.band_lo_hz = band_[0], hysteresis_.band_hi_hz = band_[1];
     if (std::string e = hysteresis_.Validate(); !e.empty()) throw InputError("", 0, "--hysteresis-*", e);
     if (lines_ < 1 || !(df_ > 0)) throw InputError("", 0, "--lines", "expected --lines >= 1 and --df > 0");
-    const auto params = ListParameters(model);
-    const Mbk mbk = AssembleMbk(model, params, StartValues(params));
-    if (std::string e = CheckMbk(model, mbk); !e.empty()) throw InputError(model_path_, 0, "", e);
+    const Mbk mbk = CheckedStartMbk(model, model_path_);
     nlohmann::json summary{{"model", model_path_}, {"format", format_}, {"output", output_}};
     std::string what;
 

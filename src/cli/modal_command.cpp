@@ -7,6 +7,7 @@
 #include <filesystem>
 
 #include "cli/command.hpp"
+#include "cli/command_inputs.hpp"
 #include "cli/options.hpp"
 #include "identify/cli/cli.hpp"
 #include "identify/common/atomic_file.hpp"
@@ -14,22 +15,22 @@
 #include "identify/measurement/frf_file.hpp"
 #include "identify/estimation/modal_estimate_io.hpp"
 #include "identify/estimation/modal_estimation.hpp"
-#include "identify/report/html_report.hpp"
 #include "identify/report/modal_report.hpp"
 
 namespace identify::cli {
 namespace {
 
+/// --max-order when not given: the estimator's default (ModalEstimationOptions::max_order).
+constexpr int kDefaultMaxOrder = 40;
+/// The estimator needs this many lines per model order.
+constexpr int kLinesPerOrder = 4;
+
 class ModalCommand : public Command {
  public:
-  std::string name() const override { return "modal"; }
-  std::string summary() const override {
-    return "modes of measured FRFs: pLSCF stabilisation, f, zeta, residues, fit quality, CMIF";
-  }
   void AddOptions(CLI::App& app) override {
-    app.add_option("FRF_FILE", frf_path_, "Measured FRFs (frf-csv/1 or universal file 58/58b)")->required();
+    AddFrfArgument(app, &frf_path_);
     app.add_option("--band", band_, "Band of lines used, LO:HI in Hz (default: every line of the file)");
-    app.add_option("--max-order", max_order_, "Highest pLSCF model order (default 40)");
+    app.add_option("--max-order", max_order_, fmt::format("Highest pLSCF model order (default {})", kDefaultMaxOrder));
     app.add_option("--stab", stab_path_,
                    "Write the stabilisation diagram to FILE: CSV (band,band_lo_hz,band_hi_hz,order,f_hz,zeta,re_s,"
                    "im_s,label,physical,mode), or JSON if FILE ends in .json");
@@ -42,32 +43,9 @@ class ModalCommand : public Command {
     Diagnostics diagnostics;
     auto read = ReadFrfFile(frf_path_, &diagnostics);
     const FrfData data = ValueOrThrow(std::move(read), diagnostics);
-    if (!io.json)
-      for (const auto& d : diagnostics.items()) io.err << d.ToString() << "\n";
-
-    ModalEstimationOptions options;
-    options.max_order = max_order_;
-    if (!band_.empty()) std::tie(options.band_lo_hz, options.band_hi_hz) = ParseBand(band_, "--band");
-    if (const std::string problem = options.Validate(); !problem.empty())
-      throw InputError("", 0, problem.find("max_order") != std::string::npos ? "--max-order" : "--band", problem);
-    int lines = 0;
-    for (int l = 0; l < data.num_lines(); ++l)
-      lines += (band_.empty() || (data.freq_hz[l] >= options.band_lo_hz && data.freq_hz[l] <= options.band_hi_hz));
-    const int needed = 4 * options.max_order;
-    if (lines < needed)
-      throw InputError(frf_path_, 0, "--band",
-                       fmt::format("the band holds {} line{} of the file ({:.6g} to {:.6g} Hz); the estimator needs "
-                                   "at least {} (4 x --max-order {})",
-                                   lines, lines == 1 ? "" : "s", data.freq_hz[0], data.freq_hz[data.num_lines() - 1],
-                                   needed, options.max_order));
-    if (!stab_path_.empty()) RefuseOverwritingInputs(stab_path_, {frf_path_}, "--stab");
-    if (!report_path_.empty()) {
-      if (!HtmlReportAvailable()) throw InputError("", 0, "--report", HtmlReportUnavailableMessage());
-      RefuseOverwritingInputs(report_path_, {frf_path_}, "--report");
-      if (!stab_path_.empty() && std::filesystem::path(report_path_).lexically_normal() ==
-                                     std::filesystem::path(stab_path_).lexically_normal())
-        throw InputError("", 0, "--report", "report path '" + report_path_ + "' is the --stab file; choose another");
-    }
+    PrintFindings(io, diagnostics);
+    ModalEstimationOptions options = CheckedOptions(data);
+    CheckOutputPaths();
 
     Progress progress(io.interactive);
     int last = 0;
@@ -79,26 +57,8 @@ class ModalCommand : public Command {
     const ModalEstimate estimate = EstimateModes(data, options);
     progress.Finish();
 
-    // The outputs are one batch: both replace the previous run's, or none does.
-    AtomicWriteBatch outputs;
-    std::vector<std::string> written;
-    if (!stab_path_.empty()) {
-      const bool json = std::filesystem::path(stab_path_).extension() == ".json";
-      outputs.Add(stab_path_, json ? StabilisationJson(estimate).dump(1) + "\n" : FormatStabilisationCsv(estimate));
-      written.push_back(stab_path_);
-    }
-    if (!report_path_.empty()) {
-      ModalRun run;
-      run.frf_path = frf_path_;
-      run.command = "identify modal " + frf_path_;
-      if (!band_.empty()) run.command += " --band " + band_;
-      if (max_order_ != 40) run.command += fmt::format(" --max-order {}", max_order_);
-      run.data = &data;
-      run.estimate = &estimate;
-      outputs.Add(report_path_, RenderHtmlReport(ModalReportDocument(run)));
-      written.push_back(report_path_);
-    }
-    outputs.Commit();
+    CommandOutputs outputs;
+    WriteOutputs(data, estimate, &outputs);
     const int status = estimate.ok() ? kExitSuccess : kExitNumericalFailure;
     if (io.json) {
       nlohmann::json j = ModalEstimateJson(estimate);
@@ -106,7 +66,7 @@ class ModalCommand : public Command {
       j["quantity"] = ToString(data.quantity);
       j["stabilisation_file"] = stab_path_.empty() ? nlohmann::json(nullptr) : nlohmann::json(stab_path_);
       j["report_file"] = report_path_.empty() ? nlohmann::json(nullptr) : nlohmann::json(report_path_);
-      j["written"] = written;
+      j["written"] = outputs.written();
       j["warnings"] = WarningTexts(diagnostics);
       io.PrintJson(j);
       return status;
@@ -122,8 +82,58 @@ class ModalCommand : public Command {
   }
 
  private:
+  // The estimator's options; InputError when they are invalid or the band holds too few lines.
+  ModalEstimationOptions CheckedOptions(const FrfData& data) const {
+    ModalEstimationOptions options;
+    options.max_order = max_order_;
+    if (!band_.empty()) std::tie(options.band_lo_hz, options.band_hi_hz) = ParseBand(band_, "--band");
+    if (const std::string problem = options.Validate(); !problem.empty())
+      throw InputError("", 0, problem.find("max_order") != std::string::npos ? "--max-order" : "--band", problem);
+    int lines = 0;
+    for (int l = 0; l < data.num_lines(); ++l)
+      lines += (band_.empty() || (data.freq_hz[l] >= options.band_lo_hz && data.freq_hz[l] <= options.band_hi_hz));
+    const int needed = kLinesPerOrder * options.max_order;
+    if (lines < needed)
+      throw InputError(frf_path_, 0, "--band",
+                       fmt::format("the band holds {} line{} of the file ({:.6g} to {:.6g} Hz); the estimator needs "
+                                   "at least {} ({} x --max-order {})",
+                                   lines, lines == 1 ? "" : "s", data.freq_hz[0], data.freq_hz[data.num_lines() - 1],
+                                   needed, kLinesPerOrder, options.max_order));
+    return options;
+  }
+
+  // --stab and --report: neither an input, nor the same file.
+  void CheckOutputPaths() const {
+    if (!stab_path_.empty()) RefuseOverwritingInputs(stab_path_, {frf_path_}, "--stab");
+    if (report_path_.empty()) return;
+    RequireHtmlReport();
+    RefuseOverwritingInputs(report_path_, {frf_path_}, "--report");
+    if (!stab_path_.empty() && std::filesystem::path(report_path_).lexically_normal() ==
+                                   std::filesystem::path(stab_path_).lexically_normal())
+      throw InputError("", 0, "--report", "report path '" + report_path_ + "' is the --stab file; choose another");
+  }
+
+  // The stabilisation diagram and the report, as one batch.
+  void WriteOutputs(const FrfData& data, const ModalEstimate& estimate, CommandOutputs* outputs) const {
+    if (!stab_path_.empty()) {
+      const bool json = std::filesystem::path(stab_path_).extension() == ".json";
+      outputs->Add(stab_path_, json ? StabilisationJson(estimate).dump(1) + "\n" : FormatStabilisationCsv(estimate));
+    }
+    if (!report_path_.empty()) {
+      ModalRun run;
+      run.frf_path = frf_path_;
+      run.command = "identify modal " + frf_path_;
+      if (!band_.empty()) run.command += " --band " + band_;
+      if (max_order_ != kDefaultMaxOrder) run.command += fmt::format(" --max-order {}", max_order_);
+      run.data = &data;
+      run.estimate = &estimate;
+      outputs->AddReport(report_path_, [&] { return ModalReportDocument(run); });
+    }
+    outputs->Commit();
+  }
+
   std::string frf_path_, band_, stab_path_, report_path_;
-  int max_order_ = 40;
+  int max_order_ = kDefaultMaxOrder;
 };
 
 }  // namespace

@@ -7,6 +7,7 @@
 #include <chrono>
 
 #include "cli/command.hpp"
+#include "cli/command_inputs.hpp"
 #include "cli/options.hpp"
 #include "identify/cli/cli.hpp"
 #include "identify/common/atomic_file.hpp"
@@ -21,14 +22,13 @@
 namespace identify::cli {
 namespace {
 
+/// --exp-tau agrees with the model's window decay when tau * decay is 1 within this.
+constexpr double kSameWindow = 1e-9;
+
 class SimulateCommand : public Command {
  public:
-  std::string name() const override { return "simulate"; }
-  std::string summary() const override {
-    return "virtual hammer test of a model (FRFs as measured), or its response to a force history";
-  }
   void AddOptions(CLI::App& app) override {
-    app.add_option("MODEL", model_path_, "Model file (identify-model/1 JSON)")->required();
+    AddModelArgument(app, &model_path_);
     app.add_option("-o,--output", output_, "Output: frf-csv/1 (.uff or .unv: universal file 58), or with --force "
                                            "the response history CSV")
         ->required();
@@ -65,69 +65,25 @@ class SimulateCommand : public Command {
     if (!force_path_.empty()) inputs.push_back(force_path_);
     RefuseOverwritingInputs(output_, inputs, "--output");
     Diagnostics diagnostics;
-    const ChainModel model = ValueOrThrow(LoadChainModel(model_path_, &diagnostics), diagnostics);
-    if (!io.json)
-      for (const auto& d : diagnostics.items()) io.err << d.ToString() << "\n";
+    const ChainModel model = LoadModel(model_path_, &diagnostics);
+    PrintFindings(io, diagnostics);
     if (band_.size() == 2) options_.hysteresis.band_lo_hz = band_[0], options_.hysteresis.band_hi_hz = band_[1];
     if (std::string e = options_.hysteresis.Validate(); !e.empty()) throw InputError("", 0, "--hysteresis-*", e);
-    const auto params = ListParameters(model);
-    const Mbk mbk = AssembleMbk(model, params, StartValues(params));
-    if (std::string e = CheckMbk(model, mbk); !e.empty()) throw InputError(model_path_, 0, "", e);
+    const Mbk mbk = CheckedStartMbk(model, model_path_);
     nlohmann::json summary{{"model", model_path_}, {"output", output_}};
-
-    if (!force_path_.empty()) {
-      Diagnostics d;
-      const ForceHistory force =
-          ValueOrThrow(ParseForceHistory(ReadFileToString(force_path_), force_path_, &d), d);
-      const StateSpaceModel ss = RealiseStateSpace(model, mbk, options_.hysteresis);
-      const Eigen::MatrixXd y = SimulateForceHistory(ss, force.force, force.dt);
-      WriteFileAtomically(output_, FormatResponseHistory(model, ss, force, y));
-      summary["mode"] = "force history";
-      summary["samples"] = y.rows();
-      summary["dt_s"] = force.dt;
-      summary["states"] = ss.num_states();
-      summary["peak_displacement_m"] = y.leftCols(3).cwiseAbs().maxCoeff();
+    const bool force_history = !force_path_.empty();
+    if (force_history) {
+      RespondToForce(model, mbk, &summary);
     } else {
-      if (!impacts_.empty()) {
-        options_.impacts.clear();
-        for (const auto& s : impacts_) {
-          if (s.size() != 1) throw InputError("", 0, "--impacts", "expected directions x, y or z, found \"" + s + "\"");
-          options_.impacts.push_back(s[0]);
-        }
-      }
-      const HammerTestOptions defaults;
-      options_.accel_noise = accel_noise_.value_or(defaults.accel_noise * noise_scale_);
-      options_.force_noise_n = force_noise_.value_or(defaults.force_noise_n * noise_scale_);
-      if (!(noise_scale_ >= 0)) throw InputError("", 0, "--noise", fmt::format("--noise = {} violates >= 0", noise_scale_));
-      options_.exp_window_correction = !no_correction_;
-      if (std::string e = options_.Validate(); !e.empty()) throw InputError("", 0, "options", e);
-      if (mbk.window_decay > 0 && exp_tau_option_->count() > 0 &&
-          std::abs(options_.exp_window_tau_s * mbk.window_decay - 1.0) > 1e-9)
-        throw InputError(model_path_, 0, "observation.window_decay",
-                         fmt::format("the model's window decay {} 1/s already sets the exponential window (tau = {} "
-                                     "s, not corrected); --exp-tau {} contradicts it",
-                                     mbk.window_decay, 1.0 / mbk.window_decay, options_.exp_window_tau_s));
-      const FrfData data = SimulateHammerTest(model, mbk, options_);
-      if (EndsWith(output_, ".uff") || EndsWith(output_, ".unv"))
-        WriteUff58(output_, data, Uff58Encoding::kAscii);
-      else
-        WriteFrfCsv(output_, data);
-      summary["mode"] = "hammer test";
-      summary["lines"] = data.num_lines();
-      summary["channels"] = nlohmann::json::array();
-      for (const auto& ch : data.channels) summary["channels"].push_back(ch.name);
-      summary["seed"] = options_.seed;
-      summary["averages"] = options_.averages;
-      summary["accel_noise_m_s2"] = options_.accel_noise;
-      summary["force_noise_n"] = options_.force_noise_n;
-      summary["exp_window_correction"] = data.HeaderValue("exp_window_correction", "no exponential window");
+      CheckHammerTestOptions(mbk);
+      HammerTest(model, mbk, &summary);
     }
     summary["elapsed_ms"] =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
     summary["warnings"] = WarningTexts(diagnostics);
     if (io.json) {
       io.PrintJson(summary);
-    } else if (summary["mode"] == "hammer test") {
+    } else if (!force_history) {
       const std::string window = summary["exp_window_correction"].get<std::string>();
       io.out << fmt::format("{}: virtual hammer test of {} ({} impacts x {} directions, seed {}), {} lines, {}\n",
                             output_, model.name, options_.averages, options_.impacts.size(), options_.seed,
@@ -143,6 +99,62 @@ class SimulateCommand : public Command {
   }
 
  private:
+  // The response at the measurement point to the force history, written as CSV.
+  void RespondToForce(const ChainModel& model, const Mbk& mbk, nlohmann::json* summary) const {
+    Diagnostics d;
+    const ForceHistory force = ValueOrThrow(ParseForceHistory(ReadFileToString(force_path_), force_path_, &d), d);
+    const StateSpaceModel ss = RealiseStateSpace(model, mbk, options_.hysteresis);
+    const Eigen::MatrixXd y = SimulateForceHistory(ss, force.force, force.dt);
+    WriteFileAtomically(output_, FormatResponseHistory(model, ss, force, y));
+    (*summary)["mode"] = "force history";
+    (*summary)["samples"] = y.rows();
+    (*summary)["dt_s"] = force.dt;
+    (*summary)["states"] = ss.num_states();
+    (*summary)["peak_displacement_m"] = y.leftCols(3).cwiseAbs().maxCoeff();
+  }
+
+  // The hammer test's options from the command line; InputError where they are invalid or
+  // contradict the model.
+  void CheckHammerTestOptions(const Mbk& mbk) {
+    if (!impacts_.empty()) {
+      options_.impacts.clear();
+      for (const auto& s : impacts_) {
+        if (s.size() != 1) throw InputError("", 0, "--impacts", "expected directions x, y or z, found \"" + s + "\"");
+        options_.impacts.push_back(s[0]);
+      }
+    }
+    const HammerTestOptions defaults;
+    options_.accel_noise = accel_noise_.value_or(defaults.accel_noise * noise_scale_);
+    options_.force_noise_n = force_noise_.value_or(defaults.force_noise_n * noise_scale_);
+    if (!(noise_scale_ >= 0)) throw InputError("", 0, "--noise", fmt::format("--noise = {} violates >= 0", noise_scale_));
+    options_.exp_window_correction = !no_correction_;
+    if (std::string e = options_.Validate(); !e.empty()) throw InputError("", 0, "options", e);
+    if (mbk.window_decay > 0 && exp_tau_option_->count() > 0 &&
+        std::abs(options_.exp_window_tau_s * mbk.window_decay - 1.0) > kSameWindow)
+      throw InputError(model_path_, 0, "observation.window_decay",
+                       fmt::format("the model's window decay {} 1/s already sets the exponential window (tau = {} "
+                                   "s, not corrected); --exp-tau {} contradicts it",
+                                   mbk.window_decay, 1.0 / mbk.window_decay, options_.exp_window_tau_s));
+  }
+
+  // The virtual hammer test, written as frf-csv/1 (UFF 58 for .uff and .unv).
+  void HammerTest(const ChainModel& model, const Mbk& mbk, nlohmann::json* summary) const {
+    const FrfData data = SimulateHammerTest(model, mbk, options_);
+    if (EndsWith(output_, ".uff") || EndsWith(output_, ".unv"))
+      WriteUff58(output_, data, Uff58Encoding::kAscii);
+    else
+      WriteFrfCsv(output_, data);
+    (*summary)["mode"] = "hammer test";
+    (*summary)["lines"] = data.num_lines();
+    (*summary)["channels"] = nlohmann::json::array();
+    for (const auto& ch : data.channels) (*summary)["channels"].push_back(ch.name);
+    (*summary)["seed"] = options_.seed;
+    (*summary)["averages"] = options_.averages;
+    (*summary)["accel_noise_m_s2"] = options_.accel_noise;
+    (*summary)["force_noise_n"] = options_.force_noise_n;
+    (*summary)["exp_window_correction"] = data.HeaderValue("exp_window_correction", "no exponential window");
+  }
+
   std::string model_path_, output_, force_path_;
   std::vector<std::string> impacts_;
   std::vector<double> band_;

@@ -9,6 +9,7 @@
 #include <filesystem>
 
 #include "cli/command.hpp"
+#include "cli/command_inputs.hpp"
 #include "cli/options.hpp"
 #include "identify/cli/cli.hpp"
 #include "identify/common/atomic_file.hpp"
@@ -53,12 +54,9 @@ std::string Millimetres(double m) { return std::isfinite(m) ? fmt::format("{:.4g
 
 class StabilityCommand : public Command {
  public:
-  std::string name() const override { return "stability"; }
-  std::string summary() const override { return "chatter stability lobes of a model (and of measured FRFs) for a milling cut"; }
   void AddOptions(CLI::App& app) override {
     app.footer(kConventions);
-    app.add_option("MODEL", model_path_, "Model file (identify-model/1 JSON; a fitted_model.json carries the band)")
-        ->required();
+    AddModelArgument(app, &model_path_, "Model file (identify-model/1 JSON; a fitted_model.json carries the band)");
     app.add_option("--teeth", cut_.teeth, "Teeth of the cutter N (>= 1)")->required();
     app.add_option("--kt", cut_.kt, "Tangential cutting-force coefficient Kt [N/m^2] (> 0)")->required();
     app.add_option("--kr", cut_.kr, "Radial to tangential force ratio Kr [-] (>= 0)")->required();
@@ -94,11 +92,11 @@ class StabilityCommand : public Command {
     if (!csv_path.empty()) RefuseOverwritingInputs(csv_path, inputs, "-o");
     if (!report_path.empty()) {
       RefuseOverwritingInputs(report_path, inputs, report_path_.empty() ? "-o" : "--report");
-      if (!HtmlReportAvailable()) throw InputError("", 0, "--report", HtmlReportUnavailableMessage());
+      RequireHtmlReport();
     }
 
     Diagnostics diagnostics;
-    const ChainModel model = ValueOrThrow(LoadChainModel(model_path_, &diagnostics), diagnostics);
+    const ChainModel model = LoadModel(model_path_, &diagnostics);
     std::vector<std::string> warnings = WarningTexts(diagnostics);
     std::optional<FrfData> data;
     if (!frf_path_.empty()) {
