@@ -16,7 +16,9 @@ clang-format --dry-run --Werror $sources
 
 units=$(git ls-files 'src/*.cpp' | grep -v '^src/report/web/')
 echo "clang-tidy: $(echo "$units" | wc -l) units, $jobs at once"
-echo "$units" | xargs -P "$jobs" -n 4 clang-tidy -p "$build" --quiet 2>&1 |
+# The cli stage is compiled as one unity unit, so its files have no compile command of their
+# own: the definition its target adds is given here.
+echo "$units" | xargs -P "$jobs" -n 4 clang-tidy -p "$build" --quiet --extra-arg=-DIDENTIFY_VERSION=\"check\" 2>&1 |
   grep -v '^[0-9]* warnings\? generated\.$' | grep -v '^Suppressed [0-9]* warnings' |
   grep -v 'Use -header-filter=' > "$build/clang-tidy.log" || true
 if grep -q 'error:\|warning:' "$build/clang-tidy.log"; then

@@ -62,8 +62,12 @@ nlohmann::json CheckJson(const ChainModel& model, const UnderstoodModel& u, cons
   j["dofs"] = u.dofs;
   j["parameters"] = nlohmann::json::array();
   for (const auto& p : u.params)
-    j["parameters"].push_back({{"name", p.name}, {"value", p.spec.start}, {"lower", p.spec.lower},
-                               {"upper", p.spec.upper}, {"fixed", p.spec.fixed}, {"unit", p.unit}});
+    j["parameters"].push_back({{"name", p.name},
+                               {"value", p.spec.start},
+                               {"lower", p.spec.lower},
+                               {"upper", p.spec.upper},
+                               {"fixed", p.spec.fixed},
+                               {"unit", p.unit}});
   j["G"] = JsonMatrix(u.mbk.G);
   j["M"] = JsonMatrix(u.mbk.M);
   j["B"] = JsonMatrix(u.mbk.B);
@@ -130,10 +134,10 @@ std::string ModesText(const UnderstoodModel& u) {
     o += fmt::format("  {:>4} {:>10.3f} {:>8.4f}   {:<18} ({:.2f} / {:.2f} / {:.2f}){}\n", i++, m.f_hz,
                      u.Undamped(m) ? 0.0 : m.zeta, std::string(1, m.dominant_direction), m.direction_share.x(),
                      m.direction_share.y(), m.direction_share.z(),
-                     u.Rigid(m)       ? "  rigid-body motion (a DOF without stiffness)"
-                     : m.overdamped   ? "  overdamped (real pole)"
-                     : u.Undamped(m)  ? "  undamped"
-                                      : "");
+                     u.Rigid(m)      ? "  rigid-body motion (a DOF without stiffness)"
+                     : m.overdamped  ? "  overdamped (real pole)"
+                     : u.Undamped(m) ? "  undamped"
+                                     : "");
   if (!u.sol.ok()) o += "note: " + u.sol.message + "\n";
   return o;
 }
@@ -153,9 +157,10 @@ class CheckCommand : public Command {
     if (std::string w = MassMatrixWarning(model, u.mbk); !w.empty()) warnings.push_back(w);
     for (const auto& m : u.table)
       if (u.Undamped(m))
-        warnings.push_back(fmt::format("the mode at {:.6g} Hz is undamped (no damper or loss factor acts on it): its "
-                                       "receptance is infinite at that frequency, and the fit cannot use this model",
-                                       m.f_hz));
+        warnings.push_back(
+            fmt::format("the mode at {:.6g} Hz is undamped (no damper or loss factor acts on it): its "
+                        "receptance is infinite at that frequency, and the fit cannot use this model",
+                        m.f_hz));
     if (io.json) {
       io.PrintJson(CheckJson(model, u, warnings));
       return ExitStatus(u.sol);

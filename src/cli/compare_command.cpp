@@ -87,19 +87,22 @@ void AddModelNotes(const std::vector<ChainModel>& models, const std::vector<FitR
   for (size_t i = 1; i < models.size(); ++i) {
     const std::string diff = MachineDifference(models[0], models[i]);
     if (!diff.empty())
-      comparison->notes.push_back(fmt::format("{} describes another machine than {} ({}): the comparison is of the "
-                                              "models, not only of the chains",
-                                              labels[i], labels[0], diff));
+      comparison->notes.push_back(
+          fmt::format("{} describes another machine than {} ({}): the comparison is of the "
+                      "models, not only of the chains",
+                      labels[i], labels[0], diff));
     const FitSettings &a = records[0].settings, &b = records[i].settings;
     if (a.band_lo_hz != b.band_lo_hz || a.band_hi_hz != b.band_hi_hz || a.channel_weights != b.channel_weights)
-      comparison->notes.push_back(fmt::format("{} asks for another band or channel weights than {}: every chain is "
-                                              "fitted on the data of the first",
-                                              labels[i], labels[0]));
+      comparison->notes.push_back(
+          fmt::format("{} asks for another band or channel weights than {}: every chain is "
+                      "fitted on the data of the first",
+                      labels[i], labels[0]));
     if (a.weight_frequency != b.weight_frequency || a.weight_damping != b.weight_damping ||
         a.weight_receptance != b.weight_receptance || a.weight_residue != b.weight_residue)
-      comparison->notes.push_back(fmt::format("{} asks for other objective weights than {}: every chain is fitted "
-                                              "with the weights of the first",
-                                              labels[i], labels[0]));
+      comparison->notes.push_back(
+          fmt::format("{} asks for other objective weights than {}: every chain is fitted "
+                      "with the weights of the first",
+                      labels[i], labels[0]));
   }
 }
 
@@ -113,14 +116,16 @@ class CompareCommand : public Command {
     app.add_option("-o,--out", out_dir_, "Output folder: comparison.json (the --json document) and report.html");
     AddReportOptions(app, &report_path_, &no_report_,
                      "HTML report path (default OUT_DIR/report.html; without -o: no report)");
-    app.add_option("--starts", options_.fit.starts, "Starts of each chain's multistart fit")->capture_default_str()
+    app.add_option("--starts", options_.fit.starts, "Starts of each chain's multistart fit")
+        ->capture_default_str()
         ->check(CLI::Range(1, 100000));
     AddNominalBlowsFlag(app, &options_.fit);
     app.add_option("--seed", options_.fit.seed, "Seed of the start design")->capture_default_str();
     app.add_option("--threads", options_.fit.threads, "Worker threads of the whole comparison (0: all cores)")
         ->capture_default_str()
         ->check(CLI::Range(0, 1024));
-    app.add_option("--band", band_, "Fitted band LO:HI in Hz (default: the first model's fit.band_hz, else from the coherence)");
+    app.add_option("--band", band_,
+                   "Fitted band LO:HI in Hz (default: the first model's fit.band_hz, else from the coherence)");
     app.add_option("--channel-weight", channel_weights_, "Channel weight rho_w as NAME=VALUE, e.g. Hzx=0 (repeatable)");
     app.add_option("--folds", options_.max_band_folds, "Most frequency-band folds of the held-out test (0: none)")
         ->capture_default_str()
@@ -216,7 +221,8 @@ class CompareCommand : public Command {
       throw InputError("", 0, "--folds", "--folds 1 leaves nothing to fit: expected 0 (no band folds) or at least 2");
     options_.heldout = !no_heldout_;
     if (const std::string problem = options_.Validate(); !problem.empty()) throw InputError("", 0, "", problem);
-    if (no_report_ && !report_path_.empty()) throw InputError("", 0, "--report", "--report and --no-report contradict each other");
+    if (no_report_ && !report_path_.empty())
+      throw InputError("", 0, "--report", "--report and --no-report contradict each other");
   }
 
   std::vector<std::string> files_, channel_weights_;

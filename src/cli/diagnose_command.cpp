@@ -47,8 +47,7 @@ class DiagnoseCommand : public Command {
     const fs::path report_path = report_path_.empty() ? out / "report.html" : fs::path(report_path_);
     if (!no_report_ && !report_path_.empty()) RequireHtmlReport();
     for (const auto& p : {json_path, model_out}) RefuseOverwritingInputs(p, files_.Paths(), "-o");
-    if (!no_report_)
-      RefuseOverwritingInputs(report_path, files_.Paths(), report_path_.empty() ? "-o" : "--report");
+    if (!no_report_) RefuseOverwritingInputs(report_path, files_.Paths(), report_path_.empty() ? "-o" : "--report");
 
     Progress progress(io.interactive);
     FitData data;
@@ -65,7 +64,8 @@ class DiagnoseCommand : public Command {
       const ChainModel& m = diagnosis.verdict_effect == 0 && diagnosis.best_two
                                 ? diagnosis.best_two->fitted
                                 : diagnosis.effects[static_cast<size_t>(diagnosis.verdict_effect)].fitted;
-      outputs.Add(model_out, ChainModelToJson(m, {in.record.settings, diagnosis.base.fitted_covariance}).dump(2) + "\n");
+      outputs.Add(model_out,
+                  ChainModelToJson(m, {in.record.settings, diagnosis.base.fitted_covariance}).dump(2) + "\n");
     }
     if (!no_report_) outputs.AddReport(report_path, [&] { return DiagnoseReportDocument(run); });
     outputs.Commit();

@@ -73,7 +73,8 @@ class ExportCommand : public Command {
       else
         WriteFileAtomically(output_, FormatModalCsv(model, poles));
       summary["poles"] = poles.size();
-      what = fmt::format("{} poles with residue matrices at {}", poles.size(), model.point(model.measurement_point).name);
+      what =
+          fmt::format("{} poles with residue matrices at {}", poles.size(), model.point(model.measurement_point).name);
     } else if (format_ == "uff") {
       const ModalSolution sol = ComputePoles(mbk);
       if (!sol.ok()) throw NumericalError("no modal solution for this model: " + std::string(ToString(sol.status)));

@@ -11,8 +11,8 @@
 #include "identify/cli/cli.hpp"
 #include "identify/common/atomic_file.hpp"
 #include "identify/common/progress.hpp"
-#include "identify/fit/fit.hpp"
 #include "identify/estimation/modal_estimation.hpp"
+#include "identify/fit/fit.hpp"
 #include "identify/report/fit_report.hpp"
 
 namespace identify::cli {
@@ -39,7 +39,8 @@ class FitCommand : public Command {
     files_.AddArguments(app, "Model file (identify-model/1 JSON; a fitted model works too)");
     app.add_option("-o,--out", out_dir_, "Output folder: fitted_model.json, frf_fit.csv, report.html")
         ->capture_default_str();
-    app.add_option("--starts", options_.starts, "Number of starts of the multistart simplex")->capture_default_str()
+    app.add_option("--starts", options_.starts, "Number of starts of the multistart simplex")
+        ->capture_default_str()
         ->check(CLI::Range(1, 100000));
     app.add_option("--max-evaluations", options_.simplex_max_evaluations,
                    "Simplex evaluations per start (0: 30 per free parameter)")
@@ -57,7 +58,8 @@ class FitCommand : public Command {
                    "the bounds)")
         ->capture_default_str()
         ->check(CLI::Range(0.0, 20.0));
-    app.add_option("--band", band_, "Fitted band LO:HI in Hz (default: the model's fit.band_hz, else from the coherence)");
+    app.add_option("--band", band_,
+                   "Fitted band LO:HI in Hz (default: the model's fit.band_hz, else from the coherence)");
     app.add_option("--weights", weights_,
                    "Objective weights a1,a2,a3,a4 of frequency, damping, receptance and residue terms (default: the "
                    "model's fit.weights)");
@@ -128,7 +130,8 @@ class FitCommand : public Command {
                                report_path_.empty() ? out / "report.html" : fs::path(report_path_)};
     const bool want_report = !no_report_;
     if (want_report && !report_path_.empty()) RequireHtmlReport();
-    for (const auto& [path, option] : {std::pair{paths.fitted, std::string("-o")}, {paths.csv, std::string("-o")},
+    for (const auto& [path, option] : {std::pair{paths.fitted, std::string("-o")},
+                                       {paths.csv, std::string("-o")},
                                        {paths.report, std::string("--report")}})
       RefuseOverwritingInputs(path, files_.Paths(), option);
     for (const fs::path& other : {paths.fitted, paths.csv})

@@ -12,9 +12,9 @@
 #include "identify/cli/cli.hpp"
 #include "identify/common/atomic_file.hpp"
 #include "identify/common/progress.hpp"
-#include "identify/measurement/frf_file.hpp"
 #include "identify/estimation/modal_estimate_io.hpp"
 #include "identify/estimation/modal_estimation.hpp"
+#include "identify/measurement/frf_file.hpp"
 #include "identify/report/modal_report.hpp"
 
 namespace identify::cli {
@@ -108,8 +108,8 @@ class ModalCommand : public Command {
     if (report_path_.empty()) return;
     RequireHtmlReport();
     RefuseOverwritingInputs(report_path_, {frf_path_}, "--report");
-    if (!stab_path_.empty() && std::filesystem::path(report_path_).lexically_normal() ==
-                                   std::filesystem::path(stab_path_).lexically_normal())
+    if (!stab_path_.empty() &&
+        std::filesystem::path(report_path_).lexically_normal() == std::filesystem::path(stab_path_).lexically_normal())
       throw InputError("", 0, "--report", "report path '" + report_path_ + "' is the --stab file; choose another");
   }
 

@@ -4,8 +4,8 @@
 
 #include <sstream>
 
-#include "identify/common/diagnostics.hpp"
 #include "common/text_numbers.hpp"
+#include "identify/common/diagnostics.hpp"
 
 namespace identify::cli {
 namespace {
@@ -22,7 +22,8 @@ std::pair<double, double> ParseBand(const std::string& text, const std::string& 
   double lo = 0, hi = 0;
   if (colon == std::string::npos || !Number(std::string_view(text).substr(0, colon), &lo) ||
       !Number(std::string_view(text).substr(colon + 1), &hi) || lo < 0.0 || !(hi > lo))
-    throw InputError("", 0, option, fmt::format("\"{}\" is not LO:HI in Hz with 0 <= LO < HI (for example 20:200)", text));
+    throw InputError("", 0, option,
+                     fmt::format("\"{}\" is not LO:HI in Hz with 0 <= LO < HI (for example 20:200)", text));
   return {lo, hi};
 }
 
@@ -37,8 +38,9 @@ std::vector<double> ParseWeights(const std::string& text, const std::string& opt
     out.push_back(v);
   }
   if (out.size() != 4)
-    throw InputError("", 0, option,
-                     fmt::format("\"{}\": expected four weights a1,a2,a3,a4 (frequency, damping, receptance, residue)", text));
+    throw InputError(
+        "", 0, option,
+        fmt::format("\"{}\": expected four weights a1,a2,a3,a4 (frequency, damping, receptance, residue)", text));
   return out;
 }
 

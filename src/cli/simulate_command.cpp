@@ -29,15 +29,15 @@ class SimulateCommand : public Command {
  public:
   void AddOptions(CLI::App& app) override {
     AddModelArgument(app, &model_path_);
-    app.add_option("-o,--output", output_, "Output: frf-csv/1 (.uff or .unv: universal file 58), or with --force "
-                                           "the response history CSV")
+    app.add_option("-o,--output", output_,
+                   "Output: frf-csv/1 (.uff or .unv: universal file 58), or with --force "
+                   "the response history CSV")
         ->required();
     app.add_option("--force", force_path_, "Force history CSV (time_s,F_x,F_y,F_z): simulate the response to it");
     app.add_option("--impacts", impacts_, "Impact directions, comma separated (x,y,z)")->delimiter(',');
     app.add_option("--averages", options_.averages, "Impacts per direction")->capture_default_str();
     app.add_option("--seed", options_.seed, "Random seed (same seed, same data)")->capture_default_str();
-    app.add_option("--noise", noise_scale_,
-                   "Scale of the default sensor noise (1: as the shipped data, 0: noise-free)")
+    app.add_option("--noise", noise_scale_, "Scale of the default sensor noise (1: as the shipped data, 0: noise-free)")
         ->capture_default_str();
     app.add_option("--accel-noise", accel_noise_, "Acceleration noise per sample [m/s^2 RMS] (default 0.022)");
     app.add_option("--force-noise", force_noise_, "Force noise per sample [N RMS] (default 1)");
@@ -126,7 +126,8 @@ class SimulateCommand : public Command {
     const HammerTestOptions defaults;
     options_.accel_noise = accel_noise_.value_or(defaults.accel_noise * noise_scale_);
     options_.force_noise_n = force_noise_.value_or(defaults.force_noise_n * noise_scale_);
-    if (!(noise_scale_ >= 0)) throw InputError("", 0, "--noise", fmt::format("--noise = {} violates >= 0", noise_scale_));
+    if (!(noise_scale_ >= 0))
+      throw InputError("", 0, "--noise", fmt::format("--noise = {} violates >= 0", noise_scale_));
     options_.exp_window_correction = !no_correction_;
     if (std::string e = options_.Validate(); !e.empty()) throw InputError("", 0, "options", e);
     if (mbk.window_decay > 0 && exp_tau_option_->count() > 0 &&

@@ -11,6 +11,7 @@
 #include "cli/command.hpp"
 #include "cli/command_inputs.hpp"
 #include "cli/options.hpp"
+#include "common/text_numbers.hpp"
 #include "identify/cli/cli.hpp"
 #include "identify/common/atomic_file.hpp"
 #include "identify/measurement/frf_file.hpp"
@@ -18,7 +19,6 @@
 #include "identify/report/html_report.hpp"
 #include "identify/report/stability_report.hpp"
 #include "identify/stability/stability.hpp"
-#include "common/text_numbers.hpp"
 
 namespace identify::cli {
 namespace {
@@ -45,8 +45,9 @@ std::pair<double, double> ParseSpeeds(const std::string& text) {
   };
   if (colon == std::string::npos || !number(std::string_view(text).substr(0, colon), &lo) ||
       !number(std::string_view(text).substr(colon + 1), &hi) || !(lo > 0) || !(hi > lo) || !std::isfinite(hi))
-    throw InputError("", 0, "--speeds",
-                     fmt::format("\"{}\" is not LO:HI in rpm with 0 < LO < HI (speeds increasing, for example 1000:6000)", text));
+    throw InputError(
+        "", 0, "--speeds",
+        fmt::format("\"{}\" is not LO:HI in rpm with 0 < LO < HI (speeds increasing, for example 1000:6000)", text));
   return {lo, hi};
 }
 
@@ -60,16 +61,20 @@ class StabilityCommand : public Command {
     app.add_option("--teeth", cut_.teeth, "Teeth of the cutter N (>= 1)")->required();
     app.add_option("--kt", cut_.kt, "Tangential cutting-force coefficient Kt [N/m^2] (> 0)")->required();
     app.add_option("--kr", cut_.kr, "Radial to tangential force ratio Kr [-] (>= 0)")->required();
-    app.add_option("--entry-deg", cut_.entry_deg, "Entry angle [deg from +y, clockwise], 0 <= entry < exit")->required();
+    app.add_option("--entry-deg", cut_.entry_deg, "Entry angle [deg from +y, clockwise], 0 <= entry < exit")
+        ->required();
     app.add_option("--exit-deg", cut_.exit_deg, "Exit angle [deg from +y, clockwise], exit <= 180")->required();
     app.add_option("--speeds", speeds_, "Spindle speeds LO:HI [rpm], 0 < LO < HI")->required();
     app.add_option("--points", points_, "Speeds in LO:HI (>= 2)")->capture_default_str();
-    app.add_option("--frf", frf_path_, "Measured FRFs (Hxx, Hxy, Hyx, Hyy at the tip): their zero-order lobes beside the model's");
+    app.add_option("--frf", frf_path_,
+                   "Measured FRFs (Hxx, Hxy, Hyx, Hyy at the tip): their zero-order lobes beside the model's");
     app.add_option("--method", method_, "zoa (zero-order, frequency domain) or sd (semi-discretization, time domain)")
         ->check(CLI::IsMember({"zoa", "sd"}))
         ->capture_default_str();
-    app.add_option("--intervals", options_.sd.intervals, "sd: intervals per tooth period (>= 2)")->capture_default_str();
-    app.add_option("--max-chatter-hz", options_.f_max_hz, "Highest chatter frequency considered [Hz] (0: twice the highest mode)")
+    app.add_option("--intervals", options_.sd.intervals, "sd: intervals per tooth period (>= 2)")
+        ->capture_default_str();
+    app.add_option("--max-chatter-hz", options_.f_max_hz,
+                   "Highest chatter frequency considered [Hz] (0: twice the highest mode)")
         ->capture_default_str();
     app.add_flag("--no-band", no_band_, "Skip the 95 % band (faster)");
     app.add_option("-o,--out", out_dir_, "Output folder: lobes.csv and report.html");
@@ -81,7 +86,8 @@ class StabilityCommand : public Command {
     const auto [lo, hi] = ParseSpeeds(speeds_);
     if (points_ < 2) throw InputError("", 0, "--points", fmt::format("--points = {} violates points >= 2", points_));
     if (options_.sd.intervals < 2)
-      throw InputError("", 0, "--intervals", fmt::format("--intervals = {} violates intervals >= 2", options_.sd.intervals));
+      throw InputError("", 0, "--intervals",
+                       fmt::format("--intervals = {} violates intervals >= 2", options_.sd.intervals));
     if (!(options_.f_max_hz >= 0)) throw InputError("", 0, "--max-chatter-hz", "--max-chatter-hz must be >= 0");
     std::vector<fs::path> inputs = {model_path_};
     if (!frf_path_.empty()) inputs.push_back(frf_path_);
@@ -145,21 +151,23 @@ class StabilityCommand : public Command {
 
  private:
   std::string CommandLine() const {
-    std::string c = fmt::format("identify stability {} --teeth {} --kt {} --kr {} --entry-deg {} --exit-deg {} --speeds {} "
-                                "--points {} --method {}",
-                                model_path_, cut_.teeth, cut_.kt, cut_.kr, cut_.entry_deg, cut_.exit_deg, speeds_,
-                                points_, method_);
+    std::string c = fmt::format(
+        "identify stability {} --teeth {} --kt {} --kr {} --entry-deg {} --exit-deg {} --speeds {} "
+        "--points {} --method {}",
+        model_path_, cut_.teeth, cut_.kt, cut_.kr, cut_.entry_deg, cut_.exit_deg, speeds_, points_, method_);
     if (!frf_path_.empty()) c += " --frf " + frf_path_;
     return c;
   }
 
   void PrintText(CliIo& io, const StabilityRun& run, const std::vector<std::string>& written, double seconds) const {
     const StabilityResult& r = *run.result;
-    io.out << fmt::format("identify stability: {} ({}), {} teeth, Kt {:.4g} N/m^2, Kr {:.4g}, immersion {:.4g}..{:.4g} deg, "
-                          "{} speeds {:.6g}..{:.6g} rpm, method {}\n",
-                          run.model->name, model_path_, cut_.teeth, cut_.kt, cut_.kr, cut_.entry_deg, cut_.exit_deg,
-                          r.boundary.size(), r.boundary.rpm.front(), r.boundary.rpm.back(), ToString(r.method));
-    io.out << fmt::format("lowest critical depth: {} (chatter at {:.4g} Hz)\n", Millimetres(r.min_depth_m), r.min_depth_chatter_hz);
+    io.out << fmt::format(
+        "identify stability: {} ({}), {} teeth, Kt {:.4g} N/m^2, Kr {:.4g}, immersion {:.4g}..{:.4g} deg, "
+        "{} speeds {:.6g}..{:.6g} rpm, method {}\n",
+        run.model->name, model_path_, cut_.teeth, cut_.kt, cut_.kr, cut_.entry_deg, cut_.exit_deg, r.boundary.size(),
+        r.boundary.rpm.front(), r.boundary.rpm.back(), ToString(r.method));
+    io.out << fmt::format("lowest critical depth: {} (chatter at {:.4g} Hz)\n", Millimetres(r.min_depth_m),
+                          r.min_depth_chatter_hz);
     io.out << "band: " << r.band_method << "\n";
     io.out << "stable pockets (deepest first):\n";
     for (int i : r.pockets) {
@@ -169,15 +177,17 @@ class StabilityCommand : public Command {
         band = fmt::format("  [{:.4g}, {:.4g}] mm", 1e3 * r.depth_lo_m[k], 1e3 * r.depth_hi_m[k]);
       std::string meas;
       if (run.measured) meas = "  measured " + Millimetres(run.measured->boundary.depth_m[k]);
-      io.out << fmt::format("  {:8.0f} rpm  {}{}{}\n", r.boundary.rpm[k], Millimetres(r.boundary.depth_m[k]), band, meas);
+      io.out << fmt::format("  {:8.0f} rpm  {}{}{}\n", r.boundary.rpm[k], Millimetres(r.boundary.depth_m[k]), band,
+                            meas);
     }
     if (run.measured) {
       io.out << fmt::format("measured FRFs ({}): lowest critical depth {} (chatter at {:.4g} Hz)\n", frf_path_,
                             Millimetres(run.measured->min_depth_m), run.measured->min_depth_chatter_hz);
-      io.out << fmt::format("speed ranges where the measured lobes leave the model's band: {}\n", run.disagreements.size());
+      io.out << fmt::format("speed ranges where the measured lobes leave the model's band: {}\n",
+                            run.disagreements.size());
       for (const auto& g : run.disagreements)
-        io.out << fmt::format("  {:.6g}..{:.6g} rpm (largest difference measured - model {:+.4g} mm)\n", g.lo_rpm, g.hi_rpm,
-                              1e3 * g.largest_difference_m);
+        io.out << fmt::format("  {:.6g}..{:.6g} rpm (largest difference measured - model {:+.4g} mm)\n", g.lo_rpm,
+                              g.hi_rpm, 1e3 * g.largest_difference_m);
     }
     io.out << fmt::format("({:.2f} s)\n", seconds);
     if (!written.empty()) {

@@ -230,8 +230,8 @@ void RefuseOverwritingInputs(const fs::path& output, const std::vector<fs::path>
                              const std::string& option_name) {
   for (const auto& input : inputs) {
     std::error_code ec_exists, ec_same, ec_out, ec_in;
-    bool same = fs::exists(output, ec_exists) && fs::exists(input, ec_exists) && fs::equivalent(output, input, ec_same) &&
-                !ec_same;
+    bool same = fs::exists(output, ec_exists) && fs::exists(input, ec_exists) &&
+                fs::equivalent(output, input, ec_same) && !ec_same;
     if (!same) {
       // Not (yet) there, or not comparable: compare the paths with links and '..' resolved.
       const fs::path out = fs::weakly_canonical(output, ec_out), in = fs::weakly_canonical(input, ec_in);

@@ -68,8 +68,9 @@ const nlohmann::json* JsonObject::Get(const std::string& key, bool required) {
 std::optional<double> JsonToFinite(const nlohmann::json& value, const std::string& path, const std::string& file,
                                    Diagnostics* diagnostics, const char* what) {
   if (!value.is_number()) {
-    diagnostics->Error(file, 0, path, std::string("expected ") + what + ", found " +
-                                          (value.is_string() ? "the string " + value.dump() : std::string(value.type_name())));
+    diagnostics->Error(file, 0, path,
+                       std::string("expected ") + what + ", found " +
+                           (value.is_string() ? "the string " + value.dump() : std::string(value.type_name())));
     return std::nullopt;
   }
   const double v = value.get<double>();
@@ -177,8 +178,7 @@ void JsonObject::Finish(const std::set<std::string>& also_allowed) {
       // that the first error (the one --json shows) points at the typo.
       if (auto m = missing_.find(best); m != missing_.end() && m->second < diagnostics_->items().size())
         diagnostics_->mutable_item(m->second).message += " (found '" + key + "': a misspelling?)";
-    }
-    else if (!known_.empty()) {
+    } else if (!known_.empty()) {
       msg += "; expected one of:";
       for (const auto& k : known_) msg += " " + k;
     }

@@ -1,10 +1,10 @@
 #include "identify/compare/compare.hpp"
 
+#include <fmt/format.h>
 #include <algorithm>
 #include <cassert>
 #include <chrono>
 #include <cmath>
-#include <fmt/format.h>
 #include <limits>
 #include <mutex>
 
@@ -26,7 +26,8 @@ double Seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::d
 double ProcessCpuSeconds() {
   rusage u{};
   if (getrusage(RUSAGE_SELF, &u) != 0) return 0.0;
-  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
 }
 
 // What one held-out fit predicts, before it is summed over the cuts.
@@ -34,11 +35,12 @@ struct Prediction {
   bool ok = false, converged = false;
   double num = 0, den = 0;  // coherence-weighted |H_fit - H|^2 and |H|^2 (ChannelMisfit's)
   double sum_e2 = 0;
-  long count = 0;           // predicted channel-lines
+  long count = 0;  // predicted channel-lines
   double seconds = 0;
 };
 
-Prediction Predict(const ChainModel& model, const FitData& data, const DataSplit& split, const Eigen::VectorXd& values) {
+Prediction Predict(const ChainModel& model, const FitData& data, const DataSplit& split,
+                   const Eigen::VectorXd& values) {
   Prediction p;
   const Eigen::MatrixXcd e = StandardisedResiduals(model, data, values);
   if (e.size() == 0) return p;
@@ -63,8 +65,8 @@ void Summarise(const FitData& data, ModelComparison* m) {
   // The chain's own parameters: the blows' tilts belong to the test and every chain has the
   // same ones, so they change no difference between chains.
   auto is_test = [](const ParameterEstimate& p) { return p.name.rfind("blow_", 0) == 0; };
-  m->parameters = static_cast<int>(std::count_if(f.parameters.begin(), f.parameters.end(),
-                                                 [&](const ParameterEstimate& p) { return !is_test(p); }));
+  m->parameters = static_cast<int>(
+      std::count_if(f.parameters.begin(), f.parameters.end(), [&](const ParameterEstimate& p) { return !is_test(p); }));
   m->unpaired_modes = 0;
   for (const auto& mc : f.modes) m->unpaired_modes += mc.measured >= 0 && mc.model_pole < 0;
   m->identifiable = f.ok();
@@ -101,7 +103,8 @@ void RefineFromNested(const std::vector<FitResult>& snapshot, const FitData& dat
     const FitResult& inner = snapshot[a];
     // Worse by more than the 1 % within which the fit counts optima as the same (fit/fit.hpp): a
     // multistart that missed the optimum, not the bounds keeping an extra DOF from being rigid.
-    if (static_cast<int>(a) == b || !inner.ok() || (own.ok() && !(kSameObjectiveRatio * inner.objective < own.objective)))
+    if (static_cast<int>(a) == b || !inner.ok() ||
+        (own.ok() && !(kSameObjectiveRatio * inner.objective < own.objective)))
       continue;
     if (!IsNested((*models)[a].model, outer.model)) continue;
     if (best < 0 || inner.objective < snapshot[static_cast<size_t>(best)].objective) best = static_cast<int>(a);
@@ -110,17 +113,18 @@ void RefineFromNested(const std::vector<FitResult>& snapshot, const FitData& dat
   const ModelComparison& inner = (*models)[static_cast<size_t>(best)];
   const auto t0 = Clock::now();
   const FitResult& inner_fit = snapshot[static_cast<size_t>(best)];
-  FitResult r = RefineFit(outer.model, data, NestedValues(inner_fit.fitted_model, inner_fit.values, outer.model), options);
+  FitResult r =
+      RefineFit(outer.model, data, NestedValues(inner_fit.fitted_model, inner_fit.values, outer.model), options);
   outer.seconds += Seconds(t0, Clock::now());
   if (!r.ok() || (own.ok() && !(r.objective < own.objective))) return;
-  r.warnings.insert(r.warnings.begin(),
-                    own.ok() ? fmt::format("the multistart ended {:.3g} % above the optimum of the nested chain {}; refined "
-                                         "from that optimum with the extra DOFs rigid",
-                                         100.0 * (own.objective / snapshot[static_cast<size_t>(best)].objective - 1.0),
-                                         inner.label)
-                           : fmt::format("the multistart found no physical model; refined from the optimum of the nested "
-                                         "chain {} with the extra DOFs rigid",
-                                         inner.label));
+  r.warnings.insert(
+      r.warnings.begin(),
+      own.ok() ? fmt::format("the multistart ended {:.3g} % above the optimum of the nested chain {}; refined "
+                             "from that optimum with the extra DOFs rigid",
+                             100.0 * (own.objective / snapshot[static_cast<size_t>(best)].objective - 1.0), inner.label)
+               : fmt::format("the multistart found no physical model; refined from the optimum of the nested "
+                             "chain {} with the extra DOFs rigid",
+                             inner.label));
   // The starts that reached the best optimum: those of the multistart if it was within 1 %.
   r.starts_total = own.starts_total;
   r.starts_reached_best = own.ok() && own.objective <= kSameObjectiveRatio * r.objective ? own.starts_reached_best : 0;
@@ -205,9 +209,15 @@ class ComparisonFits {
  public:
   ComparisonFits(const std::vector<ChainModel>& models, const FitData& data, const CompareOptions& options,
                  Comparison* out, Progress* progress)
-      : data_(data), options_(options), out_(*out), progress_(progress),
-        n_(static_cast<int>(models.size())), S_(static_cast<int>(out->splits.size())),
-        phase1_(static_cast<size_t>(n_)), fitted_(static_cast<size_t>(n_), false), released_(static_cast<size_t>(n_), false),
+      : data_(data),
+        options_(options),
+        out_(*out),
+        progress_(progress),
+        n_(static_cast<int>(models.size())),
+        S_(static_cast<int>(out->splits.size())),
+        phase1_(static_cast<size_t>(n_)),
+        fitted_(static_cast<size_t>(n_), false),
+        released_(static_cast<size_t>(n_), false),
         inner_(static_cast<size_t>(n_)),
         predictions_(static_cast<size_t>(n_), std::vector<Prediction>(static_cast<size_t>(S_))) {
     for (const auto& split : out_.splits) training_.push_back(TrainingData(data, split));
@@ -287,7 +297,7 @@ class ComparisonFits {
     pr.ok = pr.ok && r.ok();
     pr.converged = r.converged();
     pr.seconds = Seconds(ts, Clock::now());
-    predictions_[static_cast<size_t>(i)][static_cast<size_t>(s)] = std::move(pr);
+    predictions_[static_cast<size_t>(i)][static_cast<size_t>(s)] = pr;
     if (progress_) progress_->Step();
   }
 
@@ -326,7 +336,8 @@ void SummariseHeldOut(const std::vector<Prediction>& predictions, ModelCompariso
     den += p.den;
     log_loss += std::log(std::max(h.chi2, 1e-300));
   }
-  if (!all_ok) m->fit.warnings.push_back("a held-out fit failed; its cut is predicted from the full fit (not held out)");
+  if (!all_ok)
+    m->fit.warnings.push_back("a held-out fit failed; its cut is predicted from the full fit (not held out)");
   m->heldout_misfit = den > 0 ? std::sqrt(num / den) : 0.0;
   m->heldout_loss = std::exp(log_loss / static_cast<double>(predictions.size()));
 }

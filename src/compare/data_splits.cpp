@@ -1,8 +1,8 @@
 #include "identify/compare/data_splits.hpp"
 
+#include <fmt/format.h>
 #include <algorithm>
 #include <cmath>
-#include <fmt/format.h>
 #include <numeric>
 
 namespace identify {

@@ -42,8 +42,9 @@ bool IsNested(const ChainModel& inner, const ChainModel& outer) {
   for (const StiffnessCoupling& c : inner.couplings) {
     bool found = false;
     for (const StiffnessCoupling& o : outer.couplings)
-      found = found || (outer.dofs[static_cast<size_t>(o.dof_i)].name == inner.dofs[static_cast<size_t>(c.dof_i)].name &&
-                        outer.dofs[static_cast<size_t>(o.dof_j)].name == inner.dofs[static_cast<size_t>(c.dof_j)].name);
+      found =
+          found || (outer.dofs[static_cast<size_t>(o.dof_i)].name == inner.dofs[static_cast<size_t>(c.dof_i)].name &&
+                    outer.dofs[static_cast<size_t>(o.dof_j)].name == inner.dofs[static_cast<size_t>(c.dof_j)].name);
     if (!found) return false;
   }
   if (inner.measurement_point < 0 || outer.measurement_point < 0 ||

@@ -1,8 +1,8 @@
 #include "identify/compare/ranking.hpp"
 
+#include <fmt/format.h>
 #include <algorithm>
 #include <cmath>
-#include <fmt/format.h>
 #include <limits>
 
 namespace identify {
@@ -29,7 +29,8 @@ std::string Names(const std::vector<std::string>& names, size_t max = 3) {
 
 std::string IsAre(const std::vector<std::string>& names) { return names.size() == 1 ? "is" : "are"; }
 
-std::string Join(const std::vector<std::string>& parts, const std::string& sep = ", ", const std::string& last = " and ") {
+std::string Join(const std::vector<std::string>& parts, const std::string& sep = ", ",
+                 const std::string& last = " and ") {
   std::string s;
   for (size_t i = 0; i < parts.size(); ++i) s += (i == 0 ? "" : i + 1 == parts.size() ? last : sep) + parts[i];
   return s;
@@ -53,7 +54,9 @@ bool HeldOutUsable(const std::vector<RankingCandidate>& c) {
 // without an estimate.
 int Reference(const std::vector<RankingCandidate>& c, bool heldout) {
   int reference = -1;
-  const auto key = [&](int k) { return heldout ? c[static_cast<size_t>(k)].heldout_loss : c[static_cast<size_t>(k)].bic; };
+  const auto key = [&](int k) {
+    return heldout ? c[static_cast<size_t>(k)].heldout_loss : c[static_cast<size_t>(k)].bic;
+  };
   for (int i = 0; i < static_cast<int>(c.size()); ++i) {
     if (!c[static_cast<size_t>(i)].ok) continue;
     if (reference < 0 || key(i) < key(reference)) reference = i;
@@ -78,9 +81,7 @@ RankedModel Rank(const std::vector<RankingCandidate>& c, int i, const Ranking& r
     r.vs_best = PairedLogRatioTest(m.heldout_cut_loss, c[static_cast<size_t>(ranking.reference)].heldout_cut_loss);
     worse = r.vs_best.t > 0 && r.vs_best.p_value < options.alpha;
   }
-  r.tier = worse              ? RankTier::kWorsePrediction
-           : !m.identifiable ? RankTier::kNotIdentifiable
-                              : RankTier::kSupported;
+  r.tier = worse ? RankTier::kWorsePrediction : !m.identifiable ? RankTier::kNotIdentifiable : RankTier::kSupported;
   return r;
 }
 
@@ -106,8 +107,14 @@ class Recommendation {
  public:
   Recommendation(const std::vector<RankingCandidate>& c, const std::vector<RankedModel>& ranked, const Ranking& ranking,
                  const RankingOptions& options)
-      : c_(c), ranked_(ranked), heldout_(ranking.heldout), options_(options), w_(ranking.order.front().index),
-        W_(c[static_cast<size_t>(w_)]), w_tier_(ranking.order.front().tier), n_(static_cast<int>(c.size())) {}
+      : c_(c),
+        ranked_(ranked),
+        heldout_(ranking.heldout),
+        options_(options),
+        w_(ranking.order.front().index),
+        W_(c[static_cast<size_t>(w_)]),
+        w_tier_(ranking.order.front().tier),
+        n_(static_cast<int>(c.size())) {}
 
   std::string Sentence() const;
 
@@ -139,19 +146,22 @@ class Recommendation {
 std::string Recommendation::Prediction(int o) const {
   const RankingCandidate& O = at(o);
   const PairedTest t = PairedLogRatioTest(O.heldout_cut_loss, W_.heldout_cut_loss);
-  std::string misfits = fmt::format("held-out misfit {} against {}", Percent(O.heldout_misfit), Percent(W_.heldout_misfit));
+  std::string misfits =
+      fmt::format("held-out misfit {} against {}", Percent(O.heldout_misfit), Percent(W_.heldout_misfit));
   if (tier(o) == RankTier::kWorsePrediction)
-    return fmt::format("predicts the held-out data significantly worse ({}; squared errors {:.3g} times larger over "
-                       "the {} cuts, {})",
-                       misfits, t.ratio, t.cuts, PValue(t.p_value));
+    return fmt::format(
+        "predicts the held-out data significantly worse ({}; squared errors {:.3g} times larger over "
+        "the {} cuts, {})",
+        misfits, t.ratio, t.cuts, PValue(t.p_value));
   // A chain can predict better than the winner and still rank below it (a parameter the data
   // do not determine): the sentence must not claim otherwise.
   if (1.0 - t.p_value < options_.alpha)
     return fmt::format("predicts the held-out data significantly better ({:.3g} times the squared errors of {}, {})",
                        t.ratio, W_.label, PValue(1.0 - t.p_value));
-  return fmt::format("does not predict the held-out data significantly better ({:.3g} times the squared errors of "
-                     "{}, {})",
-                     t.ratio, W_.label, PValue(1.0 - t.p_value));
+  return fmt::format(
+      "does not predict the held-out data significantly better ({:.3g} times the squared errors of "
+      "{}, {})",
+      t.ratio, W_.label, PValue(1.0 - t.p_value));
 }
 
 // In-sample misfit of O against the winner's, "misfit 26.5 % against 10.1 %".
@@ -168,7 +178,8 @@ std::string Recommendation::Against(int o) const {
     std::string s = fits_better ? fmt::format("fits {} better in sample but ", Gain(1.0 - O.misfit / W_.misfit))
                                 : fmt::format("fits worse in sample ({}) and ", Misfits(o));
     why.push_back(s + Prediction(o));
-    if (O.unpaired_modes > 0) why.back() += fmt::format(" and cannot produce {} of the measured modes", O.unpaired_modes);
+    if (O.unpaired_modes > 0)
+      why.back() += fmt::format(" and cannot produce {} of the measured modes", O.unpaired_modes);
     return Join(why);
   }
   if (fits_better) why.push_back(fmt::format("fits {} better in sample", Gain(1.0 - O.misfit / W_.misfit)));
@@ -200,7 +211,8 @@ template <class InGroup>
 std::string Recommendation::TheOthers(int rep, const std::string& others, InGroup in_group) const {
   std::vector<std::string> parts;
   for (int o = 0; o < n_; ++o)
-    if (o != w_ && o != rep && at(o).ok && in_group(at(o))) parts.push_back(fmt::format("{} ({})", at(o).label, Reason(o)));
+    if (o != w_ && o != rep && at(o).ok && in_group(at(o)))
+      parts.push_back(fmt::format("{} ({})", at(o).label, Reason(o)));
   return parts.empty() ? std::string() : fmt::format("; the {} lose too: {}", others, Join(parts, ", ", ", "));
 }
 
@@ -214,11 +226,11 @@ void Recommendation::Group(int rep, int count, int worse, const std::string& kin
     bool all_fit_worse = true;
     for (int o = 0; o < n_; ++o)
       if (o != w_ && at(o).ok && in_group(at(o))) all_fit_worse = all_fit_worse && at(o).misfit > W_.misfit;
-    clauses->push_back(fmt::format("every {} chain {}predicts the held-out data significantly worse (the best of "
-                                   "them, {}: {}held-out misfit {} against {})",
-                                   kind, all_fit_worse ? "fits worse in sample and " : "", at(rep).label,
-                                   all_fit_worse ? Misfits(rep) + ", " : "", Percent(at(rep).heldout_misfit),
-                                   Percent(W_.heldout_misfit)));
+    clauses->push_back(fmt::format(
+        "every {} chain {}predicts the held-out data significantly worse (the best of "
+        "them, {}: {}held-out misfit {} against {})",
+        kind, all_fit_worse ? "fits worse in sample and " : "", at(rep).label, all_fit_worse ? Misfits(rep) + ", " : "",
+        Percent(at(rep).heldout_misfit), Percent(W_.heldout_misfit)));
   } else {
     clauses->push_back(fmt::format("{}{} {}{}", count > 1 ? "the best " + kind + " one, " : "the " + kind + " ",
                                    at(rep).label, Against(rep), TheOthers(rep, others, in_group)));
@@ -252,11 +264,12 @@ std::string Recommendation::Sentence() const {
   auto richer_group = [wp](const RankingCandidate& O) { return O.parameters > wp; };
   std::vector<std::string> clauses;
   Group(simpler, simpler_count, simpler_worse, "simpler", "other simpler chains", simpler_group, &clauses);
-  Group(equal, equal_count, equal_worse, fmt::format("other {}-parameter", wp), fmt::format("remaining {}-parameter chains", wp),
-        equal_group, &clauses);
+  Group(equal, equal_count, equal_worse, fmt::format("other {}-parameter", wp),
+        fmt::format("remaining {}-parameter chains", wp), equal_group, &clauses);
   if (richer >= 0)
-    clauses.push_back(fmt::format("{}{} {}{}", richer_count > 1 ? "of the richer chains the best-fitting, " : "the richer ",
-                                  at(richer).label, Against(richer), TheOthers(richer, "other richer chains", richer_group)));
+    clauses.push_back(
+        fmt::format("{}{} {}{}", richer_count > 1 ? "of the richer chains the best-fitting, " : "the richer ",
+                    at(richer).label, Against(richer), TheOthers(richer, "other richer chains", richer_group)));
   std::string s = fmt::format("Keep {} ({} parameters)", W_.label, wp);
   if (!clauses.empty()) s += ": " + Join(clauses, "; ", "; and ");
   if (!W_.identifiable)
@@ -265,8 +278,9 @@ std::string Recommendation::Sentence() const {
   else if (w_tier_ == RankTier::kSupported && clauses.empty())
     s += ": it is the only chain with an estimate";
   if (W_.unpaired_modes > 0)
-    s += fmt::format("; it cannot produce {} of the measured modes, so none of these chains describes the machine fully",
-                     W_.unpaired_modes);
+    s +=
+        fmt::format("; it cannot produce {} of the measured modes, so none of these chains describes the machine fully",
+                    W_.unpaired_modes);
   return s + ".";
 }
 

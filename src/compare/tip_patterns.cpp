@@ -1,10 +1,10 @@
 #include "identify/compare/tip_patterns.hpp"
 
-#include "identify/common/dense_decompositions.hpp"
 #include <algorithm>
 #include <cassert>
 #include <cmath>
 #include <limits>
+#include "identify/common/dense_decompositions.hpp"
 
 #include "identify/compare/data_splits.hpp"
 #include "identify/model/kinematics.hpp"
@@ -50,7 +50,7 @@ std::vector<MeasuredTipPattern> MeasuredTipPatterns(const FitData& data) {
         for (int e = 0; e < cols; ++e)
           block(r, e) = m.residues[channel_of(responses[static_cast<size_t>(r)], excitations[static_cast<size_t>(e)])];
       Eigen::JacobiSVD<Eigen::MatrixXcd> svd(block, Eigen::ComputeThinU);
-      const Eigen::VectorXd sv = svd.singularValues();
+      const Eigen::VectorXd& sv = svd.singularValues();
       if (sv.size() > 0 && sv[0] > 0 && std::isfinite(sv[0])) {
         Eigen::VectorXcd psi = svd.matrixU().col(0);
         Eigen::Index big = 0;

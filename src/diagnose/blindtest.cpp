@@ -9,8 +9,8 @@
 #include "identify/common/diagnostics.hpp"
 #include "identify/common/parallel.hpp"
 #include "identify/dynamics/mbk.hpp"
-#include "identify/fit/fit_data.hpp"
 #include "identify/estimation/modal_estimation.hpp"
+#include "identify/fit/fit_data.hpp"
 #include "identify/modal/poles.hpp"
 #include "identify/modal/receptance.hpp"
 #include "identify/model/parameters.hpp"
@@ -29,7 +29,9 @@ double DrawValue(const ParameterInfo& p, double start, std::mt19937_64& rng) {
   switch (p.kind) {
     case ParameterKind::kStiffness: v = start * log_factor(-0.3, 0.7); break;  // stiffer: weaker
     case ParameterKind::kDamping: v = start * log_factor(-0.3, 0.3); break;
-    case ParameterKind::kLossFactor: v = start * log_factor(-0.15, 0.15); break;  // about the viscous joint's dissipation
+    case ParameterKind::kLossFactor:
+      v = start * log_factor(-0.15, 0.15);
+      break;  // about the viscous joint's dissipation
     case ParameterKind::kCoupling: v = sign() * (0.1 + 0.4 * u(rng)); break;
     case ParameterKind::kSensorAngle: v = sign() * (0.5 + 4.5 * u(rng)) * std::numbers::pi / 180.0; break;
     case ParameterKind::kWindowDecay: v = 0.5 + 4.5 * u(rng); break;
@@ -118,7 +120,8 @@ BlindTestResult RunBlindTest(const ChainModel& model, const BlindTestOptions& op
     z ^= z >> 31;
     const std::string& truth = result.classes[static_cast<size_t>(i) % result.classes.size()];
     try {
-      if (!DrawWithheldEffect(model, truth, z, &t.withheld)) throw InputError("", 0, "", "no placement of " + truth + " on the model");
+      if (!DrawWithheldEffect(model, truth, z, &t.withheld))
+        throw InputError("", 0, "", "no placement of " + truth + " on the model");
       HammerTestOptions hammer = options.hammer;
       hammer.seed = z;
       const FrfData measured = SimulateHammerTest(t.withheld.model, hammer);
@@ -177,8 +180,10 @@ BlindTestSummary SummariseBlindTest(const BlindTestResult& result, double large_
   s.identifiable_bins = bins({0.0, 0.001, 0.003, 0.01, 0.03, 0.1});
   s.identifiable_from = identifiable_from;
   for (const BlindTrial& t : result.trials) {
-    const int row = static_cast<int>(std::find(result.classes.begin(), result.classes.end(), t.withheld.truth) - result.classes.begin());
-    const int col = static_cast<int>(std::find(s.named_classes.begin(), s.named_classes.end(), t.named) - s.named_classes.begin());
+    const int row = static_cast<int>(std::find(result.classes.begin(), result.classes.end(), t.withheld.truth) -
+                                     result.classes.begin());
+    const int col =
+        static_cast<int>(std::find(s.named_classes.begin(), s.named_classes.end(), t.named) - s.named_classes.begin());
     if (row < rows && col < cols) ++s.confusion(row, col);
     if (t.withheld.truth == "none") {
       ++s.none_trials;

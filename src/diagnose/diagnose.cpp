@@ -1,9 +1,9 @@
 #include "identify/diagnose/diagnose.hpp"
 
+#include <fmt/format.h>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <fmt/format.h>
 #include <limits>
 #include <mutex>
 #include <numbers>
@@ -20,7 +20,6 @@ namespace identify {
 namespace {
 
 using cd = std::complex<double>;
-
 
 // Standardised receptance misfit of a problem at x (sum of squares), or +inf.
 double ReceptanceChi2(const IdentificationProblem& p, const Eigen::VectorXd& x) {
@@ -117,8 +116,8 @@ Refit RefitCandidate(const EffectCandidate& c, const FitData& data) {
   return best;
 }
 
-EffectScore Score(const EffectCandidate& c, const FitData& data, const ModalEstimate& estimate, const GapBreakdown& gap0,
-                  double heldout_base, double noise, const DiagnosisOptions& options) {
+EffectScore Score(const EffectCandidate& c, const FitData& data, const ModalEstimate& estimate,
+                  const GapBreakdown& gap0, double heldout_base, double noise, const DiagnosisOptions& options) {
   EffectScore s;
   s.kind = c.kind;
   s.location = c.location;
@@ -166,7 +165,8 @@ void FillSize(const ChainModel& base, const FitData& data, const DiagnosisOption
   const FitResult at = EvaluateAt(p, p.StartX(), true, options.fit);
   s->size.clear();
   for (const auto& e : at.parameters)
-    if (std::find(s->new_parameters.begin(), s->new_parameters.end(), e.name) != s->new_parameters.end()) s->size.push_back(e);
+    if (std::find(s->new_parameters.begin(), s->new_parameters.end(), e.name) != s->new_parameters.end())
+      s->size.push_back(e);
 }
 
 // Effects the measurement's header declares (and the data do not contradict) first: they are

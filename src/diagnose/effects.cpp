@@ -1,7 +1,7 @@
 #include "identify/diagnose/effects.hpp"
 
-#include <cmath>
 #include <fmt/format.h>
+#include <cmath>
 #include <numbers>
 #include <set>
 #include <sstream>
@@ -324,7 +324,8 @@ bool WindowBias(const ChainModel& base, const EffectHints& hints, EffectCandidat
   c->model.observation.active = true;
   const ParameterSpec zero{0.0, 0.0, 0.0, true};
   if (!base.observation.active) {
-    c->model.observation.sensor_angle_x = c->model.observation.sensor_angle_y = c->model.observation.sensor_angle_z = zero;
+    c->model.observation.sensor_angle_x = c->model.observation.sensor_angle_y = c->model.observation.sensor_angle_z =
+        zero;
   }
   if (hints.header_window_decay > 0) {
     // Known from the measurement's header: not fitted. (The joint dampings absorb a uniform
@@ -350,7 +351,8 @@ bool Coupling(const ChainModel& base, int i, int j, EffectCandidate* c) {
   c->model = base;
   c->location = base.dofs[static_cast<size_t>(i)].name + "-" + base.dofs[static_cast<size_t>(j)].name;
   c->model.couplings.push_back({i, j, {0.0, -0.9, 0.9, false}});
-  const std::string name = "kc_" + base.dofs[static_cast<size_t>(i)].name + "_" + base.dofs[static_cast<size_t>(j)].name;
+  const std::string name =
+      "kc_" + base.dofs[static_cast<size_t>(i)].name + "_" + base.dofs[static_cast<size_t>(j)].name;
   c->new_parameters = {name};
   c->extra_parameters = 1;
   // Weak and strong, both signs: a strong coupling moves the modes so far that a weak start
@@ -406,9 +408,9 @@ bool EffectFromName(const std::string& name, EffectKind* kind) {
 }
 
 std::vector<EffectKind> AllEffectKinds() {
-  return {EffectKind::kExtraRotation,     EffectKind::kExtraTranslation, EffectKind::kFoundation,
-          EffectKind::kGravityStiffness,  EffectKind::kMissingMass,      EffectKind::kHystereticDamping,
-          EffectKind::kToolMode,          EffectKind::kSensorMisalignment, EffectKind::kJointCoupling,
+  return {EffectKind::kExtraRotation,    EffectKind::kExtraTranslation,   EffectKind::kFoundation,
+          EffectKind::kGravityStiffness, EffectKind::kMissingMass,        EffectKind::kHystereticDamping,
+          EffectKind::kToolMode,         EffectKind::kSensorMisalignment, EffectKind::kJointCoupling,
           EffectKind::kWindowBias};
 }
 
@@ -443,7 +445,8 @@ std::vector<EffectCandidate> EnumerateEffects(const ChainModel& model, const Eff
   return out;
 }
 
-bool MakeFoundation(const ChainModel& model, const EffectHints& hints, const std::string& mounts, EffectCandidate* out) {
+bool MakeFoundation(const ChainModel& model, const EffectHints& hints, const std::string& mounts,
+                    EffectCandidate* out) {
   return Foundation(model, hints, mounts, out);
 }
 

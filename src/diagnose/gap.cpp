@@ -1,8 +1,8 @@
 // The gap of a fitted model against the modal estimate (AnalyseGap), and the two receptance
 // differences that size an effect (ReceptanceDifference, IdentifiableDifference).
+#include <fmt/format.h>
 #include <algorithm>
 #include <cmath>
-#include <fmt/format.h>
 
 #include "fit/local_solvers.hpp"
 #include "identify/diagnose/diagnose.hpp"
@@ -180,14 +180,16 @@ std::vector<GapBand> BandsAroundModes(const FitData& d) {
       hi = std::min(hi, 0.5 * (m.f_hz + next.f_hz));
     }
     lo = std::max(lo, cursor);
-    if (lo > cursor + 1e-9) bands.push_back({cursor, lo, fmt::format("{:.1f}-{:.1f} Hz (between modes)", cursor, lo), -1, 0});
+    if (lo > cursor + 1e-9)
+      bands.push_back({cursor, lo, fmt::format("{:.1f}-{:.1f} Hz (between modes)", cursor, lo), -1, 0});
     bands.push_back({lo, hi, fmt::format("mode {} ({:.1f} Hz)", k + 1, m.f_hz), centres[k].second, 0});
     cursor = hi;
   }
   if (cursor < d.band_hi_hz)
-    bands.push_back({cursor, d.band_hi_hz,
-                     fmt::format("{:.1f}-{:.1f} Hz ({})", cursor, d.band_hi_hz, centres.empty() ? "band" : "above the modes"),
-                     -1, 0});
+    bands.push_back(
+        {cursor, d.band_hi_hz,
+         fmt::format("{:.1f}-{:.1f} Hz ({})", cursor, d.band_hi_hz, centres.empty() ? "band" : "above the modes"), -1,
+         0});
   return bands;
 }
 
@@ -213,7 +215,8 @@ void NoiseFloor(const IdentificationProblem& problem, const ModalEstimate& estim
 }
 
 // The excess summed into the channels x bands map, normalised to shares of its positive part.
-void ShareByChannelAndBand(const FitData& d, const Eigen::MatrixXd& excess, std::vector<GapBand> bands, GapBreakdown* g) {
+void ShareByChannelAndBand(const FitData& d, const Eigen::MatrixXd& excess, std::vector<GapBand> bands,
+                           GapBreakdown* g) {
   const int C = d.num_channels();
   g->map = Eigen::MatrixXd::Zero(C, static_cast<Eigen::Index>(bands.size()));
   for (int l = 0; l < d.num_lines(); ++l) {
@@ -222,8 +225,10 @@ void ShareByChannelAndBand(const FitData& d, const Eigen::MatrixXd& excess, std:
     for (int c = 0; c < C; ++c) g->map(c, static_cast<Eigen::Index>(b)) += excess(l, c);
   }
   const double positive = g->map.cwiseMax(0.0).sum();
-  if (positive > 0) g->map = g->map.cwiseMax(0.0) / positive;
-  else g->map.setZero();
+  if (positive > 0)
+    g->map = g->map.cwiseMax(0.0) / positive;
+  else
+    g->map.setZero();
   for (size_t b = 0; b < bands.size(); ++b) bands[b].share = g->map.col(static_cast<Eigen::Index>(b)).sum();
   for (int c = 0; c < C; ++c) g->channel_share.push_back(g->map.row(c).sum());
   g->bands = std::move(bands);

@@ -1,9 +1,9 @@
 #include "identify/estimation/cmif.hpp"
 
-#include "identify/common/dense_decompositions.hpp"
 #include <algorithm>
 #include <cmath>
 #include <vector>
+#include "identify/common/dense_decompositions.hpp"
 
 namespace identify {
 namespace {

@@ -29,6 +29,7 @@ int IndexOf(std::vector<std::string>* list, const std::string& key) {
 
 }  // namespace
 
+// NOLINTNEXTLINE(readability-function-size): over the 80 lines of the house rule; to be split along its steps
 FrfMatrix BuildFrfMatrix(const FrfData& data, double lo_hz, double hi_hz, bool use_coherence) {
   FrfMatrix m;
   m.measured_quantity = data.quantity;

@@ -1,8 +1,8 @@
 #include "identify/estimation/lsfd.hpp"
 
-#include "identify/common/dense_decompositions.hpp"
-#include <vector>
 #include <complex>
+#include <vector>
+#include "identify/common/dense_decompositions.hpp"
 
 namespace identify {
 

@@ -130,9 +130,9 @@ std::string FormatModalEstimate(const ModalEstimate& e) {
   o += "\nfit of the synthesised FRF per channel (band lines, in the file's quantity; weighted: by coherence):\n";
   o += "  channel      correlation  rel. error   weighted corr.  weighted err.   UR [m/N]      LR [m/N rad^2/s^2]\n";
   for (const auto& c : e.channels)
-    o += fmt::format("  {:<12} {:>11.5f} {:>11.4f}   {:>14.5f} {:>14.4f}   {:>11.4g}   {:>11.4g}\n", c.name, c.correlation,
-                     c.relative_error, c.weighted_correlation, c.weighted_relative_error, c.upper_residual,
-                     c.lower_residual);
+    o += fmt::format("  {:<12} {:>11.5f} {:>11.4f}   {:>14.5f} {:>14.4f}   {:>11.4g}   {:>11.4g}\n", c.name,
+                     c.correlation, c.relative_error, c.weighted_correlation, c.weighted_relative_error,
+                     c.upper_residual, c.lower_residual);
   o += fmt::format("\nCMIF ({} curve{}): {} peak{}", e.cmif.singular_values.cols(),
                    e.cmif.singular_values.cols() == 1 ? "" : "s", e.cmif.peaks.size(),
                    e.cmif.peaks.size() == 1 ? "" : "s");

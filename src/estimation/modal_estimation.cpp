@@ -2,12 +2,12 @@
 
 #include <fmt/format.h>
 
-#include "identify/common/dense_decompositions.hpp"
 #include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <numeric>
 #include <tuple>
+#include "identify/common/dense_decompositions.hpp"
 
 #include "identify/estimation/lsfd.hpp"
 #include "identify/estimation/plscf.hpp"
@@ -18,7 +18,6 @@ namespace identify {
 namespace {
 
 using cd = std::complex<double>;
-
 
 double Median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
@@ -57,7 +56,7 @@ double ResidueRankRatio(const FrfMatrix& H, const Eigen::VectorXcd& residues) {
       R(o, r) = c >= 0 ? residues[c] : std::complex<double>(0.0);
     }
   const Eigen::JacobiSVD<Eigen::MatrixXcd> svd(R);
-  const Eigen::VectorXd sv = svd.singularValues();
+  const Eigen::VectorXd& sv = svd.singularValues();
   return sv[0] > 0 ? sv[1] / sv[0] : 1.0;
 }
 
@@ -122,7 +121,8 @@ std::string ModalEstimationOptions::Validate() const {
   if (!(cluster_damping > 0.0)) return rule("cluster_damping", cluster_damping, "must be > 0");
   if (!(min_mode_significance >= 0.0)) return rule("min_mode_significance", min_mode_significance, "must be >= 0");
   if (!(max_residue_rank_ratio > 0.0)) return rule("max_residue_rank_ratio", max_residue_rank_ratio, "must be > 0");
-  if (!(band_edge_margin >= 0.0 && band_edge_margin < 0.5)) return rule("band_edge_margin", band_edge_margin, "must be in [0, 0.5)");
+  if (!(band_edge_margin >= 0.0 && band_edge_margin < 0.5))
+    return rule("band_edge_margin", band_edge_margin, "must be in [0, 0.5)");
   return "";
 }
 
@@ -148,6 +148,7 @@ struct Candidate {
 // Steps 1-3 on one band of lines: pLSCF at every order, stability, clusters. Appends the poles to
 // `stabilisation` and returns the clusters that pass the support threshold. Modes are accepted only
 // within [lo, hi]. Returns false if every order was singular.
+// NOLINTNEXTLINE(readability-function-size): over the 80 lines of the house rule; to be split along its steps
 bool AnalyseBand(const FrfMatrix& H, int band, double lo, double hi, const ModalEstimationOptions& options,
                  const std::function<void()>& after_order, std::vector<StabilisationPole>* stabilisation,
                  std::vector<Candidate>* candidates) {
@@ -181,8 +182,9 @@ bool AnalyseBand(const FrfMatrix& H, int band, double lo, double hi, const Modal
         const double z0 = DampingRatio(prev->s[best]);
         sp.stable_frequency = std::abs(sp.f_hz - f0) <= options.stable_frequency * sp.f_hz;
         sp.stable_damping = sp.zeta > 0 && std::abs(sp.zeta - z0) <= options.stable_damping * sp.zeta;
-        sp.stable_vector = H.num_references() == 1 ||
-                           ModalAssuranceCriterion(ord.participation.col(p), prev->participation.col(best)) >= options.stable_mac;
+        sp.stable_vector =
+            H.num_references() == 1 ||
+            ModalAssuranceCriterion(ord.participation.col(p), prev->participation.col(best)) >= options.stable_mac;
       }
       stabilisation->push_back(sp);
     }
@@ -251,6 +253,7 @@ bool AnalyseBand(const FrfMatrix& H, int band, double lo, double hi, const Modal
 
 }  // namespace
 
+// NOLINTNEXTLINE(readability-function-size): over the 80 lines of the house rule; to be split along its steps
 ModalEstimate EstimateModes(const FrfData& data, const ModalEstimationOptions& options) {
   ModalEstimate est;
   double band_lo = options.band_lo_hz, band_hi = options.band_hi_hz;
@@ -344,7 +347,8 @@ ModalEstimate EstimateModes(const FrfData& data, const ModalEstimationOptions& o
         modes[j].significance = rise;
         modes[j].residue_rank_ratio = ResidueRankRatio(H, fit.residues.col(static_cast<Eigen::Index>(j)));
         if (weakest < 0 || rise < modes[static_cast<size_t>(weakest)].significance) weakest = static_cast<int>(j);
-        if (check_consistency && modes[j].residue_rank_ratio > options.max_residue_rank_ratio && rise < options.max_inconsistent_significance &&
+        if (check_consistency && modes[j].residue_rank_ratio > options.max_residue_rank_ratio &&
+            rise < options.max_inconsistent_significance &&
             (least_consistent < 0 ||
              modes[j].residue_rank_ratio > modes[static_cast<size_t>(least_consistent)].residue_rank_ratio))
           least_consistent = static_cast<int>(j);
@@ -433,7 +437,8 @@ ModalEstimate EstimateModes(const FrfData& data, const ModalEstimationOptions& o
     Eigen::VectorXd keep = Eigen::VectorXd::Ones(H.num_lines());
     const FrfChannel& ch = data.channels[static_cast<size_t>(c)];
     if (options.use_coherence && ch.coherence.size() == data.num_lines())
-      for (int k = 0; k < H.num_lines(); ++k) keep[k] = ch.coherence[H.lines[static_cast<size_t>(k)]] >= 0.5 ? 1.0 : 0.0;
+      for (int k = 0; k < H.num_lines(); ++k)
+        keep[k] = ch.coherence[H.lines[static_cast<size_t>(k)]] >= 0.5 ? 1.0 : 0.0;
     Quality(native_m, native_s, keep, &cf.correlation, &cf.relative_error);
     Quality(H.H[static_cast<size_t>(c)], model, H.weight[static_cast<size_t>(c)], &cf.weighted_correlation,
             &cf.weighted_relative_error);

@@ -1,9 +1,9 @@
 #include "identify/estimation/plscf.hpp"
 
-#include "identify/common/dense_decompositions.hpp"
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include "identify/common/dense_decompositions.hpp"
 
 namespace identify {
 namespace {
@@ -46,7 +46,8 @@ std::vector<ElementSums> ComputeSums(const FrfMatrix& H, int N) {
     x[static_cast<size_t>(N)] = 1.0;
     for (int d = 1; d <= N; ++d) {
       // Direct polar form every 8 steps keeps the recursion's rounding from growing.
-      x[static_cast<size_t>(N + d)] = d % 8 == 0 ? std::polar(1.0, H.omega[k] * dt * d) : x[static_cast<size_t>(N + d - 1)] * step;
+      x[static_cast<size_t>(N + d)] =
+          d % 8 == 0 ? std::polar(1.0, H.omega[k] * dt * d) : x[static_cast<size_t>(N + d - 1)] * step;
       x[static_cast<size_t>(N - d)] = std::conj(x[static_cast<size_t>(N + d)]);
     }
     for (int o = 0; o < l; ++o) {
@@ -93,6 +94,7 @@ void AddReduced(const ElementSums& e, int n, Eigen::MatrixXd* M) {
 
 double PlscfSamplingTime(const FrfMatrix& H) { return std::numbers::pi / H.omega.maxCoeff(); }
 
+// NOLINTNEXTLINE(readability-function-size): over the 80 lines of the house rule; to be split along its steps
 std::vector<PlscfOrder> EstimatePolesPlscf(const FrfMatrix& H, int max_order,
                                            const std::function<void()>& after_order) {
   const int m = H.num_references();
@@ -157,8 +159,7 @@ std::vector<PlscfOrder> EstimatePolesPlscf(const FrfMatrix& H, int max_order,
       Eigen::VectorXcd u = Eigen::VectorXcd::Ones(m);
       if (m > 1) {
         Eigen::MatrixXcd Dt = Eigen::MatrixXcd::Identity(m, m);  // alpha_n = I
-        for (int r = n - 1; r >= 0; --r)
-          Dt = (Dt * z).eval() + alpha.block(r * m, 0, m, m).transpose().cast<cd>();
+        for (int r = n - 1; r >= 0; --r) Dt = (Dt * z).eval() + alpha.block(r * m, 0, m, m).transpose().cast<cd>();
         const Eigen::JacobiSVD<Eigen::MatrixXcd> svd(Dt, Eigen::ComputeFullV);
         u = svd.matrixV().col(m - 1).conjugate();
       }

@@ -1,10 +1,10 @@
 #include "identify/estimation/pole_refinement.hpp"
 
-#include "identify/common/dense_decompositions.hpp"
 #include <cmath>
 #include <complex>
 #include <limits>
 #include <vector>
+#include "identify/common/dense_decompositions.hpp"
 
 namespace identify {
 namespace {

@@ -47,7 +47,7 @@ struct Connection {
   int body = -1;
   int parent_node = kGroundNode;
   Eigen::Vector3d point = Eigen::Vector3d::Zero();
-  Eigen::Matrix3d frame = Eigen::Matrix3d::Identity();  // columns: the joint axes
+  Eigen::Matrix3d frame = Eigen::Matrix3d::Identity();        // columns: the joint axes
   bool free[6] = {false, false, false, false, false, false};  // displacement 1-3, rotation 4-6
   Eigen::Matrix<double, 6, 6> K = Eigen::Matrix<double, 6, 6>::Zero(), C = Eigen::Matrix<double, 6, 6>::Zero();
   std::vector<std::string> notes;
@@ -55,6 +55,7 @@ struct Connection {
 
 }  // namespace
 
+// NOLINTNEXTLINE(readability-function-size): over the 80 lines of the house rule; to be split along its steps
 std::optional<std::string> FormatMbdyn(const ChainModel& model, const Mbk& mbk, const StateSpaceModel& ss,
                                        Diagnostics* d, const MbdynOptions& options) {
   const std::string file = model.source_file;
@@ -227,9 +228,9 @@ std::optional<std::string> FormatMbdyn(const ChainModel& model, const Mbk& mbk, 
       for (int q = from; q < from + 3; ++q) s += std::string(c.free[q] ? "inactive" : "active") + ", ";
       return s;
     };
-    o += fmt::format("  # {} on {}: {}\n", model.bodies[static_cast<size_t>(c.body)].name,
-                     c.parent_node == kGroundNode ? "ground" : model.bodies[static_cast<size_t>(c.parent_node - 1)].name,
-                     names);
+    o += fmt::format(
+        "  # {} on {}: {}\n", model.bodies[static_cast<size_t>(c.body)].name,
+        c.parent_node == kGroundNode ? "ground" : model.bodies[static_cast<size_t>(c.parent_node - 1)].name, names);
     o += fmt::format("  joint: {}, total joint,\n", kTotalJointBase + child);
     for (int node : {c.parent_node, child})
       o += fmt::format("    {},\n      {},\n      position orientation, {},\n      rotation orientation, {},\n", node,

@@ -69,7 +69,8 @@ std::string FormatModalCsv(const ChainModel& model, const std::vector<ExportedPo
   s += "# units: f_hz Hz, zeta -, s rad/s, k_x k_y k_z N/m (effective modal stiffness w_n^2/(-2 w_d Im R_aa)), "
        "R m/N rad/s\n";
   s += "mode,f_hz,zeta,s_re,s_im,kind,k_x,k_y,k_z";
-  for (const char* ab : {"xx", "xy", "xz", "yx", "yy", "yz", "zx", "zy", "zz"}) s += fmt::format(",R{0}_re,R{0}_im", ab);
+  for (const char* ab : {"xx", "xy", "xz", "yx", "yy", "yz", "zx", "zy", "zz"})
+    s += fmt::format(",R{0}_re,R{0}_im", ab);
   s += "\n";
   for (const auto& p : poles) {
     s += fmt::format("{},{:.17g},{:.17g},{:.17g},{:.17g},{}", p.mode, NaturalFrequencyHz(p.s), DampingRatio(p.s),
@@ -106,7 +107,8 @@ nlohmann::json ModalToJson(const ChainModel& model, const std::vector<ExportedPo
                       {"kind", KindName(p.kind)},
                       {"residue", {{"re", re}, {"im", im}}}};
     if (p.kind == PoleKind::kPair)
-      jp["modal_stiffness_n_per_m"] = {{"x", p.modal_stiffness.x()}, {"y", p.modal_stiffness.y()}, {"z", p.modal_stiffness.z()}};
+      jp["modal_stiffness_n_per_m"] = {
+          {"x", p.modal_stiffness.x()}, {"y", p.modal_stiffness.y()}, {"z", p.modal_stiffness.z()}};
     j["poles"].push_back(jp);
   }
   return j;

@@ -86,7 +86,8 @@ nlohmann::json StateSpaceToJson(const ChainModel& model, const StateSpaceModel& 
   j["states"] = ss.state_names;
   j["inputs"] = nlohmann::json::array();
   for (int i = 0; i < ss.num_inputs(); ++i)
-    j["inputs"].push_back({{"name", ss.input_names[static_cast<size_t>(i)]}, {"unit", ss.input_units[static_cast<size_t>(i)]}});
+    j["inputs"].push_back(
+        {{"name", ss.input_names[static_cast<size_t>(i)]}, {"unit", ss.input_units[static_cast<size_t>(i)]}});
   j["outputs"] = nlohmann::json::array();
   for (int i = 0; i < ss.num_outputs(); ++i)
     j["outputs"].push_back(

@@ -4,10 +4,10 @@
 
 #include <cmath>
 
+#include "identify/measurement/uff58.hpp"
 #include "identify/modal/receptance.hpp"
 #include "identify/model/kinematics.hpp"
 #include "identify/model/parameters.hpp"
-#include "identify/measurement/uff58.hpp"
 
 namespace identify {
 namespace {
@@ -121,8 +121,7 @@ std::string FormatUff151(const ChainModel& model) {
 std::string FormatUff164() {
   // Units code 1: SI (meter, newton); factors to SI are 1; temperature offset 273.15.
   return Delimiter() + "   164\n" + fmt::format("{:10d}{:<20}{:10d}\n", 1, "SI: m, N, s", 2) +
-         fmt::format("{:25.16E}{:25.16E}{:25.16E}\n", 1.0, 1.0, 1.0) + fmt::format("{:25.16E}\n", 273.15) +
-         Delimiter();
+         fmt::format("{:25.16E}{:25.16E}{:25.16E}\n", 1.0, 1.0, 1.0) + fmt::format("{:25.16E}\n", 273.15) + Delimiter();
 }
 
 std::string FormatModelUff(const ChainModel& model, const Mbk& mbk, const ModalSolution& solution,

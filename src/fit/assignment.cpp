@@ -20,8 +20,7 @@ std::vector<int> MinimumCostAssignment(const Eigen::MatrixXd& cost_in) {
   for (int i = 0; i < rows; ++i)
     for (int j = 0; j < cols; ++j)
       if (std::isfinite(cost_in(i, j))) finite_sum += std::abs(cost_in(i, j));
-  const double forbidden =
-      std::min(2 * finite_sum + 1, std::numeric_limits<double>::max() / (4.0 * (n + 1)));
+  const double forbidden = std::min(2 * finite_sum + 1, std::numeric_limits<double>::max() / (4.0 * (n + 1)));
   for (int i = 0; i < rows; ++i)
     for (int j = 0; j < cols; ++j)
       if (!std::isfinite(a(i, j))) a(i, j) = forbidden;
@@ -64,7 +63,8 @@ std::vector<int> MinimumCostAssignment(const Eigen::MatrixXd& cost_in) {
   std::vector<int> out(static_cast<size_t>(rows), -1);
   for (int j = 1; j <= n; ++j) {
     const int i = p[static_cast<size_t>(j)];
-    if (i >= 1 && i <= rows && j <= cols && std::isfinite(cost_in(i - 1, j - 1))) out[static_cast<size_t>(i - 1)] = j - 1;
+    if (i >= 1 && i <= rows && j <= cols && std::isfinite(cost_in(i - 1, j - 1)))
+      out[static_cast<size_t>(i - 1)] = j - 1;
   }
   return out;
 }

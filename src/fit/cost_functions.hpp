@@ -32,8 +32,8 @@ class ResidualCost final : public ceres::CostFunction {
     Eigen::MatrixXd J;
     Part::Fill(*problem_, ws_, residuals, want_jacobian ? &J : nullptr);
     if (want_jacobian)
-      Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
-          jacobians[0], num_residuals(), problem_->num_free()) = J;
+      Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(jacobians[0], num_residuals(),
+                                                                                         problem_->num_free()) = J;
     return Eigen::Map<Eigen::VectorXd>(residuals, num_residuals()).allFinite();
   }
 

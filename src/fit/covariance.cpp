@@ -1,8 +1,8 @@
 #include "fit/covariance.hpp"
 
-#include "identify/common/dense_decompositions.hpp"
 #include <algorithm>
 #include <cmath>
+#include "identify/common/dense_decompositions.hpp"
 
 #include "identify/fit/fit.hpp"
 

@@ -15,10 +15,10 @@
 namespace identify::internal {
 
 struct ParameterCovariance {
-  Eigen::MatrixXd covariance_x;          ///< of x, correlation of the noise included
-  Eigen::VectorXd singular_values;       ///< of J, largest first
-  Eigen::MatrixXd singular_vectors;      ///< V of J = U S V^T (columns in the same order)
-  double residual_variance = 1.0;        ///< s^2 = |r|^2 / (N - n), 1 without redundancy
+  Eigen::MatrixXd covariance_x;                              ///< of x, correlation of the noise included
+  Eigen::VectorXd singular_values;                           ///< of J, largest first
+  Eigen::MatrixXd singular_vectors;                          ///< V of J = U S V^T (columns in the same order)
+  double residual_variance = 1.0;                            ///< s^2 = |r|^2 / (N - n), 1 without redundancy
   std::vector<std::complex<double>> noise_line_correlation;  ///< lags 1, 2, ... (empty: none)
 };
 

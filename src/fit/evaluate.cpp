@@ -1,9 +1,9 @@
 // The fit's result at given parameter values: the evaluation, the measured-versus-fitted modal
 // table, the misfit per channel, the covariance (with the noise's correlation between lines) and
 // what it says: the intervals and the parameter combinations the data cannot determine.
+#include <fmt/format.h>
 #include <algorithm>
 #include <cmath>
-#include <fmt/format.h>
 #include <limits>
 
 #include "fit/covariance.hpp"
@@ -39,7 +39,7 @@ std::vector<std::string> UndeterminedCombinations(const internal::ParameterCovar
   const int nq = static_cast<int>(names.size());
   for (int k = static_cast<int>(sv.size()) - 1; k >= 0; --k) {
     const double sd = internal::Determined(sv[k], smax) ? std::sqrt(cov.residual_variance) / sv[k]
-                                                         : std::numeric_limits<double>::infinity();
+                                                        : std::numeric_limits<double>::infinity();
     if (sd <= limit) continue;
     const Eigen::VectorXd v = cov.singular_vectors.col(k);
     std::vector<int> idx;
@@ -48,13 +48,15 @@ std::vector<std::string> UndeterminedCombinations(const internal::ParameterCovar
     std::sort(idx.begin(), idx.end(), [&](int a, int b) { return std::abs(v[a]) > std::abs(v[b]); });
     if (idx.empty()) continue;
     std::string combo;
-    for (int i : idx) combo += fmt::format("{}{}^{:.2f}", combo.empty() ? "" : " * ", names[static_cast<size_t>(i)], v[i]);
+    for (int i : idx)
+      combo += fmt::format("{}{}^{:.2f}", combo.empty() ? "" : " * ", names[static_cast<size_t>(i)], v[i]);
     const std::string factor =
         std::isfinite(sd) ? fmt::format("a factor {:.3g}", std::exp(kZ95 * sd)) : std::string("without limit");
     if (idx.size() == 1) {
-      out.push_back(fmt::format("{} is not determined by the data: its 95 % interval spans {} "
-                                "either way; it hardly changes the FRFs at P",
-                                names[static_cast<size_t>(idx[0])], factor));
+      out.push_back(
+          fmt::format("{} is not determined by the data: its 95 % interval spans {} "
+                      "either way; it hardly changes the FRFs at P",
+                      names[static_cast<size_t>(idx[0])], factor));
     } else {
       std::string list;
       for (size_t a = 0; a < idx.size(); ++a)
@@ -120,7 +122,7 @@ ModeComparison PairedModeRow(const IdentificationProblem& problem, const FitWork
   mc.zeta_measured = measured.zeta;
   mc.model_pole = pairing.model_pole[i];
   if (mc.model_pole >= 0 && std::abs(std::log(NaturalFrequencyHz(problem.ObservedPole(ws, mc.model_pole)) /
-                                                mc.f_measured)) > kFarPairLogFrequency) {
+                                              mc.f_measured)) > kFarPairLogFrequency) {
     res->warnings.push_back(fmt::format(
         "measured mode at {:.2f} Hz has no model mode near it (the nearest is at {:.2f} Hz): the model cannot "
         "produce this mode",
@@ -175,15 +177,16 @@ void CompareModes(const IdentificationProblem& problem, const FitWorkspace& ws, 
 // undetermined. Returns the standard deviation of each x.
 Eigen::VectorXd SetCovariance(const IdentificationProblem& problem, const Residuals& r, double limit, FitResult* res) {
   const int nq = problem.num_free();
-  const internal::ParameterCovariance cov = internal::CovarianceAtOptimum(
-      problem.data(), r.modal, r.modal_jacobian, r.receptance, r.receptance_jacobian);
+  const internal::ParameterCovariance cov =
+      internal::CovarianceAtOptimum(problem.data(), r.modal, r.modal_jacobian, r.receptance, r.receptance_jacobian);
   res->covariance_x = cov.covariance_x;
   res->singular_values = cov.singular_values;
   res->noise_line_correlation = cov.noise_line_correlation;
   const Eigen::VectorXd std_x = res->covariance_x.diagonal().cwiseMax(0).cwiseSqrt();
   for (int i = 0; i < nq; ++i)
     for (int j = 0; j < nq; ++j)
-      res->correlation(i, j) = std_x[i] > 0 && std_x[j] > 0 ? res->covariance_x(i, j) / (std_x[i] * std_x[j]) : (i == j);
+      res->correlation(i, j) =
+          std_x[i] > 0 && std_x[j] > 0 ? res->covariance_x(i, j) / (std_x[i] * std_x[j]) : (i == j);
   res->identifiability = UndeterminedCombinations(cov, res->free_names, limit);
   return std_x;
 }
@@ -209,9 +212,10 @@ void EstimateParameters(const IdentificationProblem& problem, const Eigen::Vecto
     e.at_bound = x[q] <= problem.LowerX()[q] + margin || x[q] >= problem.UpperX()[q] - margin;
     e.identifiable = std::isfinite(e.std_x) && (p.log_scale ? e.std_x <= limit : true) && !e.at_bound;
     if (e.at_bound)
-      res->warnings.push_back(fmt::format("{} = {:.4g} {} is at a bound of its range [{:.4g}, {:.4g}]: widen the bound "
-                                          "in the model, or the model lacks what this parameter tries to make up for",
-                                          e.name, e.value, e.unit, p.spec.lower, p.spec.upper));
+      res->warnings.push_back(
+          fmt::format("{} = {:.4g} {} is at a bound of its range [{:.4g}, {:.4g}]: widen the bound "
+                      "in the model, or the model lacks what this parameter tries to make up for",
+                      e.name, e.value, e.unit, p.spec.lower, p.spec.upper));
     res->parameters.push_back(e);
   }
 }

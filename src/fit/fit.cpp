@@ -53,9 +53,9 @@ std::vector<Eigen::VectorXd> SpaceFillingDesign(const Eigen::VectorXd& lo, const
     double score = std::numeric_limits<double>::infinity();
     for (int i = 0; i < count; ++i)
       for (int j = i + 1; j < count; ++j)
-        score = std::min(score, ((pts[static_cast<size_t>(i)] - pts[static_cast<size_t>(j)]).array() / (hi - lo).array())
-                                    .matrix()
-                                    .norm());
+        score = std::min(
+            score,
+            ((pts[static_cast<size_t>(i)] - pts[static_cast<size_t>(j)]).array() / (hi - lo).array()).matrix().norm());
     if (score > best_score) best_score = score, best = pts;
   }
   return best;

@@ -1,8 +1,8 @@
 #include "identify/fit/fit_data.hpp"
 
+#include <fmt/format.h>
 #include <algorithm>
 #include <cmath>
-#include <fmt/format.h>
 
 #include <limits>
 
@@ -43,9 +43,9 @@ int HeaderAverages(const FrfData& data, Diagnostics* diagnostics) {
   long long n = 0;
   if (text.empty()) return 1;
   if (ParseInt(text, &n) && n >= 1 && n <= std::numeric_limits<int>::max()) return static_cast<int>(n);
-  diagnostics->Warning(data.file, data.HeaderLine("averages"), "averages",
-                       fmt::format("averages {} is not a positive integer; the noise estimate takes 1 average",
-                                   Quoted(text)));
+  diagnostics->Warning(
+      data.file, data.HeaderLine("averages"), "averages",
+      fmt::format("averages {} is not a positive integer; the noise estimate takes 1 average", Quoted(text)));
   return 1;
 }
 
@@ -66,9 +66,10 @@ void ReadHeaderWindow(const FrfData& data, FitData* fit, Diagnostics* diagnostic
   }
   if (t == 0) return;
   fit->header_window_decay = 1.0 / t;
-  fit->notes.push_back(fmt::format("the header says the exponential window (tau = {} s) is not corrected: the data "
-                                   "carry {:.4g} 1/s of extra decay on every pole",
-                                   tau, 1.0 / t));
+  fit->notes.push_back(
+      fmt::format("the header says the exponential window (tau = {} s) is not corrected: the data "
+                  "carry {:.4g} 1/s of extra decay on every pole",
+                  tau, 1.0 / t));
 }
 
 }  // namespace
@@ -136,9 +137,10 @@ std::optional<std::vector<Eigen::Index>> SelectBand(const FrfData& data, const F
   double hi = options.band_hi_hz > 0 ? options.band_hi_hz : options.settings.band_hi_hz;
   if (lo <= 0) {
     lo = AutomaticBandStart(data);
-    fit->notes.push_back(fmt::format("band starts at {:.4g} Hz, where the driving-point coherence becomes high "
-                                     "(below, the data are noise-dominated)",
-                                     lo));
+    fit->notes.push_back(
+        fmt::format("band starts at {:.4g} Hz, where the driving-point coherence becomes high "
+                    "(below, the data are noise-dominated)",
+                    lo));
   }
   if (hi <= 0) hi = data.freq_hz[data.num_lines() - 1];
   std::vector<Eigen::Index> lines;
@@ -210,11 +212,12 @@ void AddChannels(const FrfData& data, const ChainModel& model, const FitDataOpti
     }
     const int a = Direction(ch.response), b = Direction(ch.excitation);
     if (a < 0 || b < 0) {
-      diagnostics->Error(data.file, 0, ch.name,
-                         "the model cannot predict this channel: its response and excitation directions must be x, y "
-                         "or z at the model's measurement point '" +
-                             (model.measurement_point >= 0 ? model.point(model.measurement_point).name : "?") +
-                             "' (point layout names such as Hyx); give it weight 0 in fit.channel_weights to leave it out");
+      diagnostics->Error(
+          data.file, 0, ch.name,
+          "the model cannot predict this channel: its response and excitation directions must be x, y "
+          "or z at the model's measurement point '" +
+              (model.measurement_point >= 0 ? model.point(model.measurement_point).name : "?") +
+              "' (point layout names such as Hyx); give it weight 0 in fit.channel_weights to leave it out");
       continue;
     }
     fit->channels.push_back(MakeFitChannel(ch, a, b, w, lines, fit->averages));
@@ -233,7 +236,8 @@ void AddBlowScatter(double impact_scatter_deg, FitData* fit) {
       if (o != c && channels[o].response == channels[c].response && channels[o].excitation != channels[c].excitation)
         leak[c] += RunningMedian(channels[o].H.cwiseAbs2(), kNoiseSmoothingLines);
   for (size_t c = 0; c < channels.size(); ++c)
-    channels[c].sigma = (channels[c].sigma.array().square() + theta * theta * leak[c].array() / (4.0 * fit->averages)).sqrt();
+    channels[c].sigma =
+        (channels[c].sigma.array().square() + theta * theta * leak[c].array() / (4.0 * fit->averages)).sqrt();
 }
 
 // A channel whose response or excitation direction no DOF of the model moves P along: the
@@ -266,9 +270,10 @@ void CheckPredictableChannels(const FrfData& data, const ChainModel& model, FitD
                                      "--channel-weight {}=0) to leave it out",
                                      why, fc.name, fc.name, snr, fc.name));
     } else {
-      fit->notes.push_back(fmt::format("channel {}: the model predicts zero ({}); the measurement is at its noise "
-                                       "level there ({:.3g} times, RMS)",
-                                       fc.name, why, snr));
+      fit->notes.push_back(
+          fmt::format("channel {}: the model predicts zero ({}); the measurement is at its noise "
+                      "level there ({:.3g} times, RMS)",
+                      fc.name, why, snr));
     }
   }
 }

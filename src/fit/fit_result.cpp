@@ -1,7 +1,7 @@
 // FitResult's own plain-text summaries, in the manner of Ceres' Solver::Summary::BriefReport
 // and FullReport: for logs and tests; the tool's report is report/fit_report.hpp's.
-#include <cmath>
 #include <fmt/format.h>
+#include <cmath>
 
 #include "identify/fit/fit.hpp"
 
@@ -39,8 +39,8 @@ std::string FitResult::FullReport() const {
   o += Row("Free parameters", fmt::format("{}", free_names.size()));
   if (ok()) {
     o += Row("Receptance residuals", fmt::format("{}", num_residuals));
-    o += Row("Objective", fmt::format("{:e} (modal {:e}, receptance {:e})", objective, modal_objective,
-                                      receptance_objective));
+    o += Row("Objective",
+             fmt::format("{:e} (modal {:e}, receptance {:e})", objective, modal_objective, receptance_objective));
     o += Row("Misfit", fmt::format("{} (start values {})", Percent(misfit_total), Percent(start_misfit_total)));
     int identifiable = 0;
     for (const ParameterEstimate& p : parameters) identifiable += p.identifiable;
@@ -49,7 +49,8 @@ std::string FitResult::FullReport() const {
   o += Row("Starts at the best optimum", fmt::format("{} of {}", starts_reached_best, starts_total));
   if (alternative) o += Row("Another optimum", fmt::format("{:.3g} % worse", 100.0 * (alternative->first - 1.0)));
   std::string stages;
-  for (const auto& [name, s] : stage_seconds) stages += fmt::format("{}{} {:.2f} s", stages.empty() ? "" : ", ", name, s);
+  for (const auto& [name, s] : stage_seconds)
+    stages += fmt::format("{}{} {:.2f} s", stages.empty() ? "" : ", ", name, s);
   o += Row("Time", fmt::format("{:.2f} s", seconds) + (stages.empty() ? "" : " (" + stages + ")"));
   o += Row("Termination", ToString(termination));
   for (const std::string& w : warnings) o += "Warning: " + w + "\n";

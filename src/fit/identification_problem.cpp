@@ -1,8 +1,8 @@
 #include "identify/fit/identification_problem.hpp"
 
+#include <fmt/format.h>
 #include <Eigen/Geometry>
 #include "identify/common/dense_decompositions.hpp"
-#include <fmt/format.h>
 
 #include <algorithm>
 #include <cmath>
@@ -111,8 +111,8 @@ struct ModeScale {
 
 // The Jacobian rows (from `row`) of a measured mode paired with model pole j (observed pole s,
 // residue `res`): frequency, damping, then the residue at each channel.
-void ModeJacobian(const IdentificationProblem& problem, const FitWorkspace& ws, const ModalDerivatives& d, int j,
-                  cd s, const Eigen::Matrix3cd& res, const ModeScale& sc, int row, Eigen::MatrixXd* J) {
+void ModeJacobian(const IdentificationProblem& problem, const FitWorkspace& ws, const ModalDerivatives& d, int j, cd s,
+                  const Eigen::Matrix3cd& res, const ModeScale& sc, int row, Eigen::MatrixXd* J) {
   const double abs_s = std::abs(s);
   const std::vector<Eigen::Matrix3cd> dres = ResidueDerivatives(ws.mbk, ws.solution, d.dZ, j);
   const auto& channels = problem.data().channels;
@@ -289,7 +289,7 @@ cd MachineDerivative(const ReceptanceJacobianContext& ctx, const ParameterInfo& 
   for (size_t c2 = 0; c2 < ctx.causal.size(); ++c2) {
     const int t = mbk.causal[c2].dof;
     const CausalLine& cl = ctx.causal[c2][static_cast<size_t>(l)];
-    const cd dz = info.kind == ParameterKind::kWindowDecay                     ? cl.ds
+    const cd dz = info.kind == ParameterKind::kWindowDecay                      ? cl.ds
                   : info.target == t && info.kind == ParameterKind::kStiffness  ? cl.dk
                   : info.target == t && info.kind == ParameterKind::kLossFactor ? cl.deta
                                                                                 : cd(0);
@@ -309,8 +309,9 @@ void ReceptanceJacobianColumn(const ReceptanceJacobianContext& ctx, int q, Eigen
   const int p = problem.free()[static_cast<size_t>(q)];
   const ParameterInfo& info = problem.parameters()[static_cast<size_t>(p)];
   const auto& entries = ctx.dZ[static_cast<size_t>(p)].entries;
-  const Eigen::Matrix3d dRot =
-      info.kind == ParameterKind::kSensorAngle ? SensorRotationDerivative(ctx.angle, info.target) : Eigen::Matrix3d::Zero();
+  const Eigen::Matrix3d dRot = info.kind == ParameterKind::kSensorAngle
+                                   ? SensorRotationDerivative(ctx.angle, info.target)
+                                   : Eigen::Matrix3d::Zero();
   Eigen::Matrix3d dD = Eigen::Matrix3d::Zero();
   if (info.kind == ParameterKind::kBlowAngle) dD(info.target % 3, info.target / 3) = 1.0;
   const bool observation_only = info.kind == ParameterKind::kSensorAngle || info.kind == ParameterKind::kBlowAngle;
@@ -318,9 +319,9 @@ void ReceptanceJacobianColumn(const ReceptanceJacobianContext& ctx, int q, Eigen
   std::vector<std::vector<Term>> dterms(static_cast<size_t>(C));
   if (observation_only)
     for (int c = 0; c < C; ++c)
-      dterms[static_cast<size_t>(c)] =
-          ObservedTerms(info.kind == ParameterKind::kSensorAngle ? dRot : R, info.kind == ParameterKind::kBlowAngle ? dD : D,
-                        channels[static_cast<size_t>(c)].response, channels[static_cast<size_t>(c)].excitation);
+      dterms[static_cast<size_t>(c)] = ObservedTerms(
+          info.kind == ParameterKind::kSensorAngle ? dRot : R, info.kind == ParameterKind::kBlowAngle ? dD : D,
+          channels[static_cast<size_t>(c)].response, channels[static_cast<size_t>(c)].excitation);
   const int power = problem.data().window_power;
   for (int l = 0; l < L; ++l) {
     for (int c = 0; c < C; ++c) {
@@ -538,7 +539,11 @@ void IdentificationProblem::ModalResiduals(const FitWorkspace& ws, const ModePai
       for (int k = 1; k < per_mode; ++k) ri[k] = 0.0;
       continue;
     }
-    const ModeScale sc{wf, wz, wr, sigma_lnf_[static_cast<size_t>(i)], sigma_lnzeta_[static_cast<size_t>(i)],
+    const ModeScale sc{wf,
+                       wz,
+                       wr,
+                       sigma_lnf_[static_cast<size_t>(i)],
+                       sigma_lnzeta_[static_cast<size_t>(i)],
                        sigma_residue_[static_cast<size_t>(i)]};
     const cd s = ObservedPole(ws, j);
     const double abs_s = std::abs(s);
@@ -549,8 +554,8 @@ void IdentificationProblem::ModalResiduals(const FitWorkspace& ws, const ModePai
     const Eigen::Matrix3cd res = Residue(ws.solution, j);
     for (int c = 0; c < C; ++c) {
       const FitChannel& ch = data_.channels[static_cast<size_t>(c)];
-      const cd e =
-          (ObservedEntry(ws.mbk.R_sensor, ws.mbk.D_blow, res, ch.response, ch.excitation) - mm.residues[c]) / sc.sigma_residue;
+      const cd e = (ObservedEntry(ws.mbk.R_sensor, ws.mbk.D_blow, res, ch.response, ch.excitation) - mm.residues[c]) /
+                   sc.sigma_residue;
       ri[2 + 2 * c] = wr * e.real();
       ri[3 + 2 * c] = wr * e.imag();
     }
@@ -576,8 +581,8 @@ void IdentificationProblem::ReceptanceResiduals(const FitWorkspace& ws, double* 
   const Eigen::Matrix3d& D = ws.mbk.D_blow;
   std::vector<std::vector<Term>> terms(static_cast<size_t>(C));
   for (int c = 0; c < C; ++c)
-    terms[static_cast<size_t>(c)] =
-        ObservedTerms(R, D, data_.channels[static_cast<size_t>(c)].response, data_.channels[static_cast<size_t>(c)].excitation);
+    terms[static_cast<size_t>(c)] = ObservedTerms(R, D, data_.channels[static_cast<size_t>(c)].response,
+                                                  data_.channels[static_cast<size_t>(c)].excitation);
   const WindowFactor window = WindowFactorAt(data_, s, sigma_decay);
   for (int c = 0; c < C; ++c) {
     const FitChannel& ch = data_.channels[static_cast<size_t>(c)];
@@ -605,9 +610,11 @@ void IdentificationProblem::ReceptanceResiduals(const FitWorkspace& ws, double* 
   for (int c = 0; c < C; ++c)
     for (int l = 0; l < L; ++l)
       scale[static_cast<size_t>(c * L + l)] =
-          std::sqrt(weights_.receptance * data_.channels[static_cast<size_t>(c)].weight) / data_.channels[static_cast<size_t>(c)].sigma[l];
-  const ReceptanceJacobianContext ctx{*this, ws, s, R.isIdentity(0.0) ? X : XRo, D.isIdentity(0.0) ? X : XDo,
-                                      causal, terms, window, dZ, dpdx, angle, scale};
+          std::sqrt(weights_.receptance * data_.channels[static_cast<size_t>(c)].weight) /
+          data_.channels[static_cast<size_t>(c)].sigma[l];
+  const ReceptanceJacobianContext ctx{
+      *this, ws,    s,    R.isIdentity(0.0) ? X : XRo, D.isIdentity(0.0) ? X : XDo, causal, terms, window, dZ,
+      dpdx,  angle, scale};
   for (int q = 0; q < nq; ++q) ReceptanceJacobianColumn(ctx, q, J);
 }
 
@@ -629,7 +636,8 @@ Eigen::MatrixXcd IdentificationProblem::ModelReceptanceAt(const FitWorkspace& ws
   const ReceptanceMatrix H = ObservedReceptance(ws.mbk, ws.solution, omega, data_.window_power);
   Eigen::MatrixXcd out(omega.size(), data_.num_channels());
   for (int c = 0; c < data_.num_channels(); ++c)
-    out.col(c) = H.col(3 * data_.channels[static_cast<size_t>(c)].response + data_.channels[static_cast<size_t>(c)].excitation);
+    out.col(c) =
+        H.col(3 * data_.channels[static_cast<size_t>(c)].response + data_.channels[static_cast<size_t>(c)].excitation);
   return out;
 }
 

@@ -6,14 +6,13 @@
 #include <cmath>
 #include <functional>
 #include <limits>
-#include <vector>
 #include <nlopt.hpp>
+#include <vector>
 
 #include "fit/cost_functions.hpp"
 
 namespace identify::internal {
 namespace {
-
 
 struct SimplexContext {
   const IdentificationProblem* problem;
@@ -47,9 +46,10 @@ LocalResult Simplex(const IdentificationProblem& problem, const Eigen::VectorXd&
   // Initial simplex: 0.3 in log p (35 %), or 10 % of the range for linear parameters.
   std::vector<double> step(static_cast<size_t>(n));
   for (int i = 0; i < n; ++i)
-    step[static_cast<size_t>(i)] = problem.parameters()[static_cast<size_t>(problem.free()[static_cast<size_t>(i)])].log_scale
-                                       ? 0.3
-                                       : 0.1 * (hi[i] - lo[i]);
+    step[static_cast<size_t>(i)] =
+        problem.parameters()[static_cast<size_t>(problem.free()[static_cast<size_t>(i)])].log_scale
+            ? 0.3
+            : 0.1 * (hi[i] - lo[i]);
   opt.set_initial_step(step);
   double f = std::numeric_limits<double>::infinity();
   try {
@@ -117,7 +117,7 @@ LocalResult LevenbergMarquardt(const IdentificationProblem& problem, const Eigen
   out.iterations = static_cast<int>(summary.iterations.size());
   out.termination = summary.termination_type == ceres::CONVERGENCE      ? FitTermination::kConverged
                     : summary.termination_type == ceres::NO_CONVERGENCE ? FitTermination::kIterationLimit
-                                                                         : FitTermination::kSolverFailure;
+                                                                        : FitTermination::kSolverFailure;
   if (summary.termination_type == ceres::FAILURE) out.message = summary.message;
   if (summary.termination_type == ceres::NO_CONVERGENCE)
     out.message = "Levenberg-Marquardt used its budget of " + std::to_string(max_iterations) + " iterations";
@@ -196,7 +196,8 @@ void AddModeExchanges(const IdentificationProblem& problem, const DofColumns& co
       if (pa < 0 || pb < 0) continue;
       const int da = dominant(pa), db = dominant(pb);
       if (da < 0 || db < 0 || da == db) continue;
-      const double fa = problem.data().modes[static_cast<size_t>(a)].f_hz, fb = problem.data().modes[static_cast<size_t>(b)].f_hz;
+      const double fa = problem.data().modes[static_cast<size_t>(a)].f_hz,
+                   fb = problem.data().modes[static_cast<size_t>(b)].f_hz;
       const double wa = NaturalFrequencyHz(w.solution.s[pa]), wb = NaturalFrequencyHz(w.solution.s[pb]);
       Eigen::VectorXd y = x;
       // Mode pa moves to fb, mode pb to fa.

@@ -13,12 +13,12 @@ namespace identify::internal {
 
 struct LocalResult {
   Eigen::VectorXd x;
-  double cost = 0;        ///< sum r^2 of the objective minimised
+  double cost = 0;  ///< sum r^2 of the objective minimised
   /// kConverged, kIterationLimit or kSolverFailure; kNoPhysicalStart where the start is not a
   /// physical model (cost +inf).
   FitTermination termination = FitTermination::kNoPhysicalStart;
   int iterations = 0;
-  std::string message;    ///< the optimiser's own words, for warnings
+  std::string message;  ///< the optimiser's own words, for warnings
   bool converged() const { return termination == FitTermination::kConverged; }
 };
 
@@ -32,9 +32,9 @@ LocalResult LevenbergMarquardt(const IdentificationProblem& problem, const Eigen
                                int max_iterations);
 
 struct AssignmentMoveOptions {
-  int max_rounds = 4;          ///< rounds, each keeping the best exchange (FitOptions::assignment_rounds)
-  int screen_iterations = 6;   ///< Levenberg-Marquardt iterations that screen one exchange
-  int polish_iterations = 100; ///< Levenberg-Marquardt iterations after a round's best exchange
+  int max_rounds = 4;           ///< rounds, each keeping the best exchange (FitOptions::assignment_rounds)
+  int screen_iterations = 6;    ///< Levenberg-Marquardt iterations that screen one exchange
+  int polish_iterations = 100;  ///< Levenberg-Marquardt iterations after a round's best exchange
 };
 
 /// Exchanges the natural frequencies (k/M_ii) of pairs of DOFs and keeps the best improvement

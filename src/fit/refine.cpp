@@ -24,9 +24,8 @@ FitResult RefineFit(const ChainModel& model, const FitData& data, const Eigen::V
     const int j = FindParameter(problem.parameters(), given[i].name);
     if (j >= 0) start[j] = values[static_cast<Eigen::Index>(i)];
   }
-  const internal::LocalResult r =
-      internal::LevenbergMarquardt(problem, problem.XOf(start).cwiseMax(problem.LowerX()).cwiseMin(problem.UpperX()), true,
-                                   options.max_iterations);
+  const internal::LocalResult r = internal::LevenbergMarquardt(
+      problem, problem.XOf(start).cwiseMax(problem.LowerX()).cwiseMin(problem.UpperX()), true, options.max_iterations);
   FitResult result;
   if (std::isfinite(r.cost)) {
     result = EvaluateAt(problem, r.x, options.with_covariance, fit_options);

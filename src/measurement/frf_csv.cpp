@@ -4,14 +4,14 @@
 
 #include <array>
 #include <cassert>
-#include <map>
 #include <cctype>
 #include <fstream>
+#include <map>
 #include <set>
 #include <sstream>
 
-#include "identify/common/atomic_file.hpp"
 #include "common/text_numbers.hpp"
+#include "identify/common/atomic_file.hpp"
 
 namespace identify {
 
@@ -32,8 +32,8 @@ constexpr int kMaxErrors = 25;  // then stop: one bad file should not flood the 
 
 const std::array<const char*, 6> kPointChannels = {"Hxx", "Hyx", "Hzx", "Hxy", "Hyy", "Hzy"};
 const std::array<const char*, 10> kPointRequiredKeys = {
-    "format", "machine", "point", "quantity", "units", "excitation_directions", "response_directions",
-    "averages", "window", "source"};
+    "format",   "machine", "point", "quantity", "units", "excitation_directions", "response_directions",
+    "averages", "window",  "source"};
 const std::array<const char*, 4> kGeneralRequiredKeys = {"format", "quantity", "units", "source"};
 
 bool IsChannelName(std::string_view name) {
@@ -133,7 +133,8 @@ std::vector<std::string> SplitColumnNames(std::string_view text) {
   size_t start = 0;
   while (true) {
     const size_t comma = text.find(',', start);
-    names.emplace_back(Trim(text.substr(start, comma == std::string_view::npos ? std::string_view::npos : comma - start)));
+    names.emplace_back(
+        Trim(text.substr(start, comma == std::string_view::npos ? std::string_view::npos : comma - start)));
     if (comma == std::string_view::npos) break;
     start = comma + 1;
   }
@@ -180,7 +181,8 @@ bool CsvParser::AddCoherenceColumn(const Line& row, const std::string& n) {
                             "<name>_re,<name>_im columns)",
                             Quoted(n)));
   }
-  if (has_coherence_[static_cast<size_t>(c)]) return Fail(row.number, n, fmt::format("coherence column {} appears twice", Quoted(n)));
+  if (has_coherence_[static_cast<size_t>(c)])
+    return Fail(row.number, n, fmt::format("coherence column {} appears twice", Quoted(n)));
   has_coherence_[static_cast<size_t>(c)] = true;
   columns_.push_back({Column::kCoherence, c, n});
   return true;
@@ -200,13 +202,15 @@ bool CsvParser::AddChannelColumns(const Line& row, const std::vector<std::string
   bool ok = true;
   const std::string channel = n.substr(0, n.size() - 3);
   if (in_coherence)
-    ok = Fail(row.number, n, fmt::format("column {}: every <name>_re,<name>_im pair must come before the coh_ columns", Quoted(n)));
+    ok = Fail(row.number, n,
+              fmt::format("column {}: every <name>_re,<name>_im pair must come before the coh_ columns", Quoted(n)));
   if (!IsChannelName(channel))
     ok = Fail(row.number, n, fmt::format("channel name {} must be letters, digits and underscores", Quoted(channel)));
   if (*i + 1 >= names.size() || names[*i + 1] != channel + "_im")
     return Fail(row.number, n, fmt::format("column {} must be followed by {}", Quoted(n), Quoted(channel + "_im")));
   ++*i;
-  if (!seen_channels->insert(channel).second) return Fail(row.number, n, fmt::format("channel {} appears twice", Quoted(channel)));
+  if (!seen_channels->insert(channel).second)
+    return Fail(row.number, n, fmt::format("channel {} appears twice", Quoted(channel)));
   FrfChannel ch;
   ch.name = channel;
   SetDirectionsFromName(&ch);
@@ -224,8 +228,9 @@ void CsvParser::CheckHeader(int row_line) {
       if (k == key) return true;
     return false;
   };
-  const auto required = data_.point_layout ? std::vector<const char*>(kPointRequiredKeys.begin(), kPointRequiredKeys.end())
-                                           : std::vector<const char*>(kGeneralRequiredKeys.begin(), kGeneralRequiredKeys.end());
+  const auto required = data_.point_layout
+                            ? std::vector<const char*>(kPointRequiredKeys.begin(), kPointRequiredKeys.end())
+                            : std::vector<const char*>(kGeneralRequiredKeys.begin(), kGeneralRequiredKeys.end());
   const char* layout = data_.point_layout ? "the point layout" : "the general layout";
   for (const char* key : required)
     if (!has(key))
@@ -257,7 +262,8 @@ void CsvParser::CheckHeader(int row_line) {
     const std::string q = data_.HeaderValue("quantity");
     const auto quantity = QuantityFromString(q);
     if (data_.point_layout && data_.units != "m/N") {
-      Error(line_of("units"), "units", fmt::format("units {}: the point layout holds receptance in m/N", Quoted(data_.units)));
+      Error(line_of("units"), "units",
+            fmt::format("units {}: the point layout holds receptance in m/N", Quoted(data_.units)));
     } else if (quantity && !UnitsMatchQuantity(*quantity, data_.units)) {
       Error(line_of("units"), "units",
             fmt::format("units {} are not those of {} (expected {})", Quoted(data_.units), q, SiUnits(*quantity)));
@@ -308,7 +314,8 @@ bool CsvParser::ParseDataRow(const Line& line, bool cut) {
         ok = Fail(line.number, name, fmt::format("{} is not a number", Quoted(field)));
         continue;
       case NumberStatus::kNotFinite:
-        ok = Fail(line.number, name, fmt::format("{} is not a finite number (NaN and Inf are not allowed)", Quoted(field)));
+        ok = Fail(line.number, name,
+                  fmt::format("{} is not a finite number (NaN and Inf are not allowed)", Quoted(field)));
         continue;
     }
     if (columns_[i].kind == Column::kCoherence && (row[i] < 0.0 || row[i] > 1.0 + 1e-9)) {
@@ -426,7 +433,8 @@ void CsvParser::ReadDataRows(const std::vector<Line>& lines, size_t first, int r
 bool CsvParser::CheckLineCount(int last_line, int row_line) {
   long long header_lines = 0;
   const std::string lines_key = data_.HeaderValue("lines");
-  if (!lines_key.empty() && ParseInt(lines_key, &header_lines) && header_lines != static_cast<long long>(freq_.size())) {
+  if (!lines_key.empty() && ParseInt(lines_key, &header_lines) &&
+      header_lines != static_cast<long long>(freq_.size())) {
     return Fail(last_line, "lines",
                 fmt::format("the header says {} lines but the file holds {} data rows{}: truncated file?", header_lines,
                             freq_.size(), zero_lines_skipped_ ? " after the 0 Hz line" : ""));
@@ -442,9 +450,11 @@ std::optional<FrfData> CsvParser::TakeData(int row_line) {
     auto& ch = data_.channels[c];
     ch.values = Eigen::Map<const Eigen::VectorXcd>(values_[c].data(), static_cast<Eigen::Index>(values_[c].size()));
     if (has_coherence_[c])
-      ch.coherence = Eigen::Map<const Eigen::VectorXd>(coherence_[c].data(), static_cast<Eigen::Index>(coherence_[c].size()));
+      ch.coherence =
+          Eigen::Map<const Eigen::VectorXd>(coherence_[c].data(), static_cast<Eigen::Index>(coherence_[c].size()));
     if (ch.values.cwiseAbs().maxCoeff() == 0.0) {
-      Error(row_line, ch.name + "_re", fmt::format("channel '{}' is zero on every line (a dead or unconnected channel?)", ch.name));
+      Error(row_line, ch.name + "_re",
+            fmt::format("channel '{}' is zero on every line (a dead or unconnected channel?)", ch.name));
     }
   }
   if (errors_ > 0) return std::nullopt;

@@ -49,11 +49,10 @@ bool UnitsMatchQuantity(FrfQuantity q, std::string_view units) {
     }
   }
   static const std::vector<std::string> receptance = {"m/N", "(m)/N", "m/(N)"};
-  static const std::vector<std::string> mobility = {"(m/s)/N", "m/s/N", "m/(N*s)", "m/(s*N)", "m*s^-1/N",
-                                                     "(m/s)/(N)", "m/Ns"};
-  static const std::vector<std::string> accelerance = {"(m/s^2)/N", "m/s^2/N", "m/(N*s^2)", "m/(s^2*N)",
-                                                        "(m/s^2)/(N)", "m*s^-2/N", "(m/s2)/N", "m/s2/N",
-                                                        "m/Ns^2", "(m/s**2)/N"};
+  static const std::vector<std::string> mobility = {"(m/s)/N",  "m/s/N",     "m/(N*s)", "m/(s*N)",
+                                                    "m*s^-1/N", "(m/s)/(N)", "m/Ns"};
+  static const std::vector<std::string> accelerance = {"(m/s^2)/N", "m/s^2/N",  "m/(N*s^2)", "m/(s^2*N)", "(m/s^2)/(N)",
+                                                       "m*s^-2/N",  "(m/s2)/N", "m/s2/N",    "m/Ns^2",    "(m/s**2)/N"};
   const auto& list = q == FrfQuantity::kReceptance ? receptance : q == FrfQuantity::kMobility ? mobility : accelerance;
   for (const auto& u : list)
     if (word == u) return true;

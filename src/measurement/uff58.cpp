@@ -10,8 +10,8 @@
 #include <map>
 #include <set>
 
-#include "identify/common/atomic_file.hpp"
 #include "common/text_numbers.hpp"
+#include "identify/common/atomic_file.hpp"
 
 namespace identify {
 namespace {
@@ -245,7 +245,8 @@ class UffParser {
 void UffParser::SkipDataset(int start_line, std::string_view number) {
   while (!cursor_.AtEnd()) {
     if (Trim(cursor_.Next()) == "-1") {
-      diagnostics_->Note(file_, start_line, "", fmt::format("dataset {} skipped (only datasets 58 hold functions)", number));
+      diagnostics_->Note(file_, start_line, "",
+                         fmt::format("dataset {} skipped (only datasets 58 hold functions)", number));
       return;
     }
   }
@@ -311,8 +312,8 @@ bool UffParser::ReadDofRecord(std::string_view s, int line, Dataset* ds) {
 bool UffParser::ReadDataFormRecord(std::string_view s, int line, Dataset* ds) {
   ds->record7_line = line;
   const auto t = Tokens(s);
-  static const std::array<const char*, 6> names = {"ordinate data type", "number of points", "abscissa spacing",
-                                                   "abscissa minimum", "abscissa increment", "z-axis value"};
+  static const std::array<const char*, 6> names = {"ordinate data type", "number of points",   "abscissa spacing",
+                                                   "abscissa minimum",   "abscissa increment", "z-axis value"};
   if (t.size() < 5) {
     Error(line, "record 7",
           fmt::format("{} is not a data form record (expected ordinate data type, number of points, abscissa "
@@ -416,7 +417,8 @@ bool UffParser::ReadAsciiData(Dataset* ds, size_t count) {
       switch (ParseDouble(f, &v)) {
         case NumberStatus::kOk: break;
         case NumberStatus::kNotANumber:
-          Error(cursor_.line, fmt::format("record 12: value {}", index + 1), fmt::format("{} is not a number", Quoted(f)));
+          Error(cursor_.line, fmt::format("record 12: value {}", index + 1),
+                fmt::format("{} is not a number", Quoted(f)));
           return false;
         case NumberStatus::kNotFinite:
           Error(cursor_.line, fmt::format("record 12: value {}", index + 1),
@@ -431,8 +433,7 @@ bool UffParser::ReadAsciiData(Dataset* ds, size_t count) {
     Error(closed ? cursor_.line : cursor_.line + 1, "record 12",
           fmt::format("the dataset 58 that starts at line {} holds {} numbers, but record 7 announces {} {} values "
                       "({} numbers){}",
-                      ds->start_line, numbers.size(), ds->num_points, what, count,
-                      closed ? "" : ": truncated file?"));
+                      ds->start_line, numbers.size(), ds->num_points, what, count, closed ? "" : ": truncated file?"));
     return false;
   }
   if (numbers.size() > count) {
@@ -525,7 +526,8 @@ bool UffParser::ReadDataset(int start_line, std::string_view number_line, Datase
       return false;
     }
     if (byte_order != 1 && byte_order != 2) {
-      Error(cursor_.line, "58b header: byte ordering", fmt::format("{} is not 1 (little endian) or 2 (big endian)", byte_order));
+      Error(cursor_.line, "58b header: byte ordering",
+            fmt::format("{} is not 1 (little endian) or 2 (big endian)", byte_order));
       return false;
     }
     if (fp_format != 2) {
@@ -557,7 +559,8 @@ bool UffParser::ReadDataset(int start_line, std::string_view number_line, Datase
     } else {
       ds->x[i] = ds->x_min + static_cast<double>(i) * ds->x_increment;
     }
-    ds->values[static_cast<Eigen::Index>(i)] = complex ? std::complex<double>(p[0], p[1]) : std::complex<double>(p[0], 0.0);
+    ds->values[static_cast<Eigen::Index>(i)] =
+        complex ? std::complex<double>(p[0], p[1]) : std::complex<double>(p[0], 0.0);
   }
   return true;
 }
@@ -607,7 +610,8 @@ void UffParser::ReadDatasets(std::vector<Dataset>* frfs, std::vector<Dataset>* c
     const std::string_view l = cursor_.Next();
     if (Trim(l).empty()) continue;
     if (Trim(l) != "-1") {
-      Error(cursor_.line, "", fmt::format("expected the '    -1' line that starts a dataset, found {}", Quoted(Trim(l))));
+      Error(cursor_.line, "",
+            fmt::format("expected the '    -1' line that starts a dataset, found {}", Quoted(Trim(l))));
       return;
     }
     const int start = cursor_.line;
@@ -674,16 +678,17 @@ std::optional<size_t> UffParser::CheckFrequencyAxis(const Dataset& first) {
   }
   size_t skip = 0;
   if (first.x[0] == 0.0) {
-    diagnostics_->Note(file_, first.data_line, "record 12", "the 0 Hz line carries no dynamic information and is skipped");
+    diagnostics_->Note(file_, first.data_line, "record 12",
+                       "the 0 Hz line carries no dynamic information and is skipped");
     skip = 1;
   }
   for (size_t i = 0; i < first.x.size(); ++i) {
     if (first.x[i] < 0.0 || (i > 0 && !(first.x[i] > first.x[i - 1]))) {
       Error(first.data_line, fmt::format("record 12: abscissa {}", i + 1),
-            fmt::format("frequency {} Hz {}: frequencies must be positive and strictly increasing",
-                        ShortestText(first.x[i]),
-                        first.x[i] < 0.0 ? "is negative"
-                                         : fmt::format("does not exceed the previous {} Hz", ShortestText(first.x[i - 1]))));
+            fmt::format(
+                "frequency {} Hz {}: frequencies must be positive and strictly increasing", ShortestText(first.x[i]),
+                first.x[i] < 0.0 ? "is negative"
+                                 : fmt::format("does not exceed the previous {} Hz", ShortestText(first.x[i - 1]))));
       return std::nullopt;
     }
   }
@@ -700,7 +705,8 @@ void UffParser::AddChannels(const std::vector<Dataset>& frfs, Eigen::Index lines
   const Dataset& first = frfs.front();
   std::set<std::string> ids;
   bool use_ids = true;
-  for (const Dataset& ds : frfs) use_ids = use_ids && IsChannelName(ds.id[0]) && ds.id[0] != "NONE" && ids.insert(ds.id[0]).second;
+  for (const Dataset& ds : frfs)
+    use_ids = use_ids && IsChannelName(ds.id[0]) && ds.id[0] != "NONE" && ids.insert(ds.id[0]).second;
   bool one_point = true;
   for (const Dataset& ds : frfs)
     one_point = one_point && ds.response.node == first.response.node && ds.reference.node == first.reference.node &&
@@ -725,14 +731,15 @@ void UffParser::AddChannels(const std::vector<Dataset>& frfs, Eigen::Index lines
     std::string id;
     for (const auto& s : ds.id)
       if (!s.empty() && s != "NONE" && s != ch.name) id += (id.empty() ? "" : "; ") + s;
-    ch.description = use_ids ? (ds.id[1] == "NONE" ? std::string() : ds.id[1])
-                             : fmt::format("response {} node {} {} / reference {} node {} {}{}", ds.response.entity,
-                                           ds.response.node, DirectionCode(ds.response.dir), ds.reference.entity,
-                                           ds.reference.node, DirectionCode(ds.reference.dir),
-                                           id.empty() ? std::string() : " (" + id + ")");
+    ch.description =
+        use_ids ? (ds.id[1] == "NONE" ? std::string() : ds.id[1])
+                : fmt::format("response {} node {} {} / reference {} node {} {}{}", ds.response.entity,
+                              ds.response.node, DirectionCode(ds.response.dir), ds.reference.entity, ds.reference.node,
+                              DirectionCode(ds.reference.dir), id.empty() ? std::string() : " (" + id + ")");
     ch.values = ds.values.tail(lines);
     if (ch.values.cwiseAbs().maxCoeff() == 0.0) {
-      Error(ds.start_line, ch.name, fmt::format("channel '{}' is zero on every line (a dead or unconnected channel?)", ch.name));
+      Error(ds.start_line, ch.name,
+            fmt::format("channel '{}' is zero on every line (a dead or unconnected channel?)", ch.name));
     }
     data->channels.push_back(std::move(ch));
   }
@@ -747,7 +754,8 @@ void UffParser::AttachCoherences(const std::vector<Dataset>& coherences, const s
     for (size_t c = 0; c < frfs.size(); ++c)
       if (frfs[c].response == ds.response && frfs[c].reference == ds.reference) match = static_cast<int>(c);
     if (match < 0) {
-      diagnostics_->Note(file_, ds.start_line, "", "coherence dataset matches no FRF's response and reference DOF: skipped");
+      diagnostics_->Note(file_, ds.start_line, "",
+                         "coherence dataset matches no FRF's response and reference DOF: skipped");
       continue;
     }
     if (ds.x != frfs.front().x) {
@@ -791,10 +799,10 @@ std::optional<FrfData> UffParser::Parse() {
                  {"source", "universal file " + file_ + " (datasets 58)"}};
   const std::string labelled = first.axes[1].units;
   if (!labelled.empty() && labelled != "NONE")
-    data.header.emplace_back("units_as_labelled",
-                             labelled + (first.axes[2].units.empty() || first.axes[2].units == "NONE"
-                                             ? std::string()
-                                             : " / " + first.axes[2].units));
+    data.header.emplace_back(
+        "units_as_labelled",
+        labelled + (first.axes[2].units.empty() || first.axes[2].units == "NONE" ? std::string()
+                                                                                 : " / " + first.axes[2].units));
   AddChannels(frfs, lines, &data);
   AttachCoherences(coherences, frfs, lines, &data);
   if (errors_ > 0) return std::nullopt;
@@ -849,7 +857,8 @@ void AppendHeaderRecords(std::string* out, const FrfData& data, int c, bool cohe
   const int ordinate_type = coherence ? 4 : 6;
   *out += "    -1\n";
   if (binary) {
-    *out += fmt::format("{:>6}b{:>6}{:>6}{:>12}{:>12}{:>6}{:>6}{:>12}{:>12}\n", 58, 1, 2, kHeaderRecords, n_bytes, 0, 0, 0, 0);
+    *out += fmt::format("{:>6}b{:>6}{:>6}{:>12}{:>12}{:>6}{:>6}{:>12}{:>12}\n", 58, 1, 2, kHeaderRecords, n_bytes, 0, 0,
+                        0, 0);
   } else {
     *out += fmt::format("{:>6}{:74}\n", 58, "");
   }
@@ -861,8 +870,8 @@ void AppendHeaderRecords(std::string* out, const FrfData& data, int c, bool cohe
   record("written by identify");
   const UffDof r = DofOf(ch.response_dof, ch.response, c);
   const UffDof e = DofOf(ch.excitation_dof, ch.excitation, c);
-  *out += fmt::format("{:>5}{:>10}{:>5}{:>10} {:<10}{:>10}{:>4} {:<10}{:>10}{:>4}\n", coherence ? 6 : 4, 0, 0, 0, "NONE",
-                      r.node, r.dir, "NONE", e.node, e.dir);
+  *out += fmt::format("{:>5}{:>10}{:>5}{:>10} {:<10}{:>10}{:>4} {:<10}{:>10}{:>4}\n", coherence ? 6 : 4, 0, 0, 0,
+                      "NONE", r.node, r.dir, "NONE", e.node, e.dir);
   *out += fmt::format("{:>10}{:>10}{:>10}{}{}{}\n", ordinate_type, data.num_lines(), even ? 1 : 0,
                       ExactField(even ? axis_min_inc[0] : 0.0, 13), ExactField(even ? axis_min_inc[1] : 0.0, 13),
                       ExactField(0.0, 13));
@@ -922,12 +931,13 @@ void AppendValues(std::string* out, const FrfData& data, const FrfChannel& ch, b
   } else {
     // E13.5,2E20.12
     for (int l = 0; l < n; ++l)
-      *out += ExactField(data.freq_hz[l], 13) + fmt::format("{:20.12e}{:20.12e}\n", ch.values[l].real(), ch.values[l].imag());
+      *out += ExactField(data.freq_hz[l], 13) +
+              fmt::format("{:20.12e}{:20.12e}\n", ch.values[l].real(), ch.values[l].imag());
   }
 }
 
-void AppendDataset(std::string* out, const FrfData& data, int c, bool coherence, const std::vector<double>& axis_min_inc,
-                   Uff58Encoding encoding) {
+void AppendDataset(std::string* out, const FrfData& data, int c, bool coherence,
+                   const std::vector<double>& axis_min_inc, Uff58Encoding encoding) {
   const bool binary = encoding == Uff58Encoding::kBinary;
   const bool even = !axis_min_inc.empty();
   const size_t per_point = (coherence ? 1 : 2) + (even ? 0 : 1);

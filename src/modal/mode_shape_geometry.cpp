@@ -89,18 +89,27 @@ ChainPointIndices AddChainPoints(const ChainModel& model, GeometryBuilder* build
   ChainPointIndices at;
   for (size_t i = 0; i < model.points.size(); ++i) {
     const NamedPoint& p = model.points[i];
-    at.named.push_back(builder->Add({.name = p.name, .kind = ChainPointKind::kPoint, .body = p.body, .xyz = p.position,
-                                     .label = true, .measurement = static_cast<int>(i) == model.measurement_point}));
+    at.named.push_back(builder->Add({.name = p.name,
+                                     .kind = ChainPointKind::kPoint,
+                                     .body = p.body,
+                                     .xyz = p.position,
+                                     .label = true,
+                                     .measurement = static_cast<int>(i) == model.measurement_point}));
   }
   for (const CompliantDof& d : model.dofs) {
-    at.pivot.push_back(d.kind != DofKind::kRotation
-                           ? -1
-                           : builder->Add({.name = d.name, .kind = ChainPointKind::kPivot, .body = d.body,
-                                           .xyz = d.pivot, .joints = {d.name}, .label = true}));
+    at.pivot.push_back(d.kind != DofKind::kRotation ? -1
+                                                    : builder->Add({.name = d.name,
+                                                                    .kind = ChainPointKind::kPivot,
+                                                                    .body = d.body,
+                                                                    .xyz = d.pivot,
+                                                                    .joints = {d.name},
+                                                                    .label = true}));
   }
   for (size_t b = 0; b < model.bodies.size(); ++b) {
-    at.cog.push_back(builder->Add({.name = "COG " + model.bodies[b].name, .kind = ChainPointKind::kCog,
-                                   .body = static_cast<int>(b), .xyz = model.bodies[b].cog}));
+    at.cog.push_back(builder->Add({.name = "COG " + model.bodies[b].name,
+                                   .kind = ChainPointKind::kCog,
+                                   .body = static_cast<int>(b),
+                                   .xyz = model.bodies[b].cog}));
   }
   return at;
 }
@@ -180,8 +189,8 @@ ChainGeometry KinematicChainGeometry(const ChainModel& model) {
   return std::move(builder).Finish();
 }
 
-std::vector<ModeDeflection> ModeDeflections(const ModalSolution& solution, const ChainGeometry& geometry,
-                                            int max_modes, bool include_overdamped) {
+std::vector<ModeDeflection> ModeDeflections(const ModalSolution& solution, const ChainGeometry& geometry, int max_modes,
+                                            bool include_overdamped) {
   std::vector<ModeDeflection> out;
   if (solution.s.size() == 0 || solution.U.rows() != geometry.num_dofs) return out;
   for (const ModeSummary& row : ModalTable(solution)) {

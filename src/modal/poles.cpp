@@ -1,9 +1,9 @@
 #include "identify/modal/poles.hpp"
 
-#include "identify/common/dense_decompositions.hpp"
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include "identify/common/dense_decompositions.hpp"
 
 namespace identify {
 namespace {
@@ -154,6 +154,7 @@ void RefineModes(const Mbk& mbk, ModalSolution* sol) {
   std::sort(sol->modes.begin(), first_real, by_abs);
 }
 
+// NOLINTNEXTLINE(readability-function-size): over the 80 lines of the house rule; to be split along its steps
 ModalSolution ComputePoles(const Mbk& mbk) {
   if (mbk.frequency_dependent()) {
     Mbk frozen = mbk;  // every causal joint at its reference frequency

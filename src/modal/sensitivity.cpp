@@ -15,7 +15,8 @@ Eigen::MatrixXcd PoleDerivatives(const Mbk& mbk, const ModalSolution& sol, const
     for (int j = 0; j < sol.num_poles(); ++j) {
       cd form = 0;  // U_j^T dZ(s_j) U_j
       for (const auto& e : d.entries)
-        form += sol.U(e.row, j) * (cd(e.dk, e.dk_loss) + sol.s[j] * e.db + sol.s[j] * sol.s[j] * e.dm) * sol.U(e.col, j);
+        form +=
+            sol.U(e.row, j) * (cd(e.dk, e.dk_loss) + sol.s[j] * e.db + sol.s[j] * sol.s[j] * e.dm) * sol.U(e.col, j);
       ds(j, p) = -form / sol.a[j];
     }
   }
@@ -52,7 +53,8 @@ std::vector<Eigen::Matrix3cd> ResidueDerivatives(const Mbk& mbk, const ModalSolu
     const cd dsj = -forms[j] / aj;
     // a_j = z^T A z with z = [s u; u], A = [[0, M], [M, B]]; with the u_j component of dz left
     // out, da = 2 z^T A dz + z^T dA z, dz = [ds u + s du; du], dA = [0 dM; dM dB].
-    const cd zAdz = sj * cd(Muj.transpose() * du) + cd(Muj.transpose() * (dsj * uj + sj * du)) + cd(Buj.transpose() * du);
+    const cd zAdz =
+        sj * cd(Muj.transpose() * du) + cd(Muj.transpose() * (dsj * uj + sj * du)) + cd(Buj.transpose() * du);
     const cd da = 2.0 * zAdz + zdAz;
     const Eigen::Vector3cd dpsi = mbk.G.cast<cd>() * du;
     out[static_cast<size_t>(p)] =

@@ -1,10 +1,10 @@
 #include "identify/model/model_io.hpp"
 #include "identify/model/parameters.hpp"
 
-#include "identify/common/dense_decompositions.hpp"
 #include <cmath>
 #include <filesystem>
 #include <map>
+#include "identify/common/dense_decompositions.hpp"
 
 #include <fmt/format.h>
 
@@ -53,8 +53,7 @@ std::optional<ParameterSpec> ReadParameterValue(const json* v, const std::string
         return std::nullopt;
       }
       if (*s < *lo || *s > *hi) {
-        o.Error("start", "start value " + Num(*s) + " is outside the bounds [" + Num(*lo) + ", " +
-                             Num(*hi) + "]");
+        o.Error("start", "start value " + Num(*s) + " is outside the bounds [" + Num(*lo) + ", " + Num(*hi) + "]");
         return std::nullopt;
       }
       spec = {*s, *lo, *hi, fixed.value_or(false)};
@@ -77,8 +76,8 @@ std::optional<ParameterSpec> ReadParameterValue(const json* v, const std::string
   return spec;
 }
 
-std::optional<ParameterSpec> ReadParameter(JsonObject& parent, const std::string& key, bool required,
-                                           bool positive, const char* unit) {
+std::optional<ParameterSpec> ReadParameter(JsonObject& parent, const std::string& key, bool required, bool positive,
+                                           const char* unit) {
   const json* v = parent.Get(key, required);
   if (!v) return std::nullopt;
   return ReadParameterValue(v, parent.PathOf(key), parent.file(), parent.diagnostics(), positive, unit);
@@ -120,11 +119,10 @@ std::optional<Eigen::Matrix3d> ReadInertia(JsonObject& body, Diagnostics* d) {
   I << *xx, xy.value_or(0), xz.value_or(0), xy.value_or(0), *yy, yz.value_or(0), xz.value_or(0), yz.value_or(0), *zz;
   const double scale = std::max(1.0, I.cwiseAbs().maxCoeff());
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(I);
-  const Eigen::Vector3d e = es.eigenvalues();
+  const Eigen::Vector3d& e = es.eigenvalues();
   if (e.minCoeff() < -1e-12 * scale) {
-    o.Error("", "inertia tensor is not positive definite (principal moments " + Num(e[0]) + ", " +
-                    Num(e[1]) + ", " + Num(e[2]) +
-                    " kg m^2); expected the tensor about the COG, I_xy = -integral of x y dm");
+    o.Error("", "inertia tensor is not positive definite (principal moments " + Num(e[0]) + ", " + Num(e[1]) + ", " +
+                    Num(e[2]) + " kg m^2); expected the tensor about the COG, I_xy = -integral of x y dm");
     return std::nullopt;
   }
   // Principal moments of a real body satisfy the triangle inequality (I1 + I2 >= I3).
@@ -246,7 +244,8 @@ std::vector<RawBody> ReadRawBodies(JsonObject& root) {
 
 // The carrier of each body (index into `raw`, -1: the ground). False when a carrier is unknown,
 // the body itself or was not read (each defect reported once).
-bool ResolveCarriers(const std::vector<RawBody>& raw, const std::string& file, Diagnostics* d, std::vector<int>* parent) {
+bool ResolveCarriers(const std::vector<RawBody>& raw, const std::string& file, Diagnostics* d,
+                     std::vector<int>* parent) {
   std::map<std::string, size_t> by_name;
   for (size_t i = 0; i < raw.size(); ++i) by_name[raw[i].body.name] = i;
   parent->assign(raw.size(), -1);
@@ -404,7 +403,8 @@ void ReadHystereticDamping(JsonObject& o, CompliantDof* dof) {
     const auto f = o.GetNumber("reference_frequency_hz", true,
                                "the frequency [Hz] at which a causal hysteretic joint's storage stiffness is k");
     if (f && !(*f > 0.0 && std::isfinite(*f)))
-      o.Error("reference_frequency_hz", "expected a frequency > 0 Hz (omit it for the frequency-independent k (1 + i eta))");
+      o.Error("reference_frequency_hz",
+              "expected a frequency > 0 Hz (omit it for the frequency-independent k (1 + i eta))");
     else if (f)
       dof->reference_hz = *f;
   }
@@ -436,7 +436,8 @@ CompliantDof ReadDof(JsonObject& o, const ChainModel& m) {
   ReadDofGeometry(o, m, &dof);
   if (auto b = o.GetString("moves", true)) {
     dof.body = m.FindBody(*b);
-    if (dof.body < 0 && !m.bodies.empty()) o.Error("moves", "no body named \"" + *b + "\"; expected the body this DOF moves");
+    if (dof.body < 0 && !m.bodies.empty())
+      o.Error("moves", "no body named \"" + *b + "\"; expected the body this DOF moves");
   }
   ReadDofSpring(o, &dof);
   o.Finish();
@@ -465,7 +466,8 @@ StiffnessCoupling ReadCoupling(JsonObject& o, const ChainModel& m) {
   if (names && names->is_array() && names->size() == 2 && (*names)[0].is_string() && (*names)[1].is_string()) {
     c.dof_i = m.FindDof((*names)[0].get<std::string>());
     c.dof_j = m.FindDof((*names)[1].get<std::string>());
-    if (c.dof_i < 0 || c.dof_j < 0 || c.dof_i == c.dof_j) o.Error("dofs", "expected the names of two different DOFs of 'dofs'");
+    if (c.dof_i < 0 || c.dof_j < 0 || c.dof_i == c.dof_j)
+      o.Error("dofs", "expected the names of two different DOFs of 'dofs'");
   } else if (names) {
     o.Error("dofs", "expected two DOF names, e.g. [\"beta\", \"alpha\"]");
   }
@@ -613,8 +615,9 @@ void NoteWhatNoDofMoves(const ChainModel& m, const std::string& file, Diagnostic
     bool moved = false;
     for (int i = 0; i < m.num_dofs(); ++i) moved = moved || m.Carries(i, b);
     if (!moved)
-      d->Note(file, 0, "bodies", "body \"" + m.bodies[static_cast<size_t>(b)].name +
-                                     "\" is moved by no compliant DOF: it is rigidly fixed to the ground");
+      d->Note(file, 0, "bodies",
+              "body \"" + m.bodies[static_cast<size_t>(b)].name +
+                  "\" is moved by no compliant DOF: it is rigidly fixed to the ground");
   }
 }
 
@@ -664,14 +667,16 @@ namespace {
 
 json GravityToJson(const Gravity& g) {
   json j{{"g", g.g}, {"direction", VecToJson(g.direction)}, {"include_stiffness", g.include_stiffness}};
-  if (!(g.stiffness_scale.fixed && g.stiffness_scale.start == 1.0)) j["stiffness_scale"] = ParameterToJson(g.stiffness_scale);
+  if (!(g.stiffness_scale.fixed && g.stiffness_scale.start == 1.0))
+    j["stiffness_scale"] = ParameterToJson(g.stiffness_scale);
   return j;
 }
 
 json PointsToJson(const ChainModel& m) {
   json points = json::array();
   for (const auto& p : m.points) {
-    json jp{{"name", p.name}, {"body", p.body >= 0 ? m.bodies[static_cast<size_t>(p.body)].name : "ground"},
+    json jp{{"name", p.name},
+            {"body", p.body >= 0 ? m.bodies[static_cast<size_t>(p.body)].name : "ground"},
             {"position", VecToJson(p.position)}};
     if (!p.description.empty()) jp["description"] = p.description;
     points.push_back(jp);
@@ -680,7 +685,9 @@ json PointsToJson(const ChainModel& m) {
 }
 
 // A fixed mass or coordinate as a number, a fitted one as its parameter.
-json ValueOrParameter(double value, const ParameterSpec& spec) { return spec.fixed ? json(value) : ParameterToJson(spec); }
+json ValueOrParameter(double value, const ParameterSpec& spec) {
+  return spec.fixed ? json(value) : ParameterToJson(spec);
+}
 
 json BodiesToJson(const ChainModel& m) {
   json bodies = json::array();
@@ -698,8 +705,11 @@ json BodiesToJson(const ChainModel& m) {
 }
 
 json DofToJson(const ChainModel& m, const CompliantDof& dof) {
-  json jd{{"name", dof.name}, {"kind", ToString(dof.kind)}, {"axis", VecToJson(dof.axis)},
-          {"moves", m.bodies[static_cast<size_t>(dof.body)].name}, {"stiffness", ParameterToJson(dof.stiffness)}};
+  json jd{{"name", dof.name},
+          {"kind", ToString(dof.kind)},
+          {"axis", VecToJson(dof.axis)},
+          {"moves", m.bodies[static_cast<size_t>(dof.body)].name},
+          {"stiffness", ParameterToJson(dof.stiffness)}};
   if (!dof.description.empty()) jd["description"] = dof.description;
   if (dof.kind == DofKind::kRotation) jd["pivot"] = VecToJson(dof.pivot);
   if (dof.damping_model == DampingModel::kHysteretic) {

@@ -20,13 +20,14 @@ std::vector<ParameterInfo> ListParameters(const ChainModel& model) {
   }
   for (size_t c = 0; c < model.couplings.size(); ++c) {
     const auto& cp = model.couplings[c];
-    out.push_back({"kc_" + model.dofs[static_cast<size_t>(cp.dof_i)].name + "_" +
-                       model.dofs[static_cast<size_t>(cp.dof_j)].name,
-                   ParameterKind::kCoupling, static_cast<int>(c), cp.coefficient, false, "-"});
+    out.push_back(
+        {"kc_" + model.dofs[static_cast<size_t>(cp.dof_i)].name + "_" + model.dofs[static_cast<size_t>(cp.dof_j)].name,
+         ParameterKind::kCoupling, static_cast<int>(c), cp.coefficient, false, "-"});
   }
   for (int b = 0; b < model.num_bodies(); ++b) {
     const RigidBody& body = model.bodies[static_cast<size_t>(b)];
-    if (!body.mass_spec.fixed) out.push_back({"m_" + body.name, ParameterKind::kBodyMass, b, body.mass_spec, true, "kg"});
+    if (!body.mass_spec.fixed)
+      out.push_back({"m_" + body.name, ParameterKind::kBodyMass, b, body.mass_spec, true, "kg"});
     for (int a = 0; a < 3; ++a)
       if (!body.cog_spec[a].fixed)
         out.push_back({std::string("cog_") + "xyz"[a] + "_" + body.name, ParameterKind::kBodyCog, 3 * b + a,
@@ -102,7 +103,8 @@ ChainModel WithParameterValues(const ChainModel& model, const std::vector<Parame
       b.inertia *= spec->start / b.mass;
       b.mass = spec->start;
     }
-    if (p.kind == ParameterKind::kBodyCog) out.bodies[static_cast<size_t>(p.target / 3)].cog[p.target % 3] = spec->start;
+    if (p.kind == ParameterKind::kBodyCog)
+      out.bodies[static_cast<size_t>(p.target / 3)].cog[p.target % 3] = spec->start;
   }
   return out;
 }

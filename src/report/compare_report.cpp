@@ -1,9 +1,9 @@
 #include "identify/report/compare_report.hpp"
 
+#include <fmt/format.h>
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <fmt/format.h>
 #include <limits>
 
 #include "identify/model/parameters.hpp"
@@ -60,7 +60,8 @@ std::string Verdict(const Ranking& ranking, const RankedModel& r) {
                            : fmt::format("prediction as good ({})", PValue(r.vs_best.p_value));
       break;
   }
-  if (r.unpaired_modes > 0) v += fmt::format("; misses {} measured mode{}", r.unpaired_modes, r.unpaired_modes > 1 ? "s" : "");
+  if (r.unpaired_modes > 0)
+    v += fmt::format("; misses {} measured mode{}", r.unpaired_modes, r.unpaired_modes > 1 ? "s" : "");
   return v;
 }
 
@@ -176,7 +177,8 @@ std::string MisfitTablesText(const Comparison& c, const FitData& d) {
   for (const auto& m : c.models) {
     o += fmt::format("  {:<24}", m.label);
     for (size_t k = 0; k < d.channels.size(); ++k)
-      o += fmt::format(" {:>9}", m.fit.ok() && k < m.fit.channels.size() ? Percent(m.fit.channels[k].relative_rms) : "-");
+      o += fmt::format(" {:>9}",
+                       m.fit.ok() && k < m.fit.channels.size() ? Percent(m.fit.channels[k].relative_rms) : "-");
     o += "\n";
   }
   if (c.splits.empty()) return o;
@@ -240,15 +242,16 @@ std::string TipPatternsText(const CompareRun& run) {
        "mode at P? (psi: rank-one factor of the mode's residue block; residual |psi - G X| / |psi| of the least\n"
        "squares X = G^+ psi through the SVD of G, eqs. 3-4)\n";
   if (c.patterns.empty()) return o + "  no measured modes\n";
-  o += fmt::format("  {:>4} {:>8}  {:>6} {:>6} {:>6} {:>7}", "mode", "f [Hz]", "|psi_x|", "|psi_y|", "|psi_z|", "rank-1");
+  o += fmt::format("  {:>4} {:>8}  {:>6} {:>6} {:>6} {:>7}", "mode", "f [Hz]", "|psi_x|", "|psi_y|", "|psi_z|",
+                   "rank-1");
   for (size_t i = 0; i < c.models.size(); ++i) o += fmt::format(" {:>9}", fmt::format("[{}]", i + 1));
   o += "\n";
   for (size_t k = 0; k < c.patterns.size(); ++k) {
     const MeasuredTipPattern& p = c.patterns[k];
     const auto mag = PsiMagnitudes(p);
     auto cell = [](double v) { return std::isfinite(v) ? fmt::format("{:.3f}", v) : std::string("-"); };
-    o += fmt::format("  {:>4} {:>8.2f}  {:>7} {:>7} {:>7} {:>7}", k + 1, p.f_hz, cell(mag[0]), cell(mag[1]), cell(mag[2]),
-                     p.excitations > 1 ? fmt::format("{:.3f}", p.rank_one_ratio) : std::string("-"));
+    o += fmt::format("  {:>4} {:>8.2f}  {:>7} {:>7} {:>7} {:>7}", k + 1, p.f_hz, cell(mag[0]), cell(mag[1]),
+                     cell(mag[2]), p.excitations > 1 ? fmt::format("{:.3f}", p.rank_one_ratio) : std::string("-"));
     for (const auto& m : c.models)
       o += fmt::format(" {:>9}", k < m.tip.residual.size() && std::isfinite(m.tip.residual[k])
                                      ? fmt::format("{:.2e}", m.tip.residual[k])
@@ -261,15 +264,17 @@ std::string TipPatternsText(const CompareRun& run) {
   for (size_t i = 0; i < c.models.size(); ++i) o += fmt::format("  [{}] {}\n", i + 1, c.models[i].label);
   o += "  (rank-1: sigma_2 / sigma_1 of the mode's residue block, 0 for a pure rank-one pattern)\n";
   if (EveryChainSpansAll(c))
-    o += fmt::format("  every chain's G has rank {0}: it spans every direction at P and reproduces every measured pattern\n"
-                     "  exactly, so this step cannot discriminate between these chains (the fits can)\n",
-                     c.models.front().tip.num_responses);
+    o += fmt::format(
+        "  every chain's G has rank {0}: it spans every direction at P and reproduces every measured pattern\n"
+        "  exactly, so this step cannot discriminate between these chains (the fits can)\n",
+        c.models.front().tip.num_responses);
   else
     for (const auto& m : c.models)
-      o += m.tip.spans_all
-               ? fmt::format("  {}: G has full rank and reproduces every pattern exactly (no discrimination)\n", m.label)
-               : fmt::format("  {}: G has rank {} and cannot produce every direction at P: worst residual {:.1f} %\n",
-                             m.label, m.tip.rank, 100 * m.tip.worst_residual);
+      o +=
+          m.tip.spans_all
+              ? fmt::format("  {}: G has full rank and reproduces every pattern exactly (no discrimination)\n", m.label)
+              : fmt::format("  {}: G has rank {} and cannot produce every direction at P: worst residual {:.1f} %\n",
+                            m.label, m.tip.rank, 100 * m.tip.worst_residual);
   return o;
 }
 
@@ -320,12 +325,18 @@ void AddCriteriaJson(const Comparison& c, const RankedModel& r, json* e) {
   (*e)["heldout_loss"] = ho ? json(m.heldout_loss) : json(nullptr);
   json cuts = json::array();
   for (const auto& h : m.heldout)
-    cuts.push_back({{"cut", c.splits[static_cast<size_t>(h.split)].name}, {"ok", h.ok}, {"converged", h.converged},
-                    {"misfit", h.misfit}, {"chi2", h.chi2}, {"seconds", h.seconds}});
+    cuts.push_back({{"cut", c.splits[static_cast<size_t>(h.split)].name},
+                    {"ok", h.ok},
+                    {"converged", h.converged},
+                    {"misfit", h.misfit},
+                    {"chi2", h.chi2},
+                    {"seconds", h.seconds}});
   (*e)["heldout"] = cuts;
   if (ho && c.ranking.heldout && r.index != c.ranking.reference)
-    (*e)["vs_reference"] = {{"loss_ratio", NumberOrNull(r.vs_best.ratio)}, {"t", NumberOrNull(r.vs_best.t)},
-                            {"p_value", NumberOrNull(r.vs_best.p_value)}, {"cuts", r.vs_best.cuts},
+    (*e)["vs_reference"] = {{"loss_ratio", NumberOrNull(r.vs_best.ratio)},
+                            {"t", NumberOrNull(r.vs_best.t)},
+                            {"p_value", NumberOrNull(r.vs_best.p_value)},
+                            {"cuts", r.vs_best.cuts},
                             {"worse_cuts", r.vs_best.worse_cuts}};
   else
     (*e)["vs_reference"] = nullptr;
@@ -354,8 +365,11 @@ json RankedModelJson(const CompareRun& run, const RankedModel& r, int rank) {
   e["unpaired_modes"] = m.unpaired_modes;
   json params = json::array();
   for (const auto& p : m.fit.parameters)
-    params.push_back({{"name", p.name}, {"value", p.value}, {"unit", p.unit},
-                      {"ci95", {NumberOrNull(p.ci95_lo), NumberOrNull(p.ci95_hi)}}, {"identifiable", p.identifiable},
+    params.push_back({{"name", p.name},
+                      {"value", p.value},
+                      {"unit", p.unit},
+                      {"ci95", {NumberOrNull(p.ci95_lo), NumberOrNull(p.ci95_hi)}},
+                      {"identifiable", p.identifiable},
                       {"at_bound", p.at_bound}});
   e["fitted_parameters"] = params;
   e["tip_pattern"] = {{"rank", m.tip.rank}, {"spans_all", m.tip.spans_all}, {"residuals", TipResidualsJson(m)}};
@@ -377,18 +391,23 @@ json StatisticsJson(const CompareRun& run) {
           {"correlated_lags", c.correlation.correlated_lags},
           {"effective_channels", c.correlation.effective_channels},
           {"channel_factor", c.correlation.channel_factor},
-          {"correlation_model", c.correlation_model >= 0 ? json(c.models[static_cast<size_t>(c.correlation_model)].label) : json(nullptr)},
+          {"correlation_model",
+           c.correlation_model >= 0 ? json(c.models[static_cast<size_t>(c.correlation_model)].label) : json(nullptr)},
           {"alpha", run.options.alpha},
           {"heldout_test", c.ranking.heldout},
-          {"reference", c.ranking.reference >= 0 ? json(c.models[static_cast<size_t>(c.ranking.reference)].label) : json(nullptr)}};
+          {"reference",
+           c.ranking.reference >= 0 ? json(c.models[static_cast<size_t>(c.ranking.reference)].label) : json(nullptr)}};
 }
 
 json SplitsJson(const Comparison& c) {
   json splits = json::array();
   for (const auto& s : c.splits)
-    splits.push_back({{"name", s.name}, {"kind", s.kind == SplitKind::kExcitation ? "excitation" : "band"},
-                      {"band_hz", {s.lo_hz, s.hi_hz}}, {"fit_lines", s.fit_lines.size()},
-                      {"predicted_lines", s.predict_lines.size()}, {"fit_modes", s.fit_modes.size()}});
+    splits.push_back({{"name", s.name},
+                      {"kind", s.kind == SplitKind::kExcitation ? "excitation" : "band"},
+                      {"band_hz", {s.lo_hz, s.hi_hz}},
+                      {"fit_lines", s.fit_lines.size()},
+                      {"predicted_lines", s.predict_lines.size()},
+                      {"fit_modes", s.fit_modes.size()}});
   return splits;
 }
 
@@ -399,7 +418,10 @@ json TipPatternsJson(const CompareRun& run) {
   for (const auto& p : c.patterns) {
     json psi = json::array();
     for (Eigen::Index r = 0; r < p.psi.size(); ++r) psi.push_back({p.psi[r].real(), p.psi[r].imag()});
-    modes.push_back({{"f_hz", p.f_hz}, {"zeta", p.zeta}, {"responses", Axes(p)}, {"psi_re_im", psi},
+    modes.push_back({{"f_hz", p.f_hz},
+                     {"zeta", p.zeta},
+                     {"responses", Axes(p)},
+                     {"psi_re_im", psi},
                      {"rank_one_ratio", p.rank_one_ratio}});
   }
   json chains = json::array();
@@ -407,8 +429,12 @@ json TipPatternsJson(const CompareRun& run) {
     const auto& m = c.models[i];
     json sv = json::array();
     for (Eigen::Index k = 0; k < m.tip.singular_values.size(); ++k) sv.push_back(m.tip.singular_values[k]);
-    chains.push_back({{"model", run.model_paths[i]}, {"label", m.label}, {"rank", m.tip.rank},
-                      {"spans_all", m.tip.spans_all}, {"singular_values", sv}, {"residuals", TipResidualsJson(m)},
+    chains.push_back({{"model", run.model_paths[i]},
+                      {"label", m.label},
+                      {"rank", m.tip.rank},
+                      {"spans_all", m.tip.spans_all},
+                      {"singular_values", sv},
+                      {"residuals", TipResidualsJson(m)},
                       {"worst_residual", m.tip.worst_residual}});
   }
   return {{"modes", modes}, {"chains", chains}};
@@ -448,8 +474,8 @@ void AddSummarySections(const CompareRun& run, json* doc) {
   const Comparison& c = *run.comparison;
   const ModelComparison& W = c.models[static_cast<size_t>(c.ranking.order.front().index)];
   std::vector<SummaryItem> items;
-  items.push_back({"recommended chain", W.label, "", W.identifiable ? ReportStatus::kOk : ReportStatus::kWarning,
-                   W.model.name});
+  items.push_back(
+      {"recommended chain", W.label, "", W.identifiable ? ReportStatus::kOk : ReportStatus::kWarning, W.model.name});
   items.push_back({"its misfit", 100 * W.fit.misfit_total, "%", ReportStatus::kNone, ""});
   items.push_back({"its held-out misfit", W.heldout.empty() ? json("-") : json(100 * W.heldout_misfit), "%",
                    ReportStatus::kNone, ""});
@@ -461,9 +487,9 @@ void AddSummarySections(const CompareRun& run, json* doc) {
 }
 
 ReportStatus TierStatus(RankTier tier) {
-  return tier == RankTier::kSupported ? ReportStatus::kOk
+  return tier == RankTier::kSupported    ? ReportStatus::kOk
          : tier == RankTier::kNoEstimate ? ReportStatus::kError
-                                          : ReportStatus::kWarning;
+                                         : ReportStatus::kWarning;
 }
 
 json RankingTable(const Comparison& c) {
@@ -488,10 +514,11 @@ json RankingTable(const Comparison& c) {
                              "dAIC", "dBIC", "worst 95 % interval", "identifiable", "starts at best", "verdict"},
                             rows, 3);
   table["row_status"] = status;
-  table["description"] = "Best first. Misfit: relative RMS of H_fit - H_meas on the band, lines weighted by coherence. "
-                         "Held-out: the same for data each chain did not see in its held-out fits; held-out loss: the "
-                         "squared prediction error over the noise (1 = at the noise), geometric mean over the cuts. dAIC, "
-                         "dBIC: against the smallest.";
+  table["description"] =
+      "Best first. Misfit: relative RMS of H_fit - H_meas on the band, lines weighted by coherence. "
+      "Held-out: the same for data each chain did not see in its held-out fits; held-out loss: the "
+      "squared prediction error over the noise (1 = at the noise), geometric mean over the cuts. dAIC, "
+      "dBIC: against the smallest.";
   return table;
 }
 
@@ -528,13 +555,15 @@ void AddChainFrfSections(const CompareRun& run, json* doc) {
       oc.coherence = fc.coherence;
       channels.push_back(oc);
     }
-    json sec = FrfOverlaySection(fmt::format("frf-{}", k + 1), fmt::format("Receptance at P: measured and {} (rank {})", m.label, k + 1),
-                                 d.f_hz, channels, "m/N", {d.band_lo_hz, d.band_hi_hz});
+    json sec = FrfOverlaySection(fmt::format("frf-{}", k + 1),
+                                 fmt::format("Receptance at P: measured and {} (rank {})", m.label, k + 1), d.f_hz,
+                                 channels, "m/N", {d.band_lo_hz, d.band_hi_hz});
     sec["nav_title"] = fmt::format("FRF [{}] {}", k + 1, m.label);
-    sec["description"] = fmt::format("Fitted band only (the lines every chain was fitted on). In-sample misfit {}, "
-                                     "held-out misfit {}; {}.",
-                                     Percent(m.fit.misfit_total), m.heldout.empty() ? "-" : Percent(m.heldout_misfit),
-                                     Verdict(c.ranking, c.ranking.order[k]));
+    sec["description"] = fmt::format(
+        "Fitted band only (the lines every chain was fitted on). In-sample misfit {}, "
+        "held-out misfit {}; {}.",
+        Percent(m.fit.misfit_total), m.heldout.empty() ? "-" : Percent(m.heldout_misfit),
+        Verdict(c.ranking, c.ranking.order[k]));
     (*doc)["sections"].push_back(sec);
   }
 }
@@ -561,7 +590,8 @@ void AddMisfitTables(const CompareRun& run, json* doc) {
   for (const auto& ch : run.data->channels) channels.push_back(ch.name);
   (*doc)["sections"].push_back(
       ChainTable("channels", "Misfit per channel (in sample)", c, channels, [](const ModelComparison& m, size_t k) {
-        return m.fit.ok() && k < m.fit.channels.size() ? NumberOrNull(100 * m.fit.channels[k].relative_rms) : json(nullptr);
+        return m.fit.ok() && k < m.fit.channels.size() ? NumberOrNull(100 * m.fit.channels[k].relative_rms)
+                                                       : json(nullptr);
       }));
   if (c.splits.empty()) return;
   std::vector<std::string> cuts;
@@ -585,7 +615,8 @@ json ChainParametersSection(const ModelComparison& m, size_t i) {
     if (std::isfinite(p.ci95_lo) && std::isfinite(p.ci95_hi)) pr.lo = p.ci95_lo, pr.hi = p.ci95_hi;
     pr.start = p.start;
     const int q = FindParameter(params, p.name);
-    if (q >= 0) pr.lower = params[static_cast<size_t>(q)].spec.lower, pr.upper = params[static_cast<size_t>(q)].spec.upper;
+    if (q >= 0)
+      pr.lower = params[static_cast<size_t>(q)].spec.lower, pr.upper = params[static_cast<size_t>(q)].spec.upper;
     pr.identifiable = p.identifiable;
     if (p.at_bound) pr.note = "at a bound";
     prow.push_back(pr);
@@ -621,9 +652,11 @@ json TipPatternsTable(const Comparison& c, const std::vector<std::string>& label
   for (size_t k = 0; k < c.patterns.size(); ++k) {
     const MeasuredTipPattern& p = c.patterns[k];
     const auto mag = PsiMagnitudes(p);
-    std::vector<json> row = {static_cast<int>(k + 1), p.f_hz, NumberOrNull(mag[0]), NumberOrNull(mag[1]),
-                             NumberOrNull(mag[2]), p.excitations > 1 ? json(p.rank_one_ratio) : json(nullptr)};
-    for (const auto& m : c.models) row.push_back(k < m.tip.residual.size() ? NumberOrNull(m.tip.residual[k]) : json(nullptr));
+    std::vector<json> row = {static_cast<int>(k + 1), p.f_hz,
+                             NumberOrNull(mag[0]),    NumberOrNull(mag[1]),
+                             NumberOrNull(mag[2]),    p.excitations > 1 ? json(p.rank_one_ratio) : json(nullptr)};
+    for (const auto& m : c.models)
+      row.push_back(k < m.tip.residual.size() ? NumberOrNull(m.tip.residual[k]) : json(nullptr));
     rows.push_back(row);
   }
   std::vector<json> rank_row = {"rank of G", nullptr, nullptr, nullptr, nullptr, nullptr};
@@ -636,14 +669,16 @@ json TipPatternsTable(const Comparison& c, const std::vector<std::string>& label
       "residue block, from the modal estimate) and, for each chain, the share |psi - G X| / |psi| its tip map G "
       "cannot reproduce, X = G^+ psi by least squares through the SVD of G (eqs. 3-4). ";
   if (EveryChainSpansAll(c))
-    desc += "Every chain's G has full rank here: it spans every direction at P and reproduces every pattern "
-            "exactly, so this step does not discriminate between these chains; the fits do.";
+    desc +=
+        "Every chain's G has full rank here: it spans every direction at P and reproduces every pattern "
+        "exactly, so this step does not discriminate between these chains; the fits do.";
   else
     for (const auto& m : c.models)
       desc += m.tip.spans_all ? m.label + ": full rank, every pattern reproduced exactly (no discrimination). "
-                              : fmt::format("{}: G of rank {} cannot produce every direction at P (worst residual "
-                                            "{:.1f} %). ",
-                                            m.label, m.tip.rank, 100 * m.tip.worst_residual);
+                              : fmt::format(
+                                    "{}: G of rank {} cannot produce every direction at P (worst residual "
+                                    "{:.1f} %). ",
+                                    m.label, m.tip.rank, 100 * m.tip.worst_residual);
   t["description"] = desc;
   return t;
 }
@@ -674,8 +709,12 @@ json CompareReportDocument(const CompareRun& run) {
   if (!run.patterns_only && !c.ranking.order.empty()) AddFitSections(run, labels, &doc);
   if (!c.patterns.empty()) AddTipPatternSections(c, labels, &doc);
   doc["sections"].push_back(TextSection("output", "Text output", {}, CompareResultText(run)));
-  SetNavTitles(&doc, {{"misfit-bars", "Misfit bars"}, {"channels", "Per channel"}, {"heldout", "Per cut"},
-                      {"statistics", "Statistics"}, {"recommendation", "Recommendation"}, {"output", "Text output"}});
+  SetNavTitles(&doc, {{"misfit-bars", "Misfit bars"},
+                      {"channels", "Per channel"},
+                      {"heldout", "Per cut"},
+                      {"statistics", "Statistics"},
+                      {"recommendation", "Recommendation"},
+                      {"output", "Text output"}});
   return doc;
 }
 

@@ -1,8 +1,8 @@
 #include "identify/report/diagnose_report.hpp"
 
+#include <fmt/format.h>
 #include <algorithm>
 #include <cmath>
-#include <fmt/format.h>
 #include <numbers>
 
 #include "identify/report/html_report.hpp"
@@ -15,10 +15,19 @@ nlohmann::json GapJson(const GapBreakdown& g) {
   for (size_t c = 0; c < g.channel_names.size(); ++c) channels[g.channel_names[c]] = g.channel_share[c];
   nlohmann::json bands = nlohmann::json::array();
   for (const auto& b : g.bands)
-    bands.push_back({{"f_lo", b.f_lo_hz}, {"f_hi", b.f_hi_hz}, {"label", b.label}, {"share", b.share},
+    bands.push_back({{"f_lo", b.f_lo_hz},
+                     {"f_hi", b.f_hi_hz},
+                     {"label", b.label},
+                     {"share", b.share},
                      {"mode", b.mode >= 0 ? nlohmann::json(b.mode) : nlohmann::json(nullptr)}});
-  return {{"total", g.total}, {"model_chi2", g.model_chi2}, {"reference_chi2", g.reference_chi2},
-          {"noise_floor", g.noise_floor}, {"noise_correlation_factor", g.noise_correlation_factor}, {"residuals", g.residuals}, {"channels", channels}, {"bands", bands}};
+  return {{"total", g.total},
+          {"model_chi2", g.model_chi2},
+          {"reference_chi2", g.reference_chi2},
+          {"noise_floor", g.noise_floor},
+          {"noise_correlation_factor", g.noise_correlation_factor},
+          {"residuals", g.residuals},
+          {"channels", channels},
+          {"bands", bands}};
 }
 
 nlohmann::json ModesJson(const GapBreakdown& g) {
@@ -41,8 +50,7 @@ nlohmann::json ModesJson(const GapBreakdown& g) {
 
 nlohmann::json EffectJson(const EffectScore& e) {
   nlohmann::json size = nlohmann::json::object();
-  for (const auto& p : e.size)
-    size[p.name] = {{"value", p.value}, {"ci95", {p.ci95_lo, p.ci95_hi}}, {"unit", p.unit}};
+  for (const auto& p : e.size) size[p.name] = {{"value", p.value}, {"ci95", {p.ci95_lo, p.ci95_hi}}, {"unit", p.unit}};
   return {{"effect", EffectName(e.kind)},
           {"location", e.location},
           {"extra_parameters", e.extra_parameters},
@@ -61,14 +69,15 @@ nlohmann::json EffectJson(const EffectScore& e) {
 
 std::string GapText(const GapBreakdown& g, int max_bands) {
   std::string o;
-  o += fmt::format("  gap {:.4g} (model misfit {:.4g} against the modal estimate's {:.4g}, less {:.4g} that its extra "
-                   "parameters take from the noise{}; {} residuals)\n",
-                   g.total, g.model_chi2, g.reference_chi2, g.noise_floor,
-                   g.noise_correlation_factor > 1.005
-                       ? fmt::format(" ({:.2f} times as much as from white noise: it is correlated between lines)",
-                                     g.noise_correlation_factor)
-                       : "",
-                   g.residuals);
+  o += fmt::format(
+      "  gap {:.4g} (model misfit {:.4g} against the modal estimate's {:.4g}, less {:.4g} that its extra "
+      "parameters take from the noise{}; {} residuals)\n",
+      g.total, g.model_chi2, g.reference_chi2, g.noise_floor,
+      g.noise_correlation_factor > 1.005
+          ? fmt::format(" ({:.2f} times as much as from white noise: it is correlated between lines)",
+                        g.noise_correlation_factor)
+          : "",
+      g.residuals);
   std::vector<size_t> order(g.channel_names.size());
   for (size_t i = 0; i < order.size(); ++i) order[i] = i;
   std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return g.channel_share[a] > g.channel_share[b]; });
@@ -79,7 +88,8 @@ std::string GapText(const GapBreakdown& g, int max_bands) {
   std::sort(bands.begin(), bands.end(), [](const GapBand& a, const GapBand& b) { return a.share > b.share; });
   for (int i = 0; i < static_cast<int>(bands.size()) && i < max_bands; ++i)
     if (bands[static_cast<size_t>(i)].share >= 0.005)
-      o += fmt::format("\n    {:<34} {:>5.1f} %", bands[static_cast<size_t>(i)].label, 100 * bands[static_cast<size_t>(i)].share);
+      o += fmt::format("\n    {:<34} {:>5.1f} %", bands[static_cast<size_t>(i)].label,
+                       100 * bands[static_cast<size_t>(i)].share);
   return o + "\n";
 }
 
@@ -97,12 +107,12 @@ std::string DiagnosisText(const DiagnoseRun& run) {
                    "dzeta[%]", "|R| [%]", "MAC", "share");
   for (const auto& m : d.gap.modes) {
     if (m.status == ModeMatch::kMatched)
-      o += fmt::format("    {:<8} {:>9.2f} {:>9.2f} {:>+8.2f} {:>+8.1f} {:>+9.1f} {:>6.3f} {:>5.0f}%\n", ToString(m.status), m.f_measured,
-                       m.f_model, 100 * (m.f_model / m.f_measured - 1), 100 * (m.zeta_model / m.zeta_measured - 1),
-                       100 * m.amplitude_error, m.mac, 100 * m.share);
+      o += fmt::format("    {:<8} {:>9.2f} {:>9.2f} {:>+8.2f} {:>+8.1f} {:>+9.1f} {:>6.3f} {:>5.0f}%\n",
+                       ToString(m.status), m.f_measured, m.f_model, 100 * (m.f_model / m.f_measured - 1),
+                       100 * (m.zeta_model / m.zeta_measured - 1), 100 * m.amplitude_error, m.mac, 100 * m.share);
     else if (m.status == ModeMatch::kMissing)
-      o += fmt::format("    {:<8} {:>9.2f} {:>9} {:>8} {:>8} {:>9} {:>6} {:>5.0f}%\n", ToString(m.status), m.f_measured, "-", "", "", "",
-                       "", 100 * m.share);
+      o += fmt::format("    {:<8} {:>9.2f} {:>9} {:>8} {:>8} {:>9} {:>6} {:>5.0f}%\n", ToString(m.status), m.f_measured,
+                       "-", "", "", "", "", 100 * m.share);
     else
       o += fmt::format("    {:<8} {:>9} {:>9.2f}\n", ToString(m.status), "-", m.f_model);
   }
@@ -120,7 +130,8 @@ std::string DiagnosisText(const DiagnoseRun& run) {
                      e.extra_parameters, e.gap_after, 100 * e.reduction, gain, e.significant ? "significant" : "");
   }
   o += fmt::format(
-      "    ({} candidates tried; gain/need: held-out gain over the significance margin; -: removes too little of the gap "
+      "    ({} candidates tried; gain/need: held-out gain over the significance margin; -: removes too little of the "
+      "gap "
       "to be scored on held-out lines)\n",
       d.effects.size());
   if (!d.effects.empty() && d.effects.front().significant) {
@@ -130,12 +141,14 @@ std::string DiagnosisText(const DiagnoseRun& run) {
                      EffectName(b.kind), b.location, 100 * b.reduction);
     if (d.best_two)
       o += fmt::format("  gap {:.4g} -> {:.4g} adding {} ({}) too: {:.0f} % removed\n", d.best_two->gap_before,
-                       d.best_two->gap_after, EffectName(d.best_two->kind), d.best_two->location, 100 * d.best_two->reduction);
+                       d.best_two->gap_after, EffectName(d.best_two->kind), d.best_two->location,
+                       100 * d.best_two->reduction);
     o += "  size of the effect (95 % interval):\n";
     for (const auto& p : b.size)
       o += fmt::format("    {:<28} {:>12.5g} [{:.4g}, {:.4g}] {}\n", p.name, p.value, p.ci95_lo, p.ci95_hi, p.unit);
-    o += fmt::format("    it changes {:.2f} % of the receptance (RMS, noise-free) beyond what the model without it can take up\n",
-                     100 * b.identifiable_size);
+    o += fmt::format(
+        "    it changes {:.2f} % of the receptance (RMS, noise-free) beyond what the model without it can take up\n",
+        100 * b.identifiable_size);
     o += "  where the rest lies:\n" + GapText(d.gap_after, 3);
   }
   o += fmt::format("\n4. verdict: {}\n  {}\n", ToString(d.verdict), VerdictSentence(d));
@@ -229,12 +242,13 @@ constexpr size_t kCandidatesShown = 20;
 void AddSummarySections(const DiagnoseRun& run, nlohmann::json* doc) {
   const Diagnosis& d = *run.diagnosis;
   std::vector<SummaryItem> items;
-  items.push_back({"verdict", ToString(d.verdict), "", d.verdict == Verdict::kNone ? ReportStatus::kOk : ReportStatus::kWarning,
+  items.push_back({"verdict", ToString(d.verdict), "",
+                   d.verdict == Verdict::kNone ? ReportStatus::kOk : ReportStatus::kWarning,
                    ""});  // the sentence: beneath
   items.push_back({"gap", d.gap.total, "", ReportStatus::kNone, "standardised misfit beyond the modal estimate's"});
   if (!d.effects.empty() && d.effects.front().significant)
-    items.push_back({"gap removed", 100 * d.effects.front().reduction, "%", ReportStatus::kOk,
-                     EffectName(d.effects.front().kind)});
+    items.push_back(
+        {"gap removed", 100 * d.effects.front().reduction, "%", ReportStatus::kOk, EffectName(d.effects.front().kind)});
   items.push_back({"time", d.seconds, "s", ReportStatus::kNone, ""});
   (*doc)["sections"].push_back(SummarySection("summary", "Summary", items));
   (*doc)["sections"].push_back(TextSection("verdict", "Verdict", {VerdictSentence(d)}));
@@ -244,9 +258,9 @@ void AddSummarySections(const DiagnoseRun& run, nlohmann::json* doc) {
 nlohmann::json GapMapSection(const Diagnosis& d) {
   std::vector<std::string> band_labels;
   for (const auto& b : d.gap.bands) band_labels.push_back(b.label);
-  nlohmann::json gap_map = HeatmapSection("gap-map", "Where the gap lies: share per channel and band [%]",
-                                          d.gap.channel_names, band_labels, 100.0 * d.gap.map,
-                                          HeatmapScale::kSequential, true);
+  nlohmann::json gap_map =
+      HeatmapSection("gap-map", "Where the gap lies: share per channel and band [%]", d.gap.channel_names, band_labels,
+                     100.0 * d.gap.map, HeatmapScale::kSequential, true);
   gap_map["nav_title"] = "Gap map";
   gap_map["colorbar_title"] = "share of the gap [%]";
   gap_map["x_title"] = "frequency band";
@@ -314,9 +328,9 @@ void AddBeforeAndAfterSection(const DiagnoseRun& run, nlohmann::json* doc) {
     ch.coherence = measured.coherence;
     channels.push_back(ch);
   }
-  nlohmann::json frf = FrfOverlaySection("frf", std::string("Receptance before and after adding ") + EffectName(b.kind),
-                                         run.measured->freq_hz, channels, "m/N",
-                                         {run.data->band_lo_hz, run.data->band_hi_hz});
+  nlohmann::json frf =
+      FrfOverlaySection("frf", std::string("Receptance before and after adding ") + EffectName(b.kind),
+                        run.measured->freq_hz, channels, "m/N", {run.data->band_lo_hz, run.data->band_hi_hz});
   frf["nav_title"] = "FRFs";
   (*doc)["sections"].push_back(frf);
 }
@@ -326,13 +340,13 @@ nlohmann::json ModesSection(const Diagnosis& d) {
   for (const auto& m : d.gap.modes)
     rows.push_back({ToString(m.status), m.measured >= 0 ? nlohmann::json(m.f_measured) : nlohmann::json(nullptr),
                     m.model_pole >= 0 ? nlohmann::json(m.f_model) : nlohmann::json(nullptr),
-                    m.status == ModeMatch::kMatched ? nlohmann::json(100 * (m.f_model / m.f_measured - 1)) : nlohmann::json(nullptr),
+                    m.status == ModeMatch::kMatched ? nlohmann::json(100 * (m.f_model / m.f_measured - 1))
+                                                    : nlohmann::json(nullptr),
                     m.status == ModeMatch::kMatched ? nlohmann::json(100 * m.amplitude_error) : nlohmann::json(nullptr),
                     m.status == ModeMatch::kMatched ? nlohmann::json(m.mac) : nlohmann::json(nullptr), 100 * m.share});
-  nlohmann::json modes = TableSection("modes", "Modes: matched, missing, extra",
-                                      {"status", "f measured [Hz]", "f model [Hz]", "df [%]", "|R| error [%]", "MAC",
-                                       "gap share [%]"},
-                                      rows);
+  nlohmann::json modes = TableSection(
+      "modes", "Modes: matched, missing, extra",
+      {"status", "f measured [Hz]", "f model [Hz]", "df [%]", "|R| error [%]", "MAC", "gap share [%]"}, rows);
   modes["nav_title"] = "Modes";
   return modes;
 }
@@ -341,8 +355,9 @@ nlohmann::json ModesSection(const Diagnosis& d) {
 
 nlohmann::json DiagnoseReportDocument(const DiagnoseRun& run) {
   const Diagnosis& d = *run.diagnosis;
-  nlohmann::json doc = NewReportDocument("Diagnosis of " + run.model->name, run.command,
-                                         {{"model", run.model_path}, {"measurement", run.frf_path}, {"verdict", ToString(d.verdict)}});
+  nlohmann::json doc =
+      NewReportDocument("Diagnosis of " + run.model->name, run.command,
+                        {{"model", run.model_path}, {"measurement", run.frf_path}, {"verdict", ToString(d.verdict)}});
   AddSummarySections(run, &doc);
   doc["sections"].push_back(GapMapSection(d));
   AddCandidateSections(d, &doc);

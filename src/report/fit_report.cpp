@@ -1,9 +1,9 @@
 #include "identify/report/fit_report.hpp"
 
+#include <fmt/format.h>
 #include <chrono>
 #include <cmath>
 #include <ctime>
-#include <fmt/format.h>
 #include <numbers>
 
 #include "identify/common/json_reader.hpp"
@@ -64,11 +64,14 @@ namespace {
 std::string ParametersText(const FitResult& r) {
   std::string o;
   o += "\nparameters (95 % interval from the covariance at the optimum, scaled by the residual variance):\n";
-  o += fmt::format("  {:<10} {:>12}  {:<27} {:<10} {:>10}  {}\n", "name", "value", "95 % interval", "unit", "start", "");
+  o +=
+      fmt::format("  {:<10} {:>12}  {:<27} {:<10} {:>10}  {}\n", "name", "value", "95 % interval", "unit", "start", "");
   for (const auto& p : r.parameters) {
     std::string flag;
-    if (p.at_bound) flag = "AT BOUND";
-    else if (!p.identifiable) flag = "poorly identifiable";
+    if (p.at_bound)
+      flag = "AT BOUND";
+    else if (!p.identifiable)
+      flag = "poorly identifiable";
     o += fmt::format("  {:<10} {:>12.5g}  [{:<11.5g}, {:>11.5g}] {:<10} {:>10.3g}  {}\n", p.name, p.value, p.ci95_lo,
                      p.ci95_hi, p.unit, p.start, flag);
   }
@@ -76,9 +79,10 @@ std::string ParametersText(const FitResult& r) {
     std::string lags;
     for (size_t k = 0; k < r.noise_line_correlation.size() && k < kNoiseLagsShown; ++k)
       lags += fmt::format("{}{:.2f}", k ? ", " : "", std::abs(r.noise_line_correlation[k]));
-    o += fmt::format("  (the noise is correlated between neighbouring lines, |rho| = {}{} for 1, 2, ... lines apart: "
-                     "the intervals allow for it)\n",
-                     lags, r.noise_line_correlation.size() > kNoiseLagsShown ? ", ..." : "");
+    o += fmt::format(
+        "  (the noise is correlated between neighbouring lines, |rho| = {}{} for 1, 2, ... lines apart: "
+        "the intervals allow for it)\n",
+        lags, r.noise_line_correlation.size() > kNoiseLagsShown ? ", ..." : "");
   }
   if (!r.identifiability.empty()) {
     o += "\nwhat the data cannot determine:\n";
@@ -93,7 +97,8 @@ std::string ModesText(const FitResult& r) {
   o += "\nmodes, measured (rational-fraction fit of the FRFs) against fitted, paired by frequency and residue:\n";
   o += fmt::format("  {:>4} {:>10} {:>10} {:>8} {:>10} {:>10} {:>9} {:>6}  {}\n", "mode", "f meas", "f fit", "df",
                    "zeta meas", "zeta fit", "dzeta", "MAC", "moves P along");
-  o += fmt::format("  {:>4} {:>10} {:>10} {:>8} {:>10} {:>10} {:>9} {:>6}\n", "", "[Hz]", "[Hz]", "[%]", "", "", "[%]", "");
+  o += fmt::format("  {:>4} {:>10} {:>10} {:>8} {:>10} {:>10} {:>9} {:>6}\n", "", "[Hz]", "[Hz]", "[%]", "", "", "[%]",
+                   "");
   int k = 1;
   for (const auto& m : r.modes) {
     if (m.measured >= 0 && m.model_pole >= 0) {
@@ -116,8 +121,9 @@ std::string MisfitText(const FitRun& run) {
   const FitResult& r = *run.result;
   const FitData& d = *run.data;
   std::string o;
-  o += fmt::format("\nmisfit per channel on the band (relative RMS, lines weighted by coherence; chi2 per line is\n"
-                   "the mean squared residual over its noise, 1 = at the noise):\n");
+  o += fmt::format(
+      "\nmisfit per channel on the band (relative RMS, lines weighted by coherence; chi2 per line is\n"
+      "the mean squared residual over its noise, 1 = at the noise):\n");
   o += fmt::format("  {:<8} {:>10} {:>12} {:>10}\n", "channel", "fitted", "start model", "chi2/line");
   std::vector<ChannelMisfit> start;
   double start_total = 0;
@@ -144,8 +150,10 @@ std::string StartsText(const FitRun& run) {
     o += fmt::format("another optimum, {:.1f} % worse in objective:", 100 * (r.alternative->first - 1));
     const auto params = ListParameters(*run.model);
     for (size_t q = 0; q < params.size(); ++q)
-      if (!params[q].spec.fixed) o += fmt::format(" {}={:.3g}", params[q].name, r.alternative->second[static_cast<Eigen::Index>(q)]);
-    o += r.alternative->first < kNearlyAsGood ? "\n  it is nearly as good: the data barely decide between the two\n" : "\n";
+      if (!params[q].spec.fixed)
+        o += fmt::format(" {}={:.3g}", params[q].name, r.alternative->second[static_cast<Eigen::Index>(q)]);
+    o += r.alternative->first < kNearlyAsGood ? "\n  it is nearly as good: the data barely decide between the two\n"
+                                              : "\n";
   }
   for (const auto& w : r.warnings) o += "warning: " + w + "\n";
   o += fmt::format("time: {:.2f} s (", r.seconds);
@@ -212,9 +220,14 @@ nlohmann::json FitResultJson(const FitRun& run) {
   }
   nlohmann::json ch = nlohmann::json::object(), chi2 = nlohmann::json::object();
   for (const auto& c : r.channels) ch[c.name] = c.relative_rms, chi2[c.name] = c.chi2_per_line;
-  j["misfit"] = {{"total", r.misfit_total}, {"start_total", r.start_misfit_total}, {"channels", ch},
-                 {"chi2_per_line", chi2}, {"definition", "relative RMS of H_fit - H_meas over the band, lines weighted by coherence"}};
-  j["objective"] = {{"total", r.objective}, {"modal", r.modal_objective}, {"receptance", r.receptance_objective},
+  j["misfit"] = {{"total", r.misfit_total},
+                 {"start_total", r.start_misfit_total},
+                 {"channels", ch},
+                 {"chi2_per_line", chi2},
+                 {"definition", "relative RMS of H_fit - H_meas over the band, lines weighted by coherence"}};
+  j["objective"] = {{"total", r.objective},
+                    {"modal", r.modal_objective},
+                    {"receptance", r.receptance_objective},
                     {"receptance_residuals", r.num_residuals}};
   j["starts"] = {{"total", r.starts_total}, {"reached_best", r.starts_reached_best}};
   if (r.alternative) {
@@ -245,7 +258,9 @@ nlohmann::json FittedModelJson(const FitRun& run) {
   nlohmann::json j = ChainModelToJson(r.fitted_model, {run.data->settings, r.fitted_covariance});
   nlohmann::json params = nlohmann::json::array();
   for (const auto& p : r.parameters)
-    params.push_back({{"name", p.name}, {"value", p.value}, {"ci95", {NumberOrNull(p.ci95_lo), NumberOrNull(p.ci95_hi)}},
+    params.push_back({{"name", p.name},
+                      {"value", p.value},
+                      {"ci95", {NumberOrNull(p.ci95_lo), NumberOrNull(p.ci95_hi)}},
                       {"identifiable", p.identifiable}});
   j["fitted"]["measurement"] = run.frf_path;
   j["fitted"]["tool"] = std::string("identify ") + IDENTIFY_VERSION;
@@ -277,9 +292,11 @@ std::string FitFrfCsv(const FitRun& run) {
       const auto meas = m.channels[static_cast<size_t>(idx)].values[l];
       const auto st = c.start_ok ? c.start(l, k) : std::complex<double>(NAN, NAN);
       const auto ft = c.fitted_ok ? c.fitted(l, k) : std::complex<double>(NAN, NAN);
-      const double coh = m.channels[static_cast<size_t>(idx)].coherence.size() ? m.channels[static_cast<size_t>(idx)].coherence[l] : 1.0;
-      o += fmt::format(",{:.7e},{:.7e},{:.7e},{:.7e},{:.7e},{:.7e},{:.5f}", meas.real(), meas.imag(), st.real(), st.imag(),
-                       ft.real(), ft.imag(), coh);
+      const double coh = m.channels[static_cast<size_t>(idx)].coherence.size()
+                             ? m.channels[static_cast<size_t>(idx)].coherence[l]
+                             : 1.0;
+      o += fmt::format(",{:.7e},{:.7e},{:.7e},{:.7e},{:.7e},{:.7e},{:.5f}", meas.real(), meas.imag(), st.real(),
+                       st.imag(), ft.real(), ft.imag(), coh);
     }
     o += "\n";
   }
@@ -357,7 +374,8 @@ nlohmann::json ModesSection(const FitResult& r) {
     ModeComparisonRow row;
     row.label = m.measured >= 0 ? fmt::format("mode {}", k++) : "model only";
     if (m.measured >= 0) row.f_measured_hz = m.f_measured, row.zeta_measured = m.zeta_measured;
-    if (m.model_pole >= 0) row.f_model_hz = m.f_fitted, row.zeta_model = m.zeta_fitted, row.direction = std::string(1, m.direction);
+    if (m.model_pole >= 0)
+      row.f_model_hz = m.f_fitted, row.zeta_model = m.zeta_fitted, row.direction = std::string(1, m.direction);
     if (m.measured >= 0 && m.model_pole >= 0) row.mac = m.mac;
     modes.push_back(row);
   }
@@ -370,7 +388,8 @@ nlohmann::json FitReportDocument(const FitRun& run) {
   const FitResult& r = *run.result;
   const FitData& d = *run.data;
   nlohmann::json doc = NewReportDocument("Identification of " + run.model->name, run.command,
-                                         {{"model", run.model_path}, {"measurement", run.frf_path},
+                                         {{"model", run.model_path},
+                                          {"measurement", run.frf_path},
                                           {"band", fmt::format("{:.4g}-{:.4g} Hz", d.band_lo_hz, d.band_hi_hz)}});
   AddSummarySections(r, &doc);
   const Curves c = ModelCurves(run);
@@ -387,8 +406,12 @@ nlohmann::json FitReportDocument(const FitRun& run) {
   if (c.fitted_ok)
     doc["sections"].push_back(ModeShapeSection(r.fitted_model, c.fitted_solution, {}, "mode-shapes",
                                                "Mode shapes of the fitted kinematic chain"));
-  report::SetNavTitles(&doc, {{"frf", "FRFs"}, {"stabilisation", "Stabilisation"}, {"parameters", "Parameters"},
-                              {"correlation", "Correlation"}, {"modes", "Modes"}, {"mode-shapes", "Mode shapes"}});
+  report::SetNavTitles(&doc, {{"frf", "FRFs"},
+                              {"stabilisation", "Stabilisation"},
+                              {"parameters", "Parameters"},
+                              {"correlation", "Correlation"},
+                              {"modes", "Modes"},
+                              {"mode-shapes", "Mode shapes"}});
   return doc;
 }
 

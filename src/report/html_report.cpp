@@ -56,8 +56,7 @@ class Checker {
     return Scalar(o, path, key, required, &json::is_number, "a number");
   }
   /// An array (of `length` entries unless length < 0); returns it or nullptr.
-  const json* Array(const json& o, const std::string& path, const std::string& key, bool required,
-                    long length = -1) {
+  const json* Array(const json& o, const std::string& path, const std::string& key, bool required, long length = -1) {
     const json* v = Member(o, path, key, required);
     if (!v) return nullptr;
     if (!v->is_array()) {
@@ -71,14 +70,14 @@ class Checker {
     return v;
   }
   /// An array of numbers or nulls.
-  const json* Numbers(const json& o, const std::string& path, const std::string& key, bool required,
-                      long length = -1) {
-    return ArrayOf(o, path, key, required, length, [](const json& v) { return v.is_number() || v.is_null(); },
-                   "expected a number or null");
+  const json* Numbers(const json& o, const std::string& path, const std::string& key, bool required, long length = -1) {
+    return ArrayOf(
+        o, path, key, required, length, [](const json& v) { return v.is_number() || v.is_null(); },
+        "expected a number or null");
   }
-  const json* Strings(const json& o, const std::string& path, const std::string& key, bool required,
-                      long length = -1) {
-    return ArrayOf(o, path, key, required, length, [](const json& v) { return v.is_string(); }, "expected a string");
+  const json* Strings(const json& o, const std::string& path, const std::string& key, bool required, long length = -1) {
+    return ArrayOf(
+        o, path, key, required, length, [](const json& v) { return v.is_string(); }, "expected a string");
   }
   /// Each entry of an array of objects, with its path.
   template <typename F>
@@ -130,8 +129,8 @@ class Checker {
   }
   /// An array (see Array) whose every entry passes `ok`; the first that does not is an error.
   template <typename Ok>
-  const json* ArrayOf(const json& o, const std::string& path, const std::string& key, bool required, long length,
-                      Ok ok, const char* message) {
+  const json* ArrayOf(const json& o, const std::string& path, const std::string& key, bool required, long length, Ok ok,
+                      const char* message) {
     const json* v = Array(o, path, key, required, length);
     if (!v) return nullptr;
     for (size_t i = 0; i < v->size(); ++i) {
@@ -183,7 +182,8 @@ void CheckTable(Checker& c, const json& s, const std::string& path) {
       continue;
     }
     for (size_t j = 0; j < row.size(); ++j) {
-      if (row[j].is_object() || row[j].is_array()) c.Error(fmt::format("{}[{}]", p, j), "a cell is a number, string, boolean or null");
+      if (row[j].is_object() || row[j].is_array())
+        c.Error(fmt::format("{}[{}]", p, j), "a cell is a number, string, boolean or null");
     }
   }
   c.Array(s, path, "row_status", false, static_cast<long>(rows->size()));
@@ -301,7 +301,8 @@ void CheckBars(Checker& c, const json& s, const std::string& path) {
     c.Numbers(ser, p, "errors", false, n);
   });
   if (const json* h = c.Member(s, path, "highlight", false)) {
-    if (!h->is_number_integer() || h->get<long>() < 0 || h->get<long>() >= n) c.Error(path + ".highlight", "expected the index of a label");
+    if (!h->is_number_integer() || h->get<long>() < 0 || h->get<long>() >= n)
+      c.Error(path + ".highlight", "expected the index of a label");
   }
 }
 
@@ -520,7 +521,8 @@ json Section(const std::string& type, const std::string& id, const std::string& 
 // ---------------------------------------------------------------------------------------------
 
 bool HtmlReportAvailable() {
-  return report::FindWebAsset("dist/plotly.min.js").has_value() && report::FindWebAsset("dist/three.min.js").has_value();
+  return report::FindWebAsset("dist/plotly.min.js").has_value() &&
+         report::FindWebAsset("dist/three.min.js").has_value();
 }
 
 std::string HtmlReportUnavailableMessage() {
@@ -563,19 +565,32 @@ bool ValidateReportDocument(const json& document, Diagnostics* diagnostics) {
     }
     c.String(s, p, "description", false);
     const std::string type = s["type"].get<std::string>();
-    if (type == "summary") CheckSummary(c, s, p);
-    else if (type == "text") CheckText(c, s, p);
-    else if (type == "table") CheckTable(c, s, p);
-    else if (type == "frf_overlay") CheckFrfOverlay(c, s, p);
-    else if (type == "stabilisation") CheckStabilisation(c, s, p);
-    else if (type == "parameters") CheckParameters(c, s, p);
-    else if (type == "heatmap") CheckHeatmap(c, s, p);
-    else if (type == "bars") CheckBars(c, s, p);
-    else if (type == "lobes") CheckLobes(c, s, p);
-    else if (type == "modal_comparison") CheckModalComparison(c, s, p);
-    else if (type == "mode_shapes") CheckModeShapes(c, s, p);
-    else c.Error(p + ".type", "unknown section type \"" + type + "\" (expected summary, text, table, frf_overlay, "
-                              "stabilisation, parameters, heatmap, bars, lobes, modal_comparison or mode_shapes)");
+    if (type == "summary")
+      CheckSummary(c, s, p);
+    else if (type == "text")
+      CheckText(c, s, p);
+    else if (type == "table")
+      CheckTable(c, s, p);
+    else if (type == "frf_overlay")
+      CheckFrfOverlay(c, s, p);
+    else if (type == "stabilisation")
+      CheckStabilisation(c, s, p);
+    else if (type == "parameters")
+      CheckParameters(c, s, p);
+    else if (type == "heatmap")
+      CheckHeatmap(c, s, p);
+    else if (type == "bars")
+      CheckBars(c, s, p);
+    else if (type == "lobes")
+      CheckLobes(c, s, p);
+    else if (type == "modal_comparison")
+      CheckModalComparison(c, s, p);
+    else if (type == "mode_shapes")
+      CheckModeShapes(c, s, p);
+    else
+      c.Error(p + ".type", "unknown section type \"" + type +
+                               "\" (expected summary, text, table, frf_overlay, "
+                               "stabilisation, parameters, heatmap, bars, lobes, modal_comparison or mode_shapes)");
   });
   return c.ok();
 }
@@ -727,7 +742,10 @@ json ParametersSection(const std::string& id, const std::string& title, const st
   s["interval_label"] = interval_label;
   s["parameters"] = json::array();
   for (const auto& p : parameters) {
-    json j = {{"name", p.name}, {"value", Round(p.value)}, {"unit", p.unit}, {"identifiable", p.identifiable},
+    json j = {{"name", p.name},
+              {"value", Round(p.value)},
+              {"unit", p.unit},
+              {"identifiable", p.identifiable},
               {"fixed", p.fixed}};
     if (p.lo) j["lo"] = Round(*p.lo);
     if (p.hi) j["hi"] = Round(*p.hi);
@@ -751,7 +769,8 @@ json HeatmapSection(const std::string& id, const std::string& title, const std::
   s["scale"] = ToString(scale);
   s["annotate"] = annotate;
   s["values"] = json::array();
-  for (Eigen::Index i = 0; i < values.rows(); ++i) s["values"].push_back(Rounded(Eigen::VectorXd(values.row(i).transpose())));
+  for (Eigen::Index i = 0; i < values.rows(); ++i)
+    s["values"].push_back(Rounded(Eigen::VectorXd(values.row(i).transpose())));
   if (scale == HeatmapScale::kDiverging) {
     double m = 0.0;
     for (Eigen::Index i = 0; i < values.size(); ++i) {
@@ -782,15 +801,17 @@ json BarsSection(const std::string& id, const std::string& title, const std::vec
   return s;
 }
 
-json ModalComparisonSection(const std::string& id, const std::string& title, const std::vector<ModeComparisonRow>& modes,
-                            const std::string& measured_label, const std::string& model_label) {
+json ModalComparisonSection(const std::string& id, const std::string& title,
+                            const std::vector<ModeComparisonRow>& modes, const std::string& measured_label,
+                            const std::string& model_label) {
   json s = Section("modal_comparison", id, title);
   s["measured_label"] = measured_label;
   s["model_label"] = model_label;
   s["modes"] = json::array();
   for (const auto& m : modes) {
     json j = {{"label", m.label}};
-    if (m.f_measured_hz && m.zeta_measured) j["measured"] = {{"f_hz", Round(*m.f_measured_hz)}, {"zeta", Round(*m.zeta_measured)}};
+    if (m.f_measured_hz && m.zeta_measured)
+      j["measured"] = {{"f_hz", Round(*m.f_measured_hz)}, {"zeta", Round(*m.zeta_measured)}};
     if (m.f_model_hz && m.zeta_model) j["model"] = {{"f_hz", Round(*m.f_model_hz)}, {"zeta", Round(*m.zeta_model)}};
     if (m.mac) j["mac"] = Round(*m.mac);
     if (!m.direction.empty()) j["direction"] = m.direction;

@@ -20,8 +20,8 @@ constexpr double kGoodCorrelation = 0.95;
 constexpr double kGoodError = 0.2;
 
 PoleStability StabilityClass(char label) {
-  return label == 's'                  ? PoleStability::kStable
-         : label == 'd'                ? PoleStability::kDamping
+  return label == 's'                   ? PoleStability::kStable
+         : label == 'd'                 ? PoleStability::kDamping
          : label == 'f' || label == 'v' ? PoleStability::kFrequency
                                         : PoleStability::kNew;
 }
@@ -34,15 +34,19 @@ nlohmann::json EstimateStabilisationSection(const ModalEstimate& estimate, int b
   for (const auto& p : estimate.stabilisation)
     if (p.band == band) poles.push_back({p.order, p.f_hz, p.zeta, StabilityClass(p.Label())});
   std::vector<SelectedPole> selected;
-  const double lo = band < static_cast<int>(estimate.sub_bands.size()) ? estimate.sub_bands[static_cast<size_t>(band)].first : 0.0;
-  const double hi = band < static_cast<int>(estimate.sub_bands.size()) ? estimate.sub_bands[static_cast<size_t>(band)].second
-                                                                       : INFINITY;
+  const double lo =
+      band < static_cast<int>(estimate.sub_bands.size()) ? estimate.sub_bands[static_cast<size_t>(band)].first : 0.0;
+  const double hi = band < static_cast<int>(estimate.sub_bands.size())
+                        ? estimate.sub_bands[static_cast<size_t>(band)].second
+                        : INFINITY;
   for (size_t i = 0; i < estimate.modes.size(); ++i)
     if (band == 0 || (estimate.modes[i].f_hz >= lo && estimate.modes[i].f_hz <= hi))
-      selected.push_back({estimate.modes[i].f_hz, estimate.modes[i].zeta, fmt::format("{}", i + 1)});  // "mode 1" labels overlap
+      selected.push_back(
+          {estimate.modes[i].f_hz, estimate.modes[i].zeta, fmt::format("{}", i + 1)});  // "mode 1" labels overlap
   std::vector<Eigen::VectorXd> cmif;
   if (with_cmif)
-    for (Eigen::Index q = 0; q < estimate.cmif.singular_values.cols(); ++q) cmif.push_back(estimate.cmif.singular_values.col(q));
+    for (Eigen::Index q = 0; q < estimate.cmif.singular_values.cols(); ++q)
+      cmif.push_back(estimate.cmif.singular_values.col(q));
   return StabilisationSection(id, title, poles, selected, with_cmif ? estimate.cmif.freq_hz : Eigen::VectorXd(), cmif);
 }
 
@@ -57,8 +61,8 @@ nlohmann::json SummarySectionOf(const ModalEstimate& e) {
     if (c.weighted_relative_error > worst_err) worst_err = c.weighted_relative_error, worst_err_channel = c.name;
   }
   std::vector<SummaryItem> items;
-  items.push_back({"status", ToString(e.status), "", e.ok() ? ReportStatus::kOk : ReportStatus::kError,
-                   e.ok() ? "" : e.message});
+  items.push_back(
+      {"status", ToString(e.status), "", e.ok() ? ReportStatus::kOk : ReportStatus::kError, e.ok() ? "" : e.message});
   items.push_back({"modes", static_cast<int>(e.modes.size()), "",
                    e.modes.empty() ? ReportStatus::kWarning : ReportStatus::kOk,
                    fmt::format("{:.4g}-{:.4g} Hz", e.band_lo_hz, e.band_hi_hz)});
@@ -80,13 +84,15 @@ void AddStabilisationSections(const ModalEstimate& e, nlohmann::json* doc) {
   s["nav_title"] = "Stabilisation";
   s["description"] =
       "Poles of every pLSCF model order on the band; the selected modes (refined) are marked. The complex mode "
-      "indicator function (singular values of the FRF matrix at each line, right axis) is drawn over it: its peaks mark modes.";
+      "indicator function (singular values of the FRF matrix at each line, right axis) is drawn over it: its peaks "
+      "mark modes.";
   (*doc)["sections"].push_back(s);
   for (size_t b = 1; b < e.sub_bands.size(); ++b) {
-    nlohmann::json sb = EstimateStabilisationSection(
-        e, static_cast<int>(b), fmt::format("stabilisation-{}", b),
-        fmt::format("Stabilisation diagram of the sub-band {:.4g}-{:.4g} Hz", e.sub_bands[b].first, e.sub_bands[b].second),
-        false);
+    nlohmann::json sb =
+        EstimateStabilisationSection(e, static_cast<int>(b), fmt::format("stabilisation-{}", b),
+                                     fmt::format("Stabilisation diagram of the sub-band {:.4g}-{:.4g} Hz",
+                                                 e.sub_bands[b].first, e.sub_bands[b].second),
+                                     false);
     sb["nav_title"] = fmt::format("Sub-band {}", b);
     sb["description"] = "A narrower band resolves the modes far below the band's upper edge better.";
     (*doc)["sections"].push_back(sb);
@@ -110,9 +116,14 @@ void AddModalTableSections(const ModalEstimate& e, nlohmann::json* doc) {
   std::vector<std::vector<nlohmann::json>> detail;
   for (size_t i = 0; i < e.modes.size(); ++i) {
     const EstimatedMode& m = e.modes[i];
-    std::vector<nlohmann::json> row = {fmt::format("mode {}", i + 1), m.f_hz, NumberOrNull(m.f_hz_std),
-                                       100 * m.zeta, NumberOrNull(100 * m.zeta_std), m.num_stable_orders,
-                                       m.first_stable_order, NumberOrNull(100 * m.significance),
+    std::vector<nlohmann::json> row = {fmt::format("mode {}", i + 1),
+                                       m.f_hz,
+                                       NumberOrNull(m.f_hz_std),
+                                       100 * m.zeta,
+                                       NumberOrNull(100 * m.zeta_std),
+                                       m.num_stable_orders,
+                                       m.first_stable_order,
+                                       NumberOrNull(100 * m.significance),
                                        NumberOrNull(m.residue_rank_ratio)};
     detail.push_back(row);
   }
@@ -143,7 +154,8 @@ nlohmann::json FrfSection(const FrfData& data, const ModalEstimate& e) {
       o.description = fmt::format("weighted correlation {:.4f}, weighted error {:.1f} %",
                                   e.channels[c].weighted_correlation, 100 * e.channels[c].weighted_relative_error);
     o.curves.push_back({"measured", CurveRole::kMeasured, ch.values, {}});
-    o.curves.push_back({"LSFD modal model", CurveRole::kFitted, e.Synthesise(static_cast<int>(c), omega), e.matrix.freq_hz});
+    o.curves.push_back(
+        {"LSFD modal model", CurveRole::kFitted, e.Synthesise(static_cast<int>(c), omega), e.matrix.freq_hz});
     o.coherence = ch.coherence;
     channels.push_back(o);
   }
@@ -179,15 +191,16 @@ nlohmann::json ChannelsSection(const ModalEstimate& e) {
 nlohmann::json ModalReportDocument(const ModalRun& run) {
   const ModalEstimate& e = *run.estimate;
   const FrfData& data = *run.data;
-  nlohmann::json doc =
-      NewReportDocument("Modes of " + run.frf_path, run.command,
-                        {{"measurement", run.frf_path},
-                         {"quantity", ToString(data.quantity)},
-                         {"band", fmt::format("{:.4g}-{:.4g} Hz", e.band_lo_hz, e.band_hi_hz)}});
-  doc["subtitle"] = fmt::format("{} channel{}, {} lines in the band; pLSCF stabilisation, LSFD residues", data.num_channels(),
-                                data.num_channels() == 1 ? "" : "s", e.num_lines);
+  nlohmann::json doc = NewReportDocument("Modes of " + run.frf_path, run.command,
+                                         {{"measurement", run.frf_path},
+                                          {"quantity", ToString(data.quantity)},
+                                          {"band", fmt::format("{:.4g}-{:.4g} Hz", e.band_lo_hz, e.band_hi_hz)}});
+  doc["subtitle"] = fmt::format("{} channel{}, {} lines in the band; pLSCF stabilisation, LSFD residues",
+                                data.num_channels(), data.num_channels() == 1 ? "" : "s", e.num_lines);
   doc["sections"].push_back(SummarySectionOf(e));
-  if (!e.ok()) doc["sections"].push_back(TextSection("findings", "Findings", {ToString(e.status) + std::string(": ") + e.message}));
+  if (!e.ok())
+    doc["sections"].push_back(
+        TextSection("findings", "Findings", {ToString(e.status) + std::string(": ") + e.message}));
   if (!e.stabilisation.empty()) AddStabilisationSections(e, &doc);
   if (!e.modes.empty()) AddModalTableSections(e, &doc);
   if (e.ok() && !e.channels.empty()) doc["sections"].push_back(FrfSection(data, e));

@@ -18,7 +18,8 @@ double At(const std::vector<double>& v, size_t i) { return i < v.size() ? v[i] :
 json BestSpeeds(const StabilityResult& r) {
   json a = json::array();
   for (int i : r.pockets)
-    a.push_back({{"rpm", Num(r.boundary.rpm[static_cast<size_t>(i)])}, {"depth_mm", Mm(r.boundary.depth_m[static_cast<size_t>(i)])}});
+    a.push_back({{"rpm", Num(r.boundary.rpm[static_cast<size_t>(i)])},
+                 {"depth_mm", Mm(r.boundary.depth_m[static_cast<size_t>(i)])}});
   return a;
 }
 
@@ -37,21 +38,28 @@ json LobesSection(const StabilityRun& run) {
   json s = {{"type", "lobes"}, {"id", "lobes"}, {"title", "Stability lobes"}, {"nav_title", "Lobes"}};
   s["description"] =
       "Critical axial depth of cut against spindle speed: below the curve the cut is stable. The band is the 95 % band "
-      "from the fit's covariance (" + r.band_method + "). Triangles mark the stable pockets; shaded speed ranges are "
+      "from the fit's covariance (" +
+      r.band_method +
+      "). Triangles mark the stable pockets; shaded speed ranges are "
       "where the measured-FRF lobes leave the model's band. Beneath: the chatter frequency at the boundary.";
   s["rpm"] = Column(r.boundary.rpm, 1.0);
-  json model = {{"label", "model (" + MethodName(r.method) + ")"}, {"role", "model"},
-                {"depth_mm", Column(r.boundary.depth_m, 1e3)}, {"chatter_hz", Column(r.boundary.chatter_hz, 1.0)}};
+  json model = {{"label", "model (" + MethodName(r.method) + ")"},
+                {"role", "model"},
+                {"depth_mm", Column(r.boundary.depth_m, 1e3)},
+                {"chatter_hz", Column(r.boundary.chatter_hz, 1.0)}};
   if (!r.depth_lo_m.empty()) model["lo_mm"] = Column(r.depth_lo_m, 1e3), model["hi_mm"] = Column(r.depth_hi_m, 1e3);
   s["curves"] = json::array({model});
   if (run.measured)
-    s["curves"].push_back({{"label", "measured FRFs (zero-order solution)"}, {"role", "measured"},
+    s["curves"].push_back({{"label", "measured FRFs (zero-order solution)"},
+                           {"role", "measured"},
                            {"depth_mm", Column(run.measured->boundary.depth_m, 1e3)},
                            {"chatter_hz", Column(run.measured->boundary.chatter_hz, 1.0)}});
   s["pockets"] = json::array();
   for (size_t k = 0; k < r.pockets.size(); ++k) {
     const size_t i = static_cast<size_t>(r.pockets[k]);
-    s["pockets"].push_back({{"rpm", Num(r.boundary.rpm[i])}, {"depth_mm", Mm(r.boundary.depth_m[i])}, {"label", fmt::format("{}", k + 1)}});
+    s["pockets"].push_back({{"rpm", Num(r.boundary.rpm[i])},
+                            {"depth_mm", Mm(r.boundary.depth_m[i])},
+                            {"label", fmt::format("{}", k + 1)}});
   }
   s["ranges"] = json::array();
   for (const auto& g : run.disagreements) s["ranges"].push_back({{"lo_rpm", Num(g.lo_rpm)}, {"hi_rpm", Num(g.hi_rpm)}});
@@ -75,18 +83,19 @@ json LobesJson(const StabilityResult& r) {
 json StabilityJson(const StabilityRun& run) {
   const StabilityResult& r = *run.result;
   const MillingConditions& cut = run.options->cut;
-  json j = {{"model", run.model_path},
-            {"method", ToString(r.method)},
-            {"teeth", cut.teeth},
-            {"kt", cut.kt},
-            {"kr", cut.kr},
-            {"entry_deg", cut.entry_deg},
-            {"exit_deg", cut.exit_deg},
-            {"lobes", LobesJson(r)},
-            {"min_depth_mm", Mm(r.min_depth_m)},
-            {"min_depth_chatter_hz", Num(r.min_depth_chatter_hz)},
-            {"best_speeds", BestSpeeds(r)},
-            {"band", {{"method", r.band_method}, {"parameters", r.band_parameters}, {"present", !r.depth_lo_m.empty()}}}};
+  json j = {
+      {"model", run.model_path},
+      {"method", ToString(r.method)},
+      {"teeth", cut.teeth},
+      {"kt", cut.kt},
+      {"kr", cut.kr},
+      {"entry_deg", cut.entry_deg},
+      {"exit_deg", cut.exit_deg},
+      {"lobes", LobesJson(r)},
+      {"min_depth_mm", Mm(r.min_depth_m)},
+      {"min_depth_chatter_hz", Num(r.min_depth_chatter_hz)},
+      {"best_speeds", BestSpeeds(r)},
+      {"band", {{"method", r.band_method}, {"parameters", r.band_parameters}, {"present", !r.depth_lo_m.empty()}}}};
   if (r.method == StabilityMethod::kSemiDiscretization) j["intervals"] = run.options->sd.intervals;
   if (run.measured) {
     j["measured"] = {{"frf", run.frf_path},
@@ -95,7 +104,8 @@ json StabilityJson(const StabilityRun& run) {
                      {"best_speeds", BestSpeeds(*run.measured)}};
     j["disagreements"] = json::array();
     for (const auto& g : run.disagreements)
-      j["disagreements"].push_back({{"lo_rpm", Num(g.lo_rpm)}, {"hi_rpm", Num(g.hi_rpm)},
+      j["disagreements"].push_back({{"lo_rpm", Num(g.lo_rpm)},
+                                    {"hi_rpm", Num(g.hi_rpm)},
                                     {"largest_difference_mm", Mm(g.largest_difference_m)}});
   }
   return j;
@@ -103,9 +113,10 @@ json StabilityJson(const StabilityRun& run) {
 
 std::string StabilityCsv(const StabilityRun& run) {
   const StabilityResult& r = *run.result;
-  std::string out = fmt::format("# identify stability, method {}, {} teeth, Kt {} N/m^2, Kr {}, entry {} deg, exit {} deg\n",
-                                ToString(r.method), run.options->cut.teeth, run.options->cut.kt, run.options->cut.kr,
-                                run.options->cut.entry_deg, run.options->cut.exit_deg);
+  std::string out =
+      fmt::format("# identify stability, method {}, {} teeth, Kt {} N/m^2, Kr {}, entry {} deg, exit {} deg\n",
+                  ToString(r.method), run.options->cut.teeth, run.options->cut.kt, run.options->cut.kr,
+                  run.options->cut.entry_deg, run.options->cut.exit_deg);
   out += "rpm,depth_mm,depth_lo_mm,depth_hi_mm,chatter_hz,lobe";
   if (run.measured) out += ",measured_depth_mm,measured_chatter_hz";
   out += "\n";
@@ -125,13 +136,14 @@ std::string StabilityCsv(const StabilityRun& run) {
 json StabilityReportDocument(const StabilityRun& run) {
   const StabilityResult& r = *run.result;
   const MillingConditions& cut = run.options->cut;
-  json doc = NewReportDocument("Stability lobes of " + run.model->name, run.command,
-                               {{"model", run.model_path}, {"measurement", run.frf_path.empty() ? "none" : run.frf_path}});
+  json doc =
+      NewReportDocument("Stability lobes of " + run.model->name, run.command,
+                        {{"model", run.model_path}, {"measurement", run.frf_path.empty() ? "none" : run.frf_path}});
   doc["subtitle"] = fmt::format("{} teeth, Kt {:.4g} N/m^2, Kr {:.3g}, immersion {:.4g}..{:.4g} deg from +y; {}",
                                 cut.teeth, cut.kt, cut.kr, cut.entry_deg, cut.exit_deg, MethodName(r.method));
   std::vector<SummaryItem> items;
-  items.push_back({"lowest critical depth", std::isfinite(r.min_depth_m) ? json(1e3 * r.min_depth_m) : json("none"), "mm",
-                   ReportStatus::kNone, fmt::format("chatter at {:.4g} Hz", r.min_depth_chatter_hz)});
+  items.push_back({"lowest critical depth", std::isfinite(r.min_depth_m) ? json(1e3 * r.min_depth_m) : json("none"),
+                   "mm", ReportStatus::kNone, fmt::format("chatter at {:.4g} Hz", r.min_depth_chatter_hz)});
   if (!r.pockets.empty()) {
     const size_t i = static_cast<size_t>(r.pockets.front());
     items.push_back({"deepest stable pocket", 1e3 * r.boundary.depth_m[i], "mm", ReportStatus::kOk,
@@ -140,7 +152,8 @@ json StabilityReportDocument(const StabilityRun& run) {
   items.push_back({"95 % band", r.depth_lo_m.empty() ? "none" : "present", "",
                    r.depth_lo_m.empty() ? ReportStatus::kWarning : ReportStatus::kOk, r.band_method});
   if (run.measured) {
-    items.push_back({"measured: lowest critical depth", std::isfinite(run.measured->min_depth_m) ? json(1e3 * run.measured->min_depth_m) : json("none"),
+    items.push_back({"measured: lowest critical depth",
+                     std::isfinite(run.measured->min_depth_m) ? json(1e3 * run.measured->min_depth_m) : json("none"),
                      "mm", ReportStatus::kNone, run.frf_path});
     items.push_back({"speed ranges outside the band", static_cast<int>(run.disagreements.size()), "",
                      run.disagreements.empty() ? ReportStatus::kOk : ReportStatus::kWarning,
@@ -156,8 +169,10 @@ json StabilityReportDocument(const StabilityRun& run) {
                     Mm(At(r.depth_hi_m, i)), Num(r.boundary.chatter_hz[i]),
                     run.measured ? Mm(run.measured->boundary.depth_m[i]) : json(nullptr)});
   }
-  json t = TableSection("pockets", "Stable pockets", {"pocket", "speed [rpm]", "depth [mm]", "band lo [mm]", "band hi [mm]",
-                                                      "chatter [Hz]", "measured depth [mm]"}, rows);
+  json t = TableSection(
+      "pockets", "Stable pockets",
+      {"pocket", "speed [rpm]", "depth [mm]", "band lo [mm]", "band hi [mm]", "chatter [Hz]", "measured depth [mm]"},
+      rows);
   t["description"] = "The local maxima of the boundary over the requested speeds, deepest first.";
   doc["sections"].push_back(t);
   doc["sections"].push_back(TextSection(

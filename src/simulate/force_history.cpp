@@ -48,8 +48,10 @@ struct ForceColumns {
 std::optional<ForceColumns> ReadHeaderRow(const std::vector<std::string_view>& fields, std::string_view line,
                                           int line_no, const std::string& file, Diagnostics* d) {
   if (fields[0] != "time_s") {
-    d->Error(file, line_no, "", "expected the header row 'time_s,F_x,F_y,F_z' (time_s first, then one or more "
-                                "of F_x, F_y, F_z), found \"" + std::string(line.substr(0, 80)) + "\"");
+    d->Error(file, line_no, "",
+             "expected the header row 'time_s,F_x,F_y,F_z' (time_s first, then one or more "
+             "of F_x, F_y, F_z), found \"" +
+                 std::string(line.substr(0, 80)) + "\"");
     return std::nullopt;
   }
   ForceColumns columns;
@@ -84,8 +86,8 @@ SampleRow ReadSampleRow(const std::vector<std::string_view>& fields, const Force
                         const std::string& file, Diagnostics* d, std::vector<double>* times,
                         std::vector<Eigen::Vector3d>* rows) {
   if (fields.size() != columns.component.size()) {
-    d->Error(file, line_no, "", fmt::format("expected {} fields as in the header row, found {}", columns.component.size(),
-                                            fields.size()));
+    d->Error(file, line_no, "",
+             fmt::format("expected {} fields as in the header row, found {}", columns.component.size(), fields.size()));
     return SampleRow::kLeftOut;
   }
   Eigen::Vector3d f = Eigen::Vector3d::Zero();
@@ -113,8 +115,9 @@ SampleRow ReadSampleRow(const std::vector<std::string_view>& fields, const Force
     const double dt = (*times)[1] - (*times)[0];
     const double expected = (*times)[0] + static_cast<double>(times->size()) * dt;
     if (std::abs(t - expected) > kSamplingTolerance * dt) {
-      d->Error(file, line_no, "time_s",
-               fmt::format("value {} breaks the uniform sampling: expected {} (t_0 + k dt, dt = {} s)", t, expected, dt));
+      d->Error(
+          file, line_no, "time_s",
+          fmt::format("value {} breaks the uniform sampling: expected {} (t_0 + k dt, dt = {} s)", t, expected, dt));
       return SampleRow::kStop;
     }
   }
@@ -167,13 +170,15 @@ std::string FormatResponseHistory(const ChainModel& model, const StateSpaceModel
                                   const Eigen::MatrixXd& y) {
   std::string s = "# format: response-history/1\n";
   s += "# model: " + model.name + "\n# model_file: " + model.source_file + "\n";
-  for (const auto& p : ListParameters(model)) s += fmt::format("# parameter: {} = {:.10g} {}\n", p.name, p.spec.start, p.unit);
+  for (const auto& p : ListParameters(model))
+    s += fmt::format("# parameter: {} = {:.10g} {}\n", p.name, p.spec.start, p.unit);
   const NamedPoint& P = model.point(model.measurement_point);
   s += fmt::format("# point: {} ({:.6g}, {:.6g}, {:.6g}) m\n", P.name, P.position.x(), P.position.y(), P.position.z());
   s += "# frame: machine frame of the model; the model's own motion (no sensor rotation, no window)\n";
-  s += fmt::format("# method: exact first-order-hold discretisation of the state-space model ({} states{}), force "
-                   "linear between samples, at rest at the first sample; dt = {:.10g} s\n",
-                   ss.num_states(), ss.exact() ? "" : ", hysteretic joints as Maxwell ladders", force.dt);
+  s += fmt::format(
+      "# method: exact first-order-hold discretisation of the state-space model ({} states{}), force "
+      "linear between samples, at rest at the first sample; dt = {:.10g} s\n",
+      ss.num_states(), ss.exact() ? "" : ", hysteretic joints as Maxwell ladders", force.dt);
   s += "# units: time_s s, u_* m, v_* m/s, a_* m/s^2\n";
   s += "time_s";
   for (const auto& n : ss.output_names) s += "," + n;

@@ -1,9 +1,9 @@
 #include "identify/simulate/hammer_test.hpp"
 
+#include <fmt/format.h>
 #include <algorithm>
 #include <cmath>
 #include <complex>
-#include <fmt/format.h>
 #include <numbers>
 #include <random>
 #include <unsupported/Eigen/FFT>
@@ -69,18 +69,18 @@ int DirectionIndex(char c) { return c == 'x' ? 0 : c == 'y' ? 1 : 2; }
 // of the pulse's kinks; the linear-phase FIR then decimates to the analyser rate.
 struct Rig {
   StateSpaceModel ss;
-  int ns = 0;                     // model states
-  int nz = 0;                     // model + 16 filter states
-  Eigen::MatrixXd A_free;         // nz x nz, force zero
-  Eigen::MatrixXd Ca, Da;         // accelerometer rows (sensor axes) of C and D
-  Eigen::Vector4d e_in;           // filter input vector
-  Eigen::MatrixXd C_meas;         // 4 x nz: the filtered channels (force, a_1, a_2, a_3)
-  Eigen::MatrixXd Cf;             // C_meas through the FIR window of a free response
+  int ns = 0;              // model states
+  int nz = 0;              // model + 16 filter states
+  Eigen::MatrixXd A_free;  // nz x nz, force zero
+  Eigen::MatrixXd Ca, Da;  // accelerometer rows (sensor axes) of C and D
+  Eigen::Vector4d e_in;    // filter input vector
+  Eigen::MatrixXd C_meas;  // 4 x nz: the filtered channels (force, a_1, a_2, a_3)
+  Eigen::MatrixXd Cf;      // C_meas through the FIR window of a free response
   Eigen::MatrixXd Phi_fine, Phi_coarse;
-  Eigen::VectorXd taps;           // 2H + 1
+  Eigen::VectorXd taps;  // 2H + 1
   int H = 0, q = 0, N = 0;
   double dt = 0, delta = 0;
-  double state_scale = 1.0;       // the model's states are carried as state_scale x
+  double state_scale = 1.0;  // the model's states are carried as state_scale x
 };
 
 // Fourth-order Butterworth low-pass at w [rad/s] as two biquads, in states scaled so that every
@@ -211,7 +211,9 @@ void SimulateImpact(const Rig& rig, double t0, double T, double P, const Eigen::
 }  // namespace
 
 std::string HammerTestOptions::Validate() const {
-  auto bad = [](const char* field, double v, const char* rule) { return fmt::format("{} = {} violates {}", field, v, rule); };
+  auto bad = [](const char* field, double v, const char* rule) {
+    return fmt::format("{} = {} violates {}", field, v, rule);
+  };
   if (impacts.empty()) return "impacts is empty; expected one or more of x, y, z";
   for (size_t i = 0; i < impacts.size(); ++i) {
     if (impacts[i] != 'x' && impacts[i] != 'y' && impacts[i] != 'z')
@@ -220,7 +222,8 @@ std::string HammerTestOptions::Validate() const {
       if (impacts[j] == impacts[i]) return fmt::format("impacts lists '{}' twice", impacts[i]);
   }
   if (averages < 1 || averages > 10000) return bad("averages", averages, "1 <= averages <= 10000");
-  if (!(sample_rate_hz > 0) || !std::isfinite(sample_rate_hz)) return bad("sample_rate_hz", sample_rate_hz, "sample_rate_hz > 0");
+  if (!(sample_rate_hz > 0) || !std::isfinite(sample_rate_hz))
+    return bad("sample_rate_hz", sample_rate_hz, "sample_rate_hz > 0");
   if (block_size < 16 || block_size % 2 != 0 || block_size > (1 << 22))
     return bad("block_size", block_size, "block_size even, 16 <= block_size <= 4194304");
   if (lines < 1 || 2 * lines >= block_size)
@@ -240,7 +243,8 @@ std::string HammerTestOptions::Validate() const {
     return bad("pulse_duration_spread", pulse_duration_spread, "0 <= pulse_duration_spread <= 0.3");
   if (!(blow_deviation_deg >= 0 && blow_deviation_deg <= 30))
     return bad("blow_deviation_deg", blow_deviation_deg, "0 <= blow_deviation_deg <= 30");
-  if (!(force_noise_n >= 0) || !std::isfinite(force_noise_n)) return bad("force_noise_n", force_noise_n, "force_noise_n >= 0");
+  if (!(force_noise_n >= 0) || !std::isfinite(force_noise_n))
+    return bad("force_noise_n", force_noise_n, "force_noise_n >= 0");
   if (!(accel_noise >= 0) || !std::isfinite(accel_noise)) return bad("accel_noise", accel_noise, "accel_noise >= 0");
   if (!(force_window_pre_s >= 0) || !(force_window_post_s > 0) || !(force_window_taper_s >= 0) ||
       2 * force_window_taper_s > force_window_pre_s + force_window_post_s)
@@ -278,6 +282,7 @@ FrfData SimulateHammerTest(const ChainModel& model, const HammerTestOptions& opt
   return SimulateHammerTest(model, AssembleMbk(model, params, StartValues(params)), options, records);
 }
 
+// NOLINTNEXTLINE(readability-function-size): over the 80 lines of the house rule; to be split along its steps
 FrfData SimulateHammerTest(const ChainModel& model, const Mbk& mbk, const HammerTestOptions& o,
                            std::vector<ImpactRecord>* records) {
   if (std::string e = o.Validate(); !e.empty()) throw InputError("", 0, "options", e);
@@ -345,7 +350,8 @@ FrfData SimulateHammerTest(const ChainModel& model, const Mbk& mbk, const Hammer
     for (int avg = 0; avg < o.averages; ++avg) {
       Gaussian g(SplitMix64(o.seed ^ SplitMix64(static_cast<std::uint64_t>(dir) * 1000003ULL + avg)));
       const double P = o.peak_force_n * std::max(0.1, 1.0 + o.peak_force_spread * g.Next());
-      const double T = o.pulse_duration_s * std::clamp(1.0 + o.pulse_duration_spread * g.Next(), 0.2, 1.0 + 3 * o.pulse_duration_spread);
+      const double T = o.pulse_duration_s *
+                       std::clamp(1.0 + o.pulse_duration_spread * g.Next(), 0.2, 1.0 + 3 * o.pulse_duration_spread);
       // Rayleigh angle with E[theta^2] = deviation_rms^2, uniform azimuth.
       const double theta = deviation_rms / std::sqrt(2.0) * std::sqrt(-2.0 * std::log(g.Uniform()));
       const double phi = 2.0 * kPi * g.Uniform();
@@ -435,9 +441,10 @@ FrfData SimulateHammerTest(const ChainModel& model, const Mbk& mbk, const Hammer
   if (tau > 0) {
     h.emplace_back("exp_window_tau_s", fmt::format("{:.6g}", tau));
     if (correct)
-      h.emplace_back("exp_window_correction",
-                     "applied (H1 impulse response multiplied by exp(+t/tau) before the FFT, t the lag; the last quarter "
-                     "of the block taken as negative lags)");
+      h.emplace_back(
+          "exp_window_correction",
+          "applied (H1 impulse response multiplied by exp(+t/tau) before the FFT, t the lag; the last quarter "
+          "of the block taken as negative lags)");
     else
       h.emplace_back("exp_window_correction",
                      fmt::format("none (every pole's decay rate is increased by 1/tau = {:.6g} 1/s{})", 1.0 / tau,
@@ -463,21 +470,24 @@ FrfData SimulateHammerTest(const ChainModel& model, const Mbk& mbk, const Hammer
   } else {
     h.emplace_back("coherence", "ordinary coherence force -> response channel, windowed spectra over the averages");
   }
-  h.emplace_back("source", fmt::format("synthetic virtual hammer test (identify simulate: exact state-space response of "
-                                       "model '{}', anti-aliasing, sensor noise, seed {})",
-                                       model.name, o.seed));
+  h.emplace_back("source",
+                 fmt::format("synthetic virtual hammer test (identify simulate: exact state-space response of "
+                             "model '{}', anti-aliasing, sensor noise, seed {})",
+                             model.name, o.seed));
   h.emplace_back("simulation_model", model.source_file.empty() ? model.name : model.source_file);
   h.emplace_back("simulation_seed", std::to_string(o.seed));
   h.emplace_back("simulation_noise", fmt::format("white Gaussian per analyser sample: force {:.4g} N RMS, each "
                                                  "acceleration channel {:.4g} m/s^2 RMS",
                                                  o.force_noise_n, o.accel_noise));
-  h.emplace_back("simulation_anti_aliasing",
-                 fmt::format("analog 4th-order Butterworth at {:.6g} Hz, then a linear-phase Kaiser FIR ({} taps) on the {:.6g} Hz "
-                             "simulation grid, flat to {:.6g} Hz, -{:.0f} dB from {:.6g} Hz; the same on force and response",
-                             o.sample_rate_hz * rig.q / 8.0, rig.taps.size(), o.sample_rate_hz * rig.q, pass, kAttenuationDb, stop));
-  const Eigen::Vector3d ang = Eigen::Vector3d(model.observation.sensor_angle_x.start,
-                                              model.observation.sensor_angle_y.start,
-                                              model.observation.sensor_angle_z.start);
+  h.emplace_back(
+      "simulation_anti_aliasing",
+      fmt::format(
+          "analog 4th-order Butterworth at {:.6g} Hz, then a linear-phase Kaiser FIR ({} taps) on the {:.6g} Hz "
+          "simulation grid, flat to {:.6g} Hz, -{:.0f} dB from {:.6g} Hz; the same on force and response",
+          o.sample_rate_hz * rig.q / 8.0, rig.taps.size(), o.sample_rate_hz * rig.q, pass, kAttenuationDb, stop));
+  const Eigen::Vector3d ang =
+      Eigen::Vector3d(model.observation.sensor_angle_x.start, model.observation.sensor_angle_y.start,
+                      model.observation.sensor_angle_z.start);
   if (!mbk.R_sensor.isIdentity(0.0))
     h.emplace_back("simulation_sensor_rotation",
                    fmt::format("accelerometer axes rotated R = Rz Ry Rx, angles ({:.6g}, {:.6g}, {:.6g}) rad: the "

@@ -1,11 +1,11 @@
 #include "identify/simulate/state_space.hpp"
 
-#include "identify/common/dense_decompositions.hpp"
+#include <fmt/format.h>
 #include <algorithm>
 #include <cassert>
 #include <cmath>
-#include <fmt/format.h>
 #include <numbers>
+#include "identify/common/dense_decompositions.hpp"
 
 #include "identify/modal/poles.hpp"
 #include "identify/model/parameters.hpp"

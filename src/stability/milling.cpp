@@ -52,8 +52,10 @@ Eigen::Matrix2d DirectionalCoefficients(const MillingConditions& cut) {
   const double kr = cut.kr;
   auto at = [kr](double p) {
     Eigen::Matrix2d a;
-    a << 0.5 * (std::cos(2 * p) - 2 * kr * p + kr * std::sin(2 * p)), 0.5 * (-std::sin(2 * p) - 2 * p + kr * std::cos(2 * p)),
-        0.5 * (-std::sin(2 * p) + 2 * p + kr * std::cos(2 * p)), 0.5 * (-std::cos(2 * p) - 2 * kr * p - kr * std::sin(2 * p));
+    a << 0.5 * (std::cos(2 * p) - 2 * kr * p + kr * std::sin(2 * p)),
+        0.5 * (-std::sin(2 * p) - 2 * p + kr * std::cos(2 * p)),
+        0.5 * (-std::sin(2 * p) + 2 * p + kr * std::cos(2 * p)),
+        0.5 * (-std::cos(2 * p) - 2 * kr * p - kr * std::sin(2 * p));
     return a;
   };
   return at(cut.exit_rad()) - at(cut.entry_rad());

@@ -53,7 +53,7 @@ void ApplyInterval(const CuttingStructure& s, const IntervalMap& map, int m, con
 
 std::complex<double> LargestEigenvalue(const Eigen::MatrixXd& Phi) {
   Eigen::EigenSolver<Eigen::MatrixXd> es(Phi, false);
-  const Eigen::VectorXcd ev = es.eigenvalues();
+  const Eigen::VectorXcd& ev = es.eigenvalues();
   Eigen::Index k = 0;
   ev.cwiseAbs().maxCoeff(&k);
   return ev[k];
@@ -115,7 +115,8 @@ CriticalDepth SemiDiscretizationDepth(const CuttingStructure& s, const MillingCo
     lo = a, f_lo = fa, mu_lo = mu_hi;
     for (hi = a * step; (f_hi = f(hi, &mu_hi)) < 0; step *= step, hi = lo * step) {
       lo = hi, f_lo = f_hi, mu_lo = mu_hi;
-      if (hi > 1.0 || out.evaluations >= options.max_evaluations) return out.depth_m = kInf, out.multiplier = mu_hi, out;
+      if (hi > 1.0 || out.evaluations >= options.max_evaluations)
+        return out.depth_m = kInf, out.multiplier = mu_hi, out;
     }
   }
   // Illinois: regula falsi that halves the weight of an end kept twice.
@@ -151,7 +152,8 @@ double ChatterFrequency(std::complex<double> multiplier, double tau, double near
 
 StabilityBoundary SemiDiscretizationLobes(const CuttingStructure& s, const MillingConditions& cut,
                                           const std::vector<double>& rpm, const std::vector<double>& hints_m,
-                                          const std::vector<double>& near_hz, const SemiDiscretizationOptions& options) {
+                                          const std::vector<double>& near_hz,
+                                          const SemiDiscretizationOptions& options) {
   const std::vector<Eigen::Matrix2d> H = PeriodicDirectionalMatrix(cut, std::max(2, options.intervals));
   StabilityBoundary out;
   out.rpm = rpm;

@@ -18,7 +18,8 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 bool IsMachineParameter(ParameterKind kind) {
-  return kind != ParameterKind::kSensorAngle && kind != ParameterKind::kWindowDecay && kind != ParameterKind::kBlowAngle;
+  return kind != ParameterKind::kSensorAngle && kind != ParameterKind::kWindowDecay &&
+         kind != ParameterKind::kBlowAngle;
 }
 
 /// The machine parameters of the covariance: index into params and into the covariance.
@@ -102,7 +103,8 @@ void ZeroOrderBand(const ChainModel& model, const std::vector<ParameterInfo>& pa
     const double h = Step(params[static_cast<size_t>(p)], values[p], cov[c].sigma);
     Eigen::VectorXd up = values, down = values;
     up[p] += h, down[p] -= h;
-    const StabilityBoundary bu = ZeroOrderAt(model, params, up, omega, o), bd = ZeroOrderAt(model, params, down, omega, o);
+    const StabilityBoundary bu = ZeroOrderAt(model, params, up, omega, o),
+                            bd = ZeroOrderAt(model, params, down, omega, o);
     for (size_t i = 0; i < o.rpm.size(); ++i) J(i, c) = (bu.depth_m[i] - bd.depth_m[i]) / (2 * h);
   }
   SetBand(J, SubCovariance(covariance, cov), r);
@@ -116,8 +118,7 @@ CuttingStructure StructureAt(const ChainModel& model, const std::vector<Paramete
 void SemiDiscretizationBand(const ChainModel& model, const std::vector<ParameterInfo>& params,
                             const Eigen::VectorXd& values, const StabilityOptions& o,
                             const std::vector<CovariantParameter>& cov, const FittedCovariance& covariance,
-                            const CuttingStructure& nominal,
-                            StabilityResult* r) {
+                            const CuttingStructure& nominal, StabilityResult* r) {
   std::vector<CuttingStructure> up(cov.size()), down(cov.size());
   std::vector<double> steps(cov.size());
   for (size_t c = 0; c < cov.size(); ++c) {
@@ -132,7 +133,9 @@ void SemiDiscretizationBand(const ChainModel& model, const std::vector<Parameter
   ParallelFor(static_cast<int>(o.rpm.size()), o.sd.threads, [&](int i) {
     const double a = r->boundary.depth_m[static_cast<size_t>(i)], n = o.rpm[static_cast<size_t>(i)];
     if (!std::isfinite(a)) return;
-    auto f = [&](const CuttingStructure& s, double depth) { return std::log(std::abs(CriticalMultiplier(s, o.cut, H, n, depth))); };
+    auto f = [&](const CuttingStructure& s, double depth) {
+      return std::log(std::abs(CriticalMultiplier(s, o.cut, H, n, depth)));
+    };
     const double da = 1e-3 * a;
     const double slope = (f(nominal, a + da) - f(nominal, a - da)) / (2 * da);
     if (!(slope > 0)) return;
@@ -191,12 +194,16 @@ StabilityResult ModelStability(const ChainModel& model, const StabilityOptions& 
     r.band_method = "none: the model carries no covariance of its machine parameters (fit it to get one)";
   } else if (o.method == StabilityMethod::kZeroOrder) {
     ZeroOrderBand(model, params, values, omega, o, cov, covariance, &r);
-    r.band_method = fmt::format("linearisation of the fit's covariance ({} machine parameters, central differences "
-                                "of half a standard deviation): depth +- 1.96 sd", cov.size());
+    r.band_method = fmt::format(
+        "linearisation of the fit's covariance ({} machine parameters, central differences "
+        "of half a standard deviation): depth +- 1.96 sd",
+        cov.size());
   } else {
     SemiDiscretizationBand(model, params, values, o, cov, covariance, structure, &r);
-    r.band_method = fmt::format("linearisation of the fit's covariance ({} machine parameters; implicit function "
-                                "rho(a, theta) = 1, central differences): depth +- 1.96 sd", cov.size());
+    r.band_method = fmt::format(
+        "linearisation of the fit's covariance ({} machine parameters; implicit function "
+        "rho(a, theta) = 1, central differences): depth +- 1.96 sd",
+        cov.size());
   }
   Finish(&r);
   return r;

@@ -65,7 +65,9 @@ TipReceptance ModelTipReceptanceOn(const Mbk& mbk, const ModalSolution& solution
   t.omega = omega;
   t.G = ModelTipReceptance(mbk, solution, omega);
   t.source = "model";
-  t.evaluate = [mbk, solution](double w) { return ModelTipReceptance(mbk, solution, Eigen::VectorXd::Constant(1, w))[0]; };
+  t.evaluate = [mbk, solution](double w) {
+    return ModelTipReceptance(mbk, solution, Eigen::VectorXd::Constant(1, w))[0];
+  };
   return t;
 }
 
@@ -80,7 +82,8 @@ TipReceptance MeasuredTipReceptance(const FrfData& data) {
       if (index[a][b] < 0)
         throw InputError(data.file, 0, "--frf",
                          fmt::format("the measurement has no channel {} (the stability analysis needs Hxx, Hxy, Hyx "
-                                     "and Hyy at the tool tip)", names[a][b]));
+                                     "and Hyy at the tool tip)",
+                                     names[a][b]));
     }
   TipReceptance t;
   t.source = data.file;

@@ -14,9 +14,9 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 
 /// One eigenvalue branch at one chatter frequency: its critical depth and phase.
 struct LobePoint {
-  double omega = 0;    ///< w_c [rad/s]
-  double depth = kInf; ///< a_lim [m]; inf where no chatter is possible (Re mu <= 0)
-  double eps = 0;      ///< pi - 2 atan(kappa) [rad], the phase of the wave left by the last tooth
+  double omega = 0;     ///< w_c [rad/s]
+  double depth = kInf;  ///< a_lim [m]; inf where no chatter is possible (Re mu <= 0)
+  double eps = 0;       ///< pi - 2 atan(kappa) [rad], the phase of the wave left by the last tooth
 };
 
 /// Both branches over the grid, each continued from line to line (the eigenvalues are swapped
@@ -48,7 +48,8 @@ double LobeSpeed(const MillingConditions& cut, const LobePoint& p, int k) {
 }
 
 /// Lowers the boundary wherever the segment p -> q of lobe k passes over a requested speed.
-void LowerBoundary(const MillingConditions& cut, const LobePoint& p, const LobePoint& q, int k, StabilityBoundary* out) {
+void LowerBoundary(const MillingConditions& cut, const LobePoint& p, const LobePoint& q, int k,
+                   StabilityBoundary* out) {
   const double n1 = LobeSpeed(cut, p, k), n2 = LobeSpeed(cut, q, k);
   const auto first = std::lower_bound(out->rpm.begin(), out->rpm.end(), std::min(n1, n2));
   const auto last = std::upper_bound(first, out->rpm.end(), std::max(n1, n2));
@@ -65,7 +66,8 @@ void LowerBoundary(const MillingConditions& cut, const LobePoint& p, const LobeP
 }
 
 /// The lobes k whose segment p -> q can reach speeds in [lo, hi].
-std::pair<int, int> LobeRange(const MillingConditions& cut, const LobePoint& p, const LobePoint& q, double lo, double hi) {
+std::pair<int, int> LobeRange(const MillingConditions& cut, const LobePoint& p, const LobePoint& q, double lo,
+                              double hi) {
   auto k_at = [&](const LobePoint& x, double n) { return (60.0 * x.omega / (cut.teeth * n) - x.eps) / (2 * kPi); };
   const double k_min = std::min(k_at(p, hi), k_at(q, hi)), k_max = std::max(k_at(p, lo), k_at(q, lo));
   return {std::max(0, static_cast<int>(std::floor(k_min))), static_cast<int>(std::min(1e6, std::ceil(k_max)))};
@@ -84,13 +86,14 @@ Eigen::Vector2cd OrientedFrfEigenvalues(const Eigen::Matrix2d& alpha, const Eige
   const std::complex<double> det = G0(0, 0) * G0(1, 1) - G0(0, 1) * G0(1, 0);
   const std::complex<double> root = std::sqrt(half_trace * half_trace - det);
   // The larger root without cancellation; the other from the product of the roots.
-  const std::complex<double> big = std::abs(half_trace + root) >= std::abs(half_trace - root) ? half_trace + root
-                                                                                              : half_trace - root;
+  const std::complex<double> big =
+      std::abs(half_trace + root) >= std::abs(half_trace - root) ? half_trace + root : half_trace - root;
   const std::complex<double> small = big != 0.0 ? det / big : 0.0;
   return {big, small};
 }
 
-StabilityBoundary ZeroOrderLobes(const MillingConditions& cut, const TipReceptance& tip, const std::vector<double>& rpm) {
+StabilityBoundary ZeroOrderLobes(const MillingConditions& cut, const TipReceptance& tip,
+                                 const std::vector<double>& rpm) {
   StabilityBoundary out;
   out.rpm = rpm;
   out.depth_m.assign(rpm.size(), kInf);
@@ -129,8 +132,10 @@ double ZeroOrderMinimumDepth(const MillingConditions& cut, const TipReceptance& 
     double c = b - g * (b - a), d = a + g * (b - a);
     double fc = LargestRealEigenvalue(alpha, tip.At(c)), fd = LargestRealEigenvalue(alpha, tip.At(d));
     for (int it = 0; it < 80 && b - a > 1e-13 * b; ++it) {
-      if (fc > fd) b = d, d = c, fd = fc, c = b - g * (b - a), fc = LargestRealEigenvalue(alpha, tip.At(c));
-      else a = c, c = d, fc = fd, d = a + g * (b - a), fd = LargestRealEigenvalue(alpha, tip.At(d));
+      if (fc > fd)
+        b = d, d = c, fd = fc, c = b - g * (b - a), fc = LargestRealEigenvalue(alpha, tip.At(c));
+      else
+        a = c, c = d, fc = fd, d = a + g * (b - a), fd = LargestRealEigenvalue(alpha, tip.At(d));
     }
     const double w = 0.5 * (a + b), re = LargestRealEigenvalue(alpha, tip.At(w));
     if (re > best_re) best_re = re, w_best = w;
@@ -156,7 +161,8 @@ std::vector<int> StablePockets(const StabilityBoundary& boundary, int count) {
         d[static_cast<size_t>(i)] > d[static_cast<size_t>(j)])
       peaks.push_back(i);
   }
-  std::sort(peaks.begin(), peaks.end(), [&](int a, int b) { return d[static_cast<size_t>(a)] > d[static_cast<size_t>(b)]; });
+  std::sort(peaks.begin(), peaks.end(),
+            [&](int a, int b) { return d[static_cast<size_t>(a)] > d[static_cast<size_t>(b)]; });
   if (static_cast<int>(peaks.size()) > count) peaks.resize(static_cast<size_t>(count));
   return peaks;
 }

@@ -9,9 +9,9 @@
 
 #include "identify/cli/cli.hpp"
 #include "identify/compare/compare.hpp"
+#include "identify/estimation/modal_estimation.hpp"
 #include "identify/fit/refine.hpp"
 #include "identify/measurement/frf_file.hpp"
-#include "identify/estimation/modal_estimation.hpp"
 #include "identify/model/model_io.hpp"
 
 namespace identify {

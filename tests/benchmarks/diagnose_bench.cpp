@@ -21,7 +21,13 @@ void BM_DiagnoseDroopRein(benchmark::State& state) {
   state.counters["candidates"] = static_cast<double>(result.effects.size());
   state.SetLabel(std::string("verdict ") + ToString(result.verdict));
 }
-BENCHMARK(BM_DiagnoseDroopRein)->Arg(1)->Arg(2)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime()->MeasureProcessCPUTime();
+BENCHMARK(BM_DiagnoseDroopRein)
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kSecond)
+    ->Iterations(1)
+    ->UseRealTime()
+    ->MeasureProcessCPUTime();
 
 }  // namespace
 }  // namespace identify

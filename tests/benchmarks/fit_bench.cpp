@@ -3,9 +3,9 @@
 #include <benchmark/benchmark.h>
 
 #include "fit/local_solvers.hpp"
+#include "identify/estimation/modal_estimation.hpp"
 #include "identify/fit/fit.hpp"
 #include "identify/measurement/frf_file.hpp"
-#include "identify/estimation/modal_estimation.hpp"
 #include "identify/model/model_io.hpp"
 #include "support/synthetic_fit_data.hpp"
 
@@ -20,7 +20,8 @@ ChainModel Truth() {
   ChainModel t = Model();
   const double k[5] = {1.15e11, 3.7e9, 4.0e8, 1.8e9, 1.16e9};
   const double b[5] = {1.5e7, 2.8e6, 1.07e5, 1.67e5, 2.05e5};
-  for (int i = 0; i < 5; ++i) t.dofs[static_cast<size_t>(i)].stiffness.start = k[i], t.dofs[static_cast<size_t>(i)].damping.start = b[i];
+  for (int i = 0; i < 5; ++i)
+    t.dofs[static_cast<size_t>(i)].stiffness.start = k[i], t.dofs[static_cast<size_t>(i)].damping.start = b[i];
   return t;
 }
 const FitData& Data() {

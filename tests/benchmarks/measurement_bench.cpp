@@ -2,10 +2,10 @@
 // and the parts: the pLSCF diagram alone, the readers and writers.
 #include <benchmark/benchmark.h>
 
-#include "identify/measurement/frf_csv.hpp"
-#include "identify/measurement/frf_file.hpp"
 #include "identify/estimation/modal_estimation.hpp"
 #include "identify/estimation/plscf.hpp"
+#include "identify/measurement/frf_csv.hpp"
+#include "identify/measurement/frf_file.hpp"
 #include "identify/measurement/uff58.hpp"
 #include "support/synthetic_frf.hpp"
 
@@ -41,8 +41,8 @@ BENCHMARK(BM_EstimateModesDroopRein)->Arg(40)->Arg(20)->Unit(benchmark::kMillise
 
 // The same on synthetic data (five modes, 2 % noise, the coherence it implies).
 void BM_EstimateModesSynthetic(benchmark::State& state) {
-  const FrfData data =
-      testing::MakePointFrf(testing::ReferenceMachineModes(), testing::AnalyserLines(static_cast<int>(state.range(0))), 0.02);
+  const FrfData data = testing::MakePointFrf(testing::ReferenceMachineModes(),
+                                             testing::AnalyserLines(static_cast<int>(state.range(0))), 0.02);
   ModalEstimationOptions o;
   o.band_lo_hz = data.freq_hz[0];
   o.band_hi_hz = data.freq_hz[data.num_lines() - 1];

@@ -13,9 +13,7 @@
 namespace identify {
 namespace {
 
-Eigen::VectorXd Lines(int count) {
-  return AngularFrequencies(Eigen::VectorXd::LinSpaced(count, 0.625, 0.625 * count));
-}
+Eigen::VectorXd Lines(int count) { return AngularFrequencies(Eigen::VectorXd::LinSpaced(count, 0.625, 0.625 * count)); }
 
 void RunEvaluation(benchmark::State& state, const ChainModel& model, int lines) {
   const auto params = ListParameters(model);

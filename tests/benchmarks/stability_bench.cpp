@@ -56,7 +56,8 @@ void BM_SemiDiscretization200Speeds(benchmark::State& state) {
   const StabilityBoundary zoa = ZeroOrderLobes(kSlotting, tip, rpm);
   SemiDiscretizationOptions o;
   o.threads = 2;
-  for (auto _ : state) benchmark::DoNotOptimize(SemiDiscretizationLobes(s, kSlotting, rpm, zoa.depth_m, zoa.chatter_hz, o));
+  for (auto _ : state)
+    benchmark::DoNotOptimize(SemiDiscretizationLobes(s, kSlotting, rpm, zoa.depth_m, zoa.chatter_hz, o));
   state.counters["states"] = s.num_states();
   state.counters["intervals"] = o.intervals;
 }

@@ -42,8 +42,7 @@ const BadInput kBadModels[] = {
     {"model_unknown_key.json", 0, "dofs[2].stiffness",
      "missing; this field is required (found 'stifness': a misspelling?)"},
     {"model_unknown_optional_key.json", 0, "bodies[3].descripton", "unknown key; did you mean 'description'?"},
-    {"model_bounds_lower_above_upper.json", 0, "dofs[2].damping.lower",
-     "lower bound 7.3e+06 is above upper bound 730"},
+    {"model_bounds_lower_above_upper.json", 0, "dofs[2].damping.lower", "lower bound 7.3e+06 is above upper bound 730"},
     {"model_number_overflow.json", 23, "",
      "not valid JSON: the number 7.8e400 is beyond the range of a double (magnitude up to 1.8e308)"},
     {"model_truncated.json", 32, "",
@@ -57,7 +56,8 @@ const BadInput kBadMeasurements[] = {
      "truncated file?)"},
     {"frf_truncated_lines.csv", 29, "lines",
      "the header says 800 lines but the file holds 3 data rows: truncated file?"},
-    {"frf_wrong_column_count.csv", 29, "", "expected 19 comma-separated fields (as in the column header row), found 20"},
+    {"frf_wrong_column_count.csv", 29, "",
+     "expected 19 comma-separated fields (as in the column header row), found 20"},
     {"frf_not_a_number.csv", 28, "Hyx_re", "\"1;2e-7\" is not a number"},
     {"frf_nan.csv", 31, "Hzx_re", "\"NaN\" is not a finite number (NaN and Inf are not allowed)"},
     {"frf_infinity.csv", 27, "Hxx_im", "\"-inf\" is not a finite number (NaN and Inf are not allowed)"},
@@ -92,7 +92,8 @@ std::string FirstError(const std::string& err) {
   if (at == std::string::npos) return "(no error in: " + err + ")";
   const size_t begin = err.rfind('\n', at);
   const size_t end = err.find('\n', at);
-  return err.substr(begin == std::string::npos ? 0 : begin + 1, end == std::string::npos ? std::string::npos : end - begin - 1);
+  return err.substr(begin == std::string::npos ? 0 : begin + 1,
+                    end == std::string::npos ? std::string::npos : end - begin - 1);
 }
 
 void ExpectTextError(const std::vector<std::string>& args, const BadInput& b) {

@@ -27,7 +27,8 @@ TEST(CheckCommand, JsonHasTheSpecsMatricesAndModes) {
       EXPECT_TRUE(reference::EqualToPrintedDigits(j["Kp"][r_][c].get<double>(), reference::DroopReinSpec::kKp[r_][c]));
     }
   ASSERT_EQ(j["modes"].size(), 5u);
-  for (size_t i = 1; i < 5; ++i) EXPECT_GE(j["modes"][i]["f_hz"].get<double>(), j["modes"][i - 1]["f_hz"].get<double>());
+  for (size_t i = 1; i < 5; ++i)
+    EXPECT_GE(j["modes"][i]["f_hz"].get<double>(), j["modes"][i - 1]["f_hz"].get<double>());
   const std::string dir = j["modes"][0]["dominant_direction"];
   EXPECT_TRUE(dir == "x" || dir == "y" || dir == "z");
 }

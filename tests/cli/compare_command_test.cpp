@@ -35,9 +35,10 @@ TEST(CompareCommand, PatternsOnlyOnTheShippedVariants) {
 }
 
 TEST(CompareCommand, JsonOfTwoChains) {
-  const CliRun r = RunIdentify({"compare", SourcePath("models/variants/chain5_paper.json"),
-                                SourcePath("models/variants/chain4_rigid_crossbeam.json"),
-                                SourcePath("measurements/droop_rein/frf.csv"), "--json", "--starts", "2", "--folds", "3"});
+  const CliRun r =
+      RunIdentify({"compare", SourcePath("models/variants/chain5_paper.json"),
+                   SourcePath("models/variants/chain4_rigid_crossbeam.json"),
+                   SourcePath("measurements/droop_rein/frf.csv"), "--json", "--starts", "2", "--folds", "3"});
   ASSERT_EQ(r.status, 0) << r.err << r.out;
   const auto j = nlohmann::json::parse(r.out);
   ASSERT_EQ(j["ranking"].size(), 2u);
@@ -51,9 +52,14 @@ TEST(CompareCommand, JsonOfTwoChains) {
 TEST(CompareCommand, OutFolderHoldsTheJsonDocumentAndTheReport) {
   const std::filesystem::path dir = std::filesystem::temp_directory_path() / "identify_compare_out_test";
   std::filesystem::remove_all(dir);
-  const std::vector<std::string> base = {"compare", SourcePath("models/variants/chain5_paper.json"),
+  const std::vector<std::string> base = {"compare",
+                                         SourcePath("models/variants/chain5_paper.json"),
                                          SourcePath("models/variants/chain4_rigid_crossbeam.json"),
-                                         SourcePath("measurements/droop_rein/frf.csv"), "--starts", "2", "--folds", "3"};
+                                         SourcePath("measurements/droop_rein/frf.csv"),
+                                         "--starts",
+                                         "2",
+                                         "--folds",
+                                         "3"};
   std::vector<std::string> args = base;
   for (const char* a : {"-o", dir.c_str(), "--json"}) args.push_back(a);
   const CliRun r = RunIdentify(args);
@@ -86,10 +92,12 @@ TEST(CompareCommand, OutFolderHoldsTheJsonDocumentAndTheReport) {
 }
 
 TEST(CompareCommand, TooFewFilesIsExitTwo) {
-  const CliRun r = RunIdentify({"compare", SourcePath("models/droop_rein.json"), SourcePath("measurements/droop_rein/frf.csv")});
+  const CliRun r =
+      RunIdentify({"compare", SourcePath("models/droop_rein.json"), SourcePath("measurements/droop_rein/frf.csv")});
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.err.find("error: field 'FILES'"), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("expected two or more model files and then the FRF file, found 2 files"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("expected two or more model files and then the FRF file, found 2 files"), std::string::npos)
+      << r.err;
 }
 
 TEST(CompareCommand, AModelOfAnotherMeasurementPointIsExitTwo) {
@@ -102,7 +110,8 @@ TEST(CompareCommand, AModelOfAnotherMeasurementPointIsExitTwo) {
   text.replace(text.find(from), from.size(), "\"position\": [2.120, 0.340, 2.500]");
   const std::string moved = (dir / "moved_p.json").string();
   std::ofstream(moved) << text;
-  const CliRun r = RunIdentify({"compare", SourcePath("models/droop_rein.json"), moved, SourcePath("measurements/droop_rein/frf.csv")});
+  const CliRun r = RunIdentify(
+      {"compare", SourcePath("models/droop_rein.json"), moved, SourcePath("measurements/droop_rein/frf.csv")});
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.err.find(moved + ": error: field 'measurement_point': the measurement point is at (2.12, 0.34, 2.5) m"),
             std::string::npos)
@@ -111,13 +120,16 @@ TEST(CompareCommand, AModelOfAnotherMeasurementPointIsExitTwo) {
 }
 
 TEST(CompareCommand, BadFilesAndOptionsAreExitTwo) {
-  const std::string a = SourcePath("models/variants/chain5_paper.json"), b = SourcePath("models/variants/chain4_rigid_crossbeam.json");
+  const std::string a = SourcePath("models/variants/chain5_paper.json"),
+                    b = SourcePath("models/variants/chain4_rigid_crossbeam.json");
   const CliRun missing = RunIdentify({"compare", a, b, "/nonexistent.csv"});
   EXPECT_EQ(missing.status, 2);
   EXPECT_NE(missing.err.find("/nonexistent.csv"), std::string::npos) << missing.err;
-  const CliRun bad_model = RunIdentify({"compare", a, "/nonexistent.json", SourcePath("measurements/droop_rein/frf.csv")});
+  const CliRun bad_model =
+      RunIdentify({"compare", a, "/nonexistent.json", SourcePath("measurements/droop_rein/frf.csv")});
   EXPECT_EQ(bad_model.status, 2);
-  EXPECT_NE(bad_model.err.find("/nonexistent.json: error: cannot open for reading"), std::string::npos) << bad_model.err;
+  EXPECT_NE(bad_model.err.find("/nonexistent.json: error: cannot open for reading"), std::string::npos)
+      << bad_model.err;
   const CliRun folds = RunIdentify({"compare", a, b, SourcePath("measurements/droop_rein/frf.csv"), "--folds", "1"});
   EXPECT_EQ(folds.status, 2);
   EXPECT_NE(folds.err.find("--folds 1 leaves nothing to fit"), std::string::npos) << folds.err;

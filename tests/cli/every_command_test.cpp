@@ -45,8 +45,9 @@ const Expected kUffError{kBadUff, 15, "record 12",
 
 // `identify stability MODEL` with a half-immersion down-milling cut and EXTRA after it.
 std::vector<std::string> Stability(const std::string& model, std::vector<std::string> extra = {}) {
-  std::vector<std::string> args = {"stability", model, "--teeth", "2", "--kt", "6e8", "--kr", "0.3",
-                                   "--entry-deg", "90", "--exit-deg", "180", "--speeds", "2000:8000", "--points", "20"};
+  std::vector<std::string> args = {"stability", model,       "--teeth",     "2",  "--kt",       "6e8",
+                                   "--kr",      "0.3",       "--entry-deg", "90", "--exit-deg", "180",
+                                   "--speeds",  "2000:8000", "--points",    "20"};
   args.insert(args.end(), extra.begin(), extra.end());
   return args;
 }
@@ -100,7 +101,8 @@ class EveryCommand : public ::testing::Test {
 
   // Each run refused with its error, every input as it was, nothing else written.
   void ExpectRefused(const std::vector<OverwriteRun>& runs) {
-    const std::string model_text = testing::ReadText(dir_ / "model.json"), frf_text = testing::ReadText(dir_ / "frf.csv");
+    const std::string model_text = testing::ReadText(dir_ / "model.json"),
+                      frf_text = testing::ReadText(dir_ / "frf.csv");
     const std::string force_text = testing::ReadText(dir_ / "force.csv");
     for (const auto& run : runs) {
       std::vector<std::string> args = run.args;
@@ -212,10 +214,14 @@ TEST_F(EveryCommand, NoCommandOverwritesAnInput) {
   const std::string model = dir_ / "model.json", frf = dir_ / "frf.csv";
   ExpectRefused({
       {{"modal", frf, "--stab", frf}, "--stab", frf, frf},
-      {{"diagnose", dir_ / "out/diagnosis.json", frf, "-o", dir_ / "out"}, "-o", dir_ / "out/diagnosis.json",
+      {{"diagnose", dir_ / "out/diagnosis.json", frf, "-o", dir_ / "out"},
+       "-o",
+       dir_ / "out/diagnosis.json",
        dir_ / "out/diagnosis.json"},
       {{"simulate", model, "-o", model}, "--output", model, model},
-      {{"simulate", model, "--force", dir_ / "force.csv", "-o", dir_ / "force.csv"}, "--output", dir_ / "force.csv",
+      {{"simulate", model, "--force", dir_ / "force.csv", "-o", dir_ / "force.csv"},
+       "--output",
+       dir_ / "force.csv",
        dir_ / "force.csv"},
       {{"export", model, "--format", "uff", "-o", model}, "--output", model, model},
   });

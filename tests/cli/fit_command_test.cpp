@@ -32,9 +32,8 @@ class FitCommand : public ::testing::Test {
     frf_ = testing::WriteExactFrf(dir_ / "frf.csv", truth, testing::Lines(1, 60, 0.25), {"Hxx", "Hyy"});
   }
   std::string Model(const json& k_tx, const json& k_ty) {
-    return testing::WriteModel(dir_ / "model.json",
-                               OneBodyModel({Translation("tx", {1, 0, 0}, k_tx, Range(60.0)),
-                                             Translation("ty", {0, 1, 0}, k_ty, Range(90.0))}));
+    return testing::WriteModel(dir_ / "model.json", OneBodyModel({Translation("tx", {1, 0, 0}, k_tx, Range(60.0)),
+                                                                  Translation("ty", {0, 1, 0}, k_ty, Range(90.0))}));
   }
   static json Parameter(const json& fit, const std::string& name) {
     for (const auto& p : fit["parameters"])
@@ -72,8 +71,15 @@ TEST_F(FitCommand, BoundsThatExcludeTheTruthAreReported) {
 TEST_F(FitCommand, ABudgetTooSmallIsNoConvergenceAndExitOne) {
   const std::vector<std::string> args = {testing::SourcePath("models/droop_rein.json"),
                                          testing::SourcePath("measurements/droop_rein/frf.csv"),
-                                         "-o", dir_ / "out", "--no-report", "--starts", "1",
-                                         "--max-evaluations", "2", "--max-iterations", "1"};
+                                         "-o",
+                                         dir_ / "out",
+                                         "--no-report",
+                                         "--starts",
+                                         "1",
+                                         "--max-evaluations",
+                                         "2",
+                                         "--max-iterations",
+                                         "1"};
   std::vector<std::string> json_args = args;
   json_args.push_back("--json");
   const CliRun r = RunIdentify(json_args);
@@ -133,8 +139,8 @@ TEST_F(FitCommand, NeverWritesTheReportOntoAnInputOrAnotherOutput) {
   EXPECT_NE(report.err.find("error: field '--report': output path '" + (dir_ / "link.csv") + "' is the input"),
             std::string::npos)
       << report.err;
-  const CliRun clash = RunIdentify(
-      {Model(Range(5e5), Range(2e6)), frf_, "-o", dir_ / "o2", "--report", dir_ / "o2/frf_fit.csv"});
+  const CliRun clash =
+      RunIdentify({Model(Range(5e5), Range(2e6)), frf_, "-o", dir_ / "o2", "--report", dir_ / "o2/frf_fit.csv"});
   EXPECT_EQ(clash.status, 2);
   EXPECT_NE(clash.err.find("error: field '--report': report path '" + (dir_ / "o2/frf_fit.csv") +
                            "' is where the fit writes 'frf_fit.csv'; choose another report path"),

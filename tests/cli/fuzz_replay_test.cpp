@@ -58,8 +58,9 @@ TEST(FuzzReplay, ModelJsonCorpusAndRegressions) {
 TEST(FuzzReplay, ShippedFilesKeepTheReadersContracts) {
   EXPECT_EQ(fuzz::ModelJsonTarget(ReadFileToString(testing::SourcePath("models/droop_rein.json"))), "");
   EXPECT_EQ(fuzz::FrfCsvTarget(ReadFileToString(testing::SourcePath("measurements/droop_rein/frf.csv"))), "");
-  EXPECT_EQ(fuzz::Uff58Target(ReadFileToString(testing::SourcePath("measurements/real/pyuff_beam/non_ascii_header.uff"))),
-            "");
+  EXPECT_EQ(
+      fuzz::Uff58Target(ReadFileToString(testing::SourcePath("measurements/real/pyuff_beam/non_ascii_header.uff"))),
+      "");
 }
 
 }  // namespace

@@ -120,8 +120,11 @@ class Interrupt : public ::testing::Test {
     int status = 0;
     ASSERT_EQ(::waitpid(pid_, &status, 0), pid_);
     pid_ = -1;
-    EXPECT_TRUE(WIFSIGNALED(status)) << "exit status " << WEXITSTATUS(status) << "\n" << testing::ReadText(dir_ / "stderr.txt");
-    if (WIFSIGNALED(status)) { EXPECT_EQ(WTERMSIG(status), sig); }
+    EXPECT_TRUE(WIFSIGNALED(status)) << "exit status " << WEXITSTATUS(status) << "\n"
+                                     << testing::ReadText(dir_ / "stderr.txt");
+    if (WIFSIGNALED(status)) {
+      EXPECT_EQ(WTERMSIG(status), sig);
+    }
   }
 
   void ExpectPreviousRunIntact() {
@@ -133,8 +136,14 @@ class Interrupt : public ::testing::Test {
 
   // A fit that runs long: many starts on one thread.
   std::vector<std::string> LongFit() const {
-    return {testing::SourcePath("models/droop_rein.json"), testing::SourcePath("measurements/droop_rein/frf.csv"),
-            "-o", dir_ / "out", "--starts", "100000", "--threads", "1"};
+    return {testing::SourcePath("models/droop_rein.json"),
+            testing::SourcePath("measurements/droop_rein/frf.csv"),
+            "-o",
+            dir_ / "out",
+            "--starts",
+            "100000",
+            "--threads",
+            "1"};
   }
 
   testing::TempDir dir_;
@@ -167,8 +176,8 @@ TEST_F(Interrupt, AnyKillWhileWritingLeavesThePreviousOutputs) {
     std::filesystem::remove(fifo);
     ASSERT_EQ(::mkfifo(fifo.c_str(), 0644), 0);
     out_.clear();
-    Start({testing::SourcePath("models/droop_rein.json"), testing::SourcePath("measurements/droop_rein/frf.csv"),
-           "-o", dir_ / "out", "--starts", "2", "--report", fifo});
+    Start({testing::SourcePath("models/droop_rein.json"), testing::SourcePath("measurements/droop_rein/frf.csv"), "-o",
+           dir_ / "out", "--starts", "2", "--report", fifo});
     ASSERT_TRUE(WaitForOutput("\nstarts: ")) << out_ << testing::ReadText(dir_ / "stderr.txt");
     KillAndReap(sig);
     ::close(out_fd_);

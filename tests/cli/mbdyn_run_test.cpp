@@ -67,7 +67,8 @@ struct MbdynRun {
 MbdynRun RunMbdyn(const std::string& mbdyn, const testing::TempDir& dir, const std::string& model_path,
                   const std::string& name) {
   const std::string mbd = dir / (name + ".mbd");
-  const auto exported = testing::RunIdentify({"export", model_path, "--format", "mbdyn", "--mbdyn-eigenanalysis", "-o", mbd});
+  const auto exported =
+      testing::RunIdentify({"export", model_path, "--format", "mbdyn", "--mbdyn-eigenanalysis", "-o", mbd});
   EXPECT_EQ(exported.status, 0) << exported.err;
   MbdynRun run;
   const std::string out = dir / name, log = dir / (name + ".log");
@@ -106,9 +107,9 @@ TEST(MbdynRun, ReferenceAndFittedModelsRunToTheirEndWithIdentifysPoles) {
     GTEST_SKIP() << "MBDyn is not installed: sh ../shared/tools/mbdyn/build.sh (MBDyn 1.7.3, about 15 minutes on "
                     "2 cores, into /opt/mbdyn), or put mbdyn on the PATH, or set IDENTIFY_MBDYN";
   testing::TempDir dir;
-  const auto fit = testing::RunIdentify({testing::SourcePath("models/droop_rein.json"),
-                                         testing::SourcePath("measurements/droop_rein/frf.csv"), "-o", dir / "fit",
-                                         "--no-report"});
+  const auto fit =
+      testing::RunIdentify({testing::SourcePath("models/droop_rein.json"),
+                            testing::SourcePath("measurements/droop_rein/frf.csv"), "-o", dir / "fit", "--no-report"});
   ASSERT_EQ(fit.status, 0) << fit.err;
   const std::vector<std::pair<std::string, std::string>> models = {
       {"reference", testing::SourcePath("models/droop_rein.json")}, {"fitted", dir / "fit/fitted_model.json"}};
@@ -117,7 +118,7 @@ TEST(MbdynRun, ReferenceAndFittedModelsRunToTheirEndWithIdentifysPoles) {
     EXPECT_EQ(run.status, 0) << name << ": MBDyn stopped:\n" << run.log;
     EXPECT_EQ(run.log.find("Max iterations"), std::string::npos) << run.log;
     EXPECT_NE(run.log.find("End of simulation"), std::string::npos) << name << " did not reach its final time:\n"
-                                                                     << run.log;
+                                                                    << run.log;
     ExpectSamePoles(LoadChainModelOrThrow(path), run.eigenvalues, 1e-6);
   }
 }

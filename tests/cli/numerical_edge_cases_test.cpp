@@ -55,8 +55,8 @@ class EdgeCases : public ::testing::Test {
 // A DOF without stiffness (k = 0, with a damper): a rigid-body motion. Its poles are 0 and
 // -b/m; the other DOF is untouched.
 TEST_F(EdgeCases, ZeroStiffnessIsARigidBodyMotionAtZeroHz) {
-  const json truth = OneBodyModel({Translation("tx", {1, 0, 0}, Fixed(0.0), Fixed(100.0)),
-                                   Translation("ty", {0, 1, 0}, Range(1e6), Range(100.0))});
+  const json truth = OneBodyModel(
+      {Translation("tx", {1, 0, 0}, Fixed(0.0), Fixed(100.0)), Translation("ty", {0, 1, 0}, Range(1e6), Range(100.0))});
   const std::string model = testing::WriteModel(dir_ / "model.json", truth);
   const json j = Check(model);
   EXPECT_EQ(j["modal_status"], "success");
@@ -77,9 +77,9 @@ TEST_F(EdgeCases, ZeroStiffnessIsARigidBodyMotionAtZeroHz) {
 
 // Without a damper either, the pole at 0 is double and defective: said so, the tool goes on.
 TEST_F(EdgeCases, AFreeDofWithoutDamperIsADefectivePoleWithANote) {
-  const std::string model = testing::WriteModel(
-      dir_ / "model.json", OneBodyModel({Translation("tx", {1, 0, 0}, Fixed(0.0), Fixed(0.0)),
-                                         Translation("ty", {0, 1, 0}, Range(1e6), Range(100.0))}));
+  const std::string model =
+      testing::WriteModel(dir_ / "model.json", OneBodyModel({Translation("tx", {1, 0, 0}, Fixed(0.0), Fixed(0.0)),
+                                                             Translation("ty", {0, 1, 0}, Range(1e6), Range(100.0))}));
   const json j = Check(model);
   EXPECT_EQ(j["modal_status"], "defective");
   EXPECT_EQ(j["modal_message"],
@@ -93,9 +93,9 @@ TEST_F(EdgeCases, TheFitOfAMachineWithAFreeDofFindsTheOtherDof) {
   const json truth = OneBodyModel({Translation("tx", {1, 0, 0}, Fixed(0.0), Fixed(100.0)),
                                    Translation("ty", {0, 1, 0}, Fixed(1.3e6), Fixed(150.0))});
   const std::string frf = testing::WriteExactFrf(dir_ / "frf.csv", truth, testing::Lines(1, 60, 0.25), {"Hxx", "Hyy"});
-  const std::string model = testing::WriteModel(
-      dir_ / "model.json", OneBodyModel({Translation("tx", {1, 0, 0}, Fixed(0.0), Range(100.0)),
-                                         Translation("ty", {0, 1, 0}, Range(1e6), Range(100.0))}));
+  const std::string model =
+      testing::WriteModel(dir_ / "model.json", OneBodyModel({Translation("tx", {1, 0, 0}, Fixed(0.0), Range(100.0)),
+                                                             Translation("ty", {0, 1, 0}, Range(1e6), Range(100.0))}));
   const CliRun r = RunIdentify({model, frf, "-o", dir_ / "out", "--starts", "4", "--no-report", "--json"});
   ASSERT_EQ(r.status, 0) << r.out << r.err;
   const json j = json::parse(r.out);
@@ -108,9 +108,9 @@ TEST_F(EdgeCases, TheFitOfAMachineWithAFreeDofFindsTheOtherDof) {
 // An overdamped joint (b^2 > 4 k m): two real poles, the closed form's.
 TEST_F(EdgeCases, AnOverdampedJointHasTwoRealPoles) {
   const double k = 1e6, b = 1e5;
-  const std::string model = testing::WriteModel(
-      dir_ / "model.json", OneBodyModel({Translation("tx", {1, 0, 0}, Range(k), Range(b)),
-                                         Translation("ty", {0, 1, 0}, Range(1e6), Range(100.0))}));
+  const std::string model =
+      testing::WriteModel(dir_ / "model.json", OneBodyModel({Translation("tx", {1, 0, 0}, Range(k), Range(b)),
+                                                             Translation("ty", {0, 1, 0}, Range(1e6), Range(100.0))}));
   const json j = Check(model);
   EXPECT_EQ(j["modal_status"], "success");
   ASSERT_EQ(j["modes"].size(), 3u);
@@ -126,12 +126,12 @@ TEST_F(EdgeCases, AnOverdampedJointHasTwoRealPoles) {
 // The fit of an overdamped joint: no resonance of it in the data, only the background its real
 // poles give; the receptance terms still find it.
 TEST_F(EdgeCases, TheFitFindsAnOverdampedJoint) {
-  const json truth = OneBodyModel({Translation("tx", {1, 0, 0}, Fixed(2e6), Fixed(8e4)),
-                                   Translation("ty", {0, 1, 0}, Fixed(1.3e6), Fixed(150.0))});
+  const json truth = OneBodyModel(
+      {Translation("tx", {1, 0, 0}, Fixed(2e6), Fixed(8e4)), Translation("ty", {0, 1, 0}, Fixed(1.3e6), Fixed(150.0))});
   const std::string frf = testing::WriteExactFrf(dir_ / "frf.csv", truth, testing::Lines(1, 60, 0.25), {"Hxx", "Hyy"});
-  const std::string model = testing::WriteModel(
-      dir_ / "model.json", OneBodyModel({Translation("tx", {1, 0, 0}, Range(1e6), Range(3e4)),
-                                         Translation("ty", {0, 1, 0}, Range(1e6), Range(100.0))}));
+  const std::string model =
+      testing::WriteModel(dir_ / "model.json", OneBodyModel({Translation("tx", {1, 0, 0}, Range(1e6), Range(3e4)),
+                                                             Translation("ty", {0, 1, 0}, Range(1e6), Range(100.0))}));
   const CliRun r = RunIdentify({model, frf, "-o", dir_ / "out", "--starts", "4", "--no-report", "--json"});
   ASSERT_EQ(r.status, 0) << r.out << r.err;
   const json j = json::parse(r.out);
@@ -144,19 +144,20 @@ TEST_F(EdgeCases, TheFitFindsAnOverdampedJoint) {
 // Two modes at one frequency (k/m equal for both DOFs): a double pole with two independent
 // mode shapes, along x and along y.
 TEST_F(EdgeCases, TwoModesAtOneFrequencyAreBothFound) {
-  const json truth = OneBodyModel({Translation("tx", {1, 0, 0}, Fixed(1e6), Fixed(100.0)),
-                                   Translation("ty", {0, 1, 0}, Fixed(1e6), Fixed(100.0))});
+  const json truth = OneBodyModel(
+      {Translation("tx", {1, 0, 0}, Fixed(1e6), Fixed(100.0)), Translation("ty", {0, 1, 0}, Fixed(1e6), Fixed(100.0))});
   const json j = Check(testing::WriteModel(dir_ / "truth.json", truth));
   EXPECT_EQ(j["modal_status"], "success");
   ASSERT_EQ(j["modes"].size(), 2u);
-  for (int i = 0; i < 2; ++i) EXPECT_NEAR(j["modes"][i]["f_hz"].get<double>(), Hz(std::sqrt(1e6 / kMass)), 1e-9);  // |s|
+  for (int i = 0; i < 2; ++i)
+    EXPECT_NEAR(j["modes"][i]["f_hz"].get<double>(), Hz(std::sqrt(1e6 / kMass)), 1e-9);  // |s|
   EXPECT_NE(j["modes"][0]["dominant_direction"], j["modes"][1]["dominant_direction"]);
 
   const std::string frf =
       testing::WriteExactFrf(dir_ / "frf.csv", truth, testing::Lines(1, 60, 0.25), {"Hxx", "Hyy"});  // Hyx = 0
-  const std::string model = testing::WriteModel(
-      dir_ / "model.json", OneBodyModel({Translation("tx", {1, 0, 0}, Range(5e5), Range(60.0)),
-                                         Translation("ty", {0, 1, 0}, Range(2e6), Range(200.0))}));
+  const std::string model =
+      testing::WriteModel(dir_ / "model.json", OneBodyModel({Translation("tx", {1, 0, 0}, Range(5e5), Range(60.0)),
+                                                             Translation("ty", {0, 1, 0}, Range(2e6), Range(200.0))}));
   const CliRun r = RunIdentify({model, frf, "-o", dir_ / "out", "--starts", "4", "--no-report", "--json"});
   ASSERT_EQ(r.status, 0) << r.out << r.err;
   const json fit = json::parse(r.out);
@@ -201,8 +202,8 @@ TEST_F(EdgeCases, AnAlmostSingularMassMatrixIsWarnedAndASingularOneRefused) {
 // with the reason (exit 1), and writes nothing.
 TEST_F(EdgeCases, AnUndampedModelAtAMeasuredResonanceIsRefusedWithTheReason) {
   const double resonance = Hz(std::sqrt(1e6 / kMass));
-  const json undamped = OneBodyModel({Translation("tx", {1, 0, 0}, Range(1e6), Fixed(0.0)),
-                                      Translation("ty", {0, 1, 0}, Range(4e6), Fixed(0.0))});
+  const json undamped = OneBodyModel(
+      {Translation("tx", {1, 0, 0}, Range(1e6), Fixed(0.0)), Translation("ty", {0, 1, 0}, Range(4e6), Fixed(0.0))});
   const std::string model = testing::WriteModel(dir_ / "undamped.json", undamped);
   const json c = Check(model);
   ASSERT_EQ(c["warnings"].size(), 2u);

@@ -65,7 +65,8 @@ class WriteFailure : public ::testing::Test {
 TEST_F(WriteFailure, AFolderThatCannotBeMadeExitsThreeAndLeavesNothing) {
   std::ofstream(dir_ / "file") << "a file where a folder should be";
   for (const char* format : {"modal", "statespace"}) {
-    const fs::path out = dir_ / "file" / "sub" / (std::string("model.") + (format == std::string("modal") ? "csv" : "mat"));
+    const fs::path out =
+        dir_ / "file" / "sub" / (std::string("model.") + (format == std::string("modal") ? "csv" : "mat"));
     ExpectIoFailure(format, out);
   }
   EXPECT_EQ(Entries(dir_), std::vector<std::string>{"file"});

@@ -108,8 +108,9 @@ TEST_F(AtomicFile, AWriteThatFailsHalfWayLeavesEveryOldFile) {
   }
   ::setrlimit(RLIMIT_FSIZE, &old_limit);
   std::signal(SIGXFSZ, old_handler);
-  EXPECT_EQ(message, (dir_ / "b").string() + ": error: cannot write: File too large (the previous file, if any, is "
-                                             "unchanged)");
+  EXPECT_EQ(message, (dir_ / "b").string() +
+                         ": error: cannot write: File too large (the previous file, if any, is "
+                         "unchanged)");
   EXPECT_EQ(ReadFileToString(dir_ / "a"), "old a");  // not "new a": the batch is all or nothing
   EXPECT_EQ(ReadFileToString(dir_ / "b"), "old b");
   EXPECT_EQ(Entries(), 2);
@@ -130,8 +131,9 @@ TEST_F(AtomicFile, WritesADeviceDirectlyAndReportsAFullOne) {
     WriteFileAtomically("/dev/full", "no room");  // writes fail with ENOSPC, as on a full disk
     FAIL() << "expected IoError";
   } catch (const IoError& e) {
-    EXPECT_EQ(Message(e), "/dev/full: error: cannot write: No space left on device (the previous file, if any, is "
-                          "unchanged)");
+    EXPECT_EQ(Message(e),
+              "/dev/full: error: cannot write: No space left on device (the previous file, if any, is "
+              "unchanged)");
   }
   EXPECT_TRUE(fs::is_character_file("/dev/full"));  // not replaced by a regular file
 }
@@ -165,13 +167,15 @@ TEST_F(AtomicFile, ReadsAnInputFileOrReportsWhyNot) {
   EXPECT_EQ(ReadInputFile(dir_ / "in.txt", &d), "contents");
   EXPECT_FALSE(ReadInputFile(dir_ / "missing.txt", &d));
   EXPECT_FALSE(ReadInputFile(dir_, &d));
-  EXPECT_EQ(d.ToString(), (dir_ / "missing.txt").string() + ": error: cannot open for reading: No such file or directory\n" +
-                              dir_.string() + ": error: is a directory, expected a file\n");
+  EXPECT_EQ(d.ToString(), (dir_ / "missing.txt").string() +
+                              ": error: cannot open for reading: No such file or directory\n" + dir_.string() +
+                              ": error: is a directory, expected a file\n");
   try {
     ReadFileToString(dir_ / "missing.txt");
     FAIL() << "expected InputError";
   } catch (const InputError& e) {
-    EXPECT_EQ(Message(e), (dir_ / "missing.txt").string() + ": error: cannot open for reading: No such file or directory");
+    EXPECT_EQ(Message(e),
+              (dir_ / "missing.txt").string() + ": error: cannot open for reading: No such file or directory");
   }
 }
 

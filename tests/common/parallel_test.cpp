@@ -16,7 +16,8 @@ TEST(ParallelFor, RunsEachIndexExactlyOnce) {
     for (int count : {0, 1, 3, 100}) {
       std::vector<std::atomic<int>> runs(static_cast<size_t>(count));
       ParallelFor(count, threads, [&](int i) { ++runs[static_cast<size_t>(i)]; });
-      for (int i = 0; i < count; ++i) EXPECT_EQ(runs[static_cast<size_t>(i)].load(), 1) << "i " << i << ", threads " << threads;
+      for (int i = 0; i < count; ++i)
+        EXPECT_EQ(runs[static_cast<size_t>(i)].load(), 1) << "i " << i << ", threads " << threads;
     }
   }
 }

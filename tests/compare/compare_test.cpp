@@ -4,9 +4,9 @@
 
 #include <filesystem>
 
+#include "identify/estimation/modal_estimation.hpp"
 #include "identify/fit/fit_data.hpp"
 #include "identify/measurement/frf_file.hpp"
-#include "identify/estimation/modal_estimation.hpp"
 #include "identify/model/parameters.hpp"
 #include "support/synthetic_fit_data.hpp"
 #include "support/test_models.hpp"
@@ -25,7 +25,7 @@ ChainModel WithValues(ChainModel m, const std::vector<std::pair<std::string, dou
 }
 
 const std::vector<std::pair<std::string, double>> kFive = {
-    {"k_theta", 1.15e11}, {"b_theta", 1.5e7}, {"k_beta", 3.7e9},  {"b_beta", 2.8e6},  {"k_alpha", 4.0e8},
+    {"k_theta", 1.15e11}, {"b_theta", 1.5e7}, {"k_beta", 3.7e9},  {"b_beta", 2.8e6},   {"k_alpha", 4.0e8},
     {"b_alpha", 1.07e5},  {"k_zeta", 1.8e9},  {"b_zeta", 1.67e5}, {"k_gamma", 1.16e9}, {"b_gamma", 2.05e5}};
 
 std::vector<std::string> Order(const Comparison& c) {
@@ -55,8 +55,12 @@ TEST(Compare, OnDataOfTheFiveRotationChainItWinsOverAReductionAndAnExtension) {
   EXPECT_EQ(five.parameters, 10);
   // The reduction predicts significantly worse, the extension's extra rotation is undetermined.
   for (const auto& r : c.ranking.order) {
-    if (c.models[static_cast<size_t>(r.index)].label == "four") { EXPECT_EQ(r.tier, RankTier::kWorsePrediction); }
-    if (c.models[static_cast<size_t>(r.index)].label == "six") { EXPECT_NE(r.tier, RankTier::kSupported); }
+    if (c.models[static_cast<size_t>(r.index)].label == "four") {
+      EXPECT_EQ(r.tier, RankTier::kWorsePrediction);
+    }
+    if (c.models[static_cast<size_t>(r.index)].label == "six") {
+      EXPECT_NE(r.tier, RankTier::kSupported);
+    }
   }
   EXPECT_EQ(c.ranking.recommendation.rfind("Keep five (10 parameters)", 0), 0u) << c.ranking.recommendation;
   // Every held-out fit ran, and the nested extension fits at least as well as the chain it holds.
@@ -79,7 +83,8 @@ TEST(Compare, OnDataWithAnExtraRotationTheChainThatHasItWins) {
   const ChainModel truth = WithValues(Variant("chain6_saddle_rx"), six);
   const FitData data = testing::MakeSyntheticFitData(truth, 0.01, 12);
   ASSERT_EQ(data.modes.size(), 6u);
-  const std::vector<ChainModel> models = {Variant("chain5_paper"), Variant("chain6_saddle_rx"), Variant("chain6_saddle_z")};
+  const std::vector<ChainModel> models = {Variant("chain5_paper"), Variant("chain6_saddle_rx"),
+                                          Variant("chain6_saddle_z")};
   const Comparison c = CompareModels(models, {"five", "six rx", "six z"}, data, Quick(), nullptr);
   EXPECT_EQ(Order(c).front(), "six rx") << c.ranking.recommendation;
   EXPECT_EQ(c.ranking.order.front().tier, RankTier::kSupported);
@@ -89,7 +94,8 @@ TEST(Compare, OnDataWithAnExtraRotationTheChainThatHasItWins) {
 
 TEST(Compare, TipPatternsAloneNeedNoFit) {
   const FitData data = testing::MakeSyntheticFitData(testing::DroopRein(), 0.0);
-  const Comparison c = CompareTipPatterns({Variant("chain3_rigid_spindle"), Variant("chain5_paper")}, {"three", "five"}, data);
+  const Comparison c =
+      CompareTipPatterns({Variant("chain3_rigid_spindle"), Variant("chain5_paper")}, {"three", "five"}, data);
   ASSERT_EQ(c.models.size(), 2u);
   EXPECT_EQ(c.patterns.size(), data.modes.size());
   EXPECT_EQ(c.models[0].parameters, 6);
@@ -153,7 +159,8 @@ TEST_P(ShippedData, TheChainWithTheMachinesDofsRanksFirst) {
   EXPECT_EQ(c.ranking.recommendation.rfind(std::string("Keep ") + k.winner, 0), 0u) << c.ranking.recommendation;
   // Every other chain loses on prediction or identifiability.
   for (size_t i = 1; i < c.ranking.order.size(); ++i) EXPECT_NE(c.ranking.order[i].tier, RankTier::kSupported);
-  for (const char* phrase : k.says) EXPECT_NE(c.ranking.recommendation.find(phrase), std::string::npos) << phrase << "\n" << c.ranking.recommendation;
+  for (const char* phrase : k.says)
+    EXPECT_NE(c.ranking.recommendation.find(phrase), std::string::npos) << phrase << "\n" << c.ranking.recommendation;
 }
 
 INSTANTIATE_TEST_SUITE_P(
@@ -164,8 +171,12 @@ INSTANTIATE_TEST_SUITE_P(
                                   // the reduction loses on misfit, the extension on identifiability
                                   {"the simpler chain4_rigid_crossbeam fits worse in sample (misfit",
                                    "the richer chain6_saddle_rx", "not identifiable"}},
-                      ShippedCase{"effects/extra_rotation", {"chain5_paper", "chain6_saddle_z", "chain6_saddle_rx"}, "chain6_saddle_rx"},
-                      ShippedCase{"effects/extra_translation", {"chain5_paper", "chain6_saddle_rx", "chain6_saddle_z"}, "chain6_saddle_z"}),
+                      ShippedCase{"effects/extra_rotation",
+                                  {"chain5_paper", "chain6_saddle_z", "chain6_saddle_rx"},
+                                  "chain6_saddle_rx"},
+                      ShippedCase{"effects/extra_translation",
+                                  {"chain5_paper", "chain6_saddle_rx", "chain6_saddle_z"},
+                                  "chain6_saddle_z"}),
     [](const ::testing::TestParamInfo<ShippedCase>& info) {
       std::string n = info.param.dataset;
       for (char& ch : n)

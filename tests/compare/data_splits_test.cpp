@@ -15,7 +15,8 @@ FitData Data() { return testing::MakeSyntheticFitData(testing::DroopRein(), 0.0)
 
 // How often each (channel, line) is predicted by a family of cuts.
 std::vector<std::vector<int>> PredictionCounts(const FitData& d, const std::vector<DataSplit>& splits) {
-  std::vector<std::vector<int>> n(static_cast<size_t>(d.num_channels()), std::vector<int>(static_cast<size_t>(d.num_lines()), 0));
+  std::vector<std::vector<int>> n(static_cast<size_t>(d.num_channels()),
+                                  std::vector<int>(static_cast<size_t>(d.num_lines()), 0));
   for (const auto& s : splits)
     for (int c : s.predict_channels)
       for (int l : s.predict_lines) ++n[static_cast<size_t>(c)][static_cast<size_t>(l)];
@@ -60,8 +61,12 @@ TEST(DataSplits, BandFoldsSurroundEachModeAndPredictEveryLineOnce) {
     EXPECT_EQ(s.fit_modes.size(), 4u);
     EXPECT_EQ(std::count(s.fit_modes.begin(), s.fit_modes.end(), static_cast<int>(k)), 0);
     // Edges at the geometric means of neighbouring modes.
-    if (k > 0) { EXPECT_NEAR(s.lo_hz, std::sqrt(d.modes[k - 1].f_hz * d.modes[k].f_hz), 1e-9); }
-    if (k + 1 < folds.size()) { EXPECT_NEAR(s.hi_hz, std::sqrt(d.modes[k].f_hz * d.modes[k + 1].f_hz), 1e-9); }
+    if (k > 0) {
+      EXPECT_NEAR(s.lo_hz, std::sqrt(d.modes[k - 1].f_hz * d.modes[k].f_hz), 1e-9);
+    }
+    if (k + 1 < folds.size()) {
+      EXPECT_NEAR(s.hi_hz, std::sqrt(d.modes[k].f_hz * d.modes[k + 1].f_hz), 1e-9);
+    }
     EXPECT_EQ(s.fit_lines.size() + s.predict_lines.size(), static_cast<size_t>(d.num_lines()));
     for (int l : s.predict_lines) {
       EXPECT_GE(d.f_hz[l], s.lo_hz);
@@ -101,13 +106,15 @@ TEST(DataSplits, TrainingDataKeepsWhatTheCutFits) {
   const FitData t = TrainingData(d, ex);
   ASSERT_EQ(t.num_channels(), 3);
   for (int k = 0; k < 3; ++k) {
-    EXPECT_EQ(t.channels[static_cast<size_t>(k)].name, d.channels[static_cast<size_t>(ex.fit_channels[static_cast<size_t>(k)])].name);
+    EXPECT_EQ(t.channels[static_cast<size_t>(k)].name,
+              d.channels[static_cast<size_t>(ex.fit_channels[static_cast<size_t>(k)])].name);
     EXPECT_EQ(t.channels[static_cast<size_t>(k)].excitation, 1);
   }
   ASSERT_EQ(t.modes.size(), d.modes.size());
   for (size_t i = 0; i < t.modes.size(); ++i) {
     ASSERT_EQ(t.modes[i].residues.size(), 3);
-    for (int k = 0; k < 3; ++k) EXPECT_EQ(t.modes[i].residues[k], d.modes[i].residues[ex.fit_channels[static_cast<size_t>(k)]]);
+    for (int k = 0; k < 3; ++k)
+      EXPECT_EQ(t.modes[i].residues[k], d.modes[i].residues[ex.fit_channels[static_cast<size_t>(k)]]);
   }
   EXPECT_EQ(t.notes.back(), "held out: fit y-impacts, predict x-impacts");
 

@@ -55,8 +55,10 @@ TEST(Nested, NestedValuesReproduceTheSmallerChain) {
       EXPECT_EQ(v[static_cast<Eigen::Index>(q)], v5[k]) << prx[q].name;
     }
   }
-  EXPECT_EQ(v[FindParameter(prx, "k_saddle_rx")], prx[static_cast<size_t>(FindParameter(prx, "k_saddle_rx"))].spec.upper);
-  EXPECT_EQ(v[FindParameter(prx, "b_saddle_rx")], prx[static_cast<size_t>(FindParameter(prx, "b_saddle_rx"))].spec.start);
+  EXPECT_EQ(v[FindParameter(prx, "k_saddle_rx")],
+            prx[static_cast<size_t>(FindParameter(prx, "k_saddle_rx"))].spec.upper);
+  EXPECT_EQ(v[FindParameter(prx, "b_saddle_rx")],
+            prx[static_cast<size_t>(FindParameter(prx, "b_saddle_rx"))].spec.start);
   // With the extra rotation as stiff as its bounds allow (its own mode near 680 Hz, above the
   // band), the receptance at P in the band is that of the five-rotation chain within 1 %.
   const Eigen::VectorXd omega = AngularFrequencies(Eigen::VectorXd::LinSpaced(200, 20.0, 200.0));

@@ -48,7 +48,8 @@ TEST(Ranking, KeepsTheRightChainOverAReductionAndANonIdentifiableExtension) {
   EXPECT_LT(r.order[2].vs_best.p_value, 0.001);
   EXPECT_EQ(r.recommendation,
             "Keep right (10 parameters): the simpler reduction fits worse in sample (misfit 26.0 % against 10.1 %) "
-            "and predicts the held-out data significantly worse (held-out misfit 28.6 % against 11.1 %; squared errors 6.54 times larger over the 7 cuts, p < 0.001); "
+            "and predicts the held-out data significantly worse (held-out misfit 28.6 % against 11.1 %; squared errors "
+            "6.54 times larger over the 7 cuts, p < 0.001); "
             "and the richer extension fits 0.1 % better in sample but does not predict the held-out data "
             "significantly better (0.997 times the squared errors of right, p = 0.37) and its k_extra is not "
             "identifiable.");
@@ -83,9 +84,11 @@ TEST(Ranking, ARicherChainThatPredictsSignificantlyBetterWins) {
   const Ranking r = RankModels(c, {});
   EXPECT_EQ(Order(r, c), (std::vector<std::string>{"six", "other six", "five"}));
   EXPECT_EQ(r.reference, 1);
-  EXPECT_NE(r.recommendation.find("Keep six (12 parameters): the simpler five fits worse in sample (misfit 62.0 % against 11.0 %) and predicts "
-                                     "the held-out data significantly worse"),
-            std::string::npos)
+  EXPECT_NE(
+      r.recommendation.find(
+          "Keep six (12 parameters): the simpler five fits worse in sample (misfit 62.0 % against 11.0 %) and predicts "
+          "the held-out data significantly worse"),
+      std::string::npos)
       << r.recommendation;
   EXPECT_NE(r.recommendation.find("the other 12-parameter other six"), std::string::npos) << r.recommendation;
 }

@@ -68,8 +68,7 @@ TEST(TipPatterns, ARankThreeTipMapReproducesEveryPatternExactly) {
   for (double r : t.residual) EXPECT_LT(r, 1e-13);
   // X reproduces the pattern: G X = psi.
   const auto patterns = MeasuredTipPatterns(data);
-  for (size_t k = 0; k < patterns.size(); ++k)
-    EXPECT_LT((t.G.cast<cd>() * t.X[k] - patterns[k].psi).norm(), 1e-13);
+  for (size_t k = 0; k < patterns.size(); ++k) EXPECT_LT((t.G.cast<cd>() * t.X[k] - patterns[k].psi).norm(), 1e-13);
 }
 
 TEST(TipPatterns, APlanarChainCannotReproduceMotionAcrossItsPlane) {
@@ -88,8 +87,7 @@ TEST(TipPatterns, APlanarChainCannotReproduceMotionAcrossItsPlane) {
   EXPECT_EQ(t.rank, 2);
   EXPECT_FALSE(t.spans_all);
   ASSERT_EQ(t.residual.size(), 3u);
-  for (size_t k = 0; k < 3; ++k)
-    EXPECT_NEAR(t.residual[k], std::abs(patterns[k].psi[1]), 1e-12) << k;
+  for (size_t k = 0; k < 3; ++k) EXPECT_NEAR(t.residual[k], std::abs(patterns[k].psi[1]), 1e-12) << k;
   EXPECT_NEAR(t.residual[0], 0.0, 1e-12);
   EXPECT_NEAR(t.residual[1], 0.8, 1e-12);
   EXPECT_EQ(t.worst_residual, *std::max_element(t.residual.begin(), t.residual.end()));

@@ -14,9 +14,9 @@
 #include "identify/modal/receptance.hpp"
 #include "identify/model/parameters.hpp"
 
+#include "identify/estimation/modal_estimation.hpp"
 #include "identify/fit/fit_data.hpp"
 #include "identify/measurement/frf_file.hpp"
-#include "identify/estimation/modal_estimation.hpp"
 #include "identify/model/model_io.hpp"
 
 namespace identify {

@@ -64,7 +64,8 @@ int FreeParameterCount(const ChainModel& m) {
   return n;
 }
 
-const EffectCandidate* FindCandidate(const std::vector<EffectCandidate>& all, EffectKind kind, const std::string& location) {
+const EffectCandidate* FindCandidate(const std::vector<EffectCandidate>& all, EffectKind kind,
+                                     const std::string& location) {
   for (const auto& c : all)
     if (c.kind == kind && c.location == location) return &c;
   return nullptr;
@@ -109,7 +110,8 @@ TEST(Effects, TheCandidatesAreEveryPlaceEachEffectCanAct) {
   for (const char* location : {"mounts ty", "mounts tz", "mounts rx", "mounts ry", "mounts rz"})
     EXPECT_NE(FindCandidate(all, EffectKind::kFoundation, location), nullptr) << location;
   EXPECT_NE(FindCandidate(all, EffectKind::kJointCoupling, "tx-q"), nullptr);
-  const auto some = EnumerateEffects(TwoBodyMachine(), BandHints(), {EffectKind::kJointCoupling, EffectKind::kWindowBias});
+  const auto some =
+      EnumerateEffects(TwoBodyMachine(), BandHints(), {EffectKind::kJointCoupling, EffectKind::kWindowBias});
   ASSERT_EQ(some.size(), 2u);
   EXPECT_EQ(some[0].kind, EffectKind::kJointCoupling);
   EXPECT_EQ(some[1].kind, EffectKind::kWindowBias);
@@ -149,7 +151,7 @@ TEST(Effects, EveryCandidatesNewParametersAreFreeCountedAndStartInsideTheirBound
   }
   EffectCandidate none;
   EXPECT_FALSE(MakeEffect(base, hints, EffectKind::kExtraRotation, "head about y at K", &none));  // q is that rotation
-  EXPECT_FALSE(MakeEffect(base, hints, EffectKind::kFoundation, "mounts tx", &none));  // tx is that mount
+  EXPECT_FALSE(MakeEffect(base, hints, EffectKind::kFoundation, "mounts tx", &none));             // tx is that mount
   EXPECT_FALSE(MakeEffect(base, hints, EffectKind::kFoundation, "mounts up", &none));
 }
 
@@ -324,8 +326,7 @@ TEST(Effects, AToolModeHangsAMassOnSpringsAtPAndStartsHigh) {
   EXPECT_EQ(c.model.dofs[3].name, "tool_y");
   EXPECT_EQ(c.model.dofs[3].axis, Eigen::Vector3d::UnitY());
   EXPECT_EQ(c.model.dofs[3].body, 2);
-  EXPECT_EQ(c.new_parameters,
-            (std::vector<std::string>{"k_tool_x", "b_tool_x", "k_tool_y", "b_tool_y", "m_tool"}));
+  EXPECT_EQ(c.new_parameters, (std::vector<std::string>{"k_tool_x", "b_tool_x", "k_tool_y", "b_tool_y", "m_tool"}));
   EXPECT_EQ(c.extra_parameters, 5);
   ASSERT_EQ(c.start_sets.size(), 1u);
   ASSERT_EQ(c.start_sets[0].size(), 4u);
@@ -342,7 +343,8 @@ TEST(Effects, TheObservationEffectsFreeWhatTheModelHasFixed) {
   EXPECT_EQ(c.model.observation.sensor_angle_z.upper, 0.3);
   EXPECT_EQ(c.new_parameters, (std::vector<std::string>{"sensor_angle_x", "sensor_angle_y", "sensor_angle_z"}));
   EffectCandidate again;
-  EXPECT_FALSE(MakeEffect(c.model, {}, EffectKind::kSensorMisalignment, "accelerometer at P", &again));  // fitted already
+  EXPECT_FALSE(
+      MakeEffect(c.model, {}, EffectKind::kSensorMisalignment, "accelerometer at P", &again));  // fitted already
 
   ASSERT_TRUE(MakeEffect(base, {}, EffectKind::kWindowBias, "data", &c));
   EXPECT_EQ(c.model.observation.window_decay.start, 0.5);
@@ -422,10 +424,10 @@ TEST(Effects, FoundationFromItsMountsIsTheOneItsLocationNames) {
   EXPECT_EQ(by_mounts.location, by_name.location);
   EXPECT_EQ(by_mounts.new_parameters, by_name.new_parameters);
   ASSERT_EQ(by_mounts.model.num_dofs(), by_name.model.num_dofs());
-  for (int i = 0; i < by_name.model.num_dofs(); ++i) EXPECT_EQ(by_mounts.model.dofs[i].name, by_name.model.dofs[i].name);
+  for (int i = 0; i < by_name.model.num_dofs(); ++i)
+    EXPECT_EQ(by_mounts.model.dofs[i].name, by_name.model.dofs[i].name);
   EffectCandidate none;
   EXPECT_FALSE(MakeFoundation(TwoBodyMachine(), {}, "up", &none));
 }
 
 }  // namespace identify
-

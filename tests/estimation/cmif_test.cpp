@@ -9,7 +9,8 @@ namespace {
 
 TEST(Cmif, SeparatesCloseModesOfDifferentShapesOnTheSecondCurve) {
   // Two modes 2 % apart with orthogonal shapes: the second singular value peaks at the weaker one.
-  const std::vector<testing::SyntheticMode> modes = {{50.0, 0.02, {1.0, 0.0, 0.2}, 1e-5}, {51.0, 0.02, {0.0, 1.0, 0.1}, 5e-6}};
+  const std::vector<testing::SyntheticMode> modes = {{50.0, 0.02, {1.0, 0.0, 0.2}, 1e-5},
+                                                     {51.0, 0.02, {0.0, 1.0, 0.1}, 5e-6}};
   const FrfData data = testing::MakePointFrf(modes, testing::AnalyserLines(400, 0.25));
   const FrfMatrix H = BuildFrfMatrix(data, 0, 0);
   const Cmif cmif = ComputeCmif(H);

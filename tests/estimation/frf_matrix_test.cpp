@@ -11,7 +11,8 @@
 namespace identify {
 namespace {
 
-FrfData Channels(const std::vector<std::pair<std::string, std::string>>& dofs, FrfQuantity q = FrfQuantity::kReceptance) {
+FrfData Channels(const std::vector<std::pair<std::string, std::string>>& dofs,
+                 FrfQuantity q = FrfQuantity::kReceptance) {
   FrfData d;
   d.quantity = q;
   d.freq_hz = Eigen::VectorXd::LinSpaced(10, 1.0, 10.0);

@@ -23,7 +23,8 @@ TEST(Lsfd, RecoversExactResiduesAndResidualTerms) {
     const auto& ch = data.channels[static_cast<size_t>(c)];
     for (size_t j = 0; j < modes.size(); ++j) {
       const auto R = testing::ResidueOf(modes[j], ch.response - 'x', ch.excitation - 'x');
-      EXPECT_LT(std::abs(fit.residues(c, static_cast<Eigen::Index>(j)) - R), 1e-9 * std::abs(testing::ResidueOf(modes[j], 0, 0)))
+      EXPECT_LT(std::abs(fit.residues(c, static_cast<Eigen::Index>(j)) - R),
+                1e-9 * std::abs(testing::ResidueOf(modes[j], 0, 0)))
           << ch.name << " mode " << j;
     }
     EXPECT_NEAR(fit.upper[c], upper, 1e-8 * upper);

@@ -51,7 +51,8 @@ TEST(ModalEstimation, FindsTheExactPolesAndResiduesOfNoiseFreeData) {
     for (int c = 0; c < 6; ++c) {
       const auto& ch = data.channels[static_cast<size_t>(c)];
       const auto R = testing::ResidueOf(modes[j], ch.response - 'x', ch.excitation - 'x');
-      EXPECT_LT(std::abs(est.modes[j].residues[c] - R), 1e-6 * std::abs(testing::ResidueOf(modes[j], 0, 0)) + 1e-6 * std::abs(R))
+      EXPECT_LT(std::abs(est.modes[j].residues[c] - R),
+                1e-6 * std::abs(testing::ResidueOf(modes[j], 0, 0)) + 1e-6 * std::abs(R))
           << "mode " << j << " channel " << ch.name;
     }
     EXPECT_LT(est.modes[j].residue_rank_ratio, 1e-6);
@@ -148,17 +149,33 @@ struct EffectCase {
 
 TEST(ModalEstimation, GivesASensibleTableForEveryEffectDataset) {
   const std::vector<EffectCase> cases = {
-      {"extra_rotation", {{36.09, 0.0800}, {47.60, 0.0300}, {59.9, 0.037}, {76.49, 0.0609}, {100.22, 0.0633}, {128.34, 0.0437}}},
-      {"extra_translation", {{30.33, 0.0567}, {47.29, 0.0230}, {61.1, 0.097}, {76.42, 0.0643}, {102.64, 0.0670}, {115.06, 0.0418}}},
-      {"foundation", {{31.87, 0.0551}, {49.09, 0.0735}, {76.06, 0.0608}, {100.44, 0.0619}, {115.81, 0.0403}}, 0.02, 0.15},
+      {"extra_rotation",
+       {{36.09, 0.0800}, {47.60, 0.0300}, {59.9, 0.037}, {76.49, 0.0609}, {100.22, 0.0633}, {128.34, 0.0437}}},
+      {"extra_translation",
+       {{30.33, 0.0567}, {47.29, 0.0230}, {61.1, 0.097}, {76.42, 0.0643}, {102.64, 0.0670}, {115.06, 0.0418}}},
+      {"foundation",
+       {{31.87, 0.0551}, {49.09, 0.0735}, {76.06, 0.0608}, {100.44, 0.0619}, {115.81, 0.0403}},
+       0.02,
+       0.15},
       {"gravity_stiffness", kReferenceMachine},
-      {"gravity_stiffness_x1000", {{36.23, 0.0789}, {47.16, 0.0311}, {75.96, 0.0601}, {100.15, 0.0596}, {115.43, 0.0398}}},
+      {"gravity_stiffness_x1000",
+       {{36.23, 0.0789}, {47.16, 0.0311}, {75.96, 0.0601}, {100.15, 0.0596}, {115.43, 0.0398}}},
       // Structural damping at gamma: mode 1 of the viscous fit sits 2 % lower.
-      {"hysteretic_damping", {{36.09, 0.0806}, {47.56, 0.0311}, {75.80, 0.0663}, {100.16, 0.0765}, {114.90, 0.0407}}, 0.03, 0.15},
+      {"hysteretic_damping",
+       {{36.09, 0.0806}, {47.56, 0.0311}, {75.80, 0.0663}, {100.16, 0.0765}, {114.90, 0.0407}},
+       0.03,
+       0.15},
       {"joint_coupling", {{34.22, 0.0888}, {47.64, 0.0291}, {75.14, 0.0576}, {100.92, 0.0591}, {115.15, 0.0411}}},
       {"missing_mass", {{34.26, 0.0749}, {47.46, 0.0313}, {74.01, 0.0600}, {98.35, 0.0590}, {114.31, 0.0380}}},
       {"sensor_misalignment", kReferenceMachine},
-      {"tool_mode", {{36.01, 0.0799}, {47.53, 0.0295}, {75.27, 0.0589}, {97.23, 0.0583}, {111.74, 0.0403}, {350.8, 0.032}, {376.8, 0.031}}},
+      {"tool_mode",
+       {{36.01, 0.0799},
+        {47.53, 0.0295},
+        {75.27, 0.0589},
+        {97.23, 0.0583},
+        {111.74, 0.0403},
+        {350.8, 0.032},
+        {376.8, 0.031}}},
       // The window's decay left in: damping ratios are those of the README's "here" column.
       {"window_bias", {{36.13, 0.0909}, {47.62, 0.0384}, {75.92, 0.0652}, {99.61, 0.0640}, {114.91, 0.0435}}},
   };
@@ -192,7 +209,8 @@ TEST(ModalEstimation, ReadsAndFitsThePyuffUffExportLikeItsTextFiles) {
   const ModalEstimate csv =
       EstimateModes(Read(IDENTIFY_SOURCE_DIR "/measurements/real/pyuff_beam/frf.csv"), ModalEstimationOptions{});
   ASSERT_EQ(uff.modes.size(), csv.modes.size());
-  for (size_t j = 0; j < csv.modes.size(); ++j) EXPECT_NEAR(uff.modes[j].f_hz, csv.modes[j].f_hz, 1e-6 * csv.modes[j].f_hz);
+  for (size_t j = 0; j < csv.modes.size(); ++j)
+    EXPECT_NEAR(uff.modes[j].f_hz, csv.modes[j].f_hz, 1e-6 * csv.modes[j].f_hz);
 }
 
 // ModeLAB beam (real/modelab_beam/README.md): peaks 112.0, 306.9, 596.4, 974.1 Hz; half-power

@@ -16,7 +16,7 @@ TEST(PoleRefinement, ConvergesToTheTruePolesFromBiasedStarts) {
     auto m = modes[static_cast<size_t>(j)];
     truth[j] = testing::PoleOf(m);
     m.f_hz *= 1.0 + 0.01 * (j % 2 ? 1 : -1);  // 1 % in frequency
-    m.zeta *= 1.25;                            // 25 % in damping
+    m.zeta *= 1.25;                           // 25 % in damping
     start[j] = testing::PoleOf(m);
   }
   const PoleRefinement r = RefinePoles(H, start, true, true, 200);

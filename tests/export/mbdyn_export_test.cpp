@@ -60,7 +60,8 @@ Eigen::Matrix<double, 6, 6> Law(const Statement& s, int which) {
   const size_t at = static_cast<size_t>(it - s.fields.begin()) + 1 + 37 * static_cast<size_t>(which);
   EXPECT_EQ(s.fields.at(at), "matr");
   Eigen::Matrix<double, 6, 6> m;
-  for (size_t k = 0; k < 36; ++k) m(static_cast<Eigen::Index>(k / 6), static_cast<Eigen::Index>(k % 6)) = std::stod(s.fields.at(at + 1 + k));
+  for (size_t k = 0; k < 36; ++k)
+    m(static_cast<Eigen::Index>(k / 6), static_cast<Eigen::Index>(k % 6)) = std::stod(s.fields.at(at + 1 + k));
   return m;
 }
 
@@ -108,11 +109,16 @@ TEST(MbdynExport, BodiesMassesInertiasAndHingesReadBackAsTheModel) {
   }
   ASSERT_EQ(deformable.size(), 4u);
   ASSERT_EQ(total.size(), 4u);
-  struct Expect { const char* dof; int joint; int comp; };
+  struct Expect {
+    const char* dof;
+    int joint;
+    int comp;
+  };
   const Expect expected[] = {{"theta", 0, 4}, {"beta", 1, 4}, {"alpha", 2, 5}, {"zeta", 3, 3}, {"gamma", 3, 4}};
   for (const auto& e : expected) {
     const CompliantDof& dof = model.dofs[static_cast<size_t>(model.FindDof(e.dof))];
-    const auto K = Law(deformable[static_cast<size_t>(e.joint)], 0), C = Law(deformable[static_cast<size_t>(e.joint)], 1);
+    const auto K = Law(deformable[static_cast<size_t>(e.joint)], 0),
+               C = Law(deformable[static_cast<size_t>(e.joint)], 1);
     EXPECT_EQ(K(e.comp, e.comp), dof.stiffness.start) << e.dof;
     EXPECT_EQ(C(e.comp, e.comp), dof.damping.start) << e.dof;
     // Pivot of the joint.
@@ -222,8 +228,8 @@ TEST(MbdynExport, EveryRealIsARealLiteralEvenWhenItsValueIsRound) {
 TEST(MbdynExport, TheExampleBlowCarriesTheModelsTiltOfTheBlowsAlongX) {
   ChainModel model = testing::DroopRein();
   Diagnostics d0;
-  const auto plain = FormatMbdyn(model, testing::StartMbk(model), RealiseStateSpace(model, testing::StartMbk(model)),
-                                 &d0);
+  const auto plain =
+      FormatMbdyn(model, testing::StartMbk(model), RealiseStateSpace(model, testing::StartMbk(model)), &d0);
   ASSERT_TRUE(plain);
   Mbk tilted = testing::StartMbk(model);
   tilted.D_blow.col(0) = Eigen::Vector3d(1.0, 0.02, -0.01);

@@ -14,7 +14,8 @@ using cd = std::complex<double>;
 
 double WorstLineError(const Eigen::ArrayXXcd& A, const Eigen::ArrayXXcd& B) {
   double e = 0;
-  for (Eigen::Index l = 0; l < A.rows(); ++l) e = std::max(e, (A.row(l) - B.row(l)).matrix().norm() / B.row(l).matrix().norm());
+  for (Eigen::Index l = 0; l < A.rows(); ++l)
+    e = std::max(e, (A.row(l) - B.row(l)).matrix().norm() / B.row(l).matrix().norm());
   return e;
 }
 
@@ -59,7 +60,8 @@ TEST(ModalExport, PolesAndResiduesReproduceTheReceptance) {
     p.s = cd(jp["s"]["re"].get<double>(), jp["s"]["im"].get<double>());
     p.kind = jp["kind"] == "pair" ? PoleKind::kPair : PoleKind::kReal;
     for (int a = 0; a < 3; ++a)
-      for (int b = 0; b < 3; ++b) p.residue(a, b) = cd(jp["residue"]["re"][a][b].get<double>(), jp["residue"]["im"][a][b].get<double>());
+      for (int b = 0; b < 3; ++b)
+        p.residue(a, b) = cd(jp["residue"]["re"][a][b].get<double>(), jp["residue"]["im"][a][b].get<double>());
     back.push_back(p);
   }
   EXPECT_LT(WorstLineError(ReceptanceFromPoles(back, w), Hd), 1e-9);

@@ -17,9 +17,11 @@ using cd = std::complex<double>;
 using nlohmann::json;
 
 Eigen::MatrixXd FromJson(const json& rows) {
-  Eigen::MatrixXd m(static_cast<Eigen::Index>(rows.size()), rows.empty() ? 0 : static_cast<Eigen::Index>(rows[0].size()));
+  Eigen::MatrixXd m(static_cast<Eigen::Index>(rows.size()),
+                    rows.empty() ? 0 : static_cast<Eigen::Index>(rows[0].size()));
   for (Eigen::Index r = 0; r < m.rows(); ++r)
-    for (Eigen::Index c = 0; c < m.cols(); ++c) m(r, c) = rows[static_cast<size_t>(r)][static_cast<size_t>(c)].get<double>();
+    for (Eigen::Index c = 0; c < m.cols(); ++c)
+      m(r, c) = rows[static_cast<size_t>(r)][static_cast<size_t>(c)].get<double>();
   return m;
 }
 
@@ -34,8 +36,8 @@ struct MatFile {
     EXPECT_NE(v, nullptr) << name;
     if (!v) return {};
     EXPECT_EQ(v->class_type, MAT_C_DOUBLE);
-    Eigen::MatrixXd m = Eigen::Map<Eigen::MatrixXd>(static_cast<double*>(v->data), static_cast<Eigen::Index>(v->dims[0]),
-                                                    static_cast<Eigen::Index>(v->dims[1]));
+    Eigen::MatrixXd m = Eigen::Map<Eigen::MatrixXd>(
+        static_cast<double*>(v->data), static_cast<Eigen::Index>(v->dims[0]), static_cast<Eigen::Index>(v->dims[1]));
     Mat_VarFree(v);
     return m;
   }
@@ -95,7 +97,8 @@ TEST(StateSpaceExport, JsonReproducesTheReceptanceAtEveryLine) {
   for (Eigen::Index l = 0; l < w.size(); ++l) {
     const cd s(0, w[l]);
     const Eigen::MatrixXcd T =
-        C.topRows(3).cast<cd>() * (s * Eigen::MatrixXcd::Identity(A.rows(), A.rows()) - A.cast<cd>()).partialPivLu().solve(B.cast<cd>()) +
+        C.topRows(3).cast<cd>() *
+            (s * Eigen::MatrixXcd::Identity(A.rows(), A.rows()) - A.cast<cd>()).partialPivLu().solve(B.cast<cd>()) +
         D.topRows(3).cast<cd>();
     Eigen::Matrix3cd Hl;
     for (int i = 0; i < 9; ++i) Hl(i / 3, i % 3) = H(l, i);

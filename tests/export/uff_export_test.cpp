@@ -77,7 +77,8 @@ TEST(UffExport, ModeShapesReadBackAndGiveTheResidueAtP) {
     for (size_t p = 0; p < model.points.size(); ++p) {
       EXPECT_EQ(Field(L[8 + 2 * p], 0, 10), static_cast<double>(p + 1));
       for (int a = 0; a < 3; ++a)
-        shape(static_cast<Eigen::Index>(p), a) = cd(Field(L[9 + 2 * p], 26 * a, 13), Field(L[9 + 2 * p], 26 * a + 13, 13));
+        shape(static_cast<Eigen::Index>(p), a) =
+            cd(Field(L[9 + 2 * p], 26 * a, 13), Field(L[9 + 2 * p], 26 * a + 13, 13));
     }
     const double scale = modes.shapes[m].cwiseAbs().maxCoeff();
     EXPECT_LT((shape - modes.shapes[m]).cwiseAbs().maxCoeff(), 1e-5 * scale);  // 6 digits of E13.5

@@ -7,9 +7,9 @@
 #include <string>
 
 #include "identify/diagnose/diagnose.hpp"
-#include "identify/report/diagnose_report.hpp"
 #include "identify/measurement/frf_file.hpp"
 #include "identify/model/model_io.hpp"
+#include "identify/report/diagnose_report.hpp"
 
 namespace identify {
 namespace {
@@ -38,26 +38,27 @@ TEST_P(EffectsDataset, NamesItsEffectAndRemovesTheGap) {
   ASSERT_GE(d.verdict_effect, 0);
   const EffectScore& named = d.effects[static_cast<size_t>(d.verdict_effect)];
   EXPECT_STREQ(EffectName(named.kind), e.effect) << VerdictSentence(d);
-  if (*e.location) { EXPECT_EQ(named.location, e.location); }
+  if (*e.location) {
+    EXPECT_EQ(named.location, e.location);
+  }
   EXPECT_GE(named.reduction, e.min_reduction) << VerdictSentence(d);
   EXPECT_GT(named.identifiable_size, 0.01) << "the effect changes more than the model alone can take up";
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    Shipped, EffectsDataset,
-    testing::Values(Expected{"extra_rotation", "extra_rotation", "saddle about x at K", 0.7},
-                    Expected{"extra_translation", "extra_translation", "", 0.7},
-                    Expected{"foundation", "foundation", "mounts tz+ty+rx", 0.7},
-                    Expected{"joint_coupling", "joint_coupling", "beta-alpha", 0.7},
-                    Expected{"missing_mass", "missing_mass", "on saddle", 0.7},
-                    Expected{"sensor_misalignment", "sensor_misalignment", "", 0.7},
-                    Expected{"tool_mode", "tool_mode", "at P", 0.7},
-                    Expected{"window_bias", "window_bias", "", 0.7},
-                    // The data's hysteresis is causal (storage stiffness rising as
-                    // (f / 99.6 Hz)^0.095); the candidate's constant-Q joint follows that rise,
-                    // which a frequency-independent k (1 + i eta) cannot.
-                    Expected{"hysteretic_damping", "hysteretic_damping", "joint gamma", 0.7}),
-    [](const testing::TestParamInfo<Expected>& info) { return std::string(info.param.dataset); });
+INSTANTIATE_TEST_SUITE_P(Shipped, EffectsDataset,
+                         testing::Values(Expected{"extra_rotation", "extra_rotation", "saddle about x at K", 0.7},
+                                         Expected{"extra_translation", "extra_translation", "", 0.7},
+                                         Expected{"foundation", "foundation", "mounts tz+ty+rx", 0.7},
+                                         Expected{"joint_coupling", "joint_coupling", "beta-alpha", 0.7},
+                                         Expected{"missing_mass", "missing_mass", "on saddle", 0.7},
+                                         Expected{"sensor_misalignment", "sensor_misalignment", "", 0.7},
+                                         Expected{"tool_mode", "tool_mode", "at P", 0.7},
+                                         Expected{"window_bias", "window_bias", "", 0.7},
+                                         // The data's hysteresis is causal (storage stiffness rising as
+                                         // (f / 99.6 Hz)^0.095); the candidate's constant-Q joint follows that rise,
+                                         // which a frequency-independent k (1 + i eta) cannot.
+                                         Expected{"hysteretic_damping", "hysteretic_damping", "joint gamma", 0.7}),
+                         [](const testing::TestParamInfo<Expected>& info) { return std::string(info.param.dataset); });
 
 TEST(EffectsDataset, GravityStiffnessIsBelowTheNoise) {
   const Diagnosis d = DiagnoseShipped("gravity_stiffness");

@@ -9,8 +9,8 @@
 // Minutes, not seconds: its own test program, label "figures" (ctest -L figures / -LE figures).
 #include <gtest/gtest.h>
 
-#include <cmath>
 #include <fmt/format.h>
+#include <cmath>
 
 #include "identify/fit/fit.hpp"
 #include "identify/fit/refine.hpp"
@@ -24,7 +24,9 @@ namespace {
 
 // The reference machine: k and b fitted to shared/data/droop_rein/frf.csv (the calibration of
 // the virtual hammer test's noise); its values are not the shipped model's start values.
-ChainModel ReferenceMachine() { return LoadChainModelOrThrow(testing::SourcePath("tests/simulate/data/droop_rein_calibration.json")); }
+ChainModel ReferenceMachine() {
+  return LoadChainModelOrThrow(testing::SourcePath("tests/simulate/data/droop_rein_calibration.json"));
+}
 
 Eigen::VectorXd TrueFreeValues(const ChainModel& truth, const FitResult& r) {
   const auto params = ListParameters(truth);
@@ -111,8 +113,9 @@ TEST(Figures, The95PercentIntervalsCoverTheTruthOver50Seeds) {
     // RMS of (estimate - truth) / printed standard deviation: 1 if the intervals are honest.
     // and the mean: a bias shows in it, a too narrow interval in the spread about it.
     const double mean = z1[i] / fits;
-    std::printf("%-8s inside %2d / %d  (%.0f %%)  rms z %.2f  mean z %+.2f  sd z %.2f\n", names[i].c_str(), inside[i], fits,
-                100.0 * inside[i] / fits, std::sqrt(z2[i] / fits), mean, std::sqrt(std::max(0.0, z2[i] / fits - mean * mean)));
+    std::printf("%-8s inside %2d / %d  (%.0f %%)  rms z %.2f  mean z %+.2f  sd z %.2f\n", names[i].c_str(), inside[i],
+                fits, 100.0 * inside[i] / fits, std::sqrt(z2[i] / fits), mean,
+                std::sqrt(std::max(0.0, z2[i] / fits - mean * mean)));
   }
   const int cases = fits * static_cast<int>(inside.size());
   std::printf("overall  inside %d / %d  (%.1f %%)\n", all, cases, 100.0 * all / cases);
@@ -145,7 +148,8 @@ TEST(Figures, StartsOverTheWholeBoxReachTheSameOptimumOnTheShippedData) {
   for (const Eigen::VectorXd& v : r.start_values) {
     double obj = std::numeric_limits<double>::infinity();
     for (size_t e = 0; e < ends.size(); ++e)
-      if (v.size() == ends[e].size() && ((v.array() / ends[e].array()).log().abs() < 0.02).all()) obj = end_objective[e];
+      if (v.size() == ends[e].size() && ((v.array() / ends[e].array()).log().abs() < 0.02).all())
+        obj = end_objective[e];
     if (!std::isfinite(obj) && v.size() > 0) {
       const FitResult rf = RefineFit(model, fd, v, options, RefineOptions{200, false});
       obj = rf.ok() ? rf.objective : obj;
@@ -154,8 +158,9 @@ TEST(Figures, StartsOverTheWholeBoxReachTheSameOptimumOnTheShippedData) {
     }
     reached += obj <= r.objective * 1.01;
   }
-  std::printf("starts whose end point refines to within 1 %% of the best objective: %d of %zu (%zu distinct end points)\n",
-              reached, r.start_values.size(), ends.size());
+  std::printf(
+      "starts whose end point refines to within 1 %% of the best objective: %d of %zu (%zu distinct end points)\n",
+      reached, r.start_values.size(), ends.size());
   EXPECT_GE(reached, 0.95 * 64);
 }
 

@@ -100,8 +100,8 @@ TEST(MinimumCostAssignment, NoPermutationCostsLessOnRandomMatrices) {
       EXPECT_TRUE(used.insert(j).second) << "column " << j << " given twice, trial " << trial;
     }
     EXPECT_EQ(static_cast<int>(used.size()), std::min(rows, cols)) << "trial " << trial;
-    EXPECT_NEAR(AssignedCost(cost, assign), LeastCostByEnumeration(cost), 1e-12 * 20 * 6)
-        << "trial " << trial << "\n" << cost;
+    EXPECT_NEAR(AssignedCost(cost, assign), LeastCostByEnumeration(cost), 1e-12 * 20 * 6) << "trial " << trial << "\n"
+                                                                                          << cost;
   }
 }
 
@@ -123,9 +123,7 @@ TEST(MinimumCostAssignment, AConstantAddedToARowLeavesThePairingAsItIs) {
 TEST(MinimumCostAssignment, APairThatCostsInfOrNanIsNeverMade) {
   const double inf = std::numeric_limits<double>::infinity(), nan = std::numeric_limits<double>::quiet_NaN();
   Eigen::MatrixXd cost(3, 3);
-  cost << 1, 5, 9,
-          inf, inf, inf,
-          7, nan, 2;
+  cost << 1, 5, 9, inf, inf, inf, 7, nan, 2;
   EXPECT_EQ(MinimumCostAssignment(cost), (std::vector<int>{0, -1, 2}));
   Eigen::MatrixXd all_nan = Eigen::MatrixXd::Constant(2, 2, nan);
   EXPECT_EQ(MinimumCostAssignment(all_nan), (std::vector<int>{-1, -1}));

@@ -123,7 +123,8 @@ TEST(CostFunctions, ModalCostJacobianPassesTheGradientChecker) {
   const internal::ModalCost cost(&problem);
   ASSERT_EQ(cost.num_residuals(), 3 * (2 + 2 * 6));
   const auto points = ProbePoints(problem);
-  for (size_t i = 0; i < points.size(); ++i) ExpectJacobianMatches(cost, points[i], "modal cost at point " + std::to_string(i));
+  for (size_t i = 0; i < points.size(); ++i)
+    ExpectJacobianMatches(cost, points[i], "modal cost at point " + std::to_string(i));
 }
 
 TEST(CostFunctions, ReceptanceCostJacobianPassesTheGradientChecker) {

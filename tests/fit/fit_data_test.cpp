@@ -108,13 +108,14 @@ TEST(FitData, WithoutCoherenceTheNoiseIsOnePercentOfTheRms) {
 // [0.02, 0.9999] so that a perfect or a zero coherence still gives a finite, nonzero sigma.
 TEST(FitData, TheNoiseFollowsTheCoherenceOverTheAverages) {
   const double a = 2e-7;
-  const FitData fit = PrepareOrFail(
-      ConstantReceptance({{"Hxx", a, 0.9}, {"Hyy", a, 1.0}, {"Hzz", a, 0.0}}), TranslatingBody(), WholeBandNoScatter());
+  const FitData fit = PrepareOrFail(ConstantReceptance({{"Hxx", a, 0.9}, {"Hyy", a, 1.0}, {"Hzz", a, 0.0}}),
+                                    TranslatingBody(), WholeBandNoScatter());
   ASSERT_EQ(fit.num_channels(), 3);
   const double g2[3] = {0.9, 0.9999, 0.02};
   for (int c = 0; c < 3; ++c) {
     const double expected = a * std::sqrt(((1 - g2[c]) / g2[c] + 1e-8) / 8);
-    EXPECT_NEAR(fit.channels[static_cast<size_t>(c)].sigma[7], expected, 1e-12 * expected) << fit.channels[static_cast<size_t>(c)].name;
+    EXPECT_NEAR(fit.channels[static_cast<size_t>(c)].sigma[7], expected, 1e-12 * expected)
+        << fit.channels[static_cast<size_t>(c)].name;
   }
 }
 
@@ -193,11 +194,11 @@ TEST(FitData, TheAutomaticBandStartTakesTheBestDrivingPointOnly) {
   for (int l = 0; l < 10; ++l) data.channels[1].coherence[l] = 0.3;
   EXPECT_EQ(AutomaticBandStart(data), data.freq_hz[9]);  // line by line the better of Hxx and Hyy
   data.channels[1].coherence.setConstant(0.3);
-  EXPECT_EQ(AutomaticBandStart(data), data.freq_hz[29]);  // Hxx alone: the coherent cross channel does not count
+  EXPECT_EQ(AutomaticBandStart(data), data.freq_hz[29]);        // Hxx alone: the coherent cross channel does not count
   data.channels[2].response = data.channels[2].excitation = 0;  // nor does a channel of unknown direction
   EXPECT_EQ(AutomaticBandStart(data), data.freq_hz[29]);
   data.channels[0].coherence.setConstant(0.3);
-  EXPECT_EQ(AutomaticBandStart(data), data.freq_hz[0]);  // never coherent: the first line
+  EXPECT_EQ(AutomaticBandStart(data), data.freq_hz[0]);                            // never coherent: the first line
   EXPECT_EQ(AutomaticBandStart(ConstantReceptance({{"Hxx", 2e-7, -1.0}})), 10.0);  // no coherence: the first line
 }
 
@@ -221,7 +222,9 @@ TEST(FitData, TheHeaderGivesTheAveragesTheWindowAndTheConversion) {
     EXPECT_TRUE(HasNoteContaining(fit, "tau = 0.25 s")) << ::testing::PrintToString(fit.notes);
     EXPECT_EQ(fit.window_power, 2);
   }
-  data.header = {{"averages", "0"}, {"exp_window_correction", "corrected"}, {"exp_window_tau_s", "0.25"},
+  data.header = {{"averages", "0"},
+                 {"exp_window_correction", "corrected"},
+                 {"exp_window_tau_s", "0.25"},
                  {"conversion", "mobility / (i 2 pi f)"}};
   {
     const FitData fit = PrepareOrFail(data, model, options);
@@ -237,7 +240,8 @@ TEST(FitData, TheHeaderGivesTheAveragesTheWindowAndTheConversion) {
 // the fit goes on with what an absent key means (1 average, no window decay).
 TEST(FitData, AMalformedAveragesOrWindowIsAWarningNamingFileLineAndKey) {
   FrfData data = ConstantReceptance({{"Hxx", 2e-7, 0.9}});
-  data.header = {{"averages", "many"}, {"exp_window_correction", "none (the window is in the data)"},
+  data.header = {{"averages", "many"},
+                 {"exp_window_correction", "none (the window is in the data)"},
                  {"exp_window_tau_s", "soon"}};
   data.header_lines = {3, 4, 5};
   Diagnostics d;
@@ -290,7 +294,8 @@ TEST(FitData, CarriesTheModelFilesSettingsAndTheirObjectiveWeights) {
 }
 
 TEST(FitData, ChannelWeightsComeFromTheOptionsThenTheModelAndZeroLeavesAChannelOut) {
-  const FrfData data = ConstantReceptance({{"Hxx", 2e-7, 0.9}, {"Hxy", 1e-7, 0.9}, {"Hyy", 2e-7, 0.9}, {"Hzx", 1e-7, 0.9}});
+  const FrfData data =
+      ConstantReceptance({{"Hxx", 2e-7, 0.9}, {"Hxy", 1e-7, 0.9}, {"Hyy", 2e-7, 0.9}, {"Hzx", 1e-7, 0.9}});
   const ChainModel model = TranslatingBody();
   FitDataOptions options = WholeBandNoScatter();
   options.settings.channel_weights = {{"Hxx", 2.0}, {"Hyy", 0.5}, {"Hzx", 0.0}};  // the model file's
@@ -331,8 +336,9 @@ TEST(FitData, AChannelTheModelCannotPredictIsKeptWithANoteWhileAtItsNoiseLevel) 
   const FrfData data = ConstantReceptance({{"Hxx", 2e-7, 0.95}, {"Hzx", 1e-8, 0.01}});
   const FitData fit = PrepareOrFail(data, TranslatingBody("xy"), WholeBandNoScatter());
   ASSERT_EQ(fit.num_channels(), 2);
-  EXPECT_TRUE(HasNoteContaining(fit, "channel Hzx: the model predicts zero (no DOF of the model moves P along the "
-                                     "sensor's z axis); the measurement is at its noise level there (0.404 times, RMS)"))
+  EXPECT_TRUE(HasNoteContaining(fit,
+                                "channel Hzx: the model predicts zero (no DOF of the model moves P along the "
+                                "sensor's z axis); the measurement is at its noise level there (0.404 times, RMS)"))
       << ::testing::PrintToString(fit.notes);
 }
 

@@ -16,7 +16,8 @@ namespace identify {
 namespace {
 
 bool HasWarningStartingWith(const FitResult& r, const std::string& prefix) {
-  return std::any_of(r.warnings.begin(), r.warnings.end(), [&](const std::string& w) { return w.rfind(prefix, 0) == 0; });
+  return std::any_of(r.warnings.begin(), r.warnings.end(),
+                     [&](const std::string& w) { return w.rfind(prefix, 0) == 0; });
 }
 
 // Five DOFs give five modes; a sixth measured mode (here at 300 Hz, where the model has none) is
@@ -76,7 +77,8 @@ TEST(FitMessages, AChannelOfUnknownDirectionIsAnErrorNamingIt) {
   const FrfData data = ReceptanceData(model, {{'x', 'x'}, {0, 'x'}});
   Diagnostics d;
   EXPECT_FALSE(PrepareFitData(data, model, {}, &d));
-  EXPECT_NE(d.ToString().find("the model cannot predict this channel: its response and excitation directions must be x, y or z"),
+  EXPECT_NE(d.ToString().find(
+                "the model cannot predict this channel: its response and excitation directions must be x, y or z"),
             std::string::npos)
       << d.ToString();
 }
@@ -88,21 +90,22 @@ TEST(FitMessages, AChannelNoDofMovesPAlongIsAnErrorWhileItHoldsAResponse) {
   using testing::Fixed;
   using testing::Range;
   using testing::Translation;
-  const ChainModel machine = testing::ParseOk(
-      testing::OneBodyModel({Translation("tx", {1, 0, 0.5}, Fixed(1.2e6), Fixed(60.0)),
-                             Translation("ty", {0, 1, 0}, Fixed(4.4e6), Fixed(90.0))})
-          .dump());
-  const ChainModel model = testing::ParseOk(
-      testing::OneBodyModel({Translation("tx", {1, 0, 0}, Range(1e6), Range(60.0)),
-                             Translation("ty", {0, 1, 0}, Range(4e6), Range(90.0))})
-          .dump());
+  const ChainModel machine =
+      testing::ParseOk(testing::OneBodyModel({Translation("tx", {1, 0, 0.5}, Fixed(1.2e6), Fixed(60.0)),
+                                              Translation("ty", {0, 1, 0}, Fixed(4.4e6), Fixed(90.0))})
+                           .dump());
+  const ChainModel model =
+      testing::ParseOk(testing::OneBodyModel({Translation("tx", {1, 0, 0}, Range(1e6), Range(60.0)),
+                                              Translation("ty", {0, 1, 0}, Range(4e6), Range(90.0))})
+                           .dump());
   const FrfData data = ReceptanceData(machine, {{'x', 'x'}, {'y', 'y'}, {'z', 'x'}});
   Diagnostics d;
   EXPECT_FALSE(PrepareFitData(data, model, {}, &d));
   const std::string text = d.ToString();
-  EXPECT_NE(text.find("field 'Hzx': the model cannot predict this channel: no DOF of the model moves P along the sensor's z "
-                      "axis, so its Hzx is zero whatever the parameters, but the measured Hzx is"),
-            std::string::npos)
+  EXPECT_NE(
+      text.find("field 'Hzx': the model cannot predict this channel: no DOF of the model moves P along the sensor's z "
+                "axis, so its Hzx is zero whatever the parameters, but the measured Hzx is"),
+      std::string::npos)
       << text;
   EXPECT_NE(text.find("--channel-weight Hzx=0"), std::string::npos) << text;
   FitDataOptions without;

@@ -115,7 +115,8 @@ TEST(Fit, ANonFiniteObjectiveIsReportedNotHidden) {
   EXPECT_FALSE(r.converged());
   EXPECT_EQ(r.termination, FitTermination::kObjectiveNotFinite);
   bool warned = false;
-  for (const auto& w : r.warnings) warned = warned || w.rfind("the objective is not a finite number at these parameters", 0) == 0;
+  for (const auto& w : r.warnings)
+    warned = warned || w.rfind("the objective is not a finite number at these parameters", 0) == 0;
   EXPECT_TRUE(warned) << ::testing::PrintToString(r.warnings);
 }
 
@@ -145,9 +146,12 @@ TEST(FitResult, OkAndConvergedFollowTheTermination) {
   FitResult r;
   EXPECT_FALSE(r.ok());  // nothing evaluated yet
   const std::vector<std::pair<FitTermination, std::pair<bool, bool>>> cases = {
-      {FitTermination::kConverged, {true, true}},          {FitTermination::kIterationLimit, {true, false}},
-      {FitTermination::kSolverFailure, {true, false}},     {FitTermination::kEvaluated, {true, false}},
-      {FitTermination::kNoPhysicalStart, {false, false}},  {FitTermination::kNotPhysical, {false, false}},
+      {FitTermination::kConverged, {true, true}},
+      {FitTermination::kIterationLimit, {true, false}},
+      {FitTermination::kSolverFailure, {true, false}},
+      {FitTermination::kEvaluated, {true, false}},
+      {FitTermination::kNoPhysicalStart, {false, false}},
+      {FitTermination::kNotPhysical, {false, false}},
       {FitTermination::kObjectiveNotFinite, {false, false}},
   };
   for (const auto& [termination, expected] : cases) {

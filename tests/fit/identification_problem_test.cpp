@@ -9,7 +9,8 @@ namespace identify {
 namespace {
 
 // Models whose Jacobians are checked: the paper's chain, one with a coupling, a hysteretic
-// joint (frequency independent, and causal), and the observation (rotated sensor, tilted blows, window decay) as free parameters.
+// joint (frequency independent, and causal), and the observation (rotated sensor, tilted blows, window decay) as free
+// parameters.
 std::vector<ChainModel> Models() {
   std::vector<ChainModel> out{testing::DroopRein()};
   ChainModel c = testing::DroopRein();
@@ -84,7 +85,8 @@ TEST(IdentificationProblem, ModalJacobianMatchesCentralDifferences) {
         for (auto& j : p2.model_pole) {
           int best = 0;
           for (int k = 1; k < w.solution.num_poles(); ++k)
-            if (std::abs(w.solution.s[k] - ws.solution.s[j]) < std::abs(w.solution.s[best] - ws.solution.s[j])) best = k;
+            if (std::abs(w.solution.s[k] - ws.solution.s[j]) < std::abs(w.solution.s[best] - ws.solution.s[j]))
+              best = k;
           j = best;
         }
         return p2;

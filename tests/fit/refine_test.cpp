@@ -11,7 +11,6 @@ namespace {
 
 using testing::LogRelativeError;
 
-
 TEST(RefineFit, FromNearTheOptimumItReachesTheTruthOfExactData) {
   const ChainModel truth = testing::KnownTruth();
   const FitData data = testing::MakeSyntheticFitData(truth, 0.0);

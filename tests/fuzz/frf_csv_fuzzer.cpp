@@ -8,8 +8,7 @@
 #include "fuzz/fuzz_targets.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  const std::string problem =
-      identify::fuzz::FrfCsvTarget(std::string_view(reinterpret_cast<const char*>(data), size));
+  const std::string problem = identify::fuzz::FrfCsvTarget(std::string_view(reinterpret_cast<const char*>(data), size));
   if (!problem.empty()) {
     std::fprintf(stderr, "contract broken: %s\n", problem.c_str());
     std::abort();

@@ -45,7 +45,8 @@ inline std::string CheckFindings(const Diagnostics& d, bool has_value, const cha
                        d.num_errors(), d.ToString());
   for (const Diagnostic& item : d.items()) {
     if (item.message.empty()) return fmt::format("{}: a finding without a message: {}", reader, item.ToString());
-    if (item.file != kFuzzFile) return fmt::format("{}: a finding that does not name the file: {}", reader, item.ToString());
+    if (item.file != kFuzzFile)
+      return fmt::format("{}: a finding that does not name the file: {}", reader, item.ToString());
     if (item.line < 0) return fmt::format("{}: a negative line number: {}", reader, item.ToString());
   }
   return {};
@@ -63,13 +64,15 @@ inline std::string CheckFrfData(const FrfData& data) {
   }
   std::set<std::string> names;
   for (const FrfChannel& ch : data.channels) {
-    if (ch.name.empty() || !names.insert(ch.name).second) return fmt::format("empty or repeated channel name '{}'", ch.name);
+    if (ch.name.empty() || !names.insert(ch.name).second)
+      return fmt::format("empty or repeated channel name '{}'", ch.name);
     if (ch.values.size() != data.num_lines())
       return fmt::format("channel {}: {} values for {} lines", ch.name, ch.values.size(), data.num_lines());
     if (!ch.values.allFinite()) return fmt::format("channel {}: a value is not finite", ch.name);
     if (ch.values.cwiseAbs().maxCoeff() == 0.0) return fmt::format("channel {}: zero on every line", ch.name);
     if (ch.coherence.size() != 0 && ch.coherence.size() != data.num_lines())
-      return fmt::format("channel {}: {} coherence values for {} lines", ch.name, ch.coherence.size(), data.num_lines());
+      return fmt::format("channel {}: {} coherence values for {} lines", ch.name, ch.coherence.size(),
+                         data.num_lines());
     for (Eigen::Index l = 0; l < ch.coherence.size(); ++l)
       if (!(ch.coherence[l] >= 0.0 && ch.coherence[l] <= 1.0 + 1e-9))
         return fmt::format("channel {}: coherence {} outside 0 to 1", ch.name, ch.coherence[l]);
@@ -211,7 +214,8 @@ inline std::string ModelJsonTarget(std::string_view bytes) {
     FitRecord record_again;
     const auto again = ParseChainModel(written.dump(), kFuzzFile, &d2, &record_again);
     if (!again) return "ChainModelToJson wrote a model ParseChainModel rejects:\n" + d2.ToString();
-    if (!JsonNear(written, ChainModelToJson(*again, record_again))) return "the model's JSON round trip changed the model";
+    if (!JsonNear(written, ChainModelToJson(*again, record_again)))
+      return "the model's JSON round trip changed the model";
 
     // identify check: M, B, K at the start values, the physical checks, the poles.
     const auto params = ListParameters(*model);

@@ -77,9 +77,11 @@ TEST(FrfCsv, ReadsThePointLayoutOfTheFormatsExample) {
 
 TEST(FrfCsv, ReadsTheGeneralLayoutAndSkipsTheZeroHzLineWithANote) {
   Diagnostics d;
-  const auto data = ParseFrfCsv(kGeneralHeader + "0,1,0,2,0,0.5\n1.5,-1.5,2.5,3,4,1\n2,1e-3,-2e+2,5,6,0\n", "t.csv", &d);
+  const auto data =
+      ParseFrfCsv(kGeneralHeader + "0,1,0,2,0,0.5\n1.5,-1.5,2.5,3,4,1\n2,1e-3,-2e+2,5,6,0\n", "t.csv", &d);
   ASSERT_TRUE(data) << d.ToString();
-  EXPECT_EQ(d.ToString(), "t.csv:7: note: field 'freq_hz': the 0 Hz line carries no dynamic information and is skipped\n");
+  EXPECT_EQ(d.ToString(),
+            "t.csv:7: note: field 'freq_hz': the 0 Hz line carries no dynamic information and is skipped\n");
   EXPECT_FALSE(data->point_layout);
   EXPECT_EQ(data->quantity, FrfQuantity::kAccelerance);
   ASSERT_EQ(data->num_lines(), 2);
@@ -132,7 +134,8 @@ TEST(FrfCsv, RejectsAWrongColumnCount) {
 TEST(FrfCsv, RejectsEmptyFields) {
   std::string row = kRow2;
   row.replace(row.find("0.72"), 4, "");
-  EXPECT_EQ(CsvMessages(kPointHeader + kRow1 + row), "t.csv:13: error: field 'coh_xx': empty field (expected a number)\n");
+  EXPECT_EQ(CsvMessages(kPointHeader + kRow1 + row),
+            "t.csv:13: error: field 'coh_xx': empty field (expected a number)\n");
 }
 
 TEST(FrfCsv, RejectsDuplicatedAndDecreasingFrequencies) {
@@ -189,8 +192,9 @@ TEST(FrfCsv, RejectsABadQuantityOrUnits) {
             "t.csv:5: error: field 'units': units \"mm/N\": the point layout holds receptance in m/N\n");
   header = kPointHeader;
   header.replace(header.find("frf-csv/1"), 9, "frf-csv/2");
-  EXPECT_EQ(CsvMessages(header + kRow1), "t.csv:1: error: field 'format': format \"frf-csv/2\" is not supported (expected "
-                                      "frf-csv/1)\n");
+  EXPECT_EQ(CsvMessages(header + kRow1),
+            "t.csv:1: error: field 'format': format \"frf-csv/2\" is not supported (expected "
+            "frf-csv/1)\n");
 }
 
 TEST(FrfCsv, ReportsATruncatedFile) {
@@ -217,9 +221,10 @@ TEST(FrfCsv, RejectsMalformedColumnRows) {
             "t.csv:5: error: field 'a_re': column \"a_re\" must be followed by \"a_im\"\n"
             "t.csv:5: error: field 'b_im': column \"b_im\" is not <name>_re, <name>_im or coh_<name> (each channel is "
             "a pair <name>_re,<name>_im)\n");
-  EXPECT_EQ(CsvMessages("# format: frf-csv/1\n# source: s\n# quantity: receptance\n# units: m/N\nfreq_hz,a_re,a_im,coh_b\n"),
-            "t.csv:5: error: field 'coh_b': coherence column \"coh_b\" names no channel of this file (expected "
-            "coh_<name> for a channel with <name>_re,<name>_im columns)\n");
+  EXPECT_EQ(
+      CsvMessages("# format: frf-csv/1\n# source: s\n# quantity: receptance\n# units: m/N\nfreq_hz,a_re,a_im,coh_b\n"),
+      "t.csv:5: error: field 'coh_b': coherence column \"coh_b\" names no channel of this file (expected "
+      "coh_<name> for a channel with <name>_re,<name>_im columns)\n");
 }
 
 TEST(FrfCsv, RejectsCommentsInsideTheDataAndCoherenceOutOfRange) {
@@ -227,15 +232,15 @@ TEST(FrfCsv, RejectsCommentsInsideTheDataAndCoherenceOutOfRange) {
             "t.csv:13: error: comment line after the column header row (comments may appear only before it)\n");
   std::string row = kRow2;
   row.replace(row.find("0.66"), 4, "1.5");
-  EXPECT_EQ(CsvMessages(kPointHeader + kRow1 + row), "t.csv:13: error: field 'coh_yy': coherence \"1.5\" is outside 0 to 1\n");
+  EXPECT_EQ(CsvMessages(kPointHeader + kRow1 + row),
+            "t.csv:13: error: field 'coh_yy': coherence \"1.5\" is outside 0 to 1\n");
 }
 
 TEST(FrfCsv, IgnoresUnknownKeysAndFreeComments) {
   Diagnostics d;
-  const auto data =
-      ParseFrfCsv("# just a remark\n" + kGeneralHeader.substr(0, kGeneralHeader.find("freq_hz")) +
-                      "# licence: MIT\nfreq_hz,a1_re,a1_im,b_2_re,b_2_im\n1,1,0,2,0\n",
-                  "t.csv", &d);
+  const auto data = ParseFrfCsv("# just a remark\n" + kGeneralHeader.substr(0, kGeneralHeader.find("freq_hz")) +
+                                    "# licence: MIT\nfreq_hz,a1_re,a1_im,b_2_re,b_2_im\n1,1,0,2,0\n",
+                                "t.csv", &d);
   ASSERT_TRUE(data) << d.ToString();
   EXPECT_EQ(data->HeaderValue("licence"), "MIT");
 }
@@ -255,8 +260,7 @@ TEST(FrfCsv, RoundTripsEveryDoubleExactly) {
     FrfChannel ch;
     ch.name = "ch" + std::to_string(c);
     ch.values.resize(n);
-    for (int l = 0; l < n; ++l)
-      ch.values[l] = {u(rng) * std::pow(10.0, e(rng)), u(rng) * std::pow(10.0, e(rng) / 10)};
+    for (int l = 0; l < n; ++l) ch.values[l] = {u(rng) * std::pow(10.0, e(rng)), u(rng) * std::pow(10.0, e(rng) / 10)};
     if (c != 1) ch.coherence = (Eigen::VectorXd::Random(n).array() * 0.5 + 0.5).matrix();
     if (c == 2) ch.description = "third";
     data.channels.push_back(ch);
@@ -285,8 +289,11 @@ TEST(FrfCsv, WritesShortestDigitsAndThePointLayout) {
   const std::string text = FormatFrfCsv(*data);
   // Same header, same rows, except that "2.0e-12" is written "2e-12".
   std::string expected = kPointHeader + kRow1 + kRow2;
-  for (const auto& [from, to] : std::vector<std::pair<std::string, std::string>>{
-           {"2.0e-12", "2e-12"}, {"6.0e-11", "6e-11"}, {"2.0e-11", "2e-11"}, {"1.0e-11", "1e-11"}, {"1.0e-12", "1e-12"}})
+  for (const auto& [from, to] : std::vector<std::pair<std::string, std::string>>{{"2.0e-12", "2e-12"},
+                                                                                 {"6.0e-11", "6e-11"},
+                                                                                 {"2.0e-11", "2e-11"},
+                                                                                 {"1.0e-11", "1e-11"},
+                                                                                 {"1.0e-12", "1e-12"}})
     for (size_t p; (p = expected.find(from)) != std::string::npos;) expected.replace(p, from.size(), to);
   EXPECT_EQ(text, expected);
 }

@@ -8,7 +8,8 @@ namespace {
 TEST(FrfFile, ReportsAnUnreadableOrUnknownFile) {
   Diagnostics d;
   EXPECT_FALSE(ReadFrfFile("/nonexistent/dir/f.csv", &d));
-  EXPECT_EQ(d.ToString(), "/nonexistent/dir/f.csv: error: cannot open the file for reading (missing or not readable)\n");
+  EXPECT_EQ(d.ToString(),
+            "/nonexistent/dir/f.csv: error: cannot open the file for reading (missing or not readable)\n");
   Diagnostics d2;
   EXPECT_FALSE(ParseFrfFile("hello,world\n", "h.txt", &d2));
   EXPECT_EQ(d2.items().at(0).line, 1);

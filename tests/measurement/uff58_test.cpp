@@ -68,8 +68,9 @@ TEST(Uff58, ReadsCrLfRealDoubleAndUnevenAbscissa) {
   // Real double, uneven: 2(E13.5,E20.12) pairs of abscissa and value.
   std::string text = Replace(kHeader, "         5         3         1  1.00000e+00  5.00000e-01",
                              "         4         3         0  0.00000e+00  0.00000e+00");
-  text += "  1.00000e+00  1.000000000000e-06  1.50000e+00 -2.000000000000e-06\n"
-          "  4.00000e+00  3.000000000000e-06\n    -1\n";
+  text +=
+      "  1.00000e+00  1.000000000000e-06  1.50000e+00 -2.000000000000e-06\n"
+      "  4.00000e+00  3.000000000000e-06\n    -1\n";
   std::string crlf;
   for (char c : text) crlf += c == '\n' ? std::string("\r\n") : std::string(1, c);
   Diagnostics d;
@@ -146,22 +147,25 @@ TEST(Uff58, ReportsTruncationAndBadRecords) {
             "u.uff:12: error: field 'record 10: specific data type': the ordinate denominator has data type 8, not 13 "
             "(excitation force): not a response per force\n");
   EXPECT_EQ(UffMessages(Replace(kHeader, "         8    1    0    0 Displacement         m ",
-                             "         1    1    0    0 Function             V ") +
-                     kData),
+                                "         1    1    0    0 Function             V ") +
+                        kData),
             "u.uff:11: error: field 'record 9: units label': the ordinate's data type is general and its units label "
             "\"V\" does not say whether it is displacement, velocity or acceleration per force (expected data type 8, "
             "11 or 12, or a label such as m/N, (m/s)/N, (1/N)*(m/s^2))\n");
-  EXPECT_EQ(UffMessages("hello\n"), "u.uff:1: error: expected the '    -1' line that starts a dataset, found \"hello\"\n");
-  EXPECT_EQ(UffMessages(kHeader + " 0.00000e+00  0.00000e+00  0.00000e+00  0.00000e+00  0.00000e+00  0.00000e+00\n    -1\n"),
-            "u.uff:1: error: field 'Hyx': channel 'Hyx' is zero on every line (a dead or unconnected channel?)\n");
+  EXPECT_EQ(UffMessages("hello\n"),
+            "u.uff:1: error: expected the '    -1' line that starts a dataset, found \"hello\"\n");
+  EXPECT_EQ(
+      UffMessages(kHeader + " 0.00000e+00  0.00000e+00  0.00000e+00  0.00000e+00  0.00000e+00  0.00000e+00\n    -1\n"),
+      "u.uff:1: error: field 'Hyx': channel 'Hyx' is zero on every line (a dead or unconnected channel?)\n");
 }
 
 TEST(Uff58, RejectsFrequenciesThatDoNotIncrease) {
   std::string text = Replace(kHeader, "         5         3         1  1.00000e+00  5.00000e-01",
                              "         4         2         0  0.00000e+00  0.00000e+00");
   text += "  2.00000e+00  1.000000000000e-06  2.00000e+00 -2.000000000000e-06\n    -1\n";
-  EXPECT_EQ(UffMessages(text), "u.uff:14: error: field 'record 12: abscissa 2': frequency 2 Hz does not exceed the previous "
-                            "2 Hz: frequencies must be positive and strictly increasing\n");
+  EXPECT_EQ(UffMessages(text),
+            "u.uff:14: error: field 'record 12: abscissa 2': frequency 2 Hz does not exceed the previous "
+            "2 Hz: frequencies must be positive and strictly increasing\n");
 }
 
 // frf-csv/1 reads a column coh_<x> as coherence: such a record 1 is no channel name (a CSV file
@@ -182,7 +186,7 @@ TEST(Uff58, ReadsTheNonAsciiHeaderExport) {
   ASSERT_TRUE(data) << d.ToString();
   EXPECT_EQ(data->quantity, FrfQuantity::kAccelerance);  // from the label (1/N)*(m/s²), data type general
   EXPECT_EQ(data->HeaderValue("units_as_labelled"), "(1/N)*(m/s\u00b2)");  // 0xB2 read as ISO-8859-1
-  ASSERT_EQ(data->num_lines(), 5);                                           // six lines, 0 Hz skipped
+  ASSERT_EQ(data->num_lines(), 5);                                         // six lines, 0 Hz skipped
   EXPECT_EQ(data->freq_hz[0], 0.195313);
   EXPECT_EQ(data->channels[0].values[0], std::complex<double>(-5.99924e-02, -5.53260e-02));
   EXPECT_EQ(data->channels[0].values[4], std::complex<double>(3.75037e+00, 2.93363e+00));

@@ -37,7 +37,7 @@ ChainModel BaseAndSlidingHead(double head_damping) {
               "stiffness": {"value": 4e7}, "damping": {"value": 400}},
              {"name": "tz", "kind": "translation", "axis": [0, 0, 1], "moves": "head",
               "stiffness": {"value": 1e6}, "damping": {"value": )" +
-                           std::to_string(head_damping) + "}}]}");
+                          std::to_string(head_damping) + "}}]}");
 }
 
 // DROOP & REIN: the pivots lie at the named points O, H, K, J and move with them, so they are

@@ -25,7 +25,7 @@ ChainModel Oscillator(double m, double b, double k) {
                  "inertia": {{"xx": 1, "yy": 1, "zz": 1}}}}],
     "dofs": [{{"name": "x", "kind": "translation", "axis": [1, 0, 0], "moves": "mass",
               "stiffness": {{"value": {}}}, "damping": {{"value": {}}}}}]}})",
-                                        m, k, b));
+                                      m, k, b));
 }
 
 TEST(Poles, SingleDofOscillatorClosedForm) {
@@ -69,7 +69,9 @@ TEST(Poles, DroopReinModesAreSortedAndStable) {
     EXPECT_GT(table[i].zeta, 0.0);
     EXPECT_FALSE(table[i].overdamped);
     EXPECT_NEAR(table[i].direction_share.sum(), 1.0, 1e-12);
-    if (i > 0) { EXPECT_GE(table[i].f_hz, table[i - 1].f_hz); }
+    if (i > 0) {
+      EXPECT_GE(table[i].f_hz, table[i - 1].f_hz);
+    }
   }
 }
 
@@ -166,15 +168,14 @@ TEST(Poles, CausalHystereticJointHasTheConstantQPoleAndResidue) {
   ASSERT_TRUE(sol.ok()) << sol.message;
   ASSERT_TRUE(sol.frequency_dependent);
   const double alpha = 2.0 / std::numbers::pi * std::atan(eta);
-  const std::complex<double> W =
-      std::pow(k / m * std::complex<double>(1.0, eta) * std::pow(2 * std::numbers::pi * f_ref, -alpha), 1.0 / (2.0 - alpha));
+  const std::complex<double> W = std::pow(
+      k / m * std::complex<double>(1.0, eta) * std::pow(2 * std::numbers::pi * f_ref, -alpha), 1.0 / (2.0 - alpha));
   const std::complex<double> expected = std::complex<double>(0, 1) * W;
   const std::complex<double> s = sol.s[sol.modes[0]];
   EXPECT_LT(std::abs(s - expected), 1e-11 * std::abs(expected)) << s << " " << expected;
   // k is the storage stiffness at 10 Hz; the mode is near 32 Hz, where the joint is stiffer.
   EXPECT_GT(std::abs(s), std::sqrt(k / m));
-  EXPECT_NEAR(std::abs(Residue(sol, sol.modes[0])(0, 0) - 1.0 / ((2.0 - alpha) * m * s)), 0.0,
-              1e-10 / std::abs(m * s));
+  EXPECT_NEAR(std::abs(Residue(sol, sol.modes[0])(0, 0) - 1.0 / ((2.0 - alpha) * m * s)), 0.0, 1e-10 / std::abs(m * s));
   EXPECT_LT(BackwardError(mbk, sol, sol.modes[0]), 1e-13);
 }
 
@@ -187,7 +188,8 @@ TEST(Poles, CausalHystereticReceptanceIsTheConstantQClosedForm) {
   const ReceptanceMatrix H = ObservedReceptance(mbk, ComputePoles(mbk), w);
   const double alpha = 2.0 / std::numbers::pi * std::atan(eta);
   for (Eigen::Index l = 0; l < w.size(); ++l) {
-    const std::complex<double> Kw = k * std::complex<double>(1.0, eta) * std::pow(w[l] / (2 * std::numbers::pi * f_ref), alpha);
+    const std::complex<double> Kw =
+        k * std::complex<double>(1.0, eta) * std::pow(w[l] / (2 * std::numbers::pi * f_ref), alpha);
     const std::complex<double> expected = 1.0 / (-m * w[l] * w[l] + Kw);
     EXPECT_LT(std::abs(H(l, 0) - expected), 1e-12 * std::abs(expected)) << "line " << l;
   }

@@ -63,7 +63,7 @@ TEST(Receptance, SingleDofOscillatorClosedForm) {
     const auto h = ref.Receptance(w[l]);
     EXPECT_LT(std::abs(Hm(l, 4) - h), 1e-12 * std::abs(h));  // H_yy
     EXPECT_LT(std::abs(Hd(l, 4) - h), 1e-12 * std::abs(h));
-    EXPECT_EQ(Hm(l, 0), 0.0);                                // nothing along x
+    EXPECT_EQ(Hm(l, 0), 0.0);  // nothing along x
   }
 }
 
@@ -71,7 +71,8 @@ TEST(Receptance, TwoDofPendulumWorkedByHand) {
   const reference::TwoDofPendulum ref{10.0, 4.0, 1.5, 0.8, 1e5, 5e4, 20, 10, 9.81};
   for (bool gravity : {false, true}) {
     const ChainModel m = testing::ParseOk(std::string(R"({"format": "identify-model/1", "name": "pendulum",
-      "gravity": {"g": 9.81, "include_stiffness": )") + (gravity ? "true" : "false") + R"(}, "measurement_point": "top",
+      "gravity": {"g": 9.81, "include_stiffness": )") +
+                                          (gravity ? "true" : "false") + R"(}, "measurement_point": "top",
       "points": [{"name": "top", "body": "m2", "position": [0, 0, 2.3]}],
       "bodies": [
         {"name": "m1", "carried_by": "ground", "mass": 10, "cog": [0, 0, 1.5], "inertia": {"xx": 0, "yy": 0, "zz": 0}},

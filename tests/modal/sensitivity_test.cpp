@@ -105,10 +105,10 @@ TEST(Sensitivity, ResidueDerivativesMatchCentralDifferences) {
       for (size_t p = 0; p < params.size(); ++p) {
         if (params[p].spec.fixed) continue;
         const Perturbed d = Perturb(m, params, v, p);
-        const Eigen::Matrix3cd fd = (Residue(d.plus, Nearest(d.plus, sol.s[j])) -
-                                     Residue(d.minus, Nearest(d.minus, sol.s[j]))) /
-                                    (2 * d.h);
-        EXPECT_LT((fd - dR[p]).norm() * d.p, 1e-6 * dR[p].norm() * d.p + 1e-8 * scale) << m.name << " " << params[p].name << " pole " << j;
+        const Eigen::Matrix3cd fd =
+            (Residue(d.plus, Nearest(d.plus, sol.s[j])) - Residue(d.minus, Nearest(d.minus, sol.s[j]))) / (2 * d.h);
+        EXPECT_LT((fd - dR[p]).norm() * d.p, 1e-6 * dR[p].norm() * d.p + 1e-8 * scale)
+            << m.name << " " << params[p].name << " pole " << j;
       }
     }
   }

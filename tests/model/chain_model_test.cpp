@@ -100,7 +100,8 @@ TEST(ChainModel, EveryDofOfTheShippedChainMovesTheSpindleInChainOrder) {
   ASSERT_GE(spindle, 0);
   EXPECT_EQ(m.point(m.measurement_point).body, spindle);
   for (int i = 0; i < m.num_dofs(); ++i) EXPECT_TRUE(m.Carries(i, spindle)) << m.dofs[static_cast<size_t>(i)].name;
-  const int theta = m.FindDof("theta"), alpha = m.FindDof("alpha"), zeta = m.FindDof("zeta"), gamma = m.FindDof("gamma");
+  const int theta = m.FindDof("theta"), alpha = m.FindDof("alpha"), zeta = m.FindDof("zeta"),
+            gamma = m.FindDof("gamma");
   EXPECT_FALSE(m.Carries(alpha, m.FindBody("sliding_block")));  // alpha sits on the saddle
   EXPECT_TRUE(m.Precedes(theta, gamma));
   EXPECT_FALSE(m.Precedes(gamma, theta));

@@ -19,7 +19,8 @@ std::string Model(const std::string& bodies, const std::string& dofs, const std:
   return R"({"format": "identify-model/1", "name": "t", "gravity": {"g": 9.81, "include_stiffness": false},
   "measurement_point": "P",
   "points": [{"name": "P", "body": "b1", "position": [0, 0, 1]}],
-  "bodies": )" + bodies + R"(, "dofs": )" + dofs + extra + "}";
+  "bodies": )" +
+         bodies + R"(, "dofs": )" + dofs + extra + "}";
 }
 const std::string kBody =
     R"([{"name": "b1", "carried_by": "ground", "mass": 10, "cog": [0, 0, 1], "inertia": {"xx": 1, "yy": 1, "zz": 1}}])";
@@ -36,7 +37,7 @@ TEST(ModelIo, LoadsTheShippedDroopReinModel) {
   EXPECT_EQ(m.point(m.measurement_point).name, "P");
   EXPECT_FALSE(m.gravity.include_stiffness);
   EXPECT_DOUBLE_EQ(m.bodies[2].inertia(1, 2), -528.0);  // I_yz of the saddle
-  EXPECT_EQ(m.bodies[3].parent, 2);                      // spindle carried by the saddle
+  EXPECT_EQ(m.bodies[3].parent, 2);                     // spindle carried by the saddle
 }
 
 TEST(ModelIo, MinimalModelParses) {
@@ -67,7 +68,8 @@ TEST(ModelIo, RoundTripThroughJson) {
 // a file and load again, each beside the other.
 TEST(ModelIo, LoadWriteLoadKeepsTheMachineTheFitSettingsAndTheCovariance) {
   FitRecord first;
-  const ChainModel a = LoadChainModelOrThrow(testing::SourcePath("tests/fuzz/corpus/model_json/every_feature.json"), &first);
+  const ChainModel a =
+      LoadChainModelOrThrow(testing::SourcePath("tests/fuzz/corpus/model_json/every_feature.json"), &first);
   EXPECT_EQ(first.settings.weight_damping, 0.5);
   EXPECT_EQ(first.settings.weight_receptance, 2.0);
   EXPECT_EQ(first.settings.channel_weights, (std::vector<std::pair<std::string, double>>{{"Hxx", 1.0}, {"Hzy", 0.0}}));
@@ -76,7 +78,8 @@ TEST(ModelIo, LoadWriteLoadKeepsTheMachineTheFitSettingsAndTheCovariance) {
   ASSERT_EQ(first.covariance.names, (std::vector<std::string>{"k_ry", "b_ry"}));
   EXPECT_EQ(first.covariance.matrix(0, 1), -2e9);
 
-  const std::string path = ::testing::TempDir() + "identify_model_io_round_trip_" + std::to_string(::getpid()) + ".json";
+  const std::string path =
+      ::testing::TempDir() + "identify_model_io_round_trip_" + std::to_string(::getpid()) + ".json";
   WriteFileAtomically(path, ChainModelToJson(a, first).dump(2));
   FitRecord second;
   Diagnostics d;
@@ -108,7 +111,8 @@ TEST(ModelIo, TheFitSectionsAreCheckedWithOrWithoutARecord) {
   ASSERT_TRUE(ParseChainModel(Model(kBody, kDof, R"(, "fit": {"band_hz": [10, 90]})"), "t.json", &d, &record));
   EXPECT_EQ(record.settings.band_hi_hz, 90.0);
   EXPECT_TRUE(record.covariance.empty());
-  EXPECT_NE(ParseError(Model(kBody, kDof, R"(, "fit": {"band_hz": [90, 10]})")).find("field 'fit.band_hz': expected 0 <= lo < hi"),
+  EXPECT_NE(ParseError(Model(kBody, kDof, R"(, "fit": {"band_hz": [90, 10]})"))
+                .find("field 'fit.band_hz': expected 0 <= lo < hi"),
             std::string::npos);
 }
 
@@ -131,7 +135,8 @@ TEST(ModelIo, CausalHystereticJointRoundTrips) {
 TEST(ModelIo, CausalReferenceMustBePositiveAndOnlyOnAHystereticJoint) {
   std::string bad = Model(kBody, kCausalDof);
   bad.replace(bad.find("99.6"), 4, "-5");
-  EXPECT_NE(ParseError(bad).find("field 'dofs[0].reference_frequency_hz': expected a frequency > 0 Hz"), std::string::npos)
+  EXPECT_NE(ParseError(bad).find("field 'dofs[0].reference_frequency_hz': expected a frequency > 0 Hz"),
+            std::string::npos)
       << ParseError(bad);
   std::string viscous = Model(kBody, kDof);
   viscous.replace(viscous.find("\"damping\""), 0, "\"reference_frequency_hz\": 50, ");

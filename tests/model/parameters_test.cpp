@@ -90,11 +90,11 @@ TEST(Parameters, EveryKindAppearsInTheListedOrderWithItsTargetAndScale) {
     const char* unit;
   };
   const Expected expected[11] = {
-      {ParameterKind::kStiffness, 0, true, "N m/rad"}, {ParameterKind::kLossFactor, 0, true, "-"},
-      {ParameterKind::kStiffness, 1, true, "N/m"},     {ParameterKind::kDamping, 1, true, "N s/m"},
-      {ParameterKind::kCoupling, 0, false, "-"},       {ParameterKind::kBodyMass, 1, true, "kg"},
+      {ParameterKind::kStiffness, 0, true, "N m/rad"},  {ParameterKind::kLossFactor, 0, true, "-"},
+      {ParameterKind::kStiffness, 1, true, "N/m"},      {ParameterKind::kDamping, 1, true, "N s/m"},
+      {ParameterKind::kCoupling, 0, false, "-"},        {ParameterKind::kBodyMass, 1, true, "kg"},
       {ParameterKind::kBodyCog, 3 * 1 + 2, false, "m"}, {ParameterKind::kGravityScale, 0, false, "-"},
-      {ParameterKind::kSensorAngle, 1, false, "rad"},  {ParameterKind::kBlowAngle, 3 * 1 + 0, false, "rad"},
+      {ParameterKind::kSensorAngle, 1, false, "rad"},   {ParameterKind::kBlowAngle, 3 * 1 + 0, false, "rad"},
       {ParameterKind::kWindowDecay, 0, false, "1/s"}};
   for (size_t i = 0; i < params.size(); ++i) {
     EXPECT_EQ(params[i].kind, expected[i].kind) << params[i].name;
@@ -126,7 +126,7 @@ TEST(Parameters, ObservationParametersAreListedOnlyWhenActiveAndNotFixedAtZero) 
   m.observation.active = true;
   m.observation.sensor_angle_x = {0, 0, 0, true};
   m.observation.window_decay = {0, 0, 0, true};
-  EXPECT_EQ(ListParameters(m).size(), 4u);  // active, but a perfect test
+  EXPECT_EQ(ListParameters(m).size(), 4u);                  // active, but a perfect test
   m.observation.sensor_angle_z = {0.03, 0.03, 0.03, true};  // a known rotation: listed, fixed
   const auto params = ListParameters(m);
   ASSERT_EQ(params.size(), 5u);

@@ -40,10 +40,10 @@ TEST(ReadmeExample, ReadmeShowsTheseCalls) {
   std::stringstream ss;
   ss << in.rdbuf();
   const std::string readme = ss.str();
-  for (const char* call : {"identify::LoadChainModelOrThrow(\"models/droop_rein.json\")",
-                           "identify::ListParameters(model)",
-                           "identify::AssembleMbk(model, params, identify::StartValues(params))",
-                           "identify::ComputePoles(mbk)", "identify::NaturalFrequencyHz(modes.s[j])"})
+  for (const char* call :
+       {"identify::LoadChainModelOrThrow(\"models/droop_rein.json\")", "identify::ListParameters(model)",
+        "identify::AssembleMbk(model, params, identify::StartValues(params))", "identify::ComputePoles(mbk)",
+        "identify::NaturalFrequencyHz(modes.s[j])"})
     EXPECT_NE(readme.find(call), std::string::npos) << call;
 }
 

@@ -32,8 +32,8 @@ namespace fs = std::filesystem;
 /// Chromium from $IDENTIFY_CHROMIUM or the usual places, or "" if none.
 std::string FindChromium() {
   if (const char* env = std::getenv("IDENTIFY_CHROMIUM"); env && *env) return env;
-  for (const char* p : {"/usr/bin/chromium", "/usr/bin/chromium-browser", "/usr/bin/google-chrome",
-                        "/usr/bin/google-chrome-stable"}) {
+  for (const char* p :
+       {"/usr/bin/chromium", "/usr/bin/chromium-browser", "/usr/bin/google-chrome", "/usr/bin/google-chrome-stable"}) {
     if (::access(p, X_OK) == 0) return p;
   }
   return "";
@@ -43,7 +43,8 @@ std::string FindChromium() {
 fs::path DemoDir() {
   std::error_code ec;
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  const fs::path dir = ec ? fs::temp_directory_path() / "identify_report_demo" : exe.parent_path().parent_path() / "report_demo";
+  const fs::path dir =
+      ec ? fs::temp_directory_path() / "identify_report_demo" : exe.parent_path().parent_path() / "report_demo";
   fs::create_directories(dir);
   return dir;
 }
@@ -56,8 +57,8 @@ std::string Quote(const std::string& s) {
 
 /// Runs headless Chromium on `page` with `action` (--dump-dom, --screenshot=...), a new empty
 /// profile, no network services, at most `timeout_s` seconds. Returns stdout.
-std::string RunChromium(const std::string& chromium, const fs::path& page, const std::string& action,
-                        int timeout_s, int* exit_status) {
+std::string RunChromium(const std::string& chromium, const fs::path& page, const std::string& action, int timeout_s,
+                        int* exit_status) {
   char profile_template[] = "/tmp/identify_chromium_XXXXXX";
   const char* profile = ::mkdtemp(profile_template);
   EXPECT_NE(profile, nullptr);
@@ -67,8 +68,9 @@ std::string RunChromium(const std::string& chromium, const fs::path& page, const
       "timeout -k 5 " + std::to_string(timeout_s) + " " + Quote(chromium) +
       " --headless --no-sandbox --disable-gpu --no-first-run --disable-background-networking"
       " --disable-component-update --disable-sync --disable-quic --disable-extensions --mute-audio"
-      " --hide-scrollbars --user-data-dir=" + Quote(profile) + " --virtual-time-budget=8000 " + action + " " +
-      Quote("file://" + fs::absolute(page).string()) + " 2>" + Quote(log.string());
+      " --hide-scrollbars --user-data-dir=" +
+      Quote(profile) + " --virtual-time-budget=8000 " + action + " " + Quote("file://" + fs::absolute(page).string()) +
+      " 2>" + Quote(log.string());
   std::string out;
   if (FILE* pipe = ::popen(command.c_str(), "r")) {
     char buffer[65536];
@@ -141,7 +143,8 @@ std::map<std::string, Expected> ExpectedPlots(const json& doc) {
       Expected e{"plotly"};
       std::vector<std::string> units;
       for (const json& p : s["parameters"]) {
-        if (std::find(units.begin(), units.end(), p.value("unit", "")) == units.end()) units.push_back(p.value("unit", ""));
+        if (std::find(units.begin(), units.end(), p.value("unit", "")) == units.end())
+          units.push_back(p.value("unit", ""));
       }
       for (const auto& unit : units) {
         long bounds = 0, start = 0, estimate = 0, unidentifiable = 0, fixed = 0;
@@ -246,8 +249,9 @@ class BrowserTest : public ::testing::Test {
     }
 
     fs::remove(png);
-    RunChromium(chromium_, page, "--window-size=1360," + std::to_string(screenshot_height) + " --screenshot=" + Quote(png.string()),
-                90, &exit_status);
+    RunChromium(chromium_, page,
+                "--window-size=1360," + std::to_string(screenshot_height) + " --screenshot=" + Quote(png.string()), 90,
+                &exit_status);
     ASSERT_EQ(exit_status, 0) << "chromium failed or timed out taking the screenshot";
     ASSERT_TRUE(fs::exists(png));
     const std::string head = ReadFileToString(png).substr(0, 8);
@@ -259,7 +263,9 @@ class BrowserTest : public ::testing::Test {
   std::string chromium_;
 };
 
-TEST_F(BrowserTest, DroopReinDemoReport) { CheckInBrowser("droop_rein_report", testing::DroopReinDemoDocument(), 4200); }
+TEST_F(BrowserTest, DroopReinDemoReport) {
+  CheckInBrowser("droop_rein_report", testing::DroopReinDemoDocument(), 4200);
+}
 
 // The report of `identify compare` on a real comparison (compare_demo.hpp): the ranking bars and
 // the per-chain overlays hold a run's numbers (compare_report_test.cpp checks the document), and
@@ -322,11 +328,11 @@ TEST_F(BrowserTest, ModalCommandReport) {
 TEST_F(BrowserTest, StabilityCommandReport) {
   const fs::path page = DemoDir() / "stability_report.html";
   fs::remove(page);
-  const std::string command = Quote(IDENTIFY_BINARY) + " stability " +
-                              Quote(std::string(IDENTIFY_SOURCE_DIR) + "/models/droop_rein.json") +
-                              " --teeth 4 --kt 6e8 --kr 0.3 --entry-deg 0 --exit-deg 180 --speeds 300:6000 --points 400" +
-                              " --frf " + Quote(std::string(IDENTIFY_SOURCE_DIR) + "/measurements/droop_rein/frf.csv") +
-                              " --report " + Quote(page.string()) + " > /dev/null";
+  const std::string command =
+      Quote(IDENTIFY_BINARY) + " stability " + Quote(std::string(IDENTIFY_SOURCE_DIR) + "/models/droop_rein.json") +
+      " --teeth 4 --kt 6e8 --kr 0.3 --entry-deg 0 --exit-deg 180 --speeds 300:6000 --points 400" + " --frf " +
+      Quote(std::string(IDENTIFY_SOURCE_DIR) + "/measurements/droop_rein/frf.csv") + " --report " +
+      Quote(page.string()) + " > /dev/null";
   ASSERT_EQ(std::system(command.c_str()), 0) << command;
   const json doc = PageDocument(ReadFileToString(page));
   ASSERT_TRUE(doc.is_object()) << "no #report-document in " << page;

@@ -10,7 +10,9 @@
 namespace identify {
 namespace {
 
-ChainModel Variant(const std::string& name) { return LoadChainModelOrThrow(testing::SourcePath("models/variants/" + name + ".json")); }
+ChainModel Variant(const std::string& name) {
+  return LoadChainModelOrThrow(testing::SourcePath("models/variants/" + name + ".json"));
+}
 
 // One small comparison shared by the tests (compare_demo.hpp).
 using Fixture = testing::CompareDemo;
@@ -23,10 +25,11 @@ const Fixture& Shared() {
 TEST(CompareReport, TextHasTheRankingTheRecommendationAndStepTwo) {
   const Fixture& f = Shared();
   const std::string t = CompareResultText(f.run);
-  for (const char* part : {"identify compare: 2 chains against synthetic.csv", "ranking (misfit", "rank  model",
-                           "recommendation: Keep chain5_paper (10 parameters)", "misfit per channel (in sample):",
-                           "held-out misfit per cut", "(1) fit x-impacts, predict y-impacts", "how the ranking was made:",
-                           "N_eff", "step (ii) of the paper", "every chain's G has rank 3", "time:"})
+  for (const char* part :
+       {"identify compare: 2 chains against synthetic.csv", "ranking (misfit", "rank  model",
+        "recommendation: Keep chain5_paper (10 parameters)",
+        "misfit per channel (in sample):", "held-out misfit per cut", "(1) fit x-impacts, predict y-impacts",
+        "how the ranking was made:", "N_eff", "step (ii) of the paper", "every chain's G has rank 3", "time:"})
     EXPECT_NE(t.find(part), std::string::npos) << part << "\n" << t;
   // Best first: chain5 on the line of rank 1.
   const size_t first = t.find("     1  ");
@@ -89,7 +92,9 @@ TEST(CompareReport, PlotsHoldTheRunsData) {
     EXPECT_NEAR(bars["series"][1]["values"][i].get<double>(), 100 * c.models[i].heldout_misfit, 1e-5 * 100);
   }
   EXPECT_EQ(bars["highlight"], c.ranking.order.front().index);
-  auto near = [](const nlohmann::json& a, double b) { return std::abs(a.get<double>() - b) <= 1e-5 * std::abs(b) + 1e-300; };
+  auto near = [](const nlohmann::json& a, double b) {
+    return std::abs(a.get<double>() - b) <= 1e-5 * std::abs(b) + 1e-300;
+  };
   for (size_t k = 0; k < c.ranking.order.size(); ++k) {
     const ModelComparison& m = c.models[static_cast<size_t>(c.ranking.order[k].index)];
     const nlohmann::json& s = SectionOf(doc, "frf-" + std::to_string(k + 1));
@@ -113,7 +118,8 @@ TEST(CompareReport, PlotsHoldTheRunsData) {
     }
   }
   // The two chains' fits differ (the overlays are not one curve drawn twice).
-  EXPECT_NE(SectionOf(doc, "frf-1")["channels"][0]["curves"][1]["re"], SectionOf(doc, "frf-2")["channels"][0]["curves"][1]["re"]);
+  EXPECT_NE(SectionOf(doc, "frf-1")["channels"][0]["curves"][1]["re"],
+            SectionOf(doc, "frf-2")["channels"][0]["curves"][1]["re"]);
 }
 
 TEST(CompareReport, PatternsOnlyShowsStepTwoAlone) {

@@ -27,7 +27,9 @@ json MinimalFrfDocument() {
   json doc = NewReportDocument("t");
   Eigen::VectorXd f(3);
   f << 1, 2, 3;
-  FrfOverlayChannel ch{"Hxx", "", {{"measured", CurveRole::kMeasured, Eigen::VectorXcd::Constant(3, {1e-7, -2e-7}), {}}},
+  FrfOverlayChannel ch{"Hxx",
+                       "",
+                       {{"measured", CurveRole::kMeasured, Eigen::VectorXcd::Constant(3, {1e-7, -2e-7}), {}}},
                        Eigen::VectorXd::Constant(3, 0.9)};
   doc["sections"].push_back(FrfOverlaySection("frf", "FRF", f, {ch}));
   return doc;
@@ -56,7 +58,8 @@ TEST(ReportDocument, FindingsNameTheJsonPath) {
   doc = MinimalFrfDocument();
   doc["sections"].push_back(HeatmapSection("h", "H", {"a", "b"}, {"c"}, Eigen::MatrixXd::Ones(2, 1)));
   doc["sections"][1]["values"][1] = {1.0, 2.0};
-  EXPECT_EQ(Findings(doc), "report document: error: field 'sections[1].values[1]': expected 1 numbers (one per column)\n");
+  EXPECT_EQ(Findings(doc),
+            "report document: error: field 'sections[1].values[1]': expected 1 numbers (one per column)\n");
 
   doc = MinimalFrfDocument();
   doc.erase("format");
@@ -77,9 +80,10 @@ TEST(ReportDocument, BuildersRoundAndReplaceNonFinite) {
 
 // The builders write the enumerators as the schema's strings.
 TEST(ReportDocument, KindsAreWrittenAsTheSchemasStrings) {
-  const json summary = SummarySection("s", "S", {{"a", 1.0, "", ReportStatus::kOk, ""},
-                                                 {"b", 2.0, "", ReportStatus::kNone, ""},
-                                                 {"c", "x", "", ReportStatus::kError, ""}});
+  const json summary = SummarySection("s", "S",
+                                      {{"a", 1.0, "", ReportStatus::kOk, ""},
+                                       {"b", 2.0, "", ReportStatus::kNone, ""},
+                                       {"c", "x", "", ReportStatus::kError, ""}});
   EXPECT_EQ(summary["items"][0]["status"], "ok");
   EXPECT_FALSE(summary["items"][1].contains("status"));
   EXPECT_EQ(summary["items"][2]["status"], "error");
@@ -88,8 +92,11 @@ TEST(ReportDocument, KindsAreWrittenAsTheSchemasStrings) {
   Eigen::VectorXd f(1);
   f << 1.0;
   const Eigen::VectorXcd h = Eigen::VectorXcd::Constant(1, {1e-7, 0.0});
-  const FrfOverlayChannel ch{"Hxx", "", {{"m", CurveRole::kMeasured, h, {}}, {"x", CurveRole::kOther, h, {}},
-                                         {"a", CurveRole::kAfter, h, {}}}, {}};
+  const FrfOverlayChannel ch{
+      "Hxx",
+      "",
+      {{"m", CurveRole::kMeasured, h, {}}, {"x", CurveRole::kOther, h, {}}, {"a", CurveRole::kAfter, h, {}}},
+      {}};
   const json frf = FrfOverlaySection("f", "F", f, {ch});
   EXPECT_EQ(frf["channels"][0]["curves"][0]["role"], "measured");
   EXPECT_EQ(frf["channels"][0]["curves"][1]["role"], "");
@@ -99,8 +106,10 @@ TEST(ReportDocument, KindsAreWrittenAsTheSchemasStrings) {
   }
 
   const json stab = StabilisationSection("st", "St",
-                                         {{2, 10.0, 0.01, PoleStability::kNew}, {4, 10.0, 0.01, PoleStability::kFrequency},
-                                          {6, 10.0, 0.01, PoleStability::kDamping}, {8, 10.0, 0.01, PoleStability::kStable}},
+                                         {{2, 10.0, 0.01, PoleStability::kNew},
+                                          {4, 10.0, 0.01, PoleStability::kFrequency},
+                                          {6, 10.0, 0.01, PoleStability::kDamping},
+                                          {8, 10.0, 0.01, PoleStability::kStable}},
                                          {}, Eigen::VectorXd(), {});
   EXPECT_EQ(stab["poles"]["class"], json({"new", "frequency", "damping", "stable"}));
 
@@ -200,7 +209,8 @@ TEST(HtmlReport, PageInlinesLibrariesAndData) {
   EXPECT_NE(html.find("plotly.js (cartesian - minified) v4.1.1"), std::string::npos);
   EXPECT_NE(html.find("three.js r0.187.0"), std::string::npos);
   EXPECT_NE(html.find("window.__reportStatus"), std::string::npos);  // the glue
-  for (const char* marker : {"TITLE", "VERSION", "HEADER", "REPORT_CSS", "REPORT_JS", "PLOTLY_JS", "THREE_JS", "DOCUMENT_JSON"}) {
+  for (const char* marker :
+       {"TITLE", "VERSION", "HEADER", "REPORT_CSS", "REPORT_JS", "PLOTLY_JS", "THREE_JS", "DOCUMENT_JSON"}) {
     EXPECT_EQ(html.find(std::string("@@") + marker + "@@"), std::string::npos) << marker;
   }
   // The data: in its element, '<' escaped so that no "</script>" can end it early.

@@ -83,9 +83,9 @@ inline nlohmann::json DroopReinDemoDocument() {
     channels.push_back(ch);
   }
 
-  nlohmann::json doc = NewReportDocument(model.name + ": start model against the measurement",
-                                         "identify " + model_path + " " + data_path,
-                                         {{"model", model_path}, {"data", data_path}});
+  nlohmann::json doc =
+      NewReportDocument(model.name + ": start model against the measurement",
+                        "identify " + model_path + " " + data_path, {{"model", model_path}, {"data", data_path}});
   doc["subtitle"] = "Demo report of the report stage: the start values of the model, before any fit.";
   const auto table = ModalTable(solution);
   doc["sections"].push_back(SummarySection(
@@ -95,8 +95,10 @@ inline nlohmann::json DroopReinDemoDocument() {
        {"parameters", static_cast<int>(params.size()), "", ReportStatus::kNone, "k and b per joint"},
        {"lowest mode", table.front().f_hz, "Hz", ReportStatus::kOk, "start model"},
        {"frequency lines", static_cast<int>(data.freq_hz.size()), "", ReportStatus::kNone, "0.625 - 500 Hz"}}));
-  doc["sections"].push_back(FrfOverlaySection("frf", "FRFs at P: measured and start model", data.freq_hz, channels, "m/N"));
-  doc["sections"].push_back(ModalComparisonSection("modes", "Modal table", ModelModeRows(solution), "measured", "start model"));
+  doc["sections"].push_back(
+      FrfOverlaySection("frf", "FRFs at P: measured and start model", data.freq_hz, channels, "m/N"));
+  doc["sections"].push_back(
+      ModalComparisonSection("modes", "Modal table", ModelModeRows(solution), "measured", "start model"));
   doc["sections"].push_back(ModeShapeSection(model, solution));
   std::vector<ParameterRow> rows;
   for (const auto& p : params) {
@@ -120,9 +122,9 @@ inline nlohmann::json GalleryDocument() {
   nlohmann::json doc = NewReportDocument("Gallery of the report's section types", "identify (synthetic data)",
                                          {{"model", "synthetic"}, {"data", "synthetic"}});
   doc["created"] = "2025-01-01 00:00";
-  doc["sections"].push_back(TextSection("notes", "Notes", {"Every number on this page is synthetic.",
-                                                           "Text is escaped: <script>alert(1)</script> & co."},
-                                        "identify fit: converged after 42 evaluations\n  misfit 1.23e-2"));
+  doc["sections"].push_back(TextSection(
+      "notes", "Notes", {"Every number on this page is synthetic.", "Text is escaped: <script>alert(1)</script> & co."},
+      "identify fit: converged after 42 evaluations\n  misfit 1.23e-2"));
   doc["sections"].push_back(TableSection("table", "A table", {"name", "value", "flag"},
                                          {{"a", 1.23456789, true}, {"b", 2.5e11, false}, {"c", nullptr, "text"}}));
   // Stabilisation: three physical poles that stabilise with the order, plus noise poles.
@@ -163,33 +165,47 @@ inline nlohmann::json GalleryDocument() {
   doc["sections"].push_back(ParametersSection("parameters", "Parameters", params));
   Eigen::MatrixXd corr(4, 4);
   corr << 1, 0.3, -0.8, 0.1, 0.3, 1, 0.2, NAN, -0.8, 0.2, 1, 0.5, 0.1, NAN, 0.5, 1;
-  doc["sections"].push_back(HeatmapSection("correlation", "Correlation matrix", {"k_theta", "k_beta", "k_alpha", "b_theta"},
+  doc["sections"].push_back(HeatmapSection("correlation", "Correlation matrix",
+                                           {"k_theta", "k_beta", "k_alpha", "b_theta"},
                                            {"k_theta", "k_beta", "k_alpha", "b_theta"}, corr));
   Eigen::MatrixXd gap(3, 5);
   gap << 0.1, 0.2, 0.9, 0.3, 0.1, 0.05, 0.1, 0.4, 0.2, 0.1, 0.0, 0.3, 0.7, 0.6, 0.2;
   doc["sections"].push_back(HeatmapSection("gap-map", "Gap map", {"Hxx", "Hyy", "Hzy"},
                                            {"0-100 Hz", "100-200 Hz", "200-300 Hz", "300-400 Hz", "400-500 Hz"}, gap,
                                            HeatmapScale::kSequential, true));
-  doc["sections"].push_back(BarsSection("ranking", "Ranking", {"model A", "model B", "model C"},
-                                        {{"misfit", {0.012, 0.020, 0.031}, {}}, {"held-out misfit", {0.015, 0.029, 0.05}, {0.002, 0.003, 0.004}}},
-                                        "misfit [-]", 0));
-  doc["sections"].push_back(BarsSection("effects", "Effects by gap removed", {"tool_mode", "foundation", "sensor_misalignment", "window_bias"},
-                                        {{"gap removed", {0.62, 0.21, 0.08, 0.02}, {}}}, "share of the gap removed [-]", 0, true));
+  doc["sections"].push_back(BarsSection(
+      "ranking", "Ranking", {"model A", "model B", "model C"},
+      {{"misfit", {0.012, 0.020, 0.031}, {}}, {"held-out misfit", {0.015, 0.029, 0.05}, {0.002, 0.003, 0.004}}},
+      "misfit [-]", 0));
+  doc["sections"].push_back(BarsSection(
+      "effects", "Effects by gap removed", {"tool_mode", "foundation", "sensor_misalignment", "window_bias"},
+      {{"gap removed", {0.62, 0.21, 0.08, 0.02}, {}}}, "share of the gap removed [-]", 0, true));
   std::vector<ModeComparisonRow> modes = {{"1", 23.1, 0.011, 23.4, 0.012, 0.98, "x"},
                                           {"2", 61.5, 0.018, 60.9, 0.02, 0.91, "y"},
                                           {"3", 140.2, 0.025, {}, {}, {}, ""}};
   doc["sections"].push_back(ModalComparisonSection("modal", "Modal table", modes, "measured", "fitted"));
   // A two-body chain drawn by hand: ground - A - B.
   nlohmann::json shapes = {{"type", "mode_shapes"}, {"id", "shapes"}, {"title", "Mode shapes"}, {"scale", 0.2}};
-  shapes["geometry"] = {{"points", {{{"name", "O"}, {"xyz", {0, 0, 0}}, {"kind", "pivot"}, {"label", true}, {"grounded", true}},
-                                    {{"name", "A"}, {"xyz", {0, 0, 1}}, {"kind", "cog"}, {"body", 0}},
-                                    {{"name", "B"}, {"xyz", {0.5, 0, 1.5}}, {"kind", "point"}, {"body", 1}, {"label", true},
-                                     {"measurement", true}}}},
+  shapes["geometry"] = {{"points",
+                         {{{"name", "O"}, {"xyz", {0, 0, 0}}, {"kind", "pivot"}, {"label", true}, {"grounded", true}},
+                          {{"name", "A"}, {"xyz", {0, 0, 1}}, {"kind", "cog"}, {"body", 0}},
+                          {{"name", "B"},
+                           {"xyz", {0.5, 0, 1.5}},
+                           {"kind", "point"},
+                           {"body", 1},
+                           {"label", true},
+                           {"measurement", true}}}},
                         {"lines", {{{"from", 0}, {"to", 1}, {"body", 0}}, {{"from", 1}, {"to", 2}, {"body", 1}}}},
                         {"bodies", {"A", "B"}}};
-  shapes["modes"] = {{{"label", "Mode 1"}, {"f_hz", 23.4}, {"zeta", 0.012}, {"re", {{0, 0, 0}, {0.5, 0, 0}, {1, 0, 0}}},
+  shapes["modes"] = {{{"label", "Mode 1"},
+                      {"f_hz", 23.4},
+                      {"zeta", 0.012},
+                      {"re", {{0, 0, 0}, {0.5, 0, 0}, {1, 0, 0}}},
                       {"im", {{0, 0, 0}, {0, 0, 0}, {0, 0.1, 0}}}},
-                     {{"label", "Mode 2"}, {"f_hz", 61.0}, {"zeta", 0.02}, {"re", {{0, 0, 0}, {0, 0.5, 0}, {0, -1, 0}}},
+                     {{"label", "Mode 2"},
+                      {"f_hz", 61.0},
+                      {"zeta", 0.02},
+                      {"re", {{0, 0, 0}, {0, 0.5, 0}, {0, -1, 0}}},
                       {"im", {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}}}}};
   doc["sections"].push_back(shapes);
   return doc;

@@ -28,14 +28,16 @@ TEST(ForceHistory, BadInputIsReportedWithLineAndColumn) {
     const char* message;
   };
   const Case cases[] = {
-      {"t,F_x\n0,1\n", "force.csv:1: error: expected the header row 'time_s,F_x,F_y,F_z' (time_s first, then one or "
-                       "more of F_x, F_y, F_z), found \"t,F_x\""},
+      {"t,F_x\n0,1\n",
+       "force.csv:1: error: expected the header row 'time_s,F_x,F_y,F_z' (time_s first, then one or "
+       "more of F_x, F_y, F_z), found \"t,F_x\""},
       {"time_s,F_q\n", "force.csv:1: error: field 'F_q': unknown column; expected F_x, F_y or F_z"},
       {"time_s,F_x,F_x\n", "force.csv:1: error: field 'F_x': column appears twice"},
       {"time_s,F_x\n0,1\n0.1,1;2\n", "force.csv:3: error: field 'F_x': value \"1;2\" is not a number"},
       {"time_s,F_x\n0,1\n0.1,2,3\n", "force.csv:3: error: expected 2 fields as in the header row, found 3"},
       {"time_s,F_x\n0,1\n0.1,2\n0.25,3\n",
-       "force.csv:4: error: field 'time_s': value 0.25 breaks the uniform sampling: expected 0.2 (t_0 + k dt, dt = 0.1 s)"},
+       "force.csv:4: error: field 'time_s': value 0.25 breaks the uniform sampling: expected 0.2 (t_0 + k dt, dt = 0.1 "
+       "s)"},
       {"time_s,F_x\n0,1\n", "force.csv: error: expected at least two samples"},
       {"# nothing\n", "force.csv: error: no header row 'time_s,F_x,F_y,F_z' found"},
   };

@@ -27,7 +27,6 @@ ChainModel Calibration() {
   return LoadChainModelOrThrow(IDENTIFY_SOURCE_DIR "/tests/simulate/data/droop_rein_calibration.json");
 }
 
-
 HammerTestOptions NoiseFree() {
   HammerTestOptions o;
   o.force_noise_n = o.accel_noise = 0;
@@ -185,7 +184,7 @@ TEST(HammerTest, RecordsShowTheBlow) {
     const double fmax = r.force.maxCoeff(&kmax);
     EXPECT_NEAR(kmax / 1280.0, 0.02 + r.pulse_duration_s / 2, 1.0 / 1280);
     EXPECT_GT(fmax, 0.5 * r.peak_force_n);
-    EXPECT_LT(fmax, 1.05 * r.peak_force_n);  // band-limiting overshoots a little
+    EXPECT_LT(fmax, 1.05 * r.peak_force_n);                          // band-limiting overshoots a little
     EXPECT_LT(r.force.head(10).cwiseAbs().maxCoeff(), 1e-6 * fmax);  // nothing before the blow
     const double angle = std::acos(std::clamp(r.hammer_axis.y(), -1.0, 1.0)) * 180 / std::numbers::pi;
     EXPECT_GT(angle, 0.0);
@@ -209,7 +208,8 @@ std::vector<Eigen::VectorXd> ShippedCoherence(Eigen::VectorXd* f) {
   std::vector<Eigen::VectorXd> coh(6, Eigen::VectorXd(rows.size()));
   for (size_t i = 0; i < rows.size(); ++i) {
     (*f)[static_cast<Eigen::Index>(i)] = rows[i][0];
-    for (int c = 0; c < 6; ++c) coh[static_cast<size_t>(c)][static_cast<Eigen::Index>(i)] = rows[i][13 + static_cast<size_t>(c)];
+    for (int c = 0; c < 6; ++c)
+      coh[static_cast<size_t>(c)][static_cast<Eigen::Index>(i)] = rows[i][13 + static_cast<size_t>(c)];
   }
   return coh;
 }

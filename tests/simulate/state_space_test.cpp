@@ -11,8 +11,8 @@
 #include "identify/model/model_io.hpp"
 #include "identify/model/parameters.hpp"
 #include "reference/single_dof_time_response.hpp"
-#include "support/test_models.hpp"
 #include "support/synthetic_chain.hpp"
+#include "support/test_models.hpp"
 
 namespace identify {
 namespace {
@@ -20,7 +20,6 @@ namespace {
 using cd = std::complex<double>;
 
 using testing::DroopRein;
-
 
 Eigen::VectorXcd Lines() {
   const Eigen::VectorXd w = AngularFrequencies(Eigen::VectorXd::LinSpaced(800, 0.625, 500.0));

@@ -49,7 +49,8 @@ TEST(TimeResponse, FirstOrderHoldIsExactForStepAndRamp) {
     const double ramp_u = osc.RampDisplacement(t);
     err_r = std::max(err_r, std::abs(yr(i, kDisplacementRow) - ramp_u));
     // Acceleration = (F - b v - k u) / m.
-    const double a = (1.0 - 2 * osc.osc.zeta() * osc.osc.w0() * 120.0 * ys(i, kVelocityRow) - k * ys(i, kDisplacementRow)) / 120.0;
+    const double a =
+        (1.0 - 2 * osc.osc.zeta() * osc.osc.w0() * 120.0 * ys(i, kVelocityRow) - k * ys(i, kDisplacementRow)) / 120.0;
     err_a = std::max(err_a, std::abs(ys(i, kAccelerationRow) - a));
   }
   EXPECT_LT(err_s, 1e-9 * 2.0 / k);

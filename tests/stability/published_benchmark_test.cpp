@@ -47,7 +47,8 @@ double PaperSpectralRadius(double aD, double rpm, double w, int k = 40, int intk
     for (int j = 1; j <= kTeeth; ++j)
       for (int d = 1; d <= intk; ++d) {
         const double fi = i * dfi + (j - 1) * 2 * kPi / kTeeth + d * dfi / intk;
-        if (fi >= fist && fi <= fiex) h[static_cast<size_t>(i - 1)] += (kKt * std::cos(fi) + kKn * std::sin(fi)) * std::sin(fi) / intk;
+        if (fi >= fist && fi <= fiex)
+          h[static_cast<size_t>(i - 1)] += (kKt * std::cos(fi) + kKn * std::sin(fi)) * std::sin(fi) / intk;
       }
   const int m = k;
   const double tau = 60 / rpm / kTeeth, dt = tau / m;
@@ -103,8 +104,8 @@ void ExpectThePapersBoundary(double aD) {
   o.tolerance = 1e-5;
   const StabilityBoundary ours = SemiDiscretizationLobes(Tool().Structure(), cut, rpm, ours40.depth_m, {}, o);
   for (size_t i = 0; i < rpm.size(); ++i) {
-    std::printf("a/D = %.2f %6.0f rpm: m = 40 paper's algorithm %.4f mm, ours %.4f mm; m = 160 ours %.4f mm\n", aD, rpm[i],
-                1e3 * PaperCriticalDepth(aD, rpm[i]), 1e3 * ours40.depth_m[i], 1e3 * ours.depth_m[i]);
+    std::printf("a/D = %.2f %6.0f rpm: m = 40 paper's algorithm %.4f mm, ours %.4f mm; m = 160 ours %.4f mm\n", aD,
+                rpm[i], 1e3 * PaperCriticalDepth(aD, rpm[i]), 1e3 * ours40.depth_m[i], 1e3 * ours.depth_m[i]);
     if (!(ours.depth_m[i] < 10e-3)) continue;
     EXPECT_LT(PaperSpectralRadius(aD, rpm[i], 0.99 * ours.depth_m[i], 160), 1.0) << rpm[i] << " rpm";
     EXPECT_GT(PaperSpectralRadius(aD, rpm[i], 1.01 * ours.depth_m[i], 160), 1.0) << rpm[i] << " rpm";
@@ -122,12 +123,14 @@ TEST(PublishedBenchmark, LowImmersionHasAFlipLobeThatTheZeroOrderSolutionMisses)
   const std::vector<double> rpm = SpeedGrid(0.9 * center, 1.15 * center, 60);
   SemiDiscretizationOptions o;
   o.intervals = 40;
-  const StabilityBoundary sd = SemiDiscretizationLobes(Tool().Structure(), cut, rpm, std::vector<double>(rpm.size(), 1e-3), {}, o);
+  const StabilityBoundary sd =
+      SemiDiscretizationLobes(Tool().Structure(), cut, rpm, std::vector<double>(rpm.size(), 1e-3), {}, o);
   size_t lowest = 0;
   for (size_t i = 0; i < rpm.size(); ++i)
     if (sd.depth_m[i] < sd.depth_m[lowest]) lowest = i;
   const auto H = PeriodicDirectionalMatrix(cut, o.intervals);
-  const std::complex<double> mu = CriticalMultiplier(Tool().Structure(), cut, H, rpm[lowest], sd.depth_m[lowest] * 1.001);
+  const std::complex<double> mu =
+      CriticalMultiplier(Tool().Structure(), cut, H, rpm[lowest], sd.depth_m[lowest] * 1.001);
   std::printf("flip lobe: lowest %.4f mm at %.0f rpm, multiplier %.4f%+.4fi\n", 1e3 * sd.depth_m[lowest], rpm[lowest],
               mu.real(), mu.imag());
   EXPECT_LT(mu.real(), -0.99);

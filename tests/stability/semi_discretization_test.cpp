@@ -2,8 +2,8 @@
 
 #include <gtest/gtest.h>
 
-#include <unsupported/Eigen/MatrixFunctions>
 #include <Eigen/Eigenvalues>
+#include <unsupported/Eigen/MatrixFunctions>
 
 #include <algorithm>
 #include <cmath>
@@ -65,7 +65,8 @@ TEST(SemiDiscretization, ConvergesDoublingTheIntervalsChangesNoDepthByMoreThanOn
     for (size_t i = 0; i < rpm.size(); ++i) {
       const double e = std::abs(b.depth_m[i] / a.depth_m[i] - 1);
       worst = std::max(worst, e);
-      EXPECT_LT(e, 0.01) << teeth << " teeth, " << rpm[i] << " rpm: m = 40 " << a.depth_m[i] << ", m = 80 " << b.depth_m[i];
+      EXPECT_LT(e, 0.01) << teeth << " teeth, " << rpm[i] << " rpm: m = 40 " << a.depth_m[i] << ", m = 80 "
+                         << b.depth_m[i];
     }
     std::printf("%d teeth slotting: largest change of depth from 40 to 80 intervals %.4f\n", teeth, worst);
   }

@@ -20,13 +20,14 @@ const std::string kDroopReinFrf = IDENTIFY_SOURCE_DIR "/measurements/droop_rein/
 // A 100 kg body on two translations at P: x at 40 Hz, y at 55 Hz, 3 % damping (G = 1/(k - m w^2 + i b w)).
 json TwoTranslations() {
   const double m = 100, wx = 2 * M_PI * 40, wy = 2 * M_PI * 55;
-  return testing::OneBodyModel({testing::Translation("x", {1, 0, 0}, testing::Fixed(m * wx * wx), testing::Fixed(2 * 0.03 * m * wx)),
-                                testing::Translation("y", {0, 1, 0}, testing::Fixed(m * wy * wy), testing::Fixed(2 * 0.03 * m * wy))});
+  return testing::OneBodyModel(
+      {testing::Translation("x", {1, 0, 0}, testing::Fixed(m * wx * wx), testing::Fixed(2 * 0.03 * m * wx)),
+       testing::Translation("y", {0, 1, 0}, testing::Fixed(m * wy * wy), testing::Fixed(2 * 0.03 * m * wy))});
 }
 
 std::vector<std::string> Args(const std::string& model, std::vector<std::string> extra) {
-  std::vector<std::string> a = {"stability", model, "--teeth", "4", "--kt", "7e8", "--kr", "0.3", "--entry-deg", "0",
-                                "--exit-deg", "180", "--speeds", "200:3000"};
+  std::vector<std::string> a = {"stability", model,         "--teeth", "4",          "--kt", "7e8",      "--kr",
+                                "0.3",       "--entry-deg", "0",       "--exit-deg", "180",  "--speeds", "200:3000"};
   a.insert(a.end(), extra.begin(), extra.end());
   return a;
 }
@@ -37,7 +38,8 @@ TEST(StabilityCommand, PrintsTheLobesAsJsonWithTheClosedFormMinimum) {
   const auto r = RunIdentify(Args(model, {"--points", "300", "--json"}));
   ASSERT_EQ(r.status, 0) << r.err << r.out;
   const json j = json::parse(r.out);
-  for (const char* key : {"method", "teeth", "kt", "kr", "entry_deg", "exit_deg", "lobes", "min_depth_mm", "best_speeds"})
+  for (const char* key :
+       {"method", "teeth", "kt", "kr", "entry_deg", "exit_deg", "lobes", "min_depth_mm", "best_speeds"})
     EXPECT_TRUE(j.contains(key)) << key;
   EXPECT_EQ(j["method"], "zoa");
   ASSERT_EQ(j["lobes"].size(), 300u);
@@ -54,6 +56,7 @@ TEST(StabilityCommand, PrintsTheLobesAsJsonWithTheClosedFormMinimum) {
 }
 
 TEST(StabilityCommand, WritesLobesCsvAndTheReportIntoTheOutputFolder) {
+  IDENTIFY_SKIP_WITHOUT_HTML_REPORT();  // it checks the report it writes
   TempDir dir;
   const std::string model = testing::WriteModel(dir / "two.json", TwoTranslations());
   const auto r = RunIdentify(Args(model, {"--points", "50", "-o", dir / "out"}));
@@ -76,12 +79,24 @@ TEST(StabilityCommand, BadInputNamesTheOptionAndExitsTwo) {
     std::string field;
   };
   const std::vector<Case> cases = {
-      {{"stability", model, "--teeth", "0", "--kt", "7e8", "--kr", "0.3", "--entry-deg", "0", "--exit-deg", "180", "--speeds", "200:3000"}, "--teeth"},
-      {{"stability", model, "--teeth", "2", "--kt", "0", "--kr", "0.3", "--entry-deg", "0", "--exit-deg", "180", "--speeds", "200:3000"}, "--kt"},
-      {{"stability", model, "--teeth", "2", "--kt", "7e8", "--kr", "0.3", "--entry-deg", "90", "--exit-deg", "90", "--speeds", "200:3000"}, "--entry-deg"},
-      {{"stability", model, "--teeth", "2", "--kt", "7e8", "--kr", "0.3", "--entry-deg", "0", "--exit-deg", "200", "--speeds", "200:3000"}, "--exit-deg"},
-      {{"stability", model, "--teeth", "2", "--kt", "7e8", "--kr", "0.3", "--entry-deg", "0", "--exit-deg", "180", "--speeds", "3000:200"}, "--speeds"},
-      {{"stability", without_p, "--teeth", "2", "--kt", "7e8", "--kr", "0.3", "--entry-deg", "0", "--exit-deg", "180", "--speeds", "200:3000"}, "measurement_point"},
+      {{"stability", model, "--teeth", "0", "--kt", "7e8", "--kr", "0.3", "--entry-deg", "0", "--exit-deg", "180",
+        "--speeds", "200:3000"},
+       "--teeth"},
+      {{"stability", model, "--teeth", "2", "--kt", "0", "--kr", "0.3", "--entry-deg", "0", "--exit-deg", "180",
+        "--speeds", "200:3000"},
+       "--kt"},
+      {{"stability", model, "--teeth", "2", "--kt", "7e8", "--kr", "0.3", "--entry-deg", "90", "--exit-deg", "90",
+        "--speeds", "200:3000"},
+       "--entry-deg"},
+      {{"stability", model, "--teeth", "2", "--kt", "7e8", "--kr", "0.3", "--entry-deg", "0", "--exit-deg", "200",
+        "--speeds", "200:3000"},
+       "--exit-deg"},
+      {{"stability", model, "--teeth", "2", "--kt", "7e8", "--kr", "0.3", "--entry-deg", "0", "--exit-deg", "180",
+        "--speeds", "3000:200"},
+       "--speeds"},
+      {{"stability", without_p, "--teeth", "2", "--kt", "7e8", "--kr", "0.3", "--entry-deg", "0", "--exit-deg", "180",
+        "--speeds", "200:3000"},
+       "measurement_point"},
   };
   for (const Case& c : cases) {
     auto args = c.args;
@@ -107,13 +122,22 @@ TEST(StabilityCommand, NeverOverwritesAnInput) {
 }
 
 TEST(StabilityCommand, OfTheFittedMachineHasABandAndTheMeasuredLobesBeside) {
+  IDENTIFY_SKIP_WITHOUT_HTML_REPORT();  // the main job writes its report
   // The main job on the shipped data, then its fitted model's lobes with the measured FRFs.
   TempDir dir;
   const auto fit = RunIdentify({kDroopRein, kDroopReinFrf, "-o", dir / "fit", "--json"});
   ASSERT_EQ(fit.status, 0) << fit.err;
-  const auto r = RunIdentify({"stability", dir / "fit/fitted_model.json", "--teeth", "4", "--kt", "7e8", "--kr", "0.3",
-                              "--entry-deg", "0", "--exit-deg", "180", "--speeds", "500:6000", "--points", "200",
-                              "--frf", kDroopReinFrf, "--json", "-o", dir / "st"});
+  const auto r = RunIdentify({"stability",   dir / "fit/fitted_model.json",
+                              "--teeth",     "4",
+                              "--kt",        "7e8",
+                              "--kr",        "0.3",
+                              "--entry-deg", "0",
+                              "--exit-deg",  "180",
+                              "--speeds",    "500:6000",
+                              "--points",    "200",
+                              "--frf",       kDroopReinFrf,
+                              "--json",      "-o",
+                              dir / "st"});
   ASSERT_EQ(r.status, 0) << r.err << r.out;
   const json j = json::parse(r.out);
   EXPECT_TRUE(j["band"]["present"].get<bool>()) << j["band"];

@@ -19,8 +19,11 @@ namespace {
 ChainModel Translations(bool with_y) {
   const double m = 100, wx = 2 * M_PI * 40, wy = 2 * M_PI * 55;
   // json::array: a one-element brace list would be the element itself with clang (CWG 2137).
-  nlohmann::json dofs = nlohmann::json::array({testing::Translation("x", {1, 0, 0}, testing::Range(m * wx * wx), testing::Range(2 * 0.03 * m * wx))});
-  if (with_y) dofs.push_back(testing::Translation("y", {0, 1, 0}, testing::Range(m * wy * wy), testing::Range(2 * 0.03 * m * wy)));
+  nlohmann::json dofs = nlohmann::json::array(
+      {testing::Translation("x", {1, 0, 0}, testing::Range(m * wx * wx), testing::Range(2 * 0.03 * m * wx))});
+  if (with_y)
+    dofs.push_back(
+        testing::Translation("y", {0, 1, 0}, testing::Range(m * wy * wy), testing::Range(2 * 0.03 * m * wy)));
   return testing::ParseOk(testing::OneBodyModel(dofs).dump());
 }
 

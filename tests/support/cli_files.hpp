@@ -66,8 +66,8 @@ inline nlohmann::json Fixed(double value) { return {{"value", value}}; }
 /// A translation of the body "b" along `axis`.
 inline nlohmann::json Translation(const std::string& name, const std::vector<double>& axis, nlohmann::json stiffness,
                                   nlohmann::json damping) {
-  return {{"name", name},       {"kind", "translation"},  {"axis", axis},
-          {"moves", "b"},       {"stiffness", stiffness}, {"damping", damping}};
+  return {{"name", name}, {"kind", "translation"},  {"axis", axis},
+          {"moves", "b"}, {"stiffness", stiffness}, {"damping", damping}};
 }
 
 /// One rigid body "b" of 100 kg, moved by `dofs`, measured at P; no gravity stiffness.
@@ -94,8 +94,8 @@ inline std::string WriteModel(const std::string& path, const nlohmann::json& mod
 /// The exact receptances H_ab (`channels`: "Hxx", "Hyx", ...) of `truth` at its start values, by
 /// direct solution of (K - w^2 M + i w B) at `freq_hz`, as a general-layout frf-csv/1 file with
 /// coherence 1.
-inline std::string WriteExactFrf(const std::string& path, const nlohmann::json& truth, const std::vector<double>& freq_hz,
-                                 const std::vector<std::string>& channels) {
+inline std::string WriteExactFrf(const std::string& path, const nlohmann::json& truth,
+                                 const std::vector<double>& freq_hz, const std::vector<std::string>& channels) {
   Diagnostics d;
   const auto model = ParseChainModel(truth.dump(), "truth.json", &d);
   EXPECT_TRUE(model) << d.ToString();

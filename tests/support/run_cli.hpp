@@ -13,9 +13,9 @@
 
 /// Skips the running test where this build has no HTML report (its plotting libraries were not
 /// installed before the build; tests/setup.sh installs them), saying how to install them.
-#define IDENTIFY_SKIP_WITHOUT_HTML_REPORT()  \
-  if (::identify::HtmlReportAvailable()) {    \
-  } else                                      \
+#define IDENTIFY_SKIP_WITHOUT_HTML_REPORT() \
+  if (::identify::HtmlReportAvailable()) {  \
+  } else                                    \
     GTEST_SKIP() << ::identify::HtmlReportUnavailableMessage()
 
 namespace identify::testing {

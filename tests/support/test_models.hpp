@@ -2,8 +2,8 @@
 // start values assembled.
 #pragma once
 
-#include <cmath>
 #include <gtest/gtest.h>
+#include <cmath>
 
 #include <filesystem>
 #include <string>
@@ -37,7 +37,6 @@ inline ChainModel DroopRein() { return LoadChainModelOrThrow(SourcePath("models/
 inline ChainModel Variant(const std::string& name) {
   return LoadChainModelOrThrow(SourcePath("models/variants/" + name + ".json"));
 }
-
 
 // A machine of known truth: the shipped model with its parameters moved away from the start
 // values (the true machine is not the model's start).

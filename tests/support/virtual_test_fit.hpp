@@ -3,10 +3,10 @@
 // default), then exactly what `identify MODEL FRF` does: fit data, modal estimation, Identify.
 #pragma once
 
+#include "identify/estimation/modal_estimation.hpp"
 #include "identify/fit/fit.hpp"
 #include "identify/fit/fit_data.hpp"
 #include "identify/measurement/frf_data.hpp"
-#include "identify/estimation/modal_estimation.hpp"
 #include "identify/simulate/hammer_test.hpp"
 
 namespace identify::testing {

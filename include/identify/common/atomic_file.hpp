@@ -74,8 +74,7 @@ void UnregisterTemporary(int slot);
 /// Refuses an output path that is one of the inputs (same file after resolving links), so that
 /// an input is never overwritten. A check of the command line's options: throws InputError
 /// naming the option and the path.
-void RefuseOverwritingInputs(const std::filesystem::path& output,
-                             const std::vector<std::filesystem::path>& inputs,
+void RefuseOverwritingInputs(const std::filesystem::path& output, const std::vector<std::filesystem::path>& inputs,
                              const std::string& option_name);
 
 /// Reads a whole input file; one that cannot be read (missing, unreadable, a folder) appends an

@@ -19,27 +19,31 @@
 // units that instantiate them, so the two cannot drift apart. Only the members that do the work
 // are named (compute and what only it calls), not whole classes: the rest (solve, accessors) is
 // small and compiled where it is used.
-#define IDENTIFY_EIGEN_SOLVERS(X)                                                                                   \
-  X Eigen::EigenSolver<Eigen::MatrixXd>& Eigen::EigenSolver<Eigen::MatrixXd>::compute<Eigen::MatrixXd>(             \
-      const Eigen::EigenBase<Eigen::MatrixXd>&, bool);                                                              \
-  X void Eigen::EigenSolver<Eigen::MatrixXd>::doComputeEigenvectors();                                              \
-  X Eigen::ComplexEigenSolver<Eigen::MatrixXcd>& Eigen::ComplexEigenSolver<Eigen::MatrixXcd>::compute<Eigen::MatrixXcd>( \
-      const Eigen::EigenBase<Eigen::MatrixXcd>&, bool);                                                             \
-  X Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>&                                                                 \
-  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>::compute<Eigen::MatrixXd>(const Eigen::EigenBase<Eigen::MatrixXd>&, int);
+#define IDENTIFY_EIGEN_SOLVERS(X)                                                                                    \
+  X Eigen::EigenSolver<Eigen::MatrixXd>& Eigen::EigenSolver<Eigen::MatrixXd>::compute<Eigen::MatrixXd>(              \
+      const Eigen::EigenBase<Eigen::MatrixXd>&, bool);                                                               \
+  X void Eigen::EigenSolver<Eigen::MatrixXd>::doComputeEigenvectors();                                               \
+  X Eigen::ComplexEigenSolver<Eigen::MatrixXcd>&                                                                     \
+  Eigen::ComplexEigenSolver<Eigen::MatrixXcd>::compute<Eigen::MatrixXcd>(const Eigen::EigenBase<Eigen::MatrixXcd>&,  \
+                                                                         bool);                                      \
+  X Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>&                                                                  \
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>::compute<Eigen::MatrixXd>(const Eigen::EigenBase<Eigen::MatrixXd>&, \
+                                                                           int);
 
-#define IDENTIFY_EIGEN_SVDS(X)                                                                                        \
-  X Eigen::JacobiSVD<Eigen::MatrixXd>& Eigen::JacobiSVD<Eigen::MatrixXd>::compute(const Eigen::MatrixXd&, unsigned int); \
-  X Eigen::JacobiSVD<Eigen::MatrixXcd>& Eigen::JacobiSVD<Eigen::MatrixXcd>::compute(const Eigen::MatrixXcd&, unsigned int);
+#define IDENTIFY_EIGEN_SVDS(X)                                                                               \
+  X Eigen::JacobiSVD<Eigen::MatrixXd>& Eigen::JacobiSVD<Eigen::MatrixXd>::compute(const Eigen::MatrixXd&,    \
+                                                                                  unsigned int);             \
+  X Eigen::JacobiSVD<Eigen::MatrixXcd>& Eigen::JacobiSVD<Eigen::MatrixXcd>::compute(const Eigen::MatrixXcd&, \
+                                                                                    unsigned int);
 
-#define IDENTIFY_EIGEN_FACTORISATIONS(X)                                                       \
-  X void Eigen::PartialPivLU<Eigen::MatrixXd>::compute();                                      \
-  X void Eigen::PartialPivLU<Eigen::MatrixXcd>::compute();                                     \
-  X void Eigen::HouseholderQR<Eigen::MatrixXd>::computeInPlace();                              \
-  X void Eigen::ColPivHouseholderQR<Eigen::MatrixXd>::computeInPlace();                        \
-  X Eigen::LLT<Eigen::MatrixXd>& Eigen::LLT<Eigen::MatrixXd>::compute<Eigen::MatrixXd>(       \
-      const Eigen::EigenBase<Eigen::MatrixXd>&);                                               \
-  X Eigen::LDLT<Eigen::MatrixXd>& Eigen::LDLT<Eigen::MatrixXd>::compute<Eigen::MatrixXd>(     \
+#define IDENTIFY_EIGEN_FACTORISATIONS(X)                                                  \
+  X void Eigen::PartialPivLU<Eigen::MatrixXd>::compute();                                 \
+  X void Eigen::PartialPivLU<Eigen::MatrixXcd>::compute();                                \
+  X void Eigen::HouseholderQR<Eigen::MatrixXd>::computeInPlace();                         \
+  X void Eigen::ColPivHouseholderQR<Eigen::MatrixXd>::computeInPlace();                   \
+  X Eigen::LLT<Eigen::MatrixXd>& Eigen::LLT<Eigen::MatrixXd>::compute<Eigen::MatrixXd>(   \
+      const Eigen::EigenBase<Eigen::MatrixXd>&);                                          \
+  X Eigen::LDLT<Eigen::MatrixXd>& Eigen::LDLT<Eigen::MatrixXd>::compute<Eigen::MatrixXd>( \
       const Eigen::EigenBase<Eigen::MatrixXd>&);
 
 #ifndef IDENTIFY_INSTANTIATE_DENSE_DECOMPOSITIONS

@@ -40,12 +40,12 @@ inline constexpr int kCompareStarts = 16;
 
 struct CompareOptions {
   CompareOptions() { fit.starts = kCompareStarts; }
-  FitOptions fit;  ///< of every full fit; fit.threads: workers of the whole comparison (0: all cores)
-  bool heldout = true;         ///< held-out fits (off: in-sample statistics only)
+  FitOptions fit;       ///< of every full fit; fit.threads: workers of the whole comparison (0: all cores)
+  bool heldout = true;  ///< held-out fits (off: in-sample statistics only)
   bool excitation_splits = true;
-  int max_band_folds = 8;      ///< 0: no band folds
+  int max_band_folds = 8;        ///< 0: no band folds
   int heldout_iterations = 100;  ///< Levenberg-Marquardt iterations of each held-out fit
-  double alpha = 0.025;        ///< one-sided significance level of the held-out test (ranking.hpp)
+  double alpha = 0.025;          ///< one-sided significance level of the held-out test (ranking.hpp)
 
   /// Empty if valid, else which option breaks which rule.
   std::string Validate() const;
@@ -63,14 +63,14 @@ struct HeldOutFit {
 struct ModelComparison {
   std::string label;  ///< as the tables print it (file stem)
   ChainModel model;
-  FitResult fit;      ///< the full fit
-  int parameters = 0; ///< free parameters
+  FitResult fit;           ///< the full fit
+  int parameters = 0;      ///< free parameters
   int unpaired_modes = 0;  ///< measured modes the fitted chain cannot produce
   InformationCriteria criteria;
   std::vector<HeldOutFit> heldout;  ///< one per split
-  double heldout_misfit = 0;     ///< relative RMS of all held-out predictions, pooled over the cuts [-]
-  double heldout_loss = 0;       ///< geometric mean over the cuts of HeldOutFit::chi2 (the ranked loss)
-  bool identifiable = false;     ///< every free parameter identifiable and none at a bound
+  double heldout_misfit = 0;        ///< relative RMS of all held-out predictions, pooled over the cuts [-]
+  double heldout_loss = 0;          ///< geometric mean over the cuts of HeldOutFit::chi2 (the ranked loss)
+  bool identifiable = false;        ///< every free parameter identifiable and none at a bound
   std::vector<std::string> not_identifiable;
   /// The widest 95 % interval: the parameter and its factor either way (exp(1.96 sd) for
   /// log-scaled parameters; +inf at a bound or undetermined).
@@ -78,7 +78,7 @@ struct ModelComparison {
   double worst_factor = 0;
   double start_share = 0;  ///< starts that reached the best optimum / starts
   TipReproduction tip;
-  double seconds = 0;      ///< wall clock of the tasks of this chain (full fit, held-out fits), summed
+  double seconds = 0;  ///< wall clock of the tasks of this chain (full fit, held-out fits), summed
 };
 
 struct Comparison {

@@ -28,10 +28,10 @@ enum class SplitKind { kExcitation, kBand };
 
 struct DataSplit {
   SplitKind kind = SplitKind::kBand;
-  std::string name;  ///< "fit x-impacts, predict y-impacts", "band 41.4-60.1 Hz"
-  std::vector<int> fit_channels, fit_lines, fit_modes;           ///< what the fit sees
-  std::vector<int> predict_channels, predict_lines;              ///< what it must predict
-  double lo_hz = 0, hi_hz = 0;  ///< band folds: the held-out band [Hz]
+  std::string name;                                     ///< "fit x-impacts, predict y-impacts", "band 41.4-60.1 Hz"
+  std::vector<int> fit_channels, fit_lines, fit_modes;  ///< what the fit sees
+  std::vector<int> predict_channels, predict_lines;     ///< what it must predict
+  double lo_hz = 0, hi_hz = 0;                          ///< band folds: the held-out band [Hz]
 };
 
 /// The excitation directions of the channels (0 x, 1 y, 2 z), each once, in order.

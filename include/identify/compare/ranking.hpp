@@ -30,7 +30,7 @@ namespace identify {
 struct RankingCandidate {
   std::string label;
   int parameters = 0;
-  bool ok = false;  ///< the fit gave an estimate
+  bool ok = false;            ///< the fit gave an estimate
   double misfit = 0;          ///< in-sample relative RMS [-]
   double heldout_misfit = 0;  ///< relative RMS of the held-out predictions [-]
   double heldout_loss = 0;    ///< geometric mean of heldout_cut_loss (the ranked held-out loss)
@@ -40,7 +40,7 @@ struct RankingCandidate {
   double bic = 0;
   bool identifiable = false;
   std::vector<std::string> not_identifiable;  ///< free parameters not identifiable (or at a bound)
-  int unpaired_modes = 0;  ///< measured modes the chain cannot produce
+  int unpaired_modes = 0;                     ///< measured modes the chain cannot produce
 };
 
 struct RankingOptions {
@@ -48,9 +48,9 @@ struct RankingOptions {
 };
 
 enum class RankTier {
-  kSupported = 0,         ///< predicts as well as the best, identifiable
-  kNotIdentifiable = 1,   ///< predicts as well as the best, some parameter not identifiable
-  kWorsePrediction = 2,   ///< predicts significantly worse than the best
+  kSupported = 0,        ///< predicts as well as the best, identifiable
+  kNotIdentifiable = 1,  ///< predicts as well as the best, some parameter not identifiable
+  kWorsePrediction = 2,  ///< predicts significantly worse than the best
   kNoEstimate = 3,
 };
 
@@ -59,10 +59,10 @@ enum class RankTier {
 struct RankedModel {
   int index = -1;  ///< into the candidates
   RankTier tier = RankTier::kNoEstimate;
-  PairedTest vs_best;  ///< this model's held-out losses against the reference's (t > 0: worse)
-  bool reference = false;  ///< the reference itself (Ranking::reference)
+  PairedTest vs_best;                         ///< this model's held-out losses against the reference's (t > 0: worse)
+  bool reference = false;                     ///< the reference itself (Ranking::reference)
   std::vector<std::string> not_identifiable;  ///< the candidate's, for the verdict of kNotIdentifiable
-  int unpaired_modes = 0;  ///< the candidate's measured modes it cannot produce (0 for kNoEstimate)
+  int unpaired_modes = 0;                     ///< the candidate's measured modes it cannot produce (0 for kNoEstimate)
 };
 
 struct Ranking {

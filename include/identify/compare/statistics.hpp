@@ -41,9 +41,9 @@ namespace identify {
 
 struct ResidualCorrelation {
   std::vector<double> autocorrelation;  ///< rho_k along the lines, k = 0..max lag examined
-  int correlated_lags = 0;  ///< K: lags summed into tau (0: none, tau = 1)
-  double tau = 1.0;         ///< integrated autocorrelation time along the lines [lines]
-  double channel_factor = 1.0;  ///< d_ch = C / C_eff
+  int correlated_lags = 0;              ///< K: lags summed into tau (0: none, tau = 1)
+  double tau = 1.0;                     ///< integrated autocorrelation time along the lines [lines]
+  double channel_factor = 1.0;          ///< d_ch = C / C_eff
   double effective_channels = 1.0;
   double n = 0;      ///< residuals (2 lines channels)
   double n_eff = 0;  ///< N / (tau d_ch)
@@ -54,7 +54,7 @@ struct ResidualCorrelation {
 ResidualCorrelation EstimateResidualCorrelation(const Eigen::MatrixXcd& e, int max_lag = 60);
 
 struct InformationCriteria {
-  double rss = 0;  ///< sum of squared standardised residuals
+  double rss = 0;             ///< sum of squared standardised residuals
   double log_likelihood = 0;  ///< -N_eff/2 ln(RSS/N) (without the constant)
   double aic = 0, bic = 0;
 };
@@ -63,13 +63,13 @@ struct InformationCriteria {
 InformationCriteria ComputeInformationCriteria(double rss, double n, double n_eff, int parameters);
 
 struct PairedTest {
-  double mean_log_ratio = 0;   ///< mean of d (> 0: A predicts worse)
-  double ratio = 1;            ///< exp(mean): A's held-out loss over B's, geometric mean over the cuts
-  double standard_error = 0;   ///< of the mean
-  double t = 0;                ///< mean / standard error (0 when both are 0, +-inf when only the error is)
+  double mean_log_ratio = 0;  ///< mean of d (> 0: A predicts worse)
+  double ratio = 1;           ///< exp(mean): A's held-out loss over B's, geometric mean over the cuts
+  double standard_error = 0;  ///< of the mean
+  double t = 0;               ///< mean / standard error (0 when both are 0, +-inf when only the error is)
   int cuts = 0;
-  int worse_cuts = 0;          ///< cuts where A's loss is larger
-  double p_value = 1;          ///< one-sided, P(T >= t) for T ~ t(cuts - 1); 1 with fewer than 2 cuts
+  int worse_cuts = 0;  ///< cuts where A's loss is larger
+  double p_value = 1;  ///< one-sided, P(T >= t) for T ~ t(cuts - 1); 1 with fewer than 2 cuts
 };
 
 /// The paired t test above on two models' per-cut held-out losses (same cuts, all > 0).

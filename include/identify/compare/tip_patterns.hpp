@@ -27,7 +27,7 @@ namespace identify {
 
 /// The measured displacement pattern of one mode at P.
 struct MeasuredTipPattern {
-  int mode = -1;            ///< index into FitData::modes
+  int mode = -1;  ///< index into FitData::modes
   double f_hz = 0, zeta = 0;
   /// Direction of the displacement at P along the responses in `responses` (unit norm; phase
   /// such that its largest entry is real and positive). Empty if the mode has no usable residues.

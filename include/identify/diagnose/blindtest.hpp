@@ -39,8 +39,8 @@ struct WithheldEffect {
   std::string truth = "none";  ///< effect name, or "none"
   std::string location;
   std::vector<std::pair<std::string, double>> values;  ///< its parameters' true values
-  ChainModel model;   ///< the model plus the effect, at the true values
-  double size = 0;    ///< normalised RMS receptance difference to the model [-]
+  ChainModel model;                                    ///< the model plus the effect, at the true values
+  double size = 0;                                     ///< normalised RMS receptance difference to the model [-]
   /// The same difference to the model's best fit to the noise-free data (IdentifiableDifference):
   /// the part of the effect no parameter of the model can take up, which is all the data can show.
   double identifiable_size = 0;
@@ -52,8 +52,8 @@ struct BlindTrial {
   std::string verdict;         ///< "effect", "none", "unexplained" (or "error")
   std::string named = "none";  ///< the effect the verdict names, "none", or "unexplained"
   std::string named_location;
-  bool correct = false;        ///< named == truth
-  bool placed = false;         ///< and at the true location (effects that have one)
+  bool correct = false;  ///< named == truth
+  bool placed = false;   ///< and at the true location (effects that have one)
   // For calibrating the verdict's thresholds: the gap over the modal estimate's misfit, and the
   // strongest candidate's held-out gain over what it needs and share of the gap removed.
   double gap_ratio = 0;
@@ -99,7 +99,7 @@ struct BlindTestSummary {
   /// effects, as their diagnosis reports it: EffectScore::identifiable_size).
   int identifiable_trials = 0, identifiable_correct = 0;
   double identifiable_from = 0;
-  int none_trials = 0, false_alarms = 0;    ///< no-effect trials with a verdict other than "none"
+  int none_trials = 0, false_alarms = 0;   ///< no-effect trials with a verdict other than "none"
   std::vector<SizeBin> bins;               ///< by size
   std::vector<SizeBin> identifiable_bins;  ///< by identifiable size
 };

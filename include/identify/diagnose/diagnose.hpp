@@ -23,17 +23,17 @@
 
 #include "identify/common/progress.hpp"
 #include "identify/diagnose/effects.hpp"
+#include "identify/estimation/modal_estimation.hpp"
 #include "identify/fit/fit.hpp"
 #include "identify/fit/fit_data.hpp"
-#include "identify/estimation/modal_estimation.hpp"
 
 namespace identify {
 
 struct GapBand {
   double f_lo_hz = 0, f_hi_hz = 0;
-  std::string label;   ///< "mode 1 (36.0 Hz)", "31.2-45.1 Hz (between modes)"
-  int mode = -1;       ///< measured mode the band is around, or -1 between modes
-  double share = 0;    ///< of the total gap
+  std::string label;  ///< "mode 1 (36.0 Hz)", "31.2-45.1 Hz (between modes)"
+  int mode = -1;      ///< measured mode the band is around, or -1 between modes
+  double share = 0;   ///< of the total gap
 };
 
 /// How a mode fares between the measurement and the model.
@@ -73,7 +73,7 @@ struct GapBreakdown {
   /// the modal estimate's residuals): the floor's factor, as extra smooth parameters fit the
   /// slow part of correlated noise.
   double noise_correlation_factor = 1;
-  int residuals = 0;          ///< number of standardised residuals (2 per line and channel)
+  int residuals = 0;  ///< number of standardised residuals (2 per line and channel)
   std::vector<std::string> channel_names;
   std::vector<double> channel_share;  ///< per channel
   std::vector<GapBand> bands;         ///< in frequency order
@@ -102,11 +102,11 @@ struct EffectScore {
   std::string location;
   int extra_parameters = 0;
   double gap_before = 0, gap_after = 0;
-  double reduction = 0;          ///< (gap_before - gap_after) / gap_before
-  double heldout = 0;            ///< held-out misfit (standardised, both folds)
-  double heldout_gain = 0;       ///< held-out misfit of the model without the effect minus this one
-  double threshold = 0;          ///< the gain it needs to be significant
-  double score = 0;              ///< heldout_gain - threshold
+  double reduction = 0;     ///< (gap_before - gap_after) / gap_before
+  double heldout = 0;       ///< held-out misfit (standardised, both folds)
+  double heldout_gain = 0;  ///< held-out misfit of the model without the effect minus this one
+  double threshold = 0;     ///< the gain it needs to be significant
+  double score = 0;         ///< heldout_gain - threshold
   /// gap_after + ln(residuals) s^2 extra_parameters (Schwarz's criterion, s^2 the noise per
   /// residual): the ranking among significant effects. The held-out gain decides whether an
   /// effect counts; between effects that each remove nearly all of the held-out gap it is too
@@ -115,14 +115,14 @@ struct EffectScore {
   double information = 0;
   bool significant = false;
   Evidence evidence = Evidence::kFrf;
-  std::string mounts;            ///< foundation only: EffectCandidate::mounts
+  std::string mounts;  ///< foundation only: EffectCandidate::mounts
   std::vector<std::string> new_parameters;
   std::vector<ParameterEstimate> size;  ///< the effect's own parameters, with 95 % intervals (best ones only)
   /// IdentifiableDifference of the model without the effect from the fitted model with it: the
   /// share of the receptance the effect changes beyond what the model's parameters can (best
   /// ones only).
   double identifiable_size = 0;
-  ChainModel fitted;             ///< the extended model at its fitted values
+  ChainModel fitted;  ///< the extended model at its fitted values
   Eigen::VectorXd x;
   bool ok = false;
 };
@@ -142,18 +142,18 @@ struct DiagnosisOptions {
   /// blows' tilts fitted and the noise floor taken off, the gap is 0.1 % of it on the plain
   /// droop_rein data (6.6 % without either), 0.6 % on the gravity_stiffness set.
   double gap_fraction = 0.1;
-  int second_candidates = 4;      ///< best effects tried again on top of the best one
+  int second_candidates = 4;  ///< best effects tried again on top of the best one
   int threads = 0;
 };
 
 struct Diagnosis {
   FitResult base;
-  GapBreakdown gap;        ///< of the base fit
-  std::vector<EffectScore> effects;  ///< every candidate, best first
+  GapBreakdown gap;                     ///< of the base fit
+  std::vector<EffectScore> effects;     ///< every candidate, best first
   std::optional<EffectScore> best_two;  ///< the best effect plus the best second one
-  GapBreakdown gap_after;  ///< where the rest lies, after the accepted effect(s)
+  GapBreakdown gap_after;               ///< where the rest lies, after the accepted effect(s)
   Verdict verdict = Verdict::kNone;
-  int verdict_effect = -1; ///< index in `effects` of the effect the verdict names, or -1
+  int verdict_effect = -1;  ///< index in `effects` of the effect the verdict names, or -1
   /// Why the modal estimate found no mode in the band (EstimationStatus' message); empty when
   /// it found some. Without modes the gap cannot be measured and no candidate is scored.
   std::string estimate_failure;

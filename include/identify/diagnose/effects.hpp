@@ -45,8 +45,8 @@ enum class Evidence {
 /// One effect at one place, ready to refit.
 struct EffectCandidate {
   EffectKind kind;
-  std::string location;  ///< "saddle about x at K", "beta-alpha", "body saddle", "P", "sensor"
-  ChainModel model;      ///< the extended model; start values: the current fit, new ones below
+  std::string location;                     ///< "saddle about x at K", "beta-alpha", "body saddle", "P", "sensor"
+  ChainModel model;                         ///< the extended model; start values: the current fit, new ones below
   std::vector<std::string> new_parameters;  ///< names of the parameters the effect adds
   /// Alternative start values of the new parameters (each a full list of name = value); the
   /// refit keeps the best. Empty: the model's own start values.

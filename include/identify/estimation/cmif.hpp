@@ -12,9 +12,9 @@
 namespace identify {
 
 struct CmifPeak {
-  double f_hz = 0.0;     ///< frequency of the peak line [Hz]
-  double value = 0.0;    ///< singular value there [m/N]
-  int curve = 0;         ///< 0 for the first (largest) singular value, 1 for the second, ...
+  double f_hz = 0.0;        ///< frequency of the peak line [Hz]
+  double value = 0.0;       ///< singular value there [m/N]
+  int curve = 0;            ///< 0 for the first (largest) singular value, 1 for the second, ...
   double prominence = 0.0;  ///< peak / the higher of the two valleys that separate it from higher peaks
 };
 

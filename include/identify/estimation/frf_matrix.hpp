@@ -13,9 +13,9 @@
 namespace identify {
 
 struct FrfMatrix {
-  Eigen::VectorXd freq_hz;  ///< the lines of the band [Hz]
-  Eigen::VectorXd omega;    ///< the same [rad/s]
-  std::vector<int> lines;   ///< index of each band line in FrfData::freq_hz
+  Eigen::VectorXd freq_hz;                                   ///< the lines of the band [Hz]
+  Eigen::VectorXd omega;                                     ///< the same [rad/s]
+  std::vector<int> lines;                                    ///< index of each band line in FrfData::freq_hz
   FrfQuantity measured_quantity = FrfQuantity::kReceptance;  ///< the quantity of the file
   /// Receptance [m/N] of each channel (FrfData order) on the band lines.
   std::vector<Eigen::VectorXcd> H;

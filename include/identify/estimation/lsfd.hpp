@@ -13,9 +13,9 @@
 namespace identify {
 
 struct ResidueFit {
-  Eigen::MatrixXcd residues;  ///< channels x poles: R_jc [m/N rad/s]
-  Eigen::VectorXd upper;      ///< UR_c per channel [m/N]; 0 if not fitted
-  Eigen::VectorXd lower;      ///< LR_c per channel [m/N rad^2/s^2]; 0 if not fitted
+  Eigen::MatrixXcd residues;     ///< channels x poles: R_jc [m/N rad/s]
+  Eigen::VectorXd upper;         ///< UR_c per channel [m/N]; 0 if not fitted
+  Eigen::VectorXd lower;         ///< LR_c per channel [m/N rad^2/s^2]; 0 if not fitted
   Eigen::VectorXd weighted_rss;  ///< per channel: sum over lines of |w (H - H_model)|^2
 };
 

@@ -33,8 +33,8 @@
 #include <vector>
 
 #include "identify/estimation/cmif.hpp"
-#include "identify/measurement/frf_data.hpp"
 #include "identify/estimation/frf_matrix.hpp"
+#include "identify/measurement/frf_data.hpp"
 
 namespace identify {
 
@@ -45,8 +45,8 @@ struct ModalEstimationOptions {
   double band_lo_hz = 0.0;
   double band_hi_hz = 0.0;
   double auto_band_coherence = 0.9;
-  int max_order = 40;       ///< highest pLSCF order n (each order gives n * references poles)
-  int min_order = 2;        ///< lowest order in the stabilisation diagram
+  int max_order = 40;  ///< highest pLSCF order n (each order gives n * references poles)
+  int min_order = 2;   ///< lowest order in the stabilisation diagram
   bool use_coherence = true;
   bool lower_residual = true;  ///< LR_c / w^2 term (modes below the band, rigid body)
   bool upper_residual = true;  ///< UR_c term (modes above the band)
@@ -63,7 +63,7 @@ struct ModalEstimationOptions {
   /// Diagrams on the band and on [lo, hi / 2], [lo, hi / 4], ... (at most this many in all, each
   /// with at least 4 max_order lines and an upper edge above 4 lo).
   int max_sub_bands = 3;
-  double sub_band_edge_margin = 0.1;  ///< modes in the top fraction of a sub-band are left to wider ones
+  double sub_band_edge_margin = 0.1;    ///< modes in the top fraction of a sub-band are left to wider ones
   double min_mode_significance = 0.05;  ///< relative rise of a channel's weighted misfit without the mode
   /// sigma_2 / sigma_1 of a mode's residue matrix over the FRF matrix (outputs x references): a
   /// physical mode's is rank one (R = psi L^T); a pole fitting noise is not. Only with >= 2 x 2.
@@ -72,7 +72,7 @@ struct ModalEstimationOptions {
   /// two close modes are not yet split, the biased residues of their neighbours are
   /// inconsistent too, and dropping them one by one would empty the whole set.
   double max_inconsistent_significance = 0.5;
-  double band_edge_margin = 0.01;       ///< modes within this fraction of the band edges are dropped
+  double band_edge_margin = 0.01;  ///< modes within this fraction of the band edges are dropped
 
   /// Called after each pLSCF order of each diagram with (done, total), for a progress bar.
   std::function<void(int, int)> progress;
@@ -83,16 +83,16 @@ struct ModalEstimationOptions {
 
 /// One pole of the stabilisation diagram.
 struct StabilisationPole {
-  int band = 0;   ///< index into ModalEstimate::sub_bands of the diagram the pole belongs to
+  int band = 0;  ///< index into ModalEstimate::sub_bands of the diagram the pole belongs to
   int order = 0;
   std::complex<double> s;  ///< [rad/s], Im s > 0
   double f_hz = 0.0;
   double zeta = 0.0;
   bool stable_frequency = false;  ///< against the nearest pole of the previous order
   bool stable_damping = false;
-  bool stable_vector = false;     ///< always true with one reference
-  bool physical = false;          ///< damped (Re s < 0), zeta < max, inside the band
-  int mode = -1;                  ///< index into ModalEstimate::modes if the pole belongs to a selected mode
+  bool stable_vector = false;  ///< always true with one reference
+  bool physical = false;       ///< damped (Re s < 0), zeta < max, inside the band
+  int mode = -1;               ///< index into ModalEstimate::modes if the pole belongs to a selected mode
   /// 'o' new or unstable, 'f' frequency stable, 'd' frequency and damping, 'v' frequency and vector,
   /// 's' all three (the usual stabilisation-diagram letters).
   char Label() const;
@@ -104,12 +104,12 @@ struct EstimatedMode {
   double zeta = 0.0;          ///< -Re s / |s|
   double f_hz_std = 0.0;      ///< spread (standard deviation) over its stable orders [Hz]
   double zeta_std = 0.0;
-  double f_hz_plscf = 0.0;    ///< median of the cluster (before refinement) [Hz]
+  double f_hz_plscf = 0.0;  ///< median of the cluster (before refinement) [Hz]
   double zeta_plscf = 0.0;
   int num_stable_orders = 0;
   int first_stable_order = 0;
-  Eigen::VectorXcd residues;  ///< R_jc per channel (ModalEstimate::channel_names order) [m/N rad/s]
-  double significance = 0.0;  ///< largest relative rise of a channel's weighted misfit without this mode
+  Eigen::VectorXcd residues;        ///< R_jc per channel (ModalEstimate::channel_names order) [m/N rad/s]
+  double significance = 0.0;        ///< largest relative rise of a channel's weighted misfit without this mode
   double residue_rank_ratio = 0.0;  ///< sigma_2 / sigma_1 of its residue matrix (0: single reference)
 };
 
@@ -143,7 +143,7 @@ struct ModalEstimate {
   std::vector<std::string> channel_names;
   std::vector<EstimatedMode> modes;  ///< by frequency
   std::vector<ChannelFit> channels;
-  std::vector<StabilisationPole> stabilisation;  ///< every pole of every order and sub-band
+  std::vector<StabilisationPole> stabilisation;      ///< every pole of every order and sub-band
   std::vector<std::pair<double, double>> sub_bands;  ///< [lo, hi] of each diagram [Hz]; [0] is the band
   Cmif cmif;
   FrfMatrix matrix;  ///< the receptance and weights the estimate was made from

@@ -25,8 +25,8 @@ namespace identify {
 
 /// The poles of one model order.
 struct PlscfOrder {
-  int order = 0;             ///< n, the degree of the denominator polynomial matrix
-  Eigen::VectorXcd s;        ///< the poles with Im s > 0 [rad/s], by increasing Im s
+  int order = 0;                   ///< n, the degree of the denominator polynomial matrix
+  Eigen::VectorXcd s;              ///< the poles with Im s > 0 [rad/s], by increasing Im s
   Eigen::MatrixXcd participation;  ///< m x s.size(): participation vectors (unit norm)
 };
 

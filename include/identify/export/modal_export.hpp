@@ -39,10 +39,10 @@ inline constexpr const char* kModalCsvFormat = "identify-modal-csv/1";
 enum class PoleKind { kPair, kReal, kSingle };
 
 struct ExportedPole {
-  int mode = 0;               ///< 1-based, in the order of the modal table
-  std::complex<double> s;     ///< [rad/s]
+  int mode = 0;            ///< 1-based, in the order of the modal table
+  std::complex<double> s;  ///< [rad/s]
   PoleKind kind = PoleKind::kPair;
-  Eigen::Matrix3cd residue;   ///< R_j [m/N rad/s], machine frame
+  Eigen::Matrix3cd residue;                                   ///< R_j [m/N rad/s], machine frame
   Eigen::Vector3d modal_stiffness = Eigen::Vector3d::Zero();  ///< k_x, k_y, k_z [N/m] (pairs)
 };
 

@@ -29,8 +29,8 @@ namespace identify {
 /// Displacement of every named point in each listed mode (points x 3 per mode), scaled to unit
 /// modal A, and the modes' poles: what dataset 55 holds.
 struct PointModeShapes {
-  std::vector<std::complex<double>> s;       ///< poles [rad/s]
-  std::vector<Eigen::MatrixX3cd> shapes;     ///< per mode: points x 3 [m / sqrt(N m s)]
+  std::vector<std::complex<double>> s;    ///< poles [rad/s]
+  std::vector<Eigen::MatrixX3cd> shapes;  ///< per mode: points x 3 [m / sqrt(N m s)]
 };
 PointModeShapes ModeShapesAtPoints(const ChainModel& model, const ModalSolution& solution);
 

@@ -49,10 +49,10 @@ struct FitOptions {
   /// Levenberg-Marquardt iterations of each polish on the modal terms with the measurement's own
   /// uncertainties (of the distinct search optima, and after the assignment moves).
   int polish_iterations = 100;
-  int refine_max_iterations = 200;  ///< Levenberg-Marquardt iterations of the final refinement
-  int refine_candidates = 3;        ///< distinct optima refined on the whole objective
+  int refine_max_iterations = 200;          ///< Levenberg-Marquardt iterations of the final refinement
+  int refine_candidates = 3;                ///< distinct optima refined on the whole objective
   std::optional<ObjectiveWeights> weights;  ///< default: the model file's fit.weights (FitData::settings)
-  bool assignment_moves = true;     ///< step 2's DOF exchanges (off: the plain multistart)
+  bool assignment_moves = true;             ///< step 2's DOF exchanges (off: the plain multistart)
   /// Uncertainties the global stage (steps 1-2) assumes for the modal terms. Wider than the
   /// measurement's, for frequencies above all: the measured frequencies alone are met by many
   /// parameter sets, and it is the residues (amplitude and direction at P) that tell them apart,
@@ -74,13 +74,13 @@ struct FitOptions {
 
 struct ParameterEstimate {
   std::string name, unit;
-  double value = 0;             ///< [SI]
+  double value = 0;                 ///< [SI]
   double ci95_lo = 0, ci95_hi = 0;  ///< 95 % interval (log-normal for log-scaled parameters)
-  double std_x = 0;             ///< standard deviation in the fit's variable (log p or p)
+  double std_x = 0;                 ///< standard deviation in the fit's variable (log p or p)
   bool log_scale = true;
   bool identifiable = true;
-  bool at_bound = false;        ///< the estimate sits on a bound: the interval is not meaningful
-  double start = 0;             ///< the model's start value
+  bool at_bound = false;  ///< the estimate sits on a bound: the interval is not meaningful
+  double start = 0;       ///< the model's start value
 };
 
 /// One row of the measured-versus-fitted modal table.
@@ -88,14 +88,14 @@ struct ModeComparison {
   int measured = -1;  ///< index into FitData::modes, or -1 for a model mode no measured mode matches
   int model_pole = -1;
   double f_measured = 0, f_fitted = 0, zeta_measured = 0, zeta_fitted = 0;
-  double mac = 0;     ///< of the residue patterns at the measured channels
+  double mac = 0;        ///< of the residue patterns at the measured channels
   char direction = 'x';  ///< where the fitted mode moves P most
 };
 
 struct ChannelMisfit {
   std::string name;
-  double relative_rms = 0;  ///< sqrt(sum g^2 |H_fit - H_meas|^2 / sum g^2 |H_meas|^2) on the band
-  double chi2_per_line = 0; ///< mean of |standardised residual|^2 over lines (2 per line)
+  double relative_rms = 0;   ///< sqrt(sum g^2 |H_fit - H_meas|^2 / sum g^2 |H_meas|^2) on the band
+  double chi2_per_line = 0;  ///< mean of |standardised residual|^2 over lines (2 per line)
 };
 
 /// Why the fit stopped, in the manner of Ceres' TerminationType. The first four leave an
@@ -132,13 +132,13 @@ struct FitResult {
 
   std::vector<std::string> warnings;  ///< at bounds, unpaired modes, no convergence, ...
   std::vector<std::string> free_names;
-  Eigen::VectorXd x;              ///< fit variables at the optimum
-  Eigen::VectorXd values;         ///< all parameter values (ListParameters order)
-  double objective = 0;           ///< sum r^2 at the optimum
+  Eigen::VectorXd x;       ///< fit variables at the optimum
+  Eigen::VectorXd values;  ///< all parameter values (ListParameters order)
+  double objective = 0;    ///< sum r^2 at the optimum
   double modal_objective = 0, receptance_objective = 0;
-  int num_residuals = 0;          ///< of the receptance (likelihood) part
+  int num_residuals = 0;                      ///< of the receptance (likelihood) part
   std::vector<ParameterEstimate> parameters;  ///< the free ones
-  Eigen::MatrixXd covariance_x;   ///< of x
+  Eigen::MatrixXd covariance_x;               ///< of x
   Eigen::MatrixXd correlation;
   std::vector<std::string> identifiability;  ///< plain sentences on what the data cannot determine
   Eigen::VectorXd singular_values;           ///< of the scaled Jacobian, largest first
@@ -159,7 +159,7 @@ struct FitResult {
   std::optional<std::pair<double, Eigen::VectorXd>> alternative;  ///< values in the input model's order
   double seconds = 0;
   std::vector<std::pair<std::string, double>> stage_seconds;  ///< multistart, refinement, intervals
-  ChainModel fitted_model;        ///< the input model with the fitted values
+  ChainModel fitted_model;                                    ///< the input model with the fitted values
   FittedCovariance fitted_covariance;  ///< of fitted_model's free parameters in SI (its model file's)
 };
 

@@ -10,8 +10,8 @@
 
 #include "identify/common/diagnostics.hpp"
 #include "identify/common/progress.hpp"
-#include "identify/measurement/frf_data.hpp"
 #include "identify/estimation/modal_estimation.hpp"
+#include "identify/measurement/frf_data.hpp"
 #include "identify/model/chain_model.hpp"
 #include "identify/model/fit_record.hpp"
 

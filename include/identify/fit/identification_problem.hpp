@@ -14,8 +14,8 @@
 #pragma once
 
 #include <Eigen/Core>
-#include <string>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "identify/dynamics/mbk.hpp"
@@ -58,8 +58,8 @@ struct FitWorkspace {
   Eigen::VectorXd values;  ///< all parameter values
   Mbk mbk;
   ModalSolution solution;
-  bool ok = false;        ///< poles valid and the system physical
-  std::string failure;    ///< why not
+  bool ok = false;             ///< poles valid and the system physical
+  std::string failure;         ///< why not
   mutable ReceptanceMatrix H;  ///< scratch: the receptance at the fitted lines (kept to avoid reallocation)
 };
 

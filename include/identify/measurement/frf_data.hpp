@@ -31,16 +31,16 @@ bool UnitsMatchQuantity(FrfQuantity q, std::string_view units);
 
 /// One FRF H_ab over all lines: response along a per force along b.
 struct FrfChannel {
-  std::string name;         ///< "Hxx".."Hzy" in the point layout; the file's channel name otherwise
-  char response = 0;        ///< 'x', 'y', 'z' in the machine frame, or 0 if not known
-  char excitation = 0;      ///< 'x', 'y', 'z', or 0 if not known
+  std::string name;     ///< "Hxx".."Hzy" in the point layout; the file's channel name otherwise
+  char response = 0;    ///< 'x', 'y', 'z' in the machine frame, or 0 if not known
+  char excitation = 0;  ///< 'x', 'y', 'z', or 0 if not known
   /// Response and excitation degrees of freedom as the source labels them, "node:direction"
   /// ("1:+X" from a universal file, "P:x" in the point layout); empty if the source does not say.
   /// Channels with the same label share that DOF (the estimator builds its FRF matrix from them).
   std::string response_dof;
   std::string excitation_dof;
-  std::string description;  ///< `# channel_<name>:` text, if any
-  Eigen::VectorXcd values;  ///< H at each line, in FrfData::quantity, exp(+i w t) convention
+  std::string description;    ///< `# channel_<name>:` text, if any
+  Eigen::VectorXcd values;    ///< H at each line, in FrfData::quantity, exp(+i w t) convention
   Eigen::VectorXd coherence;  ///< ordinary coherence 0..1 per line; empty if the file has none
 };
 
@@ -54,8 +54,8 @@ struct FrfData {
   std::vector<int> header_lines;
   bool point_layout = false;  ///< the 19-column point layout of FORMATS.md
   FrfQuantity quantity = FrfQuantity::kReceptance;
-  std::string units;          ///< as written by the source
-  Eigen::VectorXd freq_hz;    ///< strictly increasing, > 0 [Hz]
+  std::string units;        ///< as written by the source
+  Eigen::VectorXd freq_hz;  ///< strictly increasing, > 0 [Hz]
   std::vector<FrfChannel> channels;
 
   int num_lines() const { return static_cast<int>(freq_hz.size()); }

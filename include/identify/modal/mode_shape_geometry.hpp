@@ -30,15 +30,15 @@ const char* ToString(ChainPointKind kind);  ///< "point" | "pivot" | "cog" | "gr
 struct ChainPoint {
   std::string name;  ///< the named point's or joint's name, "COG <body>" or "ground"
   ChainPointKind kind = ChainPointKind::kPoint;
-  int body = -1;  ///< the body it is fixed to; -1: the ground
+  int body = -1;                                  ///< the body it is fixed to; -1: the ground
   Eigen::Vector3d xyz = Eigen::Vector3d::Zero();  ///< unstrained position [m]
   /// Its displacement per unit DOF, 3 x n [m/rad or m/m]: LinearDisplacementMap of its body at
   /// xyz (zero on the ground).
   Eigen::MatrixXd map;
   std::vector<std::string> joints;  ///< the joints pivoting here other than `name`, each once, in the model's order
-  bool label = false;        ///< a named point or a joint (the drawing names it)
-  bool measurement = false;  ///< the measurement point P is here
-  bool grounded = false;     ///< the ground is here: the point does not move
+  bool label = false;               ///< a named point or a joint (the drawing names it)
+  bool measurement = false;         ///< the measurement point P is here
+  bool grounded = false;            ///< the ground is here: the point does not move
 };
 
 /// A line of the drawing between points[from] and points[to], part of body `body`.
@@ -47,11 +47,11 @@ struct ChainSegment {
 };
 
 struct ChainGeometry {
-  std::vector<ChainPoint> points;  ///< named points first, then the pivots, the COGs, the ground
+  std::vector<ChainPoint> points;      ///< named points first, then the pivots, the COGs, the ground
   std::vector<ChainSegment> segments;  ///< each pair of points joined once
   double size = 1.0;  ///< diagonal of the box around the COGs, named points and pivots [m]; 1 if there are none
   Eigen::Vector3d up = Eigen::Vector3d::UnitZ();  ///< against gravity, unit
-  int num_dofs = 0;  ///< the model's DOFs: the columns of each point's map
+  int num_dofs = 0;                               ///< the model's DOFs: the columns of each point's map
 };
 
 /// The drawing of the chain (see the top of this file).
@@ -69,7 +69,7 @@ struct ModeDeflection {
 /// modes first, by frequency; the overdamped ones only if include_overdamped). None when the
 /// solution has no poles or its mode shapes have another number of DOFs than the geometry.
 /// Precondition: `geometry` is KinematicChainGeometry of the model `solution` was computed for.
-std::vector<ModeDeflection> ModeDeflections(const ModalSolution& solution, const ChainGeometry& geometry,
-                                            int max_modes, bool include_overdamped);
+std::vector<ModeDeflection> ModeDeflections(const ModalSolution& solution, const ChainGeometry& geometry, int max_modes,
+                                            bool include_overdamped);
 
 }  // namespace identify

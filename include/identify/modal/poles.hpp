@@ -69,10 +69,10 @@ Eigen::Matrix3cd Residue(const ModalSolution& solution, int j);
 
 /// One row of the modal table.
 struct ModeSummary {
-  int pole = -1;          ///< index into ModalSolution::s
-  double f_hz = 0.0;      ///< |s| / 2 pi
-  double zeta = 0.0;      ///< -Re s / |s|
-  bool overdamped = false;  ///< a real pole
+  int pole = -1;                  ///< index into ModalSolution::s
+  double f_hz = 0.0;              ///< |s| / 2 pi
+  double zeta = 0.0;              ///< -Re s / |s|
+  bool overdamped = false;        ///< a real pole
   char dominant_direction = 'x';  ///< the direction of x, y, z in which the mode moves P most
   Eigen::Vector3d direction_share = Eigen::Vector3d::Zero();  ///< |psi_a|^2 / |psi|^2
 };

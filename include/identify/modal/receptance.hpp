@@ -30,9 +30,9 @@ ReceptanceMatrix DirectTransfer(const Mbk& mbk, const Eigen::VectorXcd& s);
 ReceptanceMatrix DirectReceptance(const Mbk& mbk, const Eigen::VectorXd& omega);
 
 /// The receptance as the test sees it: R^T H(i w + sigma) D (accelerometer frame R, blow
-/// directions D, window decay sigma of the Mbk's observation), times (s / i w)^window_power: a decay left in data measured
-/// as accelerance (power 2) or mobility (1) and converted to receptance keeps that factor. Uses
-/// modal superposition when the solution is valid, else the direct solution.
+/// directions D, window decay sigma of the Mbk's observation), times (s / i w)^window_power: a decay left in data
+/// measured as accelerance (power 2) or mobility (1) and converted to receptance keeps that factor. Uses modal
+/// superposition when the solution is valid, else the direct solution.
 ReceptanceMatrix ObservedReceptance(const Mbk& mbk, const ModalSolution& solution, const Eigen::VectorXd& omega,
                                     int window_power = 0);
 

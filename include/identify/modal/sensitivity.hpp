@@ -21,8 +21,7 @@
 namespace identify {
 
 /// ds_j/dp for every pole j (rows) and parameter p (columns). Precondition: solution.ok().
-Eigen::MatrixXcd PoleDerivatives(const Mbk& mbk, const ModalSolution& solution,
-                                 const std::vector<MbkDerivative>& dZ);
+Eigen::MatrixXcd PoleDerivatives(const Mbk& mbk, const ModalSolution& solution, const std::vector<MbkDerivative>& dZ);
 
 /// dR_j/dp (machine frame) for pole j, one 3 x 3 per parameter. Precondition: solution.ok() and
 /// pole j simple.

@@ -21,7 +21,7 @@ const char* ToString(DofKind kind);  ///< "rotation" | "translation"
 
 /// How a joint dissipates energy.
 enum class DampingModel {
-  kViscous,     ///< force b * velocity (the paper's dampers)
+  kViscous,  ///< force b * velocity (the paper's dampers)
   /// structural: complex stiffness k (1 + i eta) for w > 0, eta in `loss_factor`; frequency
   /// independent, or, with a reference frequency, causal (constant Q, see CompliantDof)
   kHysteretic,
@@ -39,9 +39,9 @@ struct ParameterSpec {
 struct RigidBody {
   std::string name;
   std::string description;
-  double mass = 0.0;                                   ///< m [kg], > 0
-  Eigen::Vector3d cog = Eigen::Vector3d::Zero();       ///< centre of gravity [m], global frame
-  Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();   ///< I about the COG, global axes [kg m^2]
+  double mass = 0.0;                                  ///< m [kg], > 0
+  Eigen::Vector3d cog = Eigen::Vector3d::Zero();      ///< centre of gravity [m], global frame
+  Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();  ///< I about the COG, global axes [kg m^2]
   int parent = -1;  ///< index of the body that carries this one; -1: the ground (rigid)
   /// The mass and the COG's coordinates may be fitted (a mass missing from a model, say):
   /// fixed at `mass` and `cog` unless given with bounds. A fitted mass scales the inertia
@@ -58,11 +58,11 @@ struct CompliantDof {
   DofKind kind = DofKind::kRotation;
   Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();  ///< unit vector (normalised on load)
   Eigen::Vector3d pivot = Eigen::Vector3d::Zero();  ///< a point of the axis [m] (rotations only)
-  int body = -1;                  ///< the body this DOF moves (with all bodies it carries)
-  ParameterSpec stiffness;        ///< k [N m/rad] (rotation) or [N/m] (translation)
-  ParameterSpec damping;          ///< b [N m s/rad] or [N s/m]; unused by a hysteretic joint
+  int body = -1;                                    ///< the body this DOF moves (with all bodies it carries)
+  ParameterSpec stiffness;                          ///< k [N m/rad] (rotation) or [N/m] (translation)
+  ParameterSpec damping;                            ///< b [N m s/rad] or [N s/m]; unused by a hysteretic joint
   DampingModel damping_model = DampingModel::kViscous;
-  ParameterSpec loss_factor;      ///< eta [-] of a hysteretic joint
+  ParameterSpec loss_factor;  ///< eta [-] of a hysteretic joint
   /// 0: the textbook k (1 + i eta), the same at every frequency (not causal: no real material
   /// has a storage stiffness that ignores a loss spread over all frequencies). > 0: the causal
   /// constant-Q joint k (1 + i eta) (w / w_ref)^(2/pi atan eta) (Kjartansson): the same loss
@@ -81,14 +81,14 @@ struct StiffnessCoupling {
 struct NamedPoint {
   std::string name;
   std::string description;
-  int body = -1;  ///< -1: fixed to the ground
+  int body = -1;                                       ///< -1: fixed to the ground
   Eigen::Vector3d position = Eigen::Vector3d::Zero();  ///< [m], unstrained, global frame
 };
 
 struct Gravity {
-  double g = 9.81;                                      ///< [m/s^2]
+  double g = 9.81;                                        ///< [m/s^2]
   Eigen::Vector3d direction = -Eigen::Vector3d::UnitZ();  ///< unit vector
-  bool include_stiffness = false;  ///< K = diag(k) + Kp (paper eq. 6) when true
+  bool include_stiffness = false;                         ///< K = diag(k) + Kp (paper eq. 6) when true
   /// K = diag(k) + scale Kp when included: 1 is physics; a fitted scale tells how much stiffer
   /// or softer than gravity the data say the geometric term is.
   ParameterSpec stiffness_scale{1.0, 1.0, 1.0, true};
@@ -110,7 +110,7 @@ struct Observation {
     return a;
   }();
   ParameterSpec window_decay{0, 0, 0, true};  ///< sigma [1/s]: the data equal H(i w + sigma)
-  bool active = false;         ///< any of the above present in the model file
+  bool active = false;                        ///< any of the above present in the model file
 };
 
 /// The whole description. Bodies are stored parents first; DOFs in the file's order, which is
@@ -119,12 +119,12 @@ class ChainModel {
  public:
   std::string name;
   std::string description;
-  std::string source_file;      ///< path it was loaded from, for messages
+  std::string source_file;  ///< path it was loaded from, for messages
   std::vector<RigidBody> bodies;
   std::vector<CompliantDof> dofs;
   std::vector<StiffnessCoupling> couplings;
   std::vector<NamedPoint> points;
-  int measurement_point = -1;   ///< index into points: where the FRFs are measured (P)
+  int measurement_point = -1;  ///< index into points: where the FRFs are measured (P)
   Gravity gravity;
   Observation observation;
 

@@ -34,9 +34,8 @@ template <typename T>
 Matrix3T<T> AxisAngle(const Eigen::Vector3d& n, const T& phi) {
   using std::cos;
   using std::sin;
-  const Matrix3T<T> K = (Matrix3T<T>() << T(0), T(-n.z()), T(n.y()), T(n.z()), T(0), T(-n.x()), T(-n.y()),
-                         T(n.x()), T(0))
-                            .finished();
+  const Matrix3T<T> K =
+      (Matrix3T<T>() << T(0), T(-n.z()), T(n.y()), T(n.z()), T(0), T(-n.x()), T(-n.y()), T(n.x()), T(0)).finished();
   return Matrix3T<T>::Identity() + sin(phi) * K + (T(1) - cos(phi)) * (K * K);
 }
 

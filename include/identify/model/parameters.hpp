@@ -13,22 +13,22 @@
 namespace identify {
 
 enum class ParameterKind {
-  kStiffness,    ///< k of DOF `target` [N m/rad | N/m]
-  kDamping,      ///< b of DOF `target` [N m s/rad | N s/m]
-  kLossFactor,   ///< eta of (hysteretic) DOF `target` [-]
-  kCoupling,     ///< c of coupling `target` [-]
-  kSensorAngle,  ///< accelerometer frame rotation about axis `target` (0 x, 1 y, 2 z) [rad]
-  kWindowDecay,  ///< exponential-window decay left in the data, sigma [1/s]
-  kBlowAngle,    ///< component `target % 3` of the blows nominally along `target / 3` [rad]
-  kBodyMass,     ///< mass of body `target` [kg] (its inertia scales with it)
-  kBodyCog,      ///< COG coordinate `target % 3` (x, y, z) of body `target / 3` [m]
-  kGravityScale, ///< factor on the gravity stiffness Kp in K [-]
+  kStiffness,     ///< k of DOF `target` [N m/rad | N/m]
+  kDamping,       ///< b of DOF `target` [N m s/rad | N s/m]
+  kLossFactor,    ///< eta of (hysteretic) DOF `target` [-]
+  kCoupling,      ///< c of coupling `target` [-]
+  kSensorAngle,   ///< accelerometer frame rotation about axis `target` (0 x, 1 y, 2 z) [rad]
+  kWindowDecay,   ///< exponential-window decay left in the data, sigma [1/s]
+  kBlowAngle,     ///< component `target % 3` of the blows nominally along `target / 3` [rad]
+  kBodyMass,      ///< mass of body `target` [kg] (its inertia scales with it)
+  kBodyCog,       ///< COG coordinate `target % 3` (x, y, z) of body `target / 3` [m]
+  kGravityScale,  ///< factor on the gravity stiffness Kp in K [-]
 };
 
 struct ParameterInfo {
   std::string name;  ///< k_theta, b_theta, ...
   ParameterKind kind;
-  int target = -1;   ///< DOF, coupling or axis index, by kind
+  int target = -1;  ///< DOF, coupling or axis index, by kind
   ParameterSpec spec;
   bool log_scale = false;  ///< fitted in log space (strictly positive quantities)
   std::string unit;        ///< SI unit for printing

@@ -5,9 +5,9 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "identify/estimation/modal_estimation.hpp"
 #include "identify/fit/fit.hpp"
 #include "identify/measurement/frf_data.hpp"
-#include "identify/estimation/modal_estimation.hpp"
 #include "identify/model/chain_model.hpp"
 
 namespace identify {
@@ -15,9 +15,9 @@ namespace identify {
 /// Everything one fit produced (all pointers non-null, owned by the caller).
 struct FitRun {
   std::string model_path, frf_path, command;
-  const ChainModel* model = nullptr;      ///< as loaded (start values)
-  const FrfData* measured = nullptr;      ///< the whole measurement, as receptance
-  const FitData* data = nullptr;          ///< the fitted band and channels, measured modes
+  const ChainModel* model = nullptr;  ///< as loaded (start values)
+  const FrfData* measured = nullptr;  ///< the whole measurement, as receptance
+  const FitData* data = nullptr;      ///< the fitted band and channels, measured modes
   const ModalEstimate* estimate = nullptr;
   const FitResult* result = nullptr;
   FitOptions options;

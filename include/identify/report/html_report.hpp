@@ -27,8 +27,8 @@
 //
 // Every section has "type" (below), "title" and optionally "id" (the anchor of the navigation
 // bar; unique, made from the index when absent), "nav_title" (a shorter name for the bar) and
-// "description" (plain text under the title). All text is plain text (escaped by the page), all numbers SI or as the field says.
-// Numbers may be null where a value is missing (drawn as a gap). Frequencies are in Hz.
+// "description" (plain text under the title). All text is plain text (escaped by the page), all numbers SI or as the
+// field says. Numbers may be null where a value is missing (drawn as a gap). Frequencies are in Hz.
 //
 // Section types, with the fields each requires (optional ones marked ?):
 //
@@ -143,8 +143,8 @@
 #include <vector>
 
 #include "identify/common/diagnostics.hpp"
-#include "identify/model/chain_model.hpp"
 #include "identify/modal/poles.hpp"
+#include "identify/model/chain_model.hpp"
 
 namespace identify {
 
@@ -211,16 +211,16 @@ const char* ToString(CurveRole role);  ///< "" | "measured" | "initial" | "fitte
 
 /// One curve of an FRF overlay: H at each line, in the section's unit.
 struct FrfCurve {
-  std::string label;         ///< legend text: "measured", "start model", "fitted model"
+  std::string label;  ///< legend text: "measured", "start model", "fitted model"
   CurveRole role = CurveRole::kOther;
-  Eigen::VectorXcd values;   ///< H [unit of the section]
-  Eigen::VectorXd freq_hz;   ///< its own frequency lines [Hz]; empty: the section's
+  Eigen::VectorXcd values;  ///< H [unit of the section]
+  Eigen::VectorXd freq_hz;  ///< its own frequency lines [Hz]; empty: the section's
 };
 struct FrfOverlayChannel {
-  std::string name;              ///< "Hxx"
-  std::string description;       ///< optional
+  std::string name;         ///< "Hxx"
+  std::string description;  ///< optional
   std::vector<FrfCurve> curves;
-  Eigen::VectorXd coherence;     ///< 0..1 per line of the section; empty if none
+  Eigen::VectorXd coherence;  ///< 0..1 per line of the section; empty if none
 };
 /// FRF overlays from plain arrays. band_hz: the fitted band (lo, hi) or (0, 0) for none.
 nlohmann::json FrfOverlaySection(const std::string& id, const std::string& title, const Eigen::VectorXd& freq_hz,
@@ -257,8 +257,8 @@ struct ParameterRow {
   std::string name;
   double value = 0.0;
   std::string unit;
-  std::optional<double> lo, hi;              ///< interval (95 %)
-  std::optional<double> start, lower, upper; ///< start value and bounds of the fit
+  std::optional<double> lo, hi;               ///< interval (95 %)
+  std::optional<double> start, lower, upper;  ///< start value and bounds of the fit
   bool identifiable = true;
   bool fixed = false;
   std::string note;
@@ -286,15 +286,15 @@ struct BarSeries {
   std::vector<double> errors;  ///< empty, or one per label
 };
 nlohmann::json BarsSection(const std::string& id, const std::string& title, const std::vector<std::string>& labels,
-                           const std::vector<BarSeries>& series, const std::string& value_title,
-                           int highlight = -1, bool horizontal = false);
+                           const std::vector<BarSeries>& series, const std::string& value_title, int highlight = -1,
+                           bool horizontal = false);
 
 struct ModeComparisonRow {
   std::string label;
   std::optional<double> f_measured_hz, zeta_measured;  ///< [Hz], [-]
   std::optional<double> f_model_hz, zeta_model;
-  std::optional<double> mac;     ///< [-]
-  std::string direction;         ///< dominant direction at P, "x" .. "z", or ""
+  std::optional<double> mac;  ///< [-]
+  std::string direction;      ///< dominant direction at P, "x" .. "z", or ""
 };
 nlohmann::json ModalComparisonSection(const std::string& id, const std::string& title,
                                       const std::vector<ModeComparisonRow>& modes,
@@ -305,9 +305,9 @@ nlohmann::json ModalComparisonSection(const std::string& id, const std::string& 
 std::vector<ModeComparisonRow> ModelModeRows(const ModalSolution& solution);
 
 struct ModeShapeOptions {
-  int max_modes = 12;              ///< the lowest oscillatory modes shown
-  bool include_overdamped = false; ///< also real (overdamped) poles
-  double display_fraction = 0.06;  ///< largest drawn displacement / size of the drawing
+  int max_modes = 12;               ///< the lowest oscillatory modes shown
+  bool include_overdamped = false;  ///< also real (overdamped) poles
+  double display_fraction = 0.06;   ///< largest drawn displacement / size of the drawing
 };
 
 /// The mode shapes of the chain in 3D: the drawing and deflections of modal/mode_shape_geometry.hpp

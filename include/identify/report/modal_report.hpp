@@ -7,8 +7,8 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "identify/measurement/frf_data.hpp"
 #include "identify/estimation/modal_estimation.hpp"
+#include "identify/measurement/frf_data.hpp"
 
 namespace identify {
 

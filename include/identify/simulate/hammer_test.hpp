@@ -64,11 +64,11 @@ struct HammerTestOptions {
   int oversampling = 16;           ///< fine grid = sample_rate x oversampling (the "analog" world)
 
   // Hammer.
-  double peak_force_n = 3000.0;       ///< nominal peak P [N]
-  double peak_force_spread = 0.10;    ///< relative standard deviation of P [-]
-  double pulse_duration_s = 0.002;    ///< nominal half-sine duration T [s]
+  double peak_force_n = 3000.0;         ///< nominal peak P [N]
+  double peak_force_spread = 0.10;      ///< relative standard deviation of P [-]
+  double pulse_duration_s = 0.002;      ///< nominal half-sine duration T [s]
   double pulse_duration_spread = 0.05;  ///< relative standard deviation of T [-]
-  double blow_deviation_deg = 1.0;    ///< RMS angle between the blow and its nominal direction [deg]
+  double blow_deviation_deg = 1.0;      ///< RMS angle between the blow and its nominal direction [deg]
 
   // Sensor noise: standard deviation per analyser sample (white over 0 .. sample_rate / 2).
   // Calibrated against the coherence of shared/data/droop_rein/frf.csv: with the model
@@ -77,15 +77,15 @@ struct HammerTestOptions {
   // best (mean difference 0.073 over 48 channel-bands and 8 seeds, against 0.091 at 0.015 and
   // 0.083 at 0.03 m/s^2); the force noise is inside the force window only and changes nothing
   // measurable. Test: HammerTest.DefaultNoiseReproducesTheShippedCoherence.
-  double force_noise_n = 1.0;    ///< [N] (inside the force window only: hardly matters)
-  double accel_noise = 0.022;    ///< [m/s^2], each response channel
+  double force_noise_n = 1.0;  ///< [N] (inside the force window only: hardly matters)
+  double accel_noise = 0.022;  ///< [m/s^2], each response channel
 
   // Windows.
-  double force_window_pre_s = 0.010;     ///< force window opens this long before the trigger [s]
-  double force_window_post_s = 0.0324;   ///< and closes this long after it [s]
-  double force_window_taper_s = 0.004;   ///< half-cosine taper outside each edge [s]
-  double exp_window_tau_s = 0.4;         ///< exponential window exp(-t / tau) [s]; 0: none
-  bool exp_window_correction = true;     ///< remove the window's damping from H1
+  double force_window_pre_s = 0.010;    ///< force window opens this long before the trigger [s]
+  double force_window_post_s = 0.0324;  ///< and closes this long after it [s]
+  double force_window_taper_s = 0.004;  ///< half-cosine taper outside each edge [s]
+  double exp_window_tau_s = 0.4;        ///< exponential window exp(-t / tau) [s]; 0: none
+  bool exp_window_correction = true;    ///< remove the window's damping from H1
 
   HysteresisOptions hysteresis;  ///< time-domain realisation of hysteretic joints
 
@@ -96,12 +96,12 @@ struct HammerTestOptions {
 
 /// One impact's analyser records (after anti-aliasing, sampling and noise, before windows).
 struct ImpactRecord {
-  char direction = 'x';            ///< nominal direction
-  Eigen::Vector3d hammer_axis;     ///< actual direction of the blow (unit, machine frame)
-  double peak_force_n = 0.0;       ///< [N]
-  double pulse_duration_s = 0.0;   ///< [s]
-  Eigen::VectorXd force;           ///< block_size samples [N]
-  Eigen::MatrixXd response;        ///< block_size x 3 accelerometer samples (sensor axes) [m/s^2]
+  char direction = 'x';           ///< nominal direction
+  Eigen::Vector3d hammer_axis;    ///< actual direction of the blow (unit, machine frame)
+  double peak_force_n = 0.0;      ///< [N]
+  double pulse_duration_s = 0.0;  ///< [s]
+  Eigen::VectorXd force;          ///< block_size samples [N]
+  Eigen::MatrixXd response;       ///< block_size x 3 accelerometer samples (sensor axes) [m/s^2]
 };
 
 /// Runs the test on the model at its own (start) parameter values. The result is receptance in

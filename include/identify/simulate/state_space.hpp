@@ -54,16 +54,16 @@ struct HysteresisOptions {
 
 /// The Maxwell ladder realising one hysteretic joint.
 struct MaxwellLadder {
-  int dof = -1;             ///< the joint (index into ChainModel::dofs)
-  double stiffness = 0.0;   ///< k of the frequency-domain model [N m/rad | N/m]
-  double loss_factor = 0.0; ///< eta [-]
-  double reference_hz = 0.0;  ///< storage stiffness = k here [Hz]
+  int dof = -1;                               ///< the joint (index into ChainModel::dofs)
+  double stiffness = 0.0;                     ///< k of the frequency-domain model [N m/rad | N/m]
+  double loss_factor = 0.0;                   ///< eta [-]
+  double reference_hz = 0.0;                  ///< storage stiffness = k here [Hz]
   double band_lo_hz = 0.0, band_hi_hz = 0.0;  ///< band of the fit [Hz]
-  double k_static = 0.0;    ///< k_0: the spring in parallel [N m/rad | N/m]
-  std::vector<double> k;    ///< k_m of each Maxwell element [N m/rad | N/m], >= 0
-  std::vector<double> tau;  ///< tau_m relaxation times [s] (dashpot = k_m tau_m)
-  double max_relative_error = 0.0;  ///< max over the band of |k_r / k_cq - 1|
-  double max_loss_factor_error = 0.0;  ///< max over the band of |eta_r / eta - 1|
+  double k_static = 0.0;                      ///< k_0: the spring in parallel [N m/rad | N/m]
+  std::vector<double> k;                      ///< k_m of each Maxwell element [N m/rad | N/m], >= 0
+  std::vector<double> tau;                    ///< tau_m relaxation times [s] (dashpot = k_m tau_m)
+  double max_relative_error = 0.0;            ///< max over the band of |k_r / k_cq - 1|
+  double max_loss_factor_error = 0.0;         ///< max over the band of |eta_r / eta - 1|
 
   /// k_r(s) of the realisation at complex frequency s [rad/s].
   std::complex<double> Stiffness(std::complex<double> s) const;

@@ -26,11 +26,11 @@ namespace identify {
 
 /// One milling operation (the cutter and the cut); angles in degrees.
 struct MillingConditions {
-  int teeth = 2;          ///< N, teeth of the cutter (equally spaced)
-  double kt = 0.0;        ///< Kt, tangential cutting-force coefficient [N/m^2], > 0
-  double kr = 0.0;        ///< Kr = F_r / F_t [-], >= 0
-  double entry_deg = 0.0; ///< entry angle [deg], 0 <= entry < exit
-  double exit_deg = 180;  ///< exit angle [deg], <= 180
+  int teeth = 2;           ///< N, teeth of the cutter (equally spaced)
+  double kt = 0.0;         ///< Kt, tangential cutting-force coefficient [N/m^2], > 0
+  double kr = 0.0;         ///< Kr = F_r / F_t [-], >= 0
+  double entry_deg = 0.0;  ///< entry angle [deg], 0 <= entry < exit
+  double exit_deg = 180;   ///< exit angle [deg], <= 180
 
   /// Empty if valid, else a message naming the offending option (--teeth, --kt, --kr,
   /// --entry-deg, --exit-deg) and the rule it violates.

@@ -55,9 +55,9 @@ std::complex<double> CriticalMultiplier(const CuttingStructure& s, const Milling
 
 /// The critical depth at one speed, started from `hint_m` (> 0; e.g. the zero-order depth).
 struct CriticalDepth {
-  double depth_m = 0;                 ///< [m]; +inf if none below 1 m
-  std::complex<double> multiplier;    ///< the critical Floquet multiplier there
-  int evaluations = 0;                ///< monodromy matrices computed
+  double depth_m = 0;               ///< [m]; +inf if none below 1 m
+  std::complex<double> multiplier;  ///< the critical Floquet multiplier there
+  int evaluations = 0;              ///< monodromy matrices computed
 };
 CriticalDepth SemiDiscretizationDepth(const CuttingStructure& s, const MillingConditions& cut,
                                       const std::vector<Eigen::Matrix2d>& H, double rpm, double hint_m,

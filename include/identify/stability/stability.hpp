@@ -42,9 +42,9 @@ struct StabilityResult {
   StabilityMethod method = StabilityMethod::kZeroOrder;
   StabilityBoundary boundary;
   std::vector<double> depth_lo_m, depth_hi_m;  ///< the 95 % band (empty: none)
-  std::string band_method;  ///< how the band was made, or why there is none
-  int band_parameters = 0;  ///< parameters of the covariance the band propagates
-  double min_depth_m = 0;   ///< lowest critical depth over the lobes (zero-order: refined; sd: over the speeds)
+  std::string band_method;                     ///< how the band was made, or why there is none
+  int band_parameters = 0;                     ///< parameters of the covariance the band propagates
+  double min_depth_m = 0;  ///< lowest critical depth over the lobes (zero-order: refined; sd: over the speeds)
   double min_depth_chatter_hz = 0;
   std::vector<int> pockets;  ///< StablePockets of the boundary
   std::string source;        ///< "model" or the measurement's file

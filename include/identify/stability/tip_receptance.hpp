@@ -21,11 +21,11 @@ namespace identify {
 /// The tip receptance sampled on a grid of angular frequencies, with (optionally) a way to
 /// evaluate it anywhere in between.
 struct TipReceptance {
-  Eigen::VectorXd omega;              ///< [rad/s], increasing, > 0
-  std::vector<Eigen::Matrix2cd> G;    ///< [m/N], one per entry of omega
+  Eigen::VectorXd omega;            ///< [rad/s], increasing, > 0
+  std::vector<Eigen::Matrix2cd> G;  ///< [m/N], one per entry of omega
   /// G at any w in [omega.front(), omega.back()] (empty: interpolate the samples).
   std::function<Eigen::Matrix2cd(double)> evaluate;
-  std::string source;                 ///< "model" or the measurement's file
+  std::string source;  ///< "model" or the measurement's file
 
   int size() const { return static_cast<int>(omega.size()); }
   Eigen::Matrix2cd At(double w) const;  ///< evaluate(w), or the linear interpolation of G

@@ -34,7 +34,8 @@ struct StabilityBoundary {
 Eigen::Vector2cd OrientedFrfEigenvalues(const Eigen::Matrix2d& alpha, const Eigen::Matrix2cd& G);
 
 /// The lobes at the requested speeds (`rpm` increasing, > 0).
-StabilityBoundary ZeroOrderLobes(const MillingConditions& cut, const TipReceptance& tip, const std::vector<double>& rpm);
+StabilityBoundary ZeroOrderLobes(const MillingConditions& cut, const TipReceptance& tip,
+                                 const std::vector<double>& rpm);
 
 /// The lowest critical depth over every lobe and speed [m] (the asymptotic limit, below which the
 /// cut is stable at any speed): 2 pi / (N Kt max_w max Re mu), refined between grid lines by a
