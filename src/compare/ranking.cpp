@@ -16,17 +16,6 @@ std::string Percent(double x) {
 // A relative improvement, "0.093 %", "3.1 %".
 std::string Gain(double x) { return fmt::format("{:.2g} %", 100.0 * x); }
 
-std::string PValue(double p) { return p < 0.001 ? std::string("p < 0.001") : fmt::format("p = {:.2g}", p); }
-
-std::string Names(const std::vector<std::string>& names, size_t max = 3) {
-  std::string s;
-  const size_t shown = std::min(names.size(), max);
-  for (size_t i = 0; i < shown; ++i)
-    s += (i == 0 ? "" : i + 1 == shown && names.size() <= max ? " and " : ", ") + names[i];
-  if (names.size() > max) s += fmt::format(" and {} more", names.size() - max);
-  return s;
-}
-
 std::string IsAre(const std::vector<std::string>& names) { return names.size() == 1 ? "is" : "are"; }
 
 std::string Join(const std::vector<std::string>& parts, const std::string& sep = ", ",
@@ -152,16 +141,16 @@ std::string Recommendation::Prediction(int o) const {
     return fmt::format(
         "predicts the held-out data significantly worse ({}; squared errors {:.3g} times larger over "
         "the {} cuts, {})",
-        misfits, t.ratio, t.cuts, PValue(t.p_value));
+        misfits, t.ratio, t.cuts, PValueText(t.p_value));
   // A chain can predict better than the winner and still rank below it (a parameter the data
   // do not determine): the sentence must not claim otherwise.
   if (1.0 - t.p_value < options_.alpha)
     return fmt::format("predicts the held-out data significantly better ({:.3g} times the squared errors of {}, {})",
-                       t.ratio, W_.label, PValue(1.0 - t.p_value));
+                       t.ratio, W_.label, PValueText(1.0 - t.p_value));
   return fmt::format(
       "does not predict the held-out data significantly better ({:.3g} times the squared errors of "
       "{}, {})",
-      t.ratio, W_.label, PValue(1.0 - t.p_value));
+      t.ratio, W_.label, PValueText(1.0 - t.p_value));
 }
 
 // In-sample misfit of O against the winner's, "misfit 26.5 % against 10.1 %".
@@ -185,7 +174,7 @@ std::string Recommendation::Against(int o) const {
   if (fits_better) why.push_back(fmt::format("fits {} better in sample", Gain(1.0 - O.misfit / W_.misfit)));
   if (heldout_) why.push_back(Prediction(o));
   if (!O.identifiable && W_.identifiable) {
-    why.push_back(fmt::format("its {} {} not identifiable", Names(O.not_identifiable), IsAre(O.not_identifiable)));
+    why.push_back(fmt::format("its {} {} not identifiable", JoinNames(O.not_identifiable), IsAre(O.not_identifiable)));
   } else if (O.bic > W_.bic) {
     why.push_back(fmt::format("its BIC is higher by {:.3g}", O.bic - W_.bic));
   }
@@ -198,10 +187,11 @@ std::string Recommendation::Reason(int o) const {
   const RankingCandidate& O = at(o);
   if (tier(o) == RankTier::kWorsePrediction) {
     const PairedTest t = PairedLogRatioTest(O.heldout_cut_loss, W_.heldout_cut_loss);
-    return fmt::format("predicts significantly worse, {:.3g} times the squared errors, {}", t.ratio, PValue(t.p_value));
+    return fmt::format("predicts significantly worse, {:.3g} times the squared errors, {}", t.ratio,
+                       PValueText(t.p_value));
   }
   if (tier(o) == RankTier::kNotIdentifiable)
-    return fmt::format("{} {} not identifiable", Names(O.not_identifiable), IsAre(O.not_identifiable));
+    return fmt::format("{} {} not identifiable", JoinNames(O.not_identifiable), IsAre(O.not_identifiable));
   return fmt::format("BIC higher by {:.3g}", O.bic - W_.bic);
 }
 
@@ -274,7 +264,7 @@ std::string Recommendation::Sentence() const {
   if (!clauses.empty()) s += ": " + Join(clauses, "; ", "; and ");
   if (!W_.identifiable)
     s += fmt::format("; but its own {} {} not identifiable: the data support this structure, not every value in it",
-                     Names(W_.not_identifiable), IsAre(W_.not_identifiable));
+                     JoinNames(W_.not_identifiable), IsAre(W_.not_identifiable));
   else if (w_tier_ == RankTier::kSupported && clauses.empty())
     s += ": it is the only chain with an estimate";
   if (W_.unpaired_modes > 0)
@@ -300,6 +290,17 @@ Ranking RankModels(const std::vector<RankingCandidate>& c, const RankingOptions&
   for (int i : RankOrder(c, ranked)) out.order.push_back(ranked[static_cast<size_t>(i)]);
   out.recommendation = Recommendation(c, ranked, out, options).Sentence();
   return out;
+}
+
+std::string PValueText(double p) { return p < 0.001 ? std::string("p < 0.001") : fmt::format("p = {:.2g}", p); }
+
+std::string JoinNames(const std::vector<std::string>& names, size_t max) {
+  std::string s;
+  const size_t shown = std::min(names.size(), max);
+  for (size_t i = 0; i < shown; ++i)
+    s += (i == 0 ? "" : i + 1 == shown && names.size() <= max ? " and " : ", ") + names[i];
+  if (names.size() > max) s += fmt::format(" and {} more", names.size() - max);
+  return s;
 }
 
 }  // namespace identify

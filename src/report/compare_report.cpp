@@ -33,18 +33,6 @@ const char* TierName(RankTier t) {
   return "";
 }
 
-std::string PValue(double p) { return p < 0.001 ? std::string("p < 0.001") : fmt::format("p = {:.2g}", p); }
-
-// "a, b and c", "a, b, c and 2 more".
-std::string Names(const std::vector<std::string>& names, size_t max = 3) {
-  std::string s;
-  const size_t shown = std::min(names.size(), max);
-  for (size_t i = 0; i < shown; ++i)
-    s += (i == 0 ? "" : i + 1 == shown && names.size() <= max ? " and " : ", ") + names[i];
-  if (names.size() > max) s += fmt::format(" and {} more", names.size() - max);
-  return s;
-}
-
 // The ranking table's short phrase for a model: "best prediction", "worse prediction (2.1 x,
 // p = 0.002)", "not identifiable: k_z; misses 1 measured mode", ...
 std::string Verdict(const Ranking& ranking, const RankedModel& r) {
@@ -52,12 +40,12 @@ std::string Verdict(const Ranking& ranking, const RankedModel& r) {
   switch (r.tier) {
     case RankTier::kNoEstimate: return "no estimate";
     case RankTier::kWorsePrediction:
-      return fmt::format("worse prediction ({:.3g} x, {})", r.vs_best.ratio, PValue(r.vs_best.p_value));
-    case RankTier::kNotIdentifiable: v = "not identifiable: " + Names(r.not_identifiable); break;
+      return fmt::format("worse prediction ({:.3g} x, {})", r.vs_best.ratio, PValueText(r.vs_best.p_value));
+    case RankTier::kNotIdentifiable: v = "not identifiable: " + JoinNames(r.not_identifiable); break;
     case RankTier::kSupported:
       v = !ranking.heldout ? "identifiable"
           : r.reference    ? "best prediction"
-                           : fmt::format("prediction as good ({})", PValue(r.vs_best.p_value));
+                           : fmt::format("prediction as good ({})", PValueText(r.vs_best.p_value));
       break;
   }
   if (r.unpaired_modes > 0)

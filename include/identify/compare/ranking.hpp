@@ -74,4 +74,9 @@ struct Ranking {
 
 Ranking RankModels(const std::vector<RankingCandidate>& candidates, const RankingOptions& options);
 
+/// A p-value as the ranking writes it: "p = 0.15", "p < 0.001".
+std::string PValueText(double p);
+/// "a, b and c", "a, b, c and 2 more": at most `max` names.
+std::string JoinNames(const std::vector<std::string>& names, size_t max = 3);
+
 }  // namespace identify
