@@ -331,10 +331,9 @@ ModalEstimate EstimateModes(const FrfData& data, const ModalEstimationOptions& o
   // min_mode_significance; returns the residue fit of what is left.
   auto prune = [&](bool check_consistency) {
     while (true) {
-      ResidueFit fit = FitResidues(H, poles_of(modes), options.lower_residual, options.upper_residual);
+      Eigen::MatrixXd without;
+      ResidueFit fit = FitResidues(H, poles_of(modes), options.lower_residual, options.upper_residual, &without);
       if (modes.empty()) return fit;
-      const Eigen::MatrixXd without =
-          MisfitWithoutEachPole(H, poles_of(modes), options.lower_residual, options.upper_residual);
       int weakest = -1, least_consistent = -1;
       for (size_t j = 0; j < modes.size(); ++j) {
         double rise = 0.0;

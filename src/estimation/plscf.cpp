@@ -5,6 +5,8 @@
 #include <cmath>
 #include <numbers>
 
+#include "estimation/real_eigenvalues.hpp"
+
 namespace identify {
 namespace {
 
@@ -14,79 +16,199 @@ using cd = std::complex<double>;
 //   r(d)        = sum_k w^2 x^d,                     R(r, s)       = Re r(s - r)
 //   g_i(d)      = sum_k w^2 H_oi x^d,                S(r, s m + i) = -Re g_i(s - r)
 //   t_ii'(d)    = sum_k w^2 conj(H_oi) H_oi' x^d,    T(r m + i, s m + i') = Re t_ii'(s - r)
-// with x = exp(i w dt) and w the weight of element (o, j).
+// with x = exp(i w dt) and w the weight of element (o, j). Only their real parts enter the normal
+// equations, and only those are kept.
 struct ElementSums {
   int N = 0, m = 0;
-  std::vector<cd> r;  // 2N+1, index d + N
-  std::vector<cd> g;  // m x (2N+1)
-  std::vector<cd> t;  // m x m x (2N+1)
-  cd R(int d) const { return r[static_cast<size_t>(d + N)]; }
-  cd G(int i, int d) const { return g[static_cast<size_t>(i * (2 * N + 1) + d + N)]; }
-  cd T(int i, int ip, int d) const { return t[static_cast<size_t>((i * m + ip) * (2 * N + 1) + d + N)]; }
+  // Series 0 is r, 1 + i is g_i, 1 + m + i m + i' is t_ii'; each holds Re at the lags 0..N, then at
+  // -0..-N (x^-d = conj(x^d), and Re r(-d) = Re r(d)).
+  std::vector<double> re;
+  size_t Width() const { return static_cast<size_t>(N + 1); }
+  double At(int series, int d) const {
+    const size_t base = static_cast<size_t>(series) * 2 * Width();
+    return d >= 0 ? re[base + static_cast<size_t>(d)] : re[base + Width() + static_cast<size_t>(-d)];
+  }
+  double R(int d) const { return At(0, d < 0 ? -d : d); }
+  double G(int i, int d) const { return At(1 + i, d); }
+  double T(int i, int ip, int d) const { return At(1 + m + i * m + ip, d); }
 };
+
+// Adds Re(c x^d) = a xr - b xi and Re(c x^-d) = a xr + b xi for d = 0..count-1 to the two halves
+// of a series, with c = a + i b and x^d = xr + i xi: the operations by which the complex product
+// forms its real part (so the sums are those of complex accumulation, bit for bit), on real
+// arrays, so that the loop vectorises.
+inline void Accumulate(cd c, const double* xr, const double* xi, int count, double* positive, double* negative) {
+  const double a = c.real(), b = c.imag();
+  for (int d = 0; d < count; ++d) {
+    const double p = a * xr[d], q = b * xi[d];
+    positive[d] += p - q;
+    negative[d] += p + q;
+  }
+}
+
+// x^d = exp(i w dt d) for d = 0..N, as real and imaginary parts.
+void Powers(double w_dt, int N, std::vector<double>* xr, std::vector<double>* xi) {
+  const cd step = std::polar(1.0, w_dt);
+  cd x = 1.0;
+  (*xr)[0] = 1.0;
+  (*xi)[0] = 0.0;
+  for (int d = 1; d <= N; ++d) {
+    // Direct polar form every 8 steps keeps the recursion's rounding from growing.
+    x = d % 8 == 0 ? std::polar(1.0, w_dt * d) : x * step;
+    (*xr)[static_cast<size_t>(d)] = x.real();
+    (*xi)[static_cast<size_t>(d)] = x.imag();
+  }
+}
 
 // All elements' sums in one pass over the lines (x^d computed once per line).
 std::vector<ElementSums> ComputeSums(const FrfMatrix& H, int N) {
   const int m = H.num_references();
   const int l = H.num_outputs();
-  const int L = H.num_lines();
   const double dt = PlscfSamplingTime(H);
-  const size_t width = static_cast<size_t>(2 * N + 1);
+  const int width = N + 1;
+  const int series = 1 + m + m * m;
   std::vector<ElementSums> sums(static_cast<size_t>(l * m));
   for (auto& e : sums) {
     e.N = N;
     e.m = m;
-    e.r.assign(width, 0.0);
-    e.g.assign(static_cast<size_t>(m) * width, 0.0);
-    e.t.assign(static_cast<size_t>(m * m) * width, 0.0);
+    e.re.assign(static_cast<size_t>(series * 2 * width), 0.0);
   }
-  std::vector<cd> x(width), h(static_cast<size_t>(m)), hw(static_cast<size_t>(m)), hh(static_cast<size_t>(m * m));
-  for (int k = 0; k < L; ++k) {
-    const cd step = std::polar(1.0, H.omega[k] * dt);
-    x[static_cast<size_t>(N)] = 1.0;
-    for (int d = 1; d <= N; ++d) {
-      // Direct polar form every 8 steps keeps the recursion's rounding from growing.
-      x[static_cast<size_t>(N + d)] = d % 8 == 0 ? std::polar(1.0, H.omega[k] * dt * d) : x[static_cast<size_t>(N + d - 1)] * step;
-      x[static_cast<size_t>(N - d)] = std::conj(x[static_cast<size_t>(N + d)]);
-    }
+  std::vector<double> xr(static_cast<size_t>(width)), xi(static_cast<size_t>(width));
+  std::vector<cd> h(static_cast<size_t>(m)), hw(static_cast<size_t>(m));
+  for (int k = 0; k < H.num_lines(); ++k) {
+    Powers(H.omega[k] * dt, N, &xr, &xi);
     for (int o = 0; o < l; ++o) {
       for (int i = 0; i < m; ++i) h[static_cast<size_t>(i)] = H.H[static_cast<size_t>(H.channel(o, i))][k];
       for (int j = 0; j < m; ++j) {
         ElementSums& e = sums[static_cast<size_t>(o * m + j)];
         const double w = H.weight[static_cast<size_t>(H.channel(o, j))][k];
         const double w2 = w * w;
+        double* r = e.re.data();
+        for (int d = 0; d < width; ++d) r[d] += w2 * xr[static_cast<size_t>(d)];
         for (int i = 0; i < m; ++i) hw[static_cast<size_t>(i)] = w2 * h[static_cast<size_t>(i)];
-        for (int i = 0; i < m; ++i)
-          for (int ip = 0; ip < m; ++ip)
-            hh[static_cast<size_t>(i * m + ip)] = std::conj(h[static_cast<size_t>(i)]) * hw[static_cast<size_t>(ip)];
-        for (size_t d = 0; d < width; ++d) {
-          const cd xd = x[d];
-          e.r[d] += w2 * xd;
-          for (int i = 0; i < m; ++i) e.g[static_cast<size_t>(i) * width + d] += hw[static_cast<size_t>(i)] * xd;
-          for (int q = 0; q < m * m; ++q) e.t[static_cast<size_t>(q) * width + d] += hh[static_cast<size_t>(q)] * xd;
+        for (int i = 0; i < m; ++i) {
+          double* g = e.re.data() + static_cast<size_t>((1 + i) * 2 * width);
+          Accumulate(hw[static_cast<size_t>(i)], xr.data(), xi.data(), width, g, g + width);
         }
+        for (int i = 0; i < m; ++i)
+          for (int ip = 0; ip < m; ++ip) {
+            double* t = e.re.data() + static_cast<size_t>((1 + m + i * m + ip) * 2 * width);
+            const cd hh = std::conj(h[static_cast<size_t>(i)]) * hw[static_cast<size_t>(ip)];
+            Accumulate(hh, xr.data(), xi.data(), width, t, t + width);
+          }
       }
     }
   }
   return sums;
 }
 
-// Adds T - S^T R^-1 S of element `e` at order n to M ((n+1)m square).
-void AddReduced(const ElementSums& e, int n, Eigen::MatrixXd* M) {
+// R (p square), S (p x pm) and T (pm square) of one element at the highest order N, p = N + 1:
+// those of order n are their leading blocks (n + 1 rows of R; they are Toeplitz in the order), so
+// they are built once.
+struct ElementBlocks {
+  Eigen::MatrixXd R, S, T;
+};
+
+ElementBlocks BlocksOf(const ElementSums& e) {
   const int m = e.m;
-  const int p = n + 1;
-  Eigen::MatrixXd R(p, p), S(p, p * m), T(p * m, p * m);
+  const int p = e.N + 1;
+  ElementBlocks b{Eigen::MatrixXd(p, p), Eigen::MatrixXd(p, p * m), Eigen::MatrixXd(p * m, p * m)};
   for (int r = 0; r < p; ++r)
-    for (int s = 0; s < p; ++s) R(r, s) = e.R(s - r).real();
+    for (int s = 0; s < p; ++s) b.R(r, s) = e.R(s - r);
   for (int r = 0; r < p; ++r)
     for (int s = 0; s < p; ++s)
-      for (int i = 0; i < m; ++i) S(r, s * m + i) = -e.G(i, s - r).real();
+      for (int i = 0; i < m; ++i) b.S(r, s * m + i) = -e.G(i, s - r);
   for (int r = 0; r < p; ++r)
     for (int s = 0; s < p; ++s)
       for (int i = 0; i < m; ++i)
-        for (int ip = 0; ip < m; ++ip) T(r * m + i, s * m + ip) = e.T(i, ip, s - r).real();
+        for (int ip = 0; ip < m; ++ip) b.T(r * m + i, s * m + ip) = e.T(i, ip, s - r);
+  return b;
+}
+
+// Adds T - S^T R^-1 S of one element at order n to M ((n+1)m square). R and S are copied out of
+// the highest order's blocks, so that the factorisation and the products see matrices of their
+// own (their operations, and so their rounding, do not depend on where the blocks lie).
+void AddReduced(const ElementBlocks& b, int n, int m, Eigen::MatrixXd* M) {
+  const int p = n + 1;
+  const Eigen::MatrixXd R = b.R.topLeftCorner(p, p);
+  const Eigen::MatrixXd S = b.S.topLeftCorner(p, p * m);
   const Eigen::LDLT<Eigen::MatrixXd> ldlt(R);
-  *M += T - S.transpose() * ldlt.solve(S);
+  *M += b.T.topLeftCorner(p * m, p * m) - S.transpose() * ldlt.solve(S);
+}
+
+// The reduced normal equations M_j = sum_o T_oj - S_oj^T R_oj^-1 S_oj of reference column j at
+// order n ((n+1)m square).
+Eigen::MatrixXd ReducedNormalEquations(const std::vector<ElementBlocks>& blocks, int outputs, int m, int j, int n) {
+  const int size = (n + 1) * m;
+  Eigen::MatrixXd M = Eigen::MatrixXd::Zero(size, size);
+  for (int o = 0; o < outputs; ++o) AddReduced(blocks[static_cast<size_t>(o * m + j)], n, m, &M);
+  return M;
+}
+
+// The denominator coefficients alpha ((n+1)m x m; alpha_n = I) of order n, column by column;
+// false if some column's normal equations are singular.
+bool SolveDenominator(const std::vector<ElementBlocks>& blocks, int outputs, int m, int n, Eigen::MatrixXd* alpha) {
+  const int size = (n + 1) * m;
+  const int free = n * m;
+  alpha->resize(size, m);
+  for (int j = 0; j < m; ++j) {
+    const Eigen::MatrixXd M = ReducedNormalEquations(blocks, outputs, m, j, n);
+    // Jacobi scaling keeps the solve well conditioned whatever the units of H.
+    Eigen::VectorXd d = M.diagonal().cwiseAbs().cwiseMax(1e-300).cwiseSqrt().cwiseInverse();
+    const Eigen::MatrixXd Ms = d.asDiagonal() * M * d.asDiagonal();
+    const Eigen::LDLT<Eigen::MatrixXd> ldlt(Ms.topLeftCorner(free, free));
+    if (ldlt.info() != Eigen::Success) return false;
+    Eigen::VectorXd a = Eigen::VectorXd::Zero(size);
+    a[free + j] = 1.0;
+    // Constraint a_fixed = e_j / d (unscaled alpha_n = I); the free part minimises a^T M a.
+    const Eigen::VectorXd fixed_scaled = a.tail(m).cwiseQuotient(d.tail(m));
+    const Eigen::VectorXd rhs = -Ms.topRightCorner(free, m) * fixed_scaled;
+    const Eigen::VectorXd af = ldlt.solve(rhs);
+    if (!af.allFinite()) return false;
+    alpha->col(j).head(free) = d.head(free).cwiseProduct(af);
+    alpha->col(j).tail(m) = a.tail(m);
+  }
+  return true;
+}
+
+// The block companion matrix of D(z)^T = sum_r alpha_r^T z^r (alpha_r = rows r m .. r m + m - 1).
+Eigen::MatrixXd Companion(const Eigen::MatrixXd& alpha, int n, int m) {
+  Eigen::MatrixXd C = Eigen::MatrixXd::Zero(n * m, n * m);
+  for (int r = 0; r + 1 < n; ++r) C.block(r * m, (r + 1) * m, m, m).setIdentity();
+  for (int r = 0; r < n; ++r) C.block((n - 1) * m, r * m, m, m) = -alpha.block(r * m, 0, m, m).transpose();
+  return C;
+}
+
+// The participation vector of the pole z: the null vector of D(z)^T = sum_r alpha_r^T z^r (m x m),
+// of unit norm.
+Eigen::VectorXcd Participation(const Eigen::MatrixXd& alpha, int n, int m, cd z) {
+  Eigen::VectorXcd u = Eigen::VectorXcd::Ones(m);
+  if (m > 1) {
+    Eigen::MatrixXcd Dt = Eigen::MatrixXcd::Identity(m, m);  // alpha_n = I
+    for (int r = n - 1; r >= 0; --r) Dt = (Dt * z).eval() + alpha.block(r * m, 0, m, m).transpose().cast<cd>();
+    const Eigen::JacobiSVD<Eigen::MatrixXcd> svd(Dt, Eigen::ComputeFullV);
+    u = svd.matrixV().col(m - 1).conjugate();
+  }
+  return u / u.norm();
+}
+
+// The poles s = ln(z) / dt with Im s > 0 of the denominator of order n, by increasing Im s, with
+// their participation vectors, into `result`; none if the eigensolver fails.
+void PolesOf(const Eigen::MatrixXd& alpha, int n, int m, double dt, PlscfOrder* result) {
+  Eigen::VectorXcd eigenvalues;
+  if (!internal::RealEigenvalues(Companion(alpha, n, m), &eigenvalues)) return;
+  std::vector<std::pair<cd, Eigen::VectorXcd>> poles;
+  for (const cd z : eigenvalues) {
+    if (!(z.imag() > 0.0) || std::abs(z) == 0.0) continue;
+    poles.emplace_back(std::log(z) / dt, Participation(alpha, n, m, z));
+  }
+  std::sort(poles.begin(), poles.end(), [](const auto& a, const auto& b) { return a.first.imag() < b.first.imag(); });
+  result->s.resize(static_cast<Eigen::Index>(poles.size()));
+  result->participation.resize(m, static_cast<Eigen::Index>(poles.size()));
+  for (size_t p = 0; p < poles.size(); ++p) {
+    result->s[static_cast<Eigen::Index>(p)] = poles[p].first;
+    result->participation.col(static_cast<Eigen::Index>(p)) = poles[p].second;
+  }
 }
 
 }  // namespace
@@ -96,82 +218,16 @@ double PlscfSamplingTime(const FrfMatrix& H) { return std::numbers::pi / H.omega
 std::vector<PlscfOrder> EstimatePolesPlscf(const FrfMatrix& H, int max_order,
                                            const std::function<void()>& after_order) {
   const int m = H.num_references();
-  const int l = H.num_outputs();
-  const int N = max_order;
   const double dt = PlscfSamplingTime(H);
-  const std::vector<ElementSums> sums = ComputeSums(H, N);  // (o, j) -> index o * m + j
-
+  std::vector<ElementBlocks> blocks;  // (o, j) -> index o * m + j
+  for (const ElementSums& e : ComputeSums(H, max_order)) blocks.push_back(BlocksOf(e));
   std::vector<PlscfOrder> orders;
-  for (int n = 1; n <= N; ++n) {
+  for (int n = 1; n <= max_order; ++n) {
     if (n > 1 && after_order) after_order();
     PlscfOrder result;
     result.order = n;
-    const int size = (n + 1) * m;
-    const int free = n * m;
-    // alpha: free coefficients of each column j; alpha_n = I.
-    Eigen::MatrixXd alpha(size, m);
-    bool ok = true;
-    for (int j = 0; j < m && ok; ++j) {
-      Eigen::MatrixXd M = Eigen::MatrixXd::Zero(size, size);
-      for (int o = 0; o < l; ++o) AddReduced(sums[static_cast<size_t>(o * m + j)], n, &M);
-      // Jacobi scaling keeps the solve well conditioned whatever the units of H.
-      Eigen::VectorXd d = M.diagonal().cwiseAbs().cwiseMax(1e-300).cwiseSqrt().cwiseInverse();
-      const Eigen::MatrixXd Ms = d.asDiagonal() * M * d.asDiagonal();
-      const Eigen::LDLT<Eigen::MatrixXd> ldlt(Ms.topLeftCorner(free, free));
-      if (ldlt.info() != Eigen::Success) {
-        ok = false;
-        break;
-      }
-      Eigen::VectorXd a = Eigen::VectorXd::Zero(size);
-      a[free + j] = 1.0;
-      // Constraint a_fixed = e_j / d (unscaled alpha_n = I); the free part minimises a^T M a.
-      const Eigen::VectorXd fixed_scaled = a.tail(m).cwiseQuotient(d.tail(m));
-      const Eigen::VectorXd rhs = -Ms.topRightCorner(free, m) * fixed_scaled;
-      const Eigen::VectorXd af = ldlt.solve(rhs);
-      if (!af.allFinite()) {
-        ok = false;
-        break;
-      }
-      alpha.col(j).head(free) = d.head(free).cwiseProduct(af);
-      alpha.col(j).tail(m) = a.tail(m);
-    }
-    if (!ok) {
-      orders.push_back(result);
-      continue;
-    }
-    // Companion matrix of D(z)^T = sum_r alpha_r^T z^r (alpha_r = rows r m .. r m + m - 1).
-    Eigen::MatrixXd C = Eigen::MatrixXd::Zero(free, free);
-    for (int r = 0; r + 1 < n; ++r) C.block(r * m, (r + 1) * m, m, m).setIdentity();
-    for (int r = 0; r < n; ++r) C.block((n - 1) * m, r * m, m, m) = -alpha.block(r * m, 0, m, m).transpose();
-    const Eigen::EigenSolver<Eigen::MatrixXd> es(C, false);
-    if (es.info() != Eigen::Success) {
-      orders.push_back(result);
-      continue;
-    }
-    std::vector<std::pair<cd, Eigen::VectorXcd>> poles;
-    for (int p = 0; p < free; ++p) {
-      const cd z = es.eigenvalues()[p];
-      if (!(z.imag() > 0.0) || std::abs(z) == 0.0) continue;
-      const cd s = std::log(z) / dt;
-      // Participation: the null vector of D(z)^T = sum_r alpha_r^T z^r (m x m).
-      Eigen::VectorXcd u = Eigen::VectorXcd::Ones(m);
-      if (m > 1) {
-        Eigen::MatrixXcd Dt = Eigen::MatrixXcd::Identity(m, m);  // alpha_n = I
-        for (int r = n - 1; r >= 0; --r)
-          Dt = (Dt * z).eval() + alpha.block(r * m, 0, m, m).transpose().cast<cd>();
-        const Eigen::JacobiSVD<Eigen::MatrixXcd> svd(Dt, Eigen::ComputeFullV);
-        u = svd.matrixV().col(m - 1).conjugate();
-      }
-      u /= u.norm();
-      poles.emplace_back(s, u);
-    }
-    std::sort(poles.begin(), poles.end(), [](const auto& a, const auto& b) { return a.first.imag() < b.first.imag(); });
-    result.s.resize(static_cast<Eigen::Index>(poles.size()));
-    result.participation.resize(m, static_cast<Eigen::Index>(poles.size()));
-    for (size_t p = 0; p < poles.size(); ++p) {
-      result.s[static_cast<Eigen::Index>(p)] = poles[p].first;
-      result.participation.col(static_cast<Eigen::Index>(p)) = poles[p].second;
-    }
+    Eigen::MatrixXd alpha;
+    if (SolveDenominator(blocks, H.num_outputs(), m, n, &alpha)) PolesOf(alpha, n, m, dt, &result);
     orders.push_back(std::move(result));
   }
   if (after_order) after_order();

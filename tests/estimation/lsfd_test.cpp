@@ -52,5 +52,20 @@ TEST(Lsfd, MisfitWithoutAPoleIsThatOfTheFitWithoutIt) {
   }
 }
 
+TEST(Lsfd, FitsAndMisfitsWithoutEachPoleAtOnceAreThoseOfEachAlone) {
+  const auto modes = testing::ReferenceMachineModes();
+  const FrfData data = testing::MakePointFrf(modes, testing::AnalyserLines(), 0.01, 4);
+  const FrfMatrix H = BuildFrfMatrix(data, 0, 0);
+  const Eigen::VectorXcd s = Poles(modes);
+  Eigen::MatrixXd without;
+  const ResidueFit both = FitResidues(H, s, true, false, &without);
+  const ResidueFit fit = FitResidues(H, s, true, false);
+  EXPECT_EQ(both.residues, fit.residues);
+  EXPECT_EQ(both.lower, fit.lower);
+  EXPECT_EQ(both.upper, fit.upper);
+  EXPECT_EQ(both.weighted_rss, fit.weighted_rss);
+  EXPECT_EQ(without, MisfitWithoutEachPole(H, s, true, false));
+}
+
 }  // namespace
 }  // namespace identify

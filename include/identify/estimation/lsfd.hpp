@@ -19,8 +19,10 @@ struct ResidueFit {
   Eigen::VectorXd weighted_rss;  ///< per channel: sum over lines of |w (H - H_model)|^2
 };
 
-/// Fits the residues of `poles` (Im s > 0) to every channel of `H`.
-ResidueFit FitResidues(const FrfMatrix& H, const Eigen::VectorXcd& poles, bool lower_residual, bool upper_residual);
+/// Fits the residues of `poles` (Im s > 0) to every channel of `H`. With `misfit_without_each_pole`
+/// set, that of MisfitWithoutEachPole() too, from the same weighted basis (built once per channel).
+ResidueFit FitResidues(const FrfMatrix& H, const Eigen::VectorXcd& poles, bool lower_residual, bool upper_residual,
+                       Eigen::MatrixXd* misfit_without_each_pole = nullptr);
 
 /// The weighted misfit of every channel when each pole in turn is left out (same residual terms),
 /// from the normal equations of the full fit: rss_without(c, j). For the significance of modes.

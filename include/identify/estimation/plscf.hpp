@@ -11,7 +11,8 @@
 // s_p = ln(z_p) / dt; the eigenvectors' first block is the modal participation vector.
 // Each element H_oj of the matrix has its own weight (FrfMatrix::weight), so that coherence
 // weights per channel are kept; the R, S, T blocks are Toeplitz in the order and are computed from
-// 2n+1 sums over the lines, once for the highest order.
+// 2n+1 sums over the lines, once for the highest order, whose leading blocks are those of the
+// lower orders.
 #pragma once
 
 #include <Eigen/Core>
