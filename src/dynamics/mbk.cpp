@@ -184,96 +184,114 @@ Mbk AssembleMbk(const ChainModel& model, const std::vector<ParameterInfo>& param
   return mbk;
 }
 
-std::vector<MbkDerivative> MbkDerivatives(const ChainModel& model, const std::vector<ParameterInfo>& params,
-                                          const Eigen::VectorXd& values) {
+namespace {
+
+// What the derivatives of M, B, K depend on at the parameter values: stiffness, loss factor and
+// coupling per target, the bodies' masses and COGs, the gravity stiffness scale.
+struct DerivativePoint {
+  Eigen::VectorXd k, eta, coupling;
+  BodyState st;
+  double kp_scale = 0.0;
+};
+
+DerivativePoint PointAt(const ChainModel& model, const std::vector<ParameterInfo>& params,
+                        const Eigen::VectorXd& values) {
   const int n = model.num_dofs();
-  Eigen::VectorXd k = Eigen::VectorXd::Zero(n), eta = Eigen::VectorXd::Zero(n);
-  Eigen::VectorXd coupling = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(model.couplings.size()));
+  DerivativePoint at;
+  at.k = at.eta = Eigen::VectorXd::Zero(n);
+  at.coupling = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(model.couplings.size()));
   for (size_t p = 0; p < params.size(); ++p) {
     const double v = values[static_cast<Eigen::Index>(p)];
-    if (params[p].kind == ParameterKind::kStiffness) k[params[p].target] = v;
-    if (params[p].kind == ParameterKind::kLossFactor) eta[params[p].target] = v;
-    if (params[p].kind == ParameterKind::kCoupling) coupling[params[p].target] = v;
+    if (params[p].kind == ParameterKind::kStiffness) at.k[params[p].target] = v;
+    if (params[p].kind == ParameterKind::kLossFactor) at.eta[params[p].target] = v;
+    if (params[p].kind == ParameterKind::kCoupling) at.coupling[params[p].target] = v;
   }
-  const BodyState st = BodiesAt(model, params, values);
-  double kp_scale = model.gravity.stiffness_scale.start;
+  at.st = BodiesAt(model, params, values);
+  at.kp_scale = model.gravity.stiffness_scale.start;
   for (size_t p = 0; p < params.size(); ++p)
-    if (params[p].kind == ParameterKind::kGravityScale) kp_scale = values[static_cast<Eigen::Index>(p)];
-  std::vector<MbkDerivative> out(params.size());
-  for (size_t p = 0; p < params.size(); ++p) {
-    MbkDerivative& d = out[p];
-    d.dK = d.dK_loss = d.dB = d.dM = Eigen::MatrixXd::Zero(n, n);
-    const int t = params[p].target;
-    switch (params[p].kind) {
-      case ParameterKind::kStiffness:
-        d.zero = false;
-        d.dK(t, t) = 1.0;
-        d.dK_loss(t, t) = eta[t];
-        for (size_t c = 0; c < model.couplings.size(); ++c) {  // K_ij = c sqrt(k_i k_j)
-          const int i = model.couplings[c].dof_i, j = model.couplings[c].dof_j;
-          if (i != t && j != t) continue;
-          const int other = i == t ? j : i;
-          const double dkij = k[t] > 0 ? 0.5 * coupling[static_cast<Eigen::Index>(c)] * std::sqrt(k[other] / k[t]) : 0.0;
-          d.dK(i, j) += dkij;
-          d.dK(j, i) += dkij;
-        }
-        break;
-      case ParameterKind::kDamping:
-        d.zero = false;
-        d.dB(t, t) = 1.0;
-        break;
-      case ParameterKind::kLossFactor:
-        d.zero = false;
-        d.dK_loss(t, t) = k[t];
-        break;
-      case ParameterKind::kCoupling: {
-        d.zero = false;
-        const int i = model.couplings[static_cast<size_t>(t)].dof_i, j = model.couplings[static_cast<size_t>(t)].dof_j;
-        const double s = std::sqrt(std::max(0.0, k[i] * k[j]));
-        d.dK(i, j) = d.dK(j, i) = s;
-        break;
-      }
-      case ParameterKind::kSensorAngle:
-      case ParameterKind::kWindowDecay:
-      case ParameterKind::kBlowAngle: break;
-      case ParameterKind::kGravityScale:
-        d.zero = false;
-        d.dK = GravityStiffnessOf(model, st);
-        break;
-      case ParameterKind::kBodyMass: {
-        // M and Kp are linear in a body's mass.
-        d.zero = false;
-        d.dM = BodyMass(model, t, 1.0, st.cog[static_cast<size_t>(t)]);
-        if (model.gravity.include_stiffness)
-          d.dK = kp_scale * BodyGravityStiffness(model, t, 1.0, st.cog[static_cast<size_t>(t)]);
-        break;
-      }
-      case ParameterKind::kBodyCog: {
-        // d(m Jv^T Jv)/dg_a with dJv/dg_a = columns n_i x e_a (rotations carrying the body);
-        // Kp is linear in the COG, so its difference quotient over a unit step is exact.
-        d.zero = false;
-        const int b = t / 3, a = t % 3;
-        const double m = st.mass[static_cast<size_t>(b)];
-        const Eigen::MatrixXd Jv = LinearDisplacementMap(model, b, st.cog[static_cast<size_t>(b)]);
-        Eigen::MatrixXd dJ = Eigen::MatrixXd::Zero(3, n);
-        for (int i = 0; i < n; ++i) {
-          const CompliantDof& dof = model.dofs[static_cast<size_t>(i)];
-          if (model.Carries(i, b) && dof.kind == DofKind::kRotation) dJ.col(i) = dof.axis.cross(Eigen::Vector3d::Unit(a));
-        }
-        d.dM = m * (dJ.transpose() * Jv + Jv.transpose() * dJ);
-        if (model.gravity.include_stiffness) {
-          const Eigen::Vector3d g1 = st.cog[static_cast<size_t>(b)] + Eigen::Vector3d::Unit(a);
-          d.dK = kp_scale * (BodyGravityStiffness(model, b, m, g1) -
-                             BodyGravityStiffness(model, b, m, st.cog[static_cast<size_t>(b)]));
-        }
-        break;
-      }
-    }
-    for (int r = 0; r < n; ++r)
-      for (int c = 0; c < n; ++c)
-        if (d.dK(r, c) != 0 || d.dK_loss(r, c) != 0 || d.dB(r, c) != 0 || d.dM(r, c) != 0)
-          d.entries.push_back({r, c, d.dK(r, c), d.dK_loss(r, c), d.dB(r, c), d.dM(r, c)});
+    if (params[p].kind == ParameterKind::kGravityScale) at.kp_scale = values[static_cast<Eigen::Index>(p)];
+  return at;
+}
+
+// d/dk_t: the joint's own stiffness, its loss stiffness eta k, and the couplings K_ij = c sqrt(k_i k_j)
+// it takes part in.
+void StiffnessDerivative(const ChainModel& model, const DerivativePoint& at, int t, MbkDerivative* d) {
+  d->dK(t, t) = 1.0;
+  d->dK_loss(t, t) = at.eta[t];
+  for (size_t c = 0; c < model.couplings.size(); ++c) {
+    const int i = model.couplings[c].dof_i, j = model.couplings[c].dof_j;
+    if (i != t && j != t) continue;
+    const int other = i == t ? j : i;
+    const double dkij =
+        at.k[t] > 0 ? 0.5 * at.coupling[static_cast<Eigen::Index>(c)] * std::sqrt(at.k[other] / at.k[t]) : 0.0;
+    d->dK(i, j) += dkij;
+    d->dK(j, i) += dkij;
   }
+}
+
+// d/dg_a of body b's COG: d(m Jv^T Jv)/dg_a with dJv/dg_a = columns n_i x e_a (rotations carrying
+// the body); Kp is linear in the COG, so its difference quotient over a unit step is exact.
+void CogDerivative(const ChainModel& model, const DerivativePoint& at, int t, MbkDerivative* d) {
+  const int n = model.num_dofs();
+  const int b = t / 3, a = t % 3;
+  const double m = at.st.mass[static_cast<size_t>(b)];
+  const Eigen::Vector3d& cog = at.st.cog[static_cast<size_t>(b)];
+  const Eigen::MatrixXd Jv = LinearDisplacementMap(model, b, cog);
+  Eigen::MatrixXd dJ = Eigen::MatrixXd::Zero(3, n);
+  for (int i = 0; i < n; ++i) {
+    const CompliantDof& dof = model.dofs[static_cast<size_t>(i)];
+    if (model.Carries(i, b) && dof.kind == DofKind::kRotation) dJ.col(i) = dof.axis.cross(Eigen::Vector3d::Unit(a));
+  }
+  d->dM = m * (dJ.transpose() * Jv + Jv.transpose() * dJ);
+  if (model.gravity.include_stiffness) {
+    const Eigen::Vector3d g1 = cog + Eigen::Vector3d::Unit(a);
+    d->dK = at.kp_scale * (BodyGravityStiffness(model, b, m, g1) - BodyGravityStiffness(model, b, m, cog));
+  }
+}
+
+// The derivative of M, B, K, K_loss by one parameter (none by an observation parameter).
+MbkDerivative DerivativeBy(const ChainModel& model, const ParameterInfo& param, const DerivativePoint& at) {
+  const int n = model.num_dofs();
+  MbkDerivative d;
+  d.dK = d.dK_loss = d.dB = d.dM = Eigen::MatrixXd::Zero(n, n);
+  const int t = param.target;
+  d.zero = false;
+  switch (param.kind) {
+    case ParameterKind::kStiffness: StiffnessDerivative(model, at, t, &d); break;
+    case ParameterKind::kDamping: d.dB(t, t) = 1.0; break;
+    case ParameterKind::kLossFactor: d.dK_loss(t, t) = at.k[t]; break;
+    case ParameterKind::kCoupling: {
+      const int i = model.couplings[static_cast<size_t>(t)].dof_i, j = model.couplings[static_cast<size_t>(t)].dof_j;
+      const double s = std::sqrt(std::max(0.0, at.k[i] * at.k[j]));
+      d.dK(i, j) = d.dK(j, i) = s;
+      break;
+    }
+    case ParameterKind::kSensorAngle:
+    case ParameterKind::kWindowDecay:
+    case ParameterKind::kBlowAngle: d.zero = true; break;
+    case ParameterKind::kGravityScale: d.dK = GravityStiffnessOf(model, at.st); break;
+    case ParameterKind::kBodyMass:  // M and Kp are linear in a body's mass
+      d.dM = BodyMass(model, t, 1.0, at.st.cog[static_cast<size_t>(t)]);
+      if (model.gravity.include_stiffness)
+        d.dK = at.kp_scale * BodyGravityStiffness(model, t, 1.0, at.st.cog[static_cast<size_t>(t)]);
+      break;
+    case ParameterKind::kBodyCog: CogDerivative(model, at, t, &d); break;
+  }
+  for (int r = 0; r < n; ++r)
+    for (int c = 0; c < n; ++c)
+      if (d.dK(r, c) != 0 || d.dK_loss(r, c) != 0 || d.dB(r, c) != 0 || d.dM(r, c) != 0)
+        d.entries.push_back({r, c, d.dK(r, c), d.dK_loss(r, c), d.dB(r, c), d.dM(r, c)});
+  return d;
+}
+
+}  // namespace
+
+std::vector<MbkDerivative> MbkDerivatives(const ChainModel& model, const std::vector<ParameterInfo>& params,
+                                          const Eigen::VectorXd& values) {
+  const DerivativePoint at = PointAt(model, params, values);
+  std::vector<MbkDerivative> out;
+  out.reserve(params.size());
+  for (const ParameterInfo& param : params) out.push_back(DerivativeBy(model, param, at));
   return out;
 }
 

@@ -10,6 +10,9 @@ using cd = std::complex<double>;
 
 namespace {
 
+// Keeps a zero column's (or zero diagonal's) scale finite.
+constexpr double kScaleFloor = 1e-300;
+
 // The unweighted basis, complex L x cols: columns 2j, 2j+1 for Re R_j, Im R_j, then UR, LR.
 Eigen::MatrixXcd Basis(const FrfMatrix& H, const Eigen::VectorXcd& poles, bool lower_residual, bool upper_residual) {
   const int L = H.num_lines();
@@ -51,7 +54,7 @@ void MisfitsOfChannel(const Eigen::MatrixXd& A, const Eigen::VectorXd& y, int P,
   const Eigen::MatrixXd G = A.transpose() * A;
   const Eigen::VectorXd b = A.transpose() * y;
   const double yy = y.squaredNorm();
-  const Eigen::VectorXd d = G.diagonal().cwiseMax(1e-300).cwiseSqrt().cwiseInverse();
+  const Eigen::VectorXd d = G.diagonal().cwiseMax(kScaleFloor).cwiseSqrt().cwiseInverse();
   const Eigen::MatrixXd Gs = d.asDiagonal() * G * d.asDiagonal();
   const Eigen::VectorXd bs = d.cwiseProduct(b);
   for (int j = 0; j < P; ++j) {
@@ -75,7 +78,7 @@ void FitChannel(const Eigen::MatrixXd& A, const Eigen::VectorXd& y, bool lower_r
                 Eigen::HouseholderQR<Eigen::MatrixXd>* qr, Eigen::VectorXd* model, ResidueFit* fit) {
   const auto P = static_cast<int>(fit->residues.cols());
   // Column scaling: residues and residual terms differ by orders of magnitude.
-  const Eigen::VectorXd scale = A.colwise().norm().transpose().cwiseMax(1e-300).cwiseInverse();
+  const Eigen::VectorXd scale = A.colwise().norm().transpose().cwiseMax(kScaleFloor).cwiseInverse();
   qr->compute(A * scale.asDiagonal());
   const Eigen::VectorXd x = scale.cwiseProduct(qr->solve(y));
   for (int j = 0; j < P; ++j) fit->residues(c, j) = cd(x[2 * j], x[2 * j + 1]);

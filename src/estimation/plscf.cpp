@@ -12,6 +12,12 @@ namespace {
 
 using cd = std::complex<double>;
 
+// x^d is formed in polar form directly every this many powers, which keeps the recursion's
+// rounding from growing.
+constexpr int kPolarEvery = 8;
+// Keeps the Jacobi scaling finite for a zero diagonal entry.
+constexpr double kDiagonalFloor = 1e-300;
+
 // The Toeplitz sums of one matrix element (o, j) for lags d = -N..N:
 //   r(d)        = sum_k w^2 x^d,                     R(r, s)       = Re r(s - r)
 //   g_i(d)      = sum_k w^2 H_oi x^d,                S(r, s m + i) = -Re g_i(s - r)
@@ -53,8 +59,7 @@ void Powers(double w_dt, int N, std::vector<double>* xr, std::vector<double>* xi
   (*xr)[0] = 1.0;
   (*xi)[0] = 0.0;
   for (int d = 1; d <= N; ++d) {
-    // Direct polar form every 8 steps keeps the recursion's rounding from growing.
-    x = d % 8 == 0 ? std::polar(1.0, w_dt * d) : x * step;
+    x = d % kPolarEvery == 0 ? std::polar(1.0, w_dt * d) : x * step;
     (*xr)[static_cast<size_t>(d)] = x.real();
     (*xi)[static_cast<size_t>(d)] = x.imag();
   }
@@ -154,7 +159,7 @@ bool SolveDenominator(const std::vector<ElementBlocks>& blocks, int outputs, int
   for (int j = 0; j < m; ++j) {
     const Eigen::MatrixXd M = ReducedNormalEquations(blocks, outputs, m, j, n);
     // Jacobi scaling keeps the solve well conditioned whatever the units of H.
-    Eigen::VectorXd d = M.diagonal().cwiseAbs().cwiseMax(1e-300).cwiseSqrt().cwiseInverse();
+    Eigen::VectorXd d = M.diagonal().cwiseAbs().cwiseMax(kDiagonalFloor).cwiseSqrt().cwiseInverse();
     const Eigen::MatrixXd Ms = d.asDiagonal() * M * d.asDiagonal();
     const Eigen::LDLT<Eigen::MatrixXd> ldlt(Ms.topLeftCorner(free, free));
     if (ldlt.info() != Eigen::Success) return false;

@@ -54,8 +54,12 @@ void ReflectColumns(Eigen::MatrixXd* T, Index c, Index r0, Index r1, const doubl
 // zero, and after an exceptional shift it may count again, joining those rows to the window.
 class WindowedSchur {
  public:
-  // Each eigenvalue gets this many iterations on average before the iterations give up (Eigen's).
+  // Eigen's: each eigenvalue gets this many iterations on average before the iterations give up;
+  // the exceptional shifts come after this many iterations on one eigenvalue (Wilkinson's ad hoc
+  // shift of diagonal and product 0.75 s and -0.4375 s^2, then MATLAB's, with all three 0.964).
   static constexpr Index kMaxIterationsPerRow = 40;
+  static constexpr Index kWilkinsonShiftAt = 10, kMatlabShiftAt = 30;
+  static constexpr double kWilkinsonDiagonal = 0.75, kWilkinsonProduct = -0.4375, kMatlabShift = 0.964;
 
   explicit WindowedSchur(Eigen::MatrixXd T) : T_(std::move(T)) {}
 
@@ -145,22 +149,22 @@ void WindowedSchur::SplitOffTwoRows(Index iu, double exshift) {
   if (iu > 1) T_(iu - 1, iu - 2) = 0.0;
 }
 
-// The shift (its two diagonal entries and the product of the off-diagonal ones), with Wilkinson's
-// exceptional shift after 10 iterations and MATLAB's after 30.
+// The shift (its two diagonal entries and the product of the off-diagonal ones), with the
+// exceptional shifts after kWilkinsonShiftAt and kMatlabShiftAt iterations.
 void WindowedSchur::ComputeShift(Index iu, Index iter, double* exshift, Eigen::Vector3d* shift) {
   Eigen::Vector3d& info = *shift;
   info(0) = T_(iu, iu);
   info(1) = T_(iu - 1, iu - 1);
   info(2) = T_(iu, iu - 1) * T_(iu - 1, iu);
-  if (iter == 10) {
+  if (iter == kWilkinsonShiftAt) {
     *exshift += info(0);
     for (Index i = 0; i <= iu; ++i) T_(i, i) -= info(0);
     const double s = std::abs(T_(iu, iu - 1)) + std::abs(T_(iu - 1, iu - 2));
-    info(0) = 0.75 * s;
-    info(1) = 0.75 * s;
-    info(2) = -0.4375 * s * s;
+    info(0) = kWilkinsonDiagonal * s;
+    info(1) = kWilkinsonDiagonal * s;
+    info(2) = kWilkinsonProduct * s * s;
   }
-  if (iter == 30) {
+  if (iter == kMatlabShiftAt) {
     double s = (info(1) - info(0)) / 2.0;
     s = s * s + info(2);
     if (s > 0.0) {
@@ -170,7 +174,7 @@ void WindowedSchur::ComputeShift(Index iu, Index iter, double* exshift, Eigen::V
       s = info(0) - info(2) / s;
       *exshift += s;
       for (Index i = 0; i <= iu; ++i) T_(i, i) -= s;
-      info.setConstant(0.964);
+      info.setConstant(kMatlabShift);
     }
   }
 }

@@ -10,6 +10,12 @@ namespace {
 
 using cd = std::complex<double>;
 
+// Poles closer than this (relative to the largest |s|) are one repeated pole, whose mode shapes
+// are made orthogonal.
+constexpr double kRepeatedPole = 1e-6;
+// Keeps the balancing scale finite for a zero stiffness.
+constexpr double kStiffnessFloor = 1e-300;
+
 // z_i^T A z_j with A = [[0, M], [M, B]] and z = [s U; U]: the bilinear form that makes the
 // state-space modes orthogonal; its diagonal is a_j.
 cd StateForm(const Eigen::MatrixXd& M, const Eigen::MatrixXd& B, cd si, const Eigen::VectorXcd& ui, cd sj,
@@ -154,6 +160,135 @@ void RefineModes(const Mbk& mbk, ModalSolution* sol) {
   std::sort(sol->modes.begin(), first_real, by_abs);
 }
 
+namespace {
+
+// The state-space eigenproblem of mbk. Its poles are computed in the coordinates of M = L L^T,
+// balanced: with Kt = L^-1 K L^-T, Bt = L^-1 B L^-T and c = sqrt(|Kt|), the state
+// [c L^T X; L^T Xdot] obeys A = [0, c I; -Kt / c, -Bt], whose blocks are of one size; the QR
+// iterations converge about three times faster than on [0 I; -M^-1 K, -M^-1 B], whose blocks
+// differ by |K|/|M|. The eigenvectors, when asked for, are those of the original state [X; Xdot].
+struct StateSpaceProblem {
+  const Mbk& mbk;
+  Eigen::MatrixXd Minv, Kt, Bt, Klt;  // Klt: L^-1 K_loss L^-T (hysteretic systems)
+  Eigen::MatrixXcd Mc, Bc, Kc;        // M, B and K + i K_loss, complex
+  double c = 1.0;
+
+  StateSpaceProblem(const Mbk& m, const Eigen::LLT<Eigen::MatrixXd>& llt) : mbk(m) {
+    const int n = mbk.num_dofs();
+    Minv = llt.solve(Eigen::MatrixXd::Identity(n, n));
+    Mc = mbk.M.cast<cd>();
+    Bc = mbk.B.cast<cd>();
+    Kc = mbk.K.cast<cd>() + cd(0, 1) * mbk.K_loss.cast<cd>();
+    const Eigen::MatrixXd L = llt.matrixL();
+    auto congruence = [&](const Eigen::MatrixXd& X) -> Eigen::MatrixXd {
+      const Eigen::MatrixXd Y = L.triangularView<Eigen::Lower>().solve(X);
+      return L.triangularView<Eigen::Lower>().solve(Y.transpose()).transpose();
+    };
+    Kt = congruence(mbk.K);
+    Bt = congruence(mbk.B);
+    if (mbk.hysteretic) Klt = congruence(mbk.K_loss);
+    c = std::sqrt(std::max(Kt.norm(), kStiffnessFloor));
+  }
+
+  // The poles (and with `vectors` the eigenvectors); false if the eigensolver did not converge.
+  bool Solve(bool vectors, Eigen::VectorXcd* lambda, Eigen::MatrixXcd* V) const {
+    return mbk.hysteretic ? SolveComplex(vectors, lambda, V) : SolveReal(vectors, lambda, V);
+  }
+
+ private:
+  bool SolveReal(bool vectors, Eigen::VectorXcd* lambda, Eigen::MatrixXcd* V) const {
+    const int n = mbk.num_dofs();
+    Eigen::MatrixXd A = Eigen::MatrixXd::Zero(2 * n, 2 * n);
+    if (!vectors) {
+      A.topRightCorner(n, n) = c * Eigen::MatrixXd::Identity(n, n);
+      A.bottomLeftCorner(n, n) = -Kt / c;
+      A.bottomRightCorner(n, n) = -Bt;
+    } else {
+      A.topRightCorner(n, n).setIdentity();
+      A.bottomLeftCorner(n, n) = -Minv * mbk.K;
+      A.bottomRightCorner(n, n) = -Minv * mbk.B;
+    }
+    Eigen::EigenSolver<Eigen::MatrixXd> es(A, vectors);
+    if (es.info() != Eigen::Success) return false;
+    *lambda = es.eigenvalues();
+    if (vectors) *V = es.eigenvectors();
+    return true;
+  }
+
+  bool SolveComplex(bool vectors, Eigen::VectorXcd* lambda, Eigen::MatrixXcd* V) const {
+    const int n = mbk.num_dofs();
+    const Eigen::MatrixXcd Ktc = Kt.cast<cd>() + cd(0, 1) * Klt.cast<cd>();
+    Eigen::MatrixXcd A = Eigen::MatrixXcd::Zero(2 * n, 2 * n);
+    if (!vectors) {
+      A.topRightCorner(n, n) = c * Eigen::MatrixXcd::Identity(n, n);
+      A.bottomLeftCorner(n, n) = -Ktc / c;
+      A.bottomRightCorner(n, n) = -Bt.cast<cd>();
+    } else {
+      A.topRightCorner(n, n).setIdentity();
+      A.bottomLeftCorner(n, n) = -Minv.cast<cd>() * Kc;
+      A.bottomRightCorner(n, n) = -Minv.cast<cd>() * Bc;
+    }
+    Eigen::ComplexEigenSolver<Eigen::MatrixXcd> es(A, vectors);
+    if (es.info() != Eigen::Success) return false;
+    *lambda = es.eigenvalues();
+    if (vectors) *V = es.eigenvectors();
+    return true;
+  }
+};
+
+// Fast route: mode shapes by inverse iteration on Z(s_j), one per conjugate pair.
+Eigen::MatrixXcd ShapesByInverseIteration(const StateSpaceProblem& problem, const Eigen::VectorXcd& lambda) {
+  const auto n2 = lambda.size();
+  Eigen::MatrixXcd U(problem.mbk.num_dofs(), n2);
+  std::vector<bool> filled(static_cast<size_t>(n2), false);
+  for (Eigen::Index j = 0; j < n2; ++j) {
+    if (filled[static_cast<size_t>(j)]) continue;
+    const cd s = lambda[j];
+    U.col(j) = NullVector(s * s * problem.Mc + s * problem.Bc + problem.Kc);
+    filled[static_cast<size_t>(j)] = true;
+    if (!problem.mbk.hysteretic && s.imag() != 0.0) {  // its conjugate partner: the conjugate vector
+      for (Eigen::Index k = j + 1; k < n2; ++k) {
+        if (!filled[static_cast<size_t>(k)] && lambda[k] == std::conj(s)) {
+          U.col(k) = U.col(j).conjugate();
+          filled[static_cast<size_t>(k)] = true;
+          break;
+        }
+      }
+    }
+  }
+  return U;
+}
+
+// Careful route, for (nearly) repeated poles: the eigensolver's vectors made orthogonal within each
+// cluster of poles in the state-space bilinear form (Gram-Schmidt), which keeps them mode shapes
+// of the same pole and the modal expansion exact.
+void OrthogonaliseRepeatedPoles(const Mbk& mbk, ModalSolution* sol) {
+  const Eigen::VectorXcd& lambda = sol->s;
+  const auto n2 = lambda.size();
+  const double smax = std::max(1.0, lambda.cwiseAbs().maxCoeff());
+  std::vector<bool> done(static_cast<size_t>(n2), false);
+  for (Eigen::Index j = 0; j < n2; ++j) {
+    if (done[static_cast<size_t>(j)]) continue;
+    std::vector<Eigen::Index> cluster{j};
+    for (Eigen::Index k = j + 1; k < n2; ++k)
+      if (!done[static_cast<size_t>(k)] && std::abs(lambda[k] - lambda[j]) <= kRepeatedPole * smax)
+        cluster.push_back(k);
+    for (Eigen::Index k : cluster) done[static_cast<size_t>(k)] = true;
+    for (size_t p = 0; p < cluster.size(); ++p) {
+      const Eigen::Index jp = cluster[p];
+      for (size_t q = 0; q < p; ++q) {
+        const Eigen::Index jq = cluster[q];
+        const cd aq = StateForm(mbk.M, mbk.B, sol->s[jq], sol->U.col(jq), sol->s[jq], sol->U.col(jq));
+        if (std::abs(aq) == 0.0) continue;
+        const cd c = StateForm(mbk.M, mbk.B, sol->s[jq], sol->U.col(jq), sol->s[jp], sol->U.col(jp)) / aq;
+        sol->U.col(jp) -= c * sol->U.col(jq);
+      }
+    }
+  }
+}
+
+}  // namespace
+
 ModalSolution ComputePoles(const Mbk& mbk) {
   if (mbk.frequency_dependent()) {
     Mbk frozen = mbk;  // every causal joint at its reference frequency
@@ -164,7 +299,6 @@ ModalSolution ComputePoles(const Mbk& mbk) {
     return sol;
   }
   ModalSolution sol;
-  const int n = mbk.num_dofs();
   sol.hysteretic = mbk.hysteretic;
   Eigen::LLT<Eigen::MatrixXd> llt(mbk.M);
   if (llt.info() != Eigen::Success) {
@@ -172,116 +306,28 @@ ModalSolution ComputePoles(const Mbk& mbk) {
     sol.message = "mass matrix is not positive definite";
     return sol;
   }
-  const Eigen::MatrixXd Minv = llt.solve(Eigen::MatrixXd::Identity(n, n));
-  const Eigen::MatrixXcd Mc = mbk.M.cast<cd>(), Bc = mbk.B.cast<cd>();
-  const Eigen::MatrixXcd Kc = mbk.K.cast<cd>() + cd(0, 1) * mbk.K_loss.cast<cd>();
-
-  // Poles from the state space in the coordinates of M = L L^T, balanced: with
-  // Kt = L^-1 K L^-T, Bt = L^-1 B L^-T and c = sqrt(|Kt|), the state [c L^T X; L^T Xdot] obeys
-  // A = [0, c I; -Kt / c, -Bt], whose blocks are of one size; the QR iterations converge about
-  // three times faster than on [0 I; -M^-1 K, -M^-1 B], whose blocks differ by |K|/|M|.
-  const Eigen::MatrixXd L = llt.matrixL();
-  auto congruence = [&](const Eigen::MatrixXd& X) -> Eigen::MatrixXd {
-    const Eigen::MatrixXd Y = L.triangularView<Eigen::Lower>().solve(X);
-    return L.triangularView<Eigen::Lower>().solve(Y.transpose()).transpose();
-  };
-  const Eigen::MatrixXd Kt = congruence(mbk.K), Bt = congruence(mbk.B);
-  const double c = std::sqrt(std::max(Kt.norm(), 1e-300));
+  const StateSpaceProblem problem(mbk, llt);
   Eigen::VectorXcd lambda;
-  Eigen::MatrixXcd V;  // full eigenvectors (of the original state [X; Xdot]), careful route only
-  auto solve = [&](bool vectors) -> bool {
-    if (!mbk.hysteretic) {
-      Eigen::MatrixXd A = Eigen::MatrixXd::Zero(2 * n, 2 * n);
-      if (!vectors) {
-        A.topRightCorner(n, n) = c * Eigen::MatrixXd::Identity(n, n);
-        A.bottomLeftCorner(n, n) = -Kt / c;
-        A.bottomRightCorner(n, n) = -Bt;
-      } else {
-        A.topRightCorner(n, n).setIdentity();
-        A.bottomLeftCorner(n, n) = -Minv * mbk.K;
-        A.bottomRightCorner(n, n) = -Minv * mbk.B;
-      }
-      Eigen::EigenSolver<Eigen::MatrixXd> es(A, vectors);
-      if (es.info() != Eigen::Success) return false;
-      lambda = es.eigenvalues();
-      if (vectors) V = es.eigenvectors();
-    } else {
-      const Eigen::MatrixXcd Ktc = Kt.cast<cd>() + cd(0, 1) * congruence(mbk.K_loss).cast<cd>();
-      Eigen::MatrixXcd A = Eigen::MatrixXcd::Zero(2 * n, 2 * n);
-      if (!vectors) {
-        A.topRightCorner(n, n) = c * Eigen::MatrixXcd::Identity(n, n);
-        A.bottomLeftCorner(n, n) = -Ktc / c;
-        A.bottomRightCorner(n, n) = -Bt.cast<cd>();
-      } else {
-        A.topRightCorner(n, n).setIdentity();
-        A.bottomLeftCorner(n, n) = -Minv.cast<cd>() * Kc;
-        A.bottomRightCorner(n, n) = -Minv.cast<cd>() * Bc;
-      }
-      Eigen::ComplexEigenSolver<Eigen::MatrixXcd> es(A, vectors);
-      if (es.info() != Eigen::Success) return false;
-      lambda = es.eigenvalues();
-      if (vectors) V = es.eigenvectors();
-    }
-    return true;
-  };
-  if (!solve(false)) {
+  Eigen::MatrixXcd V;  // full eigenvectors, careful route only
+  if (!problem.Solve(false, &lambda, &V)) {
     sol.status = ModalStatus::kNoConvergence;
     sol.message = "the eigen-solver did not converge";
     return sol;
   }
   sol.s = lambda;
-
-  // Fast route: mode shapes by inverse iteration on Z(s_j), one per conjugate pair.
-  sol.U.resize(n, 2 * n);
-  std::vector<bool> filled(static_cast<size_t>(2 * n), false);
-  for (int j = 0; j < 2 * n; ++j) {
-    if (filled[static_cast<size_t>(j)]) continue;
-    const cd s = lambda[j];
-    sol.U.col(j) = NullVector(s * s * Mc + s * Bc + Kc);
-    filled[static_cast<size_t>(j)] = true;
-    if (!mbk.hysteretic && s.imag() != 0.0) {  // its conjugate partner: the conjugate vector
-      for (int k = j + 1; k < 2 * n; ++k) {
-        if (!filled[static_cast<size_t>(k)] && lambda[k] == std::conj(s)) {
-          sol.U.col(k) = sol.U.col(j).conjugate();
-          filled[static_cast<size_t>(k)] = true;
-          break;
-        }
-      }
-    }
-  }
-  FinishSolution(mbk, Mc, Bc, Minv, &sol);
+  sol.U = ShapesByInverseIteration(problem, lambda);
+  FinishSolution(mbk, problem.Mc, problem.Bc, problem.Minv, &sol);
   if (sol.ok()) return sol;
 
-  // Careful route, for (nearly) repeated poles: the eigen-solver's vectors, made orthogonal
-  // within each cluster in the state-space bilinear form (Gram-Schmidt), which keeps them mode
-  // shapes of the same pole and the modal expansion exact.
-  if (!solve(true)) {
+  if (!problem.Solve(true, &lambda, &V)) {
     sol.status = ModalStatus::kNoConvergence;
     sol.message = "the eigen-solver did not converge";
     return sol;
   }
   sol.s = lambda;
-  sol.U = V.topRows(n);
-  const double smax = std::max(1.0, lambda.cwiseAbs().maxCoeff());
-  std::vector<bool> done(static_cast<size_t>(2 * n), false);
-  for (int j = 0; j < 2 * n; ++j) {
-    if (done[static_cast<size_t>(j)]) continue;
-    std::vector<int> cluster{j};
-    for (int k = j + 1; k < 2 * n; ++k)
-      if (!done[static_cast<size_t>(k)] && std::abs(lambda[k] - lambda[j]) <= 1e-6 * smax) cluster.push_back(k);
-    for (int k : cluster) done[static_cast<size_t>(k)] = true;
-    for (size_t p = 0; p < cluster.size(); ++p) {
-      const int jp = cluster[p];
-      for (size_t q = 0; q < p; ++q) {
-        const int jq = cluster[q];
-        const cd aq = StateForm(mbk.M, mbk.B, sol.s[jq], sol.U.col(jq), sol.s[jq], sol.U.col(jq));
-        if (std::abs(aq) == 0.0) continue;
-        const cd c = StateForm(mbk.M, mbk.B, sol.s[jq], sol.U.col(jq), sol.s[jp], sol.U.col(jp)) / aq;
-        sol.U.col(jp) -= c * sol.U.col(jq);
-      }
-    }
-  }
-  FinishSolution(mbk, Mc, Bc, Minv, &sol);
+  sol.U = V.topRows(mbk.num_dofs());
+  OrthogonaliseRepeatedPoles(mbk, &sol);
+  FinishSolution(mbk, problem.Mc, problem.Bc, problem.Minv, &sol);
   if (!sol.ok())
     sol.message =
         "a repeated pole has no independent mode shapes (critically damped joint, or a free DOF without a damper): "

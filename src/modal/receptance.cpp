@@ -12,27 +12,24 @@ using cd = std::complex<double>;
 // The six distinct entries of a symmetric 3 x 3 matrix, and where they go.
 constexpr int kSymA[6] = {0, 0, 0, 1, 1, 2};
 constexpr int kSymB[6] = {0, 1, 2, 1, 2, 2};
-}  // namespace
 
-Eigen::VectorXd AngularFrequencies(const Eigen::VectorXd& f_hz) { return 2.0 * std::numbers::pi * f_hz; }
-
-void ModalTransfer(const ModalSolution& solution, const Eigen::VectorXcd& s, ReceptanceMatrix* H) {
-  assert(solution.ok() && !solution.frequency_dependent);
-  const Eigen::Index L = s.size();
-  H->resize(L, 9);
-
-  // A conjugate pair (p, conj p) with residues (R, conj R) contributes the real rational term
-  //   R/(s - p) + conj R/(s - conj p) = (A s + C) / (s^2 - 2 Re(p) s + |p|^2),
-  //   A = 2 Re R, C = -2 Re(R conj p),
-  // which halves the work; other poles (real, or of a complex-stiffness system) enter singly.
-  struct PairTerm {
-    double two_re_p, abs2_p, A[6], C[6];
-  };
-  struct SingleTerm {
-    double pr, pi, Rr[6], Ri[6];
-  };
+// A conjugate pair (p, conj p) with residues (R, conj R) contributes the real rational term
+//   R/(s - p) + conj R/(s - conj p) = (A s + C) / (s^2 - 2 Re(p) s + |p|^2),
+//   A = 2 Re R, C = -2 Re(R conj p),
+// which halves the work; other poles (real, or of a complex-stiffness system) enter singly.
+struct PairTerm {
+  double two_re_p, abs2_p, A[6], C[6];
+};
+struct SingleTerm {
+  double pr, pi, Rr[6], Ri[6];
+};
+struct ModalTerms {
   std::vector<PairTerm> pairs;
   std::vector<SingleTerm> singles;
+};
+
+ModalTerms TermsOf(const ModalSolution& solution) {
+  ModalTerms terms;
   std::vector<bool> used(static_cast<size_t>(solution.num_poles()), false);
   for (int j = 0; j < solution.num_poles(); ++j) {
     if (used[static_cast<size_t>(j)]) continue;
@@ -52,62 +49,80 @@ void ModalTransfer(const ModalSolution& solution, const Eigen::VectorXcd& s, Rec
         t.A[e] = 2.0 * R[e].real();
         t.C[e] = -2.0 * (R[e] * std::conj(p)).real();
       }
-      pairs.push_back(t);
+      terms.pairs.push_back(t);
     } else {
       SingleTerm t{p.real(), p.imag(), {}, {}};
       for (int e = 0; e < 6; ++e) t.Rr[e] = R[e].real(), t.Ri[e] = R[e].imag();
-      singles.push_back(t);
+      terms.singles.push_back(t);
     }
   }
+  return terms;
+}
 
-  // Blocks of lines small enough for the accumulators to stay in L1; the loops over lines are
-  // written on plain arrays so that they vectorise.
-  constexpr Eigen::Index kBlock = 64;
+// Lines per block: few enough for the accumulators to stay in L1.
+constexpr Eigen::Index kBlock = 64;
+
+// The six entries' sums over the terms on one block of nb lines s = xr + i xi, into hr, hi. The
+// loops over lines are written on plain arrays so that they vectorise; per term, 1/D at every line
+// first (one division per line), then the six entries.
+void SumTermsOfBlock(const ModalTerms& terms, const double* xr, const double* xi, Eigen::Index nb,
+                     double (&hr)[6][kBlock], double (&hi)[6][kBlock]) {
+  for (int e = 0; e < 6; ++e)
+    for (Eigen::Index l = 0; l < nb; ++l) hr[e][l] = hi[e][l] = 0.0;
+  alignas(64) double ir[kBlock], ii[kBlock];
+  for (const PairTerm& t : terms.pairs) {
+    for (Eigen::Index l = 0; l < nb; ++l) {
+      const double sr = xr[l], si = xi[l];
+      const double dr = sr * sr - si * si - t.two_re_p * sr + t.abs2_p;  // D(s)
+      const double di = 2.0 * sr * si - t.two_re_p * si;
+      const double inv = 1.0 / (dr * dr + di * di);
+      ir[l] = dr * inv;
+      ii[l] = -di * inv;
+    }
+    for (int e = 0; e < 6; ++e) {
+      const double A = t.A[e], Cc = t.C[e];
+      double* __restrict hre = hr[e];
+      double* __restrict hie = hi[e];
+      for (Eigen::Index l = 0; l < nb; ++l) {
+        const double nr = A * xr[l] + Cc, ni = A * xi[l];  // A s + C
+        hre[l] += nr * ir[l] - ni * ii[l];
+        hie[l] += nr * ii[l] + ni * ir[l];
+      }
+    }
+  }
+  for (const SingleTerm& t : terms.singles) {
+    for (Eigen::Index l = 0; l < nb; ++l) {
+      const double dr = xr[l] - t.pr, di = xi[l] - t.pi;
+      const double inv = 1.0 / (dr * dr + di * di);
+      ir[l] = dr * inv;
+      ii[l] = -di * inv;  // 1 / (s - p)
+    }
+    for (int e = 0; e < 6; ++e) {
+      const double Rr = t.Rr[e], Ri = t.Ri[e];
+      double* __restrict hre = hr[e];
+      double* __restrict hie = hi[e];
+      for (Eigen::Index l = 0; l < nb; ++l) {
+        hre[l] += Rr * ir[l] - Ri * ii[l];
+        hie[l] += Rr * ii[l] + Ri * ir[l];
+      }
+    }
+  }
+}
+
+}  // namespace
+
+Eigen::VectorXd AngularFrequencies(const Eigen::VectorXd& f_hz) { return 2.0 * std::numbers::pi * f_hz; }
+
+void ModalTransfer(const ModalSolution& solution, const Eigen::VectorXcd& s, ReceptanceMatrix* H) {
+  assert(solution.ok() && !solution.frequency_dependent);
+  const Eigen::Index L = s.size();
+  H->resize(L, 9);
+  const ModalTerms terms = TermsOf(solution);
   alignas(64) double hr[6][kBlock], hi[6][kBlock], xr[kBlock], xi[kBlock];
   for (Eigen::Index l0 = 0; l0 < L; l0 += kBlock) {
     const Eigen::Index nb = std::min(kBlock, L - l0);
     for (Eigen::Index l = 0; l < nb; ++l) xr[l] = s[l0 + l].real(), xi[l] = s[l0 + l].imag();
-    for (int e = 0; e < 6; ++e)
-      for (Eigen::Index l = 0; l < nb; ++l) hr[e][l] = hi[e][l] = 0.0;
-    // Per term: 1/D at every line first (one division per line), then the six entries.
-    alignas(64) double ir[kBlock], ii[kBlock];
-    for (const PairTerm& t : pairs) {
-      for (Eigen::Index l = 0; l < nb; ++l) {
-        const double sr = xr[l], si = xi[l];
-        const double dr = sr * sr - si * si - t.two_re_p * sr + t.abs2_p;  // D(s)
-        const double di = 2.0 * sr * si - t.two_re_p * si;
-        const double inv = 1.0 / (dr * dr + di * di);
-        ir[l] = dr * inv;
-        ii[l] = -di * inv;
-      }
-      for (int e = 0; e < 6; ++e) {
-        const double A = t.A[e], Cc = t.C[e];
-        double* __restrict hre = hr[e];
-        double* __restrict hie = hi[e];
-        for (Eigen::Index l = 0; l < nb; ++l) {
-          const double nr = A * xr[l] + Cc, ni = A * xi[l];  // A s + C
-          hre[l] += nr * ir[l] - ni * ii[l];
-          hie[l] += nr * ii[l] + ni * ir[l];
-        }
-      }
-    }
-    for (const SingleTerm& t : singles) {
-      for (Eigen::Index l = 0; l < nb; ++l) {
-        const double dr = xr[l] - t.pr, di = xi[l] - t.pi;
-        const double inv = 1.0 / (dr * dr + di * di);
-        ir[l] = dr * inv;
-        ii[l] = -di * inv;  // 1 / (s - p)
-      }
-      for (int e = 0; e < 6; ++e) {
-        const double Rr = t.Rr[e], Ri = t.Ri[e];
-        double* __restrict hre = hr[e];
-        double* __restrict hie = hi[e];
-        for (Eigen::Index l = 0; l < nb; ++l) {
-          hre[l] += Rr * ir[l] - Ri * ii[l];
-          hie[l] += Rr * ii[l] + Ri * ir[l];
-        }
-      }
-    }
+    SumTermsOfBlock(terms, xr, xi, nb, hr, hi);
     for (int e = 0; e < 6; ++e) {
       const int a = kSymA[e], b = kSymB[e];
       for (Eigen::Index l = 0; l < nb; ++l) {

@@ -17,6 +17,12 @@ namespace {
 
 using cd = std::complex<double>;
 constexpr double kPi = std::numbers::pi;
+// Seeds of the impacts: direction * kDirectionStride + average, a prime stride so that no two
+// (direction, average) pairs share one.
+constexpr std::uint64_t kDirectionStride = 1000003;
+// A blow keeps at least this fraction of the nominal peak force, and a pulse at least this
+// fraction of the nominal duration, whatever their random spread draws.
+constexpr double kMinPeakFactor = 0.1, kMinPulseFactor = 0.2;
 
 // SplitMix64 (Steele, Lea, Flood 2014): turns (seed, direction, average) into independent seeds.
 std::uint64_t SplitMix64(std::uint64_t x) {
@@ -278,170 +284,196 @@ FrfData SimulateHammerTest(const ChainModel& model, const HammerTestOptions& opt
   return SimulateHammerTest(model, AssembleMbk(model, params, StartValues(params)), options, records);
 }
 
-FrfData SimulateHammerTest(const ChainModel& model, const Mbk& mbk, const HammerTestOptions& o,
-                           std::vector<ImpactRecord>* records) {
-  if (std::string e = o.Validate(); !e.empty()) throw InputError("", 0, "options", e);
-  if (std::string e = CheckMbk(model, mbk); !e.empty()) throw InputError(model.source_file, 0, "", e);
-  if (!(mbk.window_decay >= 0))
-    throw InputError(model.source_file, 0, "observation.window_decay",
-                     fmt::format("window decay {} 1/s < 0 cannot be made by an exponential window", mbk.window_decay));
+namespace {
 
-  const double df = o.frequency_resolution_hz();
-  const double pass = o.lines * df, stop = o.sample_rate_hz - pass;
-  constexpr double kAttenuationDb = 90.0;
-  const Rig rig = MakeRig(model, mbk, o, pass, stop, kAttenuationDb);
+// The analyser's windows. A window decay in the model is a test whose exponential window is not
+// corrected.
+struct Windows {
+  double tau = 0.0;      // exponential window time constant [s] (0: none)
+  bool model_decay = false;
+  bool correct = false;  // the exponential window is undone on H1
+  Eigen::VectorXd exp, force;
+};
 
-  // Windows. A window decay in the model is a test whose exponential window is not corrected.
-  const bool model_decay = mbk.window_decay > 0;
-  const double tau = model_decay ? 1.0 / mbk.window_decay : o.exp_window_tau_s;
-  const bool correct = !model_decay && tau > 0 && o.exp_window_correction;
+Windows WindowsOf(const Mbk& mbk, const HammerTestOptions& o, const Rig& rig) {
+  Windows w;
+  w.model_decay = mbk.window_decay > 0;
+  w.tau = w.model_decay ? 1.0 / mbk.window_decay : o.exp_window_tau_s;
+  w.correct = !w.model_decay && w.tau > 0 && o.exp_window_correction;
   const int N = rig.N;
-  Eigen::VectorXd w_exp(N), w_force(N);
+  w.exp.resize(N);
+  w.force.resize(N);
   const double t0 = o.trigger_delay_s;
   const double open = t0 - o.force_window_pre_s, close = t0 + o.force_window_post_s, taper = o.force_window_taper_s;
   for (int n = 0; n < N; ++n) {
     const double t = n * rig.dt;
-    w_exp[n] = tau > 0 ? std::exp(-t / tau) : 1.0;
-    double w = 0.0;  // flat on [open, close], half-cosine tapers outside
+    w.exp[n] = w.tau > 0 ? std::exp(-t / w.tau) : 1.0;
+    double f = 0.0;  // flat on [open, close], half-cosine tapers outside
     if (t >= open && t <= close)
-      w = 1.0;
+      f = 1.0;
     else if (taper > 0 && t < open && t > open - taper)
-      w = 0.5 * (1.0 + std::cos(kPi * (open - t) / taper));
+      f = 0.5 * (1.0 + std::cos(kPi * (open - t) / taper));
     else if (taper > 0 && t > close && t < close + taper)
-      w = 0.5 * (1.0 + std::cos(kPi * (t - close) / taper));
-    w_force[n] = w;
+      f = 0.5 * (1.0 + std::cos(kPi * (t - close) / taper));
+    w.force[n] = f;
+  }
+  return w;
+}
+
+// The half spectrum (bins 0..N/2) of real records of N samples.
+class HalfSpectrum {
+ public:
+  explicit HalfSpectrum(int N) : N_(N), buffer_(static_cast<size_t>(N)) {
+    fft_.SetFlag(Eigen::FFT<double>::HalfSpectrum);
+  }
+  int bins() const { return N_ / 2 + 1; }
+  void Forward(const Eigen::VectorXd& v, Eigen::VectorXcd* out) {
+    for (int n = 0; n < N_; ++n) buffer_[static_cast<size_t>(n)] = v[n];
+    fft_.fwd(spectrum_, buffer_);
+    *out = Eigen::Map<Eigen::VectorXcd>(spectrum_.data(), bins());
+  }
+  // The impulse response of H1 times exp(+lag / tau). The last quarter of the block is taken as
+  // negative lags (there a causal response has nothing but the acausal ringing of the band-limited
+  // H1 and noise, which exp(+t / tau) at t near the block's end would amplify up to e^(T / tau)
+  // times); the true response beyond 3/4 of the block, damped by the window, is below 1e-6 of its
+  // start for any mode with decay rate above 3 / T.
+  void UndoExponentialWindow(double tau, double dt, Eigen::VectorXcd* H1) {
+    std::vector<cd> half(H1->data(), H1->data() + bins());
+    std::vector<double> h;
+    fft_.inv(h, half);
+    const int negative = N_ / 4;
+    for (int n = 0; n < N_; ++n) {
+      const double lag = (n < N_ - negative ? n : n - N_) * dt;
+      h[static_cast<size_t>(n)] *= std::exp(lag / tau);
+    }
+    fft_.fwd(spectrum_, h);
+    *H1 = Eigen::Map<Eigen::VectorXcd>(spectrum_.data(), bins());
   }
 
-  const int nd = static_cast<int>(o.impacts.size());
-  const int bins = N / 2 + 1;
-  Eigen::FFT<double> fft;
-  fft.SetFlag(Eigen::FFT<double>::HalfSpectrum);
-  std::vector<double> buffer(static_cast<size_t>(N));
-  std::vector<cd> spectrum;
-  auto forward = [&](const Eigen::VectorXd& v, Eigen::VectorXcd* out) {
-    for (int n = 0; n < N; ++n) buffer[static_cast<size_t>(n)] = v[n];
-    fft.fwd(spectrum, buffer);
-    *out = Eigen::Map<Eigen::VectorXcd>(spectrum.data(), bins);
-  };
+ private:
+  int N_;
+  Eigen::FFT<double> fft_;
+  std::vector<double> buffer_;
+  std::vector<cd> spectrum_;
+};
 
-  FrfData data;
-  data.quantity = FrfQuantity::kReceptance;
-  data.units = "m/N";
-  data.freq_hz = Eigen::VectorXd::LinSpaced(o.lines, df, df * o.lines);
+// The auto and cross spectra of one impact direction, summed over its averages.
+struct DirectionSpectra {
+  Eigen::VectorXd Sff;   // force
+  Eigen::MatrixXcd Sfa;  // force -> acceleration x, y, z
+  Eigen::MatrixXd Saa;   // acceleration x, y, z
+};
+
+// The blows along `dir`, averaged: each scatters about the mean direction (the nominal one, tilted
+// by the model's blow angles where it has them) by a Rayleigh angle of RMS blow_deviation_deg, with
+// its own peak force and duration, and the sensors add their noise.
+DirectionSpectra AverageDirection(const Mbk& mbk, const HammerTestOptions& o, const Rig& rig, const Windows& windows,
+                                  char dir, HalfSpectrum* spectrum, std::vector<ImpactRecord>* records) {
+  const int N = rig.N, bins = spectrum->bins();
   const double deviation_rms = o.blow_deviation_deg * kPi / 180.0;
-  if (records) records->clear();
+  const Eigen::Vector3d nominal = mbk.D_blow.col(DirectionIndex(dir)).normalized();
+  const Eigen::Vector3d next = Eigen::Vector3d::Unit((DirectionIndex(dir) + 1) % 3);
+  const Eigen::Vector3d e1 = (next - next.dot(nominal) * nominal).normalized();
+  const Eigen::Vector3d e2 = nominal.cross(e1);
+  DirectionSpectra sp{Eigen::VectorXd::Zero(bins), Eigen::MatrixXcd::Zero(bins, 3), Eigen::MatrixXd::Zero(bins, 3)};
+  for (int avg = 0; avg < o.averages; ++avg) {
+    Gaussian g(SplitMix64(o.seed ^ SplitMix64(static_cast<std::uint64_t>(dir) * kDirectionStride + avg)));
+    const double P = o.peak_force_n * std::max(kMinPeakFactor, 1.0 + o.peak_force_spread * g.Next());
+    const double T = o.pulse_duration_s * std::clamp(1.0 + o.pulse_duration_spread * g.Next(), kMinPulseFactor,
+                                                     1.0 + 3 * o.pulse_duration_spread);
+    // Rayleigh angle with E[theta^2] = deviation_rms^2, uniform azimuth.
+    const double theta = deviation_rms / std::sqrt(2.0) * std::sqrt(-2.0 * std::log(g.Uniform()));
+    const double phi = 2.0 * kPi * g.Uniform();
+    const Eigen::Vector3d d =
+        (std::cos(theta) * nominal + std::sin(theta) * (std::cos(phi) * e1 + std::sin(phi) * e2)).normalized();
+    Eigen::VectorXd force;
+    Eigen::MatrixXd resp;
+    SimulateImpact(rig, o.trigger_delay_s, T, P, d, &force, &resp);
+    for (int n = 0; n < N; ++n) force[n] += o.force_noise_n * g.Next();
+    for (int c = 0; c < 3; ++c)
+      for (int n = 0; n < N; ++n) resp(n, c) += o.accel_noise * g.Next();
+    if (records) records->push_back({dir, d, P, T, force, resp});
 
-  for (int e = 0; e < nd; ++e) {
-    const char dir = o.impacts[static_cast<size_t>(e)];
-    // The blows scatter about their mean direction: the nominal one, tilted by the model's blow
-    // angles where it has them.
-    const Eigen::Vector3d nominal = mbk.D_blow.col(DirectionIndex(dir)).normalized();
-    const Eigen::Vector3d next = Eigen::Vector3d::Unit((DirectionIndex(dir) + 1) % 3);
-    const Eigen::Vector3d e1 = (next - next.dot(nominal) * nominal).normalized();
-    const Eigen::Vector3d e2 = nominal.cross(e1);
-    Eigen::VectorXd Sff = Eigen::VectorXd::Zero(bins);
-    Eigen::MatrixXcd Sfa = Eigen::MatrixXcd::Zero(bins, 3);
-    Eigen::MatrixXd Saa = Eigen::MatrixXd::Zero(bins, 3);
-    for (int avg = 0; avg < o.averages; ++avg) {
-      Gaussian g(SplitMix64(o.seed ^ SplitMix64(static_cast<std::uint64_t>(dir) * 1000003ULL + avg)));
-      const double P = o.peak_force_n * std::max(0.1, 1.0 + o.peak_force_spread * g.Next());
-      const double T = o.pulse_duration_s * std::clamp(1.0 + o.pulse_duration_spread * g.Next(), 0.2, 1.0 + 3 * o.pulse_duration_spread);
-      // Rayleigh angle with E[theta^2] = deviation_rms^2, uniform azimuth.
-      const double theta = deviation_rms / std::sqrt(2.0) * std::sqrt(-2.0 * std::log(g.Uniform()));
-      const double phi = 2.0 * kPi * g.Uniform();
-      const Eigen::Vector3d d =
-          (std::cos(theta) * nominal + std::sin(theta) * (std::cos(phi) * e1 + std::sin(phi) * e2)).normalized();
-      Eigen::VectorXd force;
-      Eigen::MatrixXd resp;
-      SimulateImpact(rig, t0, T, P, d, &force, &resp);
-      for (int n = 0; n < N; ++n) force[n] += o.force_noise_n * g.Next();
-      for (int c = 0; c < 3; ++c)
-        for (int n = 0; n < N; ++n) resp(n, c) += o.accel_noise * g.Next();
-      if (records) records->push_back({dir, d, P, T, force, resp});
-
-      Eigen::VectorXcd F, A;
-      forward(force.cwiseProduct(w_force).cwiseProduct(w_exp), &F);
-      Sff += F.cwiseAbs2();
-      for (int c = 0; c < 3; ++c) {
-        forward(resp.col(c).cwiseProduct(w_exp), &A);
-        Sfa.col(c) += F.conjugate().cwiseProduct(A);
-        Saa.col(c) += A.cwiseAbs2();
-      }
-    }
+    Eigen::VectorXcd F, A;
+    spectrum->Forward(force.cwiseProduct(windows.force).cwiseProduct(windows.exp), &F);
+    sp.Sff += F.cwiseAbs2();
     for (int c = 0; c < 3; ++c) {
-      Eigen::VectorXcd H1 = Sfa.col(c).cwiseQuotient(Sff.cast<cd>());
-      if (correct) {
-        // The impulse response times exp(+lag / tau). The last quarter of the block is taken as
-        // negative lags (there a causal response has nothing but the acausal ringing of the
-        // band-limited H1 and noise, which exp(+t / tau) at t near the block's end would amplify
-        // up to e^(T / tau) times); the true response beyond 3/4 of the block, damped by the
-        // window, is below 1e-6 of its start for any mode with decay rate above 3 / T.
-        std::vector<cd> half(H1.data(), H1.data() + bins);
-        std::vector<double> h;
-        fft.inv(h, half);
-        const int negative = N / 4;
-        for (int n = 0; n < N; ++n) {
-          const double lag = (n < N - negative ? n : n - N) * rig.dt;
-          h[static_cast<size_t>(n)] *= std::exp(lag / tau);
-        }
-        fft.fwd(spectrum, h);
-        H1 = Eigen::Map<Eigen::VectorXcd>(spectrum.data(), bins);
-      }
-      FrfChannel ch;
-      const char resp_dir = "xyz"[c];
-      ch.name = std::string("H") + resp_dir + dir;
-      ch.response = resp_dir;
-      ch.excitation = dir;
-      ch.response_dof = model.point(model.measurement_point).name + ":" + resp_dir;
-      ch.excitation_dof = model.point(model.measurement_point).name + ":" + dir;
-      ch.values.resize(o.lines);
-      ch.coherence.resize(o.lines);
-      for (int l = 0; l < o.lines; ++l) {
-        const double w = 2.0 * kPi * df * (l + 1);
-        ch.values[l] = H1[l + 1] / (-w * w);
-        const double den = Sff[l + 1] * Saa(l + 1, c);
-        ch.coherence[l] = den > 0 ? std::clamp(std::norm(Sfa(l + 1, c)) / den, 0.0, 1.0) : 0.0;
-      }
-      data.channels.push_back(std::move(ch));
+      spectrum->Forward(resp.col(c).cwiseProduct(windows.exp), &A);
+      sp.Sfa.col(c) += F.conjugate().cwiseProduct(A);
+      sp.Saa.col(c) += A.cwiseAbs2();
     }
   }
-  data.point_layout = o.impacts == std::vector<char>{'x', 'y'};
+  return sp;
+}
 
-  // Header: the keys of shared/data/droop_rein/frf.csv, then how the data were made.
-  std::string excitation_dirs, observation;
-  for (int e = 0; e < nd; ++e) excitation_dirs += (e ? " " : "") + std::string(1, o.impacts[static_cast<size_t>(e)]);
+// The channel of response direction c for the blows along `dir`: H1 (the exponential window
+// undone where asked), converted from accelerance, and the coherence, on lines 1..lines.
+FrfChannel ChannelOf(const ChainModel& model, const HammerTestOptions& o, const Rig& rig, const Windows& windows,
+                     const DirectionSpectra& sp, char dir, int c, HalfSpectrum* spectrum) {
+  Eigen::VectorXcd H1 = sp.Sfa.col(c).cwiseQuotient(sp.Sff.cast<cd>());
+  if (windows.correct) spectrum->UndoExponentialWindow(windows.tau, rig.dt, &H1);
+  const double df = o.frequency_resolution_hz();
+  FrfChannel ch;
+  const char resp_dir = "xyz"[c];
+  ch.name = std::string("H") + resp_dir + dir;
+  ch.response = resp_dir;
+  ch.excitation = dir;
+  ch.response_dof = model.point(model.measurement_point).name + ":" + resp_dir;
+  ch.excitation_dof = model.point(model.measurement_point).name + ":" + dir;
+  ch.values.resize(o.lines);
+  ch.coherence.resize(o.lines);
+  for (int l = 0; l < o.lines; ++l) {
+    const double w = 2.0 * kPi * df * (l + 1);
+    ch.values[l] = H1[l + 1] / (-w * w);
+    const double den = sp.Sff[l + 1] * sp.Saa(l + 1, c);
+    ch.coherence[l] = den > 0 ? std::clamp(std::norm(sp.Sfa(l + 1, c)) / den, 0.0, 1.0) : 0.0;
+  }
+  return ch;
+}
+
+// The header keys of shared/data/droop_rein/frf.csv.
+void MeasurementHeader(const ChainModel& model, const HammerTestOptions& o, const Windows& windows, FrfData* data) {
+  std::string excitation_dirs;
+  for (size_t e = 0; e < o.impacts.size(); ++e) excitation_dirs += (e ? " " : "") + std::string(1, o.impacts[e]);
   const Eigen::Vector3d P = model.point(model.measurement_point).position;
-  auto& h = data.header;
-  h = {{"format", "frf-csv/1"},
-       {"machine", model.name},
-       {"point", model.point(model.measurement_point).name + " (force and acceleration both at this point)"},
-       {"point_xyz_m", fmt::format("{:.3f} {:.3f} {:.3f}", P.x(), P.y(), P.z())},
-       {"quantity", "receptance"},
-       {"units", "m/N"},
-       {"convention", "H_ab = displacement along a / force along b; exp(+i w t) time dependence"},
-       {"excitation_directions", excitation_dirs},
-       {"response_directions", "x y z"},
-       {"estimator", "H1"},
-       {"averages", std::to_string(o.averages)},
-       {"excitation", fmt::format("impact hammer, half-sine pulse {:.3g} ms (spread {:.3g} %), peak {:.4g} N (spread "
-                                  "{:.3g} %), blow {:.3g} deg RMS off its nominal direction",
-                                  1e3 * o.pulse_duration_s, 100 * o.pulse_duration_spread, o.peak_force_n,
-                                  100 * o.peak_force_spread, o.blow_deviation_deg)},
-       {"window", fmt::format("force: rectangular {:.4g} ms before to {:.4g} ms after the trigger, {:.3g} ms cosine "
-                              "taper outside each edge; {}",
-                              1e3 * o.force_window_pre_s, 1e3 * o.force_window_post_s, 1e3 * o.force_window_taper_s,
-                              tau > 0 ? "exponential exp(-t/tau) on force and response from the record start"
-                                      : "no exponential window")}};
+  data->header = {
+      {"format", "frf-csv/1"},
+      {"machine", model.name},
+      {"point", model.point(model.measurement_point).name + " (force and acceleration both at this point)"},
+      {"point_xyz_m", fmt::format("{:.3f} {:.3f} {:.3f}", P.x(), P.y(), P.z())},
+      {"quantity", "receptance"},
+      {"units", "m/N"},
+      {"convention", "H_ab = displacement along a / force along b; exp(+i w t) time dependence"},
+      {"excitation_directions", excitation_dirs},
+      {"response_directions", "x y z"},
+      {"estimator", "H1"},
+      {"averages", std::to_string(o.averages)},
+      {"excitation", fmt::format("impact hammer, half-sine pulse {:.3g} ms (spread {:.3g} %), peak {:.4g} N (spread "
+                                 "{:.3g} %), blow {:.3g} deg RMS off its nominal direction",
+                                 1e3 * o.pulse_duration_s, 100 * o.pulse_duration_spread, o.peak_force_n,
+                                 100 * o.peak_force_spread, o.blow_deviation_deg)},
+      {"window", fmt::format("force: rectangular {:.4g} ms before to {:.4g} ms after the trigger, {:.3g} ms cosine "
+                             "taper outside each edge; {}",
+                             1e3 * o.force_window_pre_s, 1e3 * o.force_window_post_s, 1e3 * o.force_window_taper_s,
+                             windows.tau > 0 ? "exponential exp(-t/tau) on force and response from the record start"
+                                             : "no exponential window")}};
+}
+
+// The header keys of the analyser's set-up: windows, sampling, lines, coherence.
+void AnalyserHeader(const HammerTestOptions& o, const Windows& windows, FrfData* data) {
+  auto& h = data->header;
+  const double tau = windows.tau;
+  const double df = o.frequency_resolution_hz();
   if (tau > 0) {
     h.emplace_back("exp_window_tau_s", fmt::format("{:.6g}", tau));
-    if (correct)
+    if (windows.correct)
       h.emplace_back("exp_window_correction",
                      "applied (H1 impulse response multiplied by exp(+t/tau) before the FFT, t the lag; the last quarter "
                      "of the block taken as negative lags)");
     else
       h.emplace_back("exp_window_correction",
                      fmt::format("none (every pole's decay rate is increased by 1/tau = {:.6g} 1/s{})", 1.0 / tau,
-                                 model_decay ? ": the model's observation.window_decay" : ""));
+                                 windows.model_decay ? ": the model's observation.window_decay" : ""));
   }
   h.emplace_back("trigger_delay_s", fmt::format("{:.6g}", o.trigger_delay_s));
   h.emplace_back("sample_rate_hz", fmt::format("{:.6g}", o.sample_rate_hz));
@@ -450,19 +482,26 @@ FrfData SimulateHammerTest(const ChainModel& model, const Mbk& mbk, const Hammer
   h.emplace_back("lines", std::to_string(o.lines));
   h.emplace_back("frequency_range_hz", fmt::format("{:.6g} {:.6g}", df, df * o.lines));
   h.emplace_back("conversion", "accelerance / -(2 pi f)^2");
-  if (correct) {
+  if (windows.correct) {
     // Multiplying the impulse response by exp(+t/tau) undoes the window on the noise as well:
     // the corrected FRF's random error exceeds the one the windowed coherence implies by
     // sqrt(positive lags / sum_n exp(-2 t_n / tau)).
     double sum = 0;
-    for (int n = 0; n < N; ++n) sum += w_exp[n] * w_exp[n];
+    for (Eigen::Index n = 0; n < windows.exp.size(); ++n) sum += windows.exp[n] * windows.exp[n];
     h.emplace_back("coherence", fmt::format("ordinary coherence force -> response channel, windowed spectra over the "
                                             "averages (before the exponential-window correction, which raises the "
                                             "random error {:.3g} times above what the coherence implies)",
-                                            std::sqrt(0.75 * N / sum)));
+                                            std::sqrt(0.75 * o.block_size / sum)));
   } else {
     h.emplace_back("coherence", "ordinary coherence force -> response channel, windowed spectra over the averages");
   }
+}
+
+// The header keys of how the data were made: the model, seed, noise, filters and the model's
+// observation and joint effects.
+void SimulationHeader(const ChainModel& model, const Mbk& mbk, const HammerTestOptions& o, const Rig& rig,
+                      double pass, double stop, double attenuation_db, FrfData* data) {
+  auto& h = data->header;
   h.emplace_back("source", fmt::format("synthetic virtual hammer test (identify simulate: exact state-space response of "
                                        "model '{}', anti-aliasing, sensor noise, seed {})",
                                        model.name, o.seed));
@@ -474,7 +513,7 @@ FrfData SimulateHammerTest(const ChainModel& model, const Mbk& mbk, const Hammer
   h.emplace_back("simulation_anti_aliasing",
                  fmt::format("analog 4th-order Butterworth at {:.6g} Hz, then a linear-phase Kaiser FIR ({} taps) on the {:.6g} Hz "
                              "simulation grid, flat to {:.6g} Hz, -{:.0f} dB from {:.6g} Hz; the same on force and response",
-                             o.sample_rate_hz * rig.q / 8.0, rig.taps.size(), o.sample_rate_hz * rig.q, pass, kAttenuationDb, stop));
+                             o.sample_rate_hz * rig.q / 8.0, rig.taps.size(), o.sample_rate_hz * rig.q, pass, attenuation_db, stop));
   const Eigen::Vector3d ang = Eigen::Vector3d(model.observation.sensor_angle_x.start,
                                               model.observation.sensor_angle_y.start,
                                               model.observation.sensor_angle_z.start);
@@ -495,6 +534,38 @@ FrfData SimulateHammerTest(const ChainModel& model, const Mbk& mbk, const Hammer
                                "{:.4g} Hz, rising as (f/f_ref)^{:.4g}",
                                L.loss_factor, L.k.size(), 100 * L.max_loss_factor_error, L.band_lo_hz, L.band_hi_hz,
                                L.reference_hz, 2.0 / kPi * std::atan(L.loss_factor)));
+}
+
+}  // namespace
+
+FrfData SimulateHammerTest(const ChainModel& model, const Mbk& mbk, const HammerTestOptions& o,
+                           std::vector<ImpactRecord>* records) {
+  if (std::string e = o.Validate(); !e.empty()) throw InputError("", 0, "options", e);
+  if (std::string e = CheckMbk(model, mbk); !e.empty()) throw InputError(model.source_file, 0, "", e);
+  if (!(mbk.window_decay >= 0))
+    throw InputError(model.source_file, 0, "observation.window_decay",
+                     fmt::format("window decay {} 1/s < 0 cannot be made by an exponential window", mbk.window_decay));
+
+  const double df = o.frequency_resolution_hz();
+  const double pass = o.lines * df, stop = o.sample_rate_hz - pass;
+  constexpr double kAttenuationDb = 90.0;  // of the anti-aliasing FIR's stop band
+  const Rig rig = MakeRig(model, mbk, o, pass, stop, kAttenuationDb);
+  const Windows windows = WindowsOf(mbk, o, rig);
+  HalfSpectrum spectrum(rig.N);
+
+  FrfData data;
+  data.quantity = FrfQuantity::kReceptance;
+  data.units = "m/N";
+  data.freq_hz = Eigen::VectorXd::LinSpaced(o.lines, df, df * o.lines);
+  if (records) records->clear();
+  for (const char dir : o.impacts) {
+    const DirectionSpectra sp = AverageDirection(mbk, o, rig, windows, dir, &spectrum, records);
+    for (int c = 0; c < 3; ++c) data.channels.push_back(ChannelOf(model, o, rig, windows, sp, dir, c, &spectrum));
+  }
+  data.point_layout = o.impacts == std::vector<char>{'x', 'y'};
+  MeasurementHeader(model, o, windows, &data);
+  AnalyserHeader(o, windows, &data);
+  SimulationHeader(model, mbk, o, rig, pass, stop, kAttenuationDb, &data);
   return data;
 }
 
