@@ -57,6 +57,17 @@ class SimulateCommand : public Command {
         ->expected(2);
     app.add_option("--hysteresis-reference", options_.hysteresis.reference_hz,
                    "Frequency where a hysteretic joint's storage stiffness is k [Hz] (0: the mode straining it most)");
+    TestDisturbance& z = options_.disturbance;
+    app.add_option("--forced-line", forced_, "Forced vibration uncorrelated with the hammer: F_HZ,AX,AY,AZ [Hz, m/s^2]")
+        ->delimiter(',')
+        ->expected(4);
+    app.add_option("--forced-harmonic", z.harmonic_ratio, "Its harmonic at 2 F_HZ, relative to F_HZ");
+    app.add_option("--double-hit", double_hit_, "A second blow in one impact: AVERAGE,DELAY_S,RATIO (AVERAGE from 0)")
+        ->delimiter(',')
+        ->expected(3);
+    app.add_option("--clip", clip_, "An overloaded response channel: AXIS,LEVEL (x|y|z, of its peak, 0..1)")
+        ->delimiter(',')
+        ->expected(2);
   }
 
   int Run(CliIo& io) override {
@@ -69,6 +80,7 @@ class SimulateCommand : public Command {
     PrintFindings(io, diagnostics);
     if (band_.size() == 2) options_.hysteresis.band_lo_hz = band_[0], options_.hysteresis.band_hi_hz = band_[1];
     if (std::string e = options_.hysteresis.Validate(); !e.empty()) throw InputError("", 0, "--hysteresis-*", e);
+    ReadDisturbance();
     const Mbk mbk = CheckedStartMbk(model, model_path_);
     nlohmann::json summary{{"model", model_path_}, {"output", output_}};
     const bool force_history = !force_path_.empty();
@@ -99,6 +111,32 @@ class SimulateCommand : public Command {
   }
 
  private:
+  // --forced-line, --double-hit and --clip into options_.disturbance; InputError where malformed.
+  void ReadDisturbance() {
+    TestDisturbance& z = options_.disturbance;
+    if (forced_.size() == 4) {
+      z.forced_hz = forced_[0];
+      z.forced_amplitude = {forced_[1], forced_[2], forced_[3]};
+    }
+    if (double_hit_.size() == 3) {
+      z.double_hit_average = static_cast<int>(double_hit_[0]);
+      if (z.double_hit_average != double_hit_[0])
+        throw InputError("", 0, "--double-hit", fmt::format("average {}: expected a whole number", double_hit_[0]));
+      z.double_hit_delay_s = double_hit_[1];
+      z.double_hit_ratio = double_hit_[2];
+    }
+    if (clip_.size() == 2) {
+      const std::string axis = clip_[0];
+      if (axis != "x" && axis != "y" && axis != "z")
+        throw InputError("", 0, "--clip", fmt::format("axis '{}': expected x, y or z", axis));
+      z.clip_channel = axis[0] - 'x';
+      char* end = nullptr;
+      z.clip_level = std::strtod(clip_[1].c_str(), &end);
+      if (end == clip_[1].c_str() || *end != '\0')
+        throw InputError("", 0, "--clip", fmt::format("level '{}': expected a number", clip_[1]));
+    }
+  }
+
   // The response at the measurement point to the force history, written as CSV.
   void RespondToForce(const ChainModel& model, const Mbk& mbk, nlohmann::json* summary) const {
     Diagnostics d;
@@ -158,7 +196,8 @@ class SimulateCommand : public Command {
 
   std::string model_path_, output_, force_path_;
   std::vector<std::string> impacts_;
-  std::vector<double> band_;
+  std::vector<double> band_, forced_, double_hit_;
+  std::vector<std::string> clip_;
   double noise_scale_ = 1.0;
   std::optional<double> accel_noise_, force_noise_;
   bool no_correction_ = false;

@@ -262,6 +262,28 @@ std::string HammerTestOptions::Validate() const {
   if (!(exp_window_tau_s >= 0) || !std::isfinite(exp_window_tau_s))
     return bad("exp_window_tau_s", exp_window_tau_s, "exp_window_tau_s >= 0 (0: no exponential window)");
   if (std::string h = hysteresis.Validate(); !h.empty()) return h;
+  if (std::string d = disturbance.Validate(block_size / sample_rate_hz, 0.5 * sample_rate_hz); !d.empty()) return d;
+  if (disturbance.double_hit_average >= averages)
+    return fmt::format("disturbance.double_hit_average = {} violates double_hit_average < averages = {}",
+                       disturbance.double_hit_average, averages);
+  return {};
+}
+
+std::string TestDisturbance::Validate(double record_s, double nyquist_hz) const {
+  if (!(forced_hz >= 0) || forced_hz >= nyquist_hz)
+    return fmt::format("disturbance.forced_hz = {} violates 0 <= forced_hz < {} Hz (Nyquist)", forced_hz, nyquist_hz);
+  if (!forced_amplitude.allFinite() || (forced_amplitude.array() < 0).any())
+    return "disturbance.forced_amplitude violates finite amplitudes >= 0";
+  if (!(harmonic_ratio >= 0) || !std::isfinite(harmonic_ratio))
+    return fmt::format("disturbance.harmonic_ratio = {} violates harmonic_ratio >= 0", harmonic_ratio);
+  if (double_hit_average >= 0 &&
+      (!(double_hit_delay_s > 0) || double_hit_delay_s > 0.5 * record_s || !(double_hit_ratio > 0)))
+    return fmt::format("disturbance double hit (delay {} s, ratio {}) violates 0 < delay <= half the record, ratio > 0",
+                       double_hit_delay_s, double_hit_ratio);
+  if (clip_channel < -1 || clip_channel > 2)
+    return fmt::format("disturbance.clip_channel = {} violates clip_channel in {{-1, 0, 1, 2}}", clip_channel);
+  if (clip_channel >= 0 && !(clip_level > 0 && clip_level <= 1))
+    return fmt::format("disturbance.clip_level = {} violates 0 < clip_level <= 1", clip_level);
   return {};
 }
 
@@ -361,6 +383,35 @@ class HalfSpectrum {
   std::vector<cd> spectrum_;
 };
 
+// The test's disturbances on one impact's noise-free records, with random numbers of their own (an
+// undisturbed test is the same bit for bit with or without this code).
+void Disturb(const HammerTestOptions& o, const Rig& rig, double T, double P, const Eigen::Vector3d& d, char dir,
+             int avg, Eigen::VectorXd* force, Eigen::MatrixXd* resp) {
+  constexpr std::uint64_t kDisturbanceSeed = 0x9e3779b97f4a7c15ULL;
+  const TestDisturbance& z = o.disturbance;
+  if (avg == z.double_hit_average) {  // the load cell sees the second blow too
+    Eigen::VectorXd f2;
+    Eigen::MatrixXd r2;
+    SimulateImpact(rig, o.trigger_delay_s + z.double_hit_delay_s, T, z.double_hit_ratio * P, d, &f2, &r2);
+    *force += f2;
+    *resp += r2;
+  }
+  if (z.clip_channel >= 0) {
+    const double level = z.clip_level * resp->col(z.clip_channel).cwiseAbs().maxCoeff();
+    resp->col(z.clip_channel) = resp->col(z.clip_channel).cwiseMax(-level).cwiseMin(level);
+  }
+  if (z.forced_hz > 0) {
+    Gaussian g(
+        SplitMix64(kDisturbanceSeed ^ o.seed ^ SplitMix64(static_cast<std::uint64_t>(dir) * kDirectionStride + avg)));
+    const double phi = 2.0 * kPi * g.Uniform(), phi2 = 2.0 * kPi * g.Uniform();
+    for (int n = 0; n < resp->rows(); ++n) {
+      const double wt = 2.0 * kPi * z.forced_hz * n * rig.dt;
+      const double s = std::sin(wt + phi) + z.harmonic_ratio * std::sin(2.0 * wt + phi2);
+      resp->row(n) += s * z.forced_amplitude.transpose();
+    }
+  }
+}
+
 // The auto and cross spectra of one impact direction, summed over its averages.
 struct DirectionSpectra {
   Eigen::VectorXd Sff;   // force
@@ -393,6 +444,7 @@ DirectionSpectra AverageDirection(const Mbk& mbk, const HammerTestOptions& o, co
     Eigen::VectorXd force;
     Eigen::MatrixXd resp;
     SimulateImpact(rig, o.trigger_delay_s, T, P, d, &force, &resp);
+    if (o.disturbance.any()) Disturb(o, rig, T, P, d, dir, avg, &force, &resp);
     for (int n = 0; n < N; ++n) force[n] += o.force_noise_n * g.Next();
     for (int c = 0; c < 3; ++c)
       for (int n = 0; n < N; ++n) resp(n, c) += o.accel_noise * g.Next();

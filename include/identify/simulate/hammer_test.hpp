@@ -51,6 +51,29 @@
 
 namespace identify {
 
+/// What disturbs a real hammer test besides sensor noise, none by default: causes of a misfit that
+/// no structural model explains. They are not written to the header: the data must show them.
+struct TestDisturbance {
+  /// A forced vibration uncorrelated with the hammer (a pump, a ballscrew defect): an acceleration
+  /// a_c sin(2 pi f t + phi) on sensor axis c plus harmonic_ratio a_c sin(2 pi 2 f t + phi2), with
+  /// phi, phi2 random in each impact. 0: none.
+  double forced_hz = 0.0;
+  Eigen::Vector3d forced_amplitude = Eigen::Vector3d::Zero();  ///< [m/s^2] per sensor axis
+  double harmonic_ratio = 0.0;                                 ///< at 2 f, relative to f
+  /// A double hit: in impact `double_hit_average` (0-based) of every direction a second blow of
+  /// double_hit_ratio times the peak, double_hit_delay_s after the first. -1: none.
+  int double_hit_average = -1;
+  double double_hit_delay_s = 0.0;
+  double double_hit_ratio = 0.0;
+  /// An overloaded response channel: sensor axis clip_channel (0, 1, 2; -1: none) saturates at
+  /// clip_level times the largest magnitude it reaches in each impact.
+  int clip_channel = -1;
+  double clip_level = 1.0;
+
+  bool any() const { return forced_hz > 0 || double_hit_average >= 0 || clip_channel >= 0; }
+  std::string Validate(double record_s, double nyquist_hz) const;
+};
+
 struct HammerTestOptions {
   std::vector<char> impacts = {'x', 'y'};  ///< nominal impact directions ('x', 'y', 'z'), in order
   int averages = 5;                        ///< impacts per direction
@@ -88,6 +111,7 @@ struct HammerTestOptions {
   bool exp_window_correction = true;    ///< remove the window's damping from H1
 
   HysteresisOptions hysteresis;  ///< time-domain realisation of hysteretic joints
+  TestDisturbance disturbance;   ///< none by default
 
   /// Empty if valid, else "field = value violates rule" (Ceres' Options::IsValid style).
   std::string Validate() const;
