@@ -61,9 +61,9 @@ class DiagnoseCommand : public Command {
     CommandOutputs outputs;
     outputs.Add(json_path, j.dump(2) + "\n");
     if (diagnosis.verdict == Verdict::kEffect) {
-      const ChainModel& m = diagnosis.verdict_effect == 0 && diagnosis.best_two
-                                ? diagnosis.best_two->fitted
-                                : diagnosis.effects[static_cast<size_t>(diagnosis.verdict_effect)].fitted;
+      const ChainModel& m = diagnosis.verdict_effect == 0 && !diagnosis.added.empty()
+                                ? diagnosis.added.back().fitted  // every effect added
+                                : diagnosis.candidates[static_cast<size_t>(diagnosis.verdict_effect)].fitted;
       outputs.Add(model_out,
                   ChainModelToJson(m, {in.record.settings, diagnosis.base.fitted_covariance}).dump(2) + "\n");
     }

@@ -128,7 +128,7 @@ BlindTestResult RunBlindTest(const ChainModel& model, const BlindTestOptions& op
       const Diagnosis dg = DiagnoseMeasurement(model, measured, options.data, diagnosis, nullptr);
       t.verdict = ToString(dg.verdict);
       t.gap_ratio = dg.gap.reference_chi2 > 0 ? dg.gap.total / dg.gap.reference_chi2 : 0.0;
-      for (const EffectScore& e : dg.effects)  // best first: the first scored on held-out lines
+      for (const EffectScore& e : dg.candidates)  // best first: the first scored on held-out lines
         if (e.ok && std::isfinite(e.heldout_gain) && e.evidence != Evidence::kHeader) {
           t.strongest = std::string(EffectName(e.kind)) + " " + e.location;
           t.strongest_gain_over_need = e.threshold > 0 ? e.heldout_gain / e.threshold : 0.0;
@@ -136,7 +136,7 @@ BlindTestResult RunBlindTest(const ChainModel& model, const BlindTestOptions& op
           break;
         }
       if (dg.verdict == Verdict::kEffect && dg.verdict_effect >= 0) {
-        const EffectScore& e = dg.effects[static_cast<size_t>(dg.verdict_effect)];
+        const EffectScore& e = dg.candidates[static_cast<size_t>(dg.verdict_effect)];
         t.named = EffectName(e.kind);
         t.named_location = e.location;
       } else {

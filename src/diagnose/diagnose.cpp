@@ -254,57 +254,144 @@ void GrowBestFoundation(const Baseline& base, const EffectHints& hints, const Fi
   if (best.reduction >= options.min_reduction) best = GrowFoundation(best, base, hints, data, estimate, options);
 }
 
-// The strongest other candidates added on top of the best one; the best significant pair.
-std::optional<EffectScore> BestSecondEffect(const std::vector<EffectScore>& effects, const Baseline& base,
-                                            const FitData& data, const ModalEstimate& estimate,
-                                            const DiagnosisOptions& options) {
-  const EffectScore& best = effects.front();
-  const IdentificationProblem pb(best.fitted, data, ObjectiveWeightsOf(data));
-  const EffectHints hints1 = Hints(AnalyseGap(pb, pb.StartX(), estimate), data);
-  std::vector<const EffectScore*> seconds;
-  for (size_t i = 1; i < effects.size() && static_cast<int>(seconds.size()) < options.second_candidates; ++i)
-    if (effects[i].ok && effects[i].heldout_gain > 0 &&
-        !(effects[i].kind == best.kind && effects[i].location == best.location))
-      seconds.push_back(&effects[i]);
-  std::vector<EffectScore> second(seconds.size());
-  ParallelFor(static_cast<int>(seconds.size()), options.threads, [&](int i) {
-    const EffectScore& e = *seconds[static_cast<size_t>(i)];
+// The next effect on top of `current` (the last one added): the best candidate of each kind not
+// yet added, refitted on the model with the effects so far, scored against its held-out misfit.
+// The best significant one, if any.
+std::optional<EffectScore> NextEffect(const std::vector<EffectScore>& candidates, const std::vector<EffectScore>& added,
+                                      const Baseline& base, const FitData& data, const ModalEstimate& estimate,
+                                      const DiagnosisOptions& options) {
+  const EffectScore& current = added.back();
+  const IdentificationProblem pc(current.fitted, data, ObjectiveWeightsOf(data));
+  const EffectHints hints = Hints(AnalyseGap(pc, pc.StartX(), estimate), data);
+  auto taken = [&](EffectKind k) {
+    return std::any_of(added.begin(), added.end(), [&](const EffectScore& e) { return e.kind == k; });
+  };
+  std::vector<const EffectScore*> tries;  // candidates are best first: the first of each kind
+  for (const EffectScore& e : candidates)
+    if (static_cast<int>(tries.size()) < options.second_candidates && e.ok && e.heldout_gain > 0 && !taken(e.kind) &&
+        std::none_of(tries.begin(), tries.end(), [&](const EffectScore* t) { return t->kind == e.kind; }))
+      tries.push_back(&e);
+  std::vector<EffectScore> next(tries.size());
+  ParallelFor(static_cast<int>(tries.size()), options.threads, [&](int i) {
+    const EffectScore& e = *tries[static_cast<size_t>(i)];
     EffectCandidate c;
-    const bool made = e.kind == EffectKind::kFoundation ? MakeFoundation(best.fitted, hints1, e.mounts, &c)
-                                                        : MakeEffect(best.fitted, hints1, e.kind, e.location, &c);
+    const bool made = e.kind == EffectKind::kFoundation ? MakeFoundation(current.fitted, hints, e.mounts, &c)
+                                                        : MakeEffect(current.fitted, hints, e.kind, e.location, &c);
     if (!made) return;
-    EffectScore s = Score(c, data, estimate, base.gap, best.heldout, base.noise, options);
+    EffectScore s = Score(c, data, estimate, base.gap, current.heldout, base.noise, options);
     s.gap_before = base.gap.total;
-    second[static_cast<size_t>(i)] = s;
+    next[static_cast<size_t>(i)] = s;
   });
-  std::optional<EffectScore> pair;
-  for (auto& s : second)
-    if (s.ok && s.significant && (!pair || s.score > pair->score)) pair = s;
-  if (pair) FillSize(base.fitted, data, options, &*pair);
-  return pair;
+  std::optional<EffectScore> best;
+  for (auto& s : next)
+    if (s.ok && s.significant && (!best || s.score > best->score)) best = s;
+  if (best) FillSize(current.fitted, data, options, &*best);
+  return best;
 }
 
-// The verdict and the effect it names: an effect the FRFs show that removes at least half the
-// gap; else one the header declares; else whether the gap is significant at all.
+// The effects added one after the other while one more is significant on top of the others.
+std::vector<EffectScore> AddEffects(const std::vector<EffectScore>& candidates, const Baseline& base,
+                                    const FitData& data, const ModalEstimate& estimate,
+                                    const DiagnosisOptions& options) {
+  std::vector<EffectScore> added;
+  if (candidates.empty() || !candidates.front().significant) return added;
+  added.push_back(candidates.front());
+  added.back().share = added.back().reduction;
+  while (static_cast<int>(added.size()) < options.max_effects) {
+    std::optional<EffectScore> next = NextEffect(candidates, added, base, data, estimate, options);
+    if (!next) break;
+    next->share = next->reduction - added.back().reduction;  // reductions are of the base gap
+    added.push_back(std::move(*next));
+  }
+  return added;
+}
+
+// The standardised receptance residuals of a fitted model on the data: two models' residuals
+// differ by their predictions' difference over the noise.
+Eigen::VectorXd Residuals(const ChainModel& fitted, const FitData& data) {
+  const IdentificationProblem p(fitted, data, ObjectiveWeightsOf(data));
+  FitWorkspace ws = p.MakeWorkspace();
+  Eigen::VectorXd r = Eigen::VectorXd::Zero(p.num_receptance_residuals());
+  if (p.Evaluate(p.StartX(), &ws)) p.ReceptanceResiduals(ws, r.data(), nullptr);
+  return r;
+}
+
+// Each added effect's equivalents: the significant candidates of another kind or place whose fitted
+// model predicts the measured receptance as the effect's does, to within the margin one parameter
+// must earn on held-out lines (the data cannot tell them apart).
+void NameEquivalents(const std::vector<EffectScore>& candidates, const Baseline& base, const FitData& data,
+                     const DiagnosisOptions& options, std::vector<EffectScore>* added) {
+  const double margin = options.significance * base.noise * 2.0;
+  for (EffectScore& e : *added) {
+    const Eigen::VectorXd re = Residuals(e.fitted, data);
+    for (const EffectScore& c : candidates) {
+      if (!c.ok || !c.significant || (c.kind == e.kind && c.location == e.location)) continue;
+      if (std::any_of(added->begin(), added->end(),
+                      [&](const EffectScore& a) { return a.kind == c.kind && a.location == c.location; }))
+        continue;
+      const Eigen::VectorXd rc = Residuals(c.fitted, data);
+      if (rc.size() == re.size() && (rc - re).squaredNorm() < margin)
+        e.equivalent.push_back(fmt::format("{} ({})", EffectName(c.kind), c.location));
+    }
+  }
+}
+
+// How far the base fit moves when the disturbed lines are fitted too: Levenberg-Marquardt on the
+// whole data from the fit without them; the largest parameter shift over its 95 % half-interval.
+double FitShift(const FitResult& base, const FitData& whole) {
+  constexpr int kIterations = 30;
+  const IdentificationProblem p(base.fitted_model, whole, ObjectiveWeightsOf(whole));
+  const internal::LocalResult r = internal::LevenbergMarquardt(p, p.StartX(), true, kIterations);
+  if (!std::isfinite(r.cost)) return std::numeric_limits<double>::infinity();
+  const Eigen::VectorXd moved = p.Values(r.x);
+  double shift = 0;
+  for (const ParameterEstimate& e : base.parameters) {
+    const int i = FindParameter(p.parameters(), e.name);
+    if (i < 0 || !e.identifiable || e.at_bound || !(e.ci95_hi > e.ci95_lo) || !(e.value > 0 || !e.log_scale)) continue;
+    const double half = e.log_scale ? 0.5 * std::log(e.ci95_hi / e.ci95_lo) : 0.5 * (e.ci95_hi - e.ci95_lo);
+    const double d = e.log_scale ? std::log(moved[i] / e.value) : moved[i] - e.value;
+    if (half > 0 && std::isfinite(d)) shift = std::max(shift, std::abs(d) / half);
+  }
+  return shift;
+}
+
+// The data the structural diagnosis works on: without the disturbed lines, and without measured
+// modes that sit in them (the modal estimate may have taken a line for a mode).
+FitData Undisturbed(const FitData& data, const std::vector<Disturbance>& disturbances) {
+  FitData clean = SelectLines(data, UndisturbedLines(data, disturbances), true);
+  std::erase_if(clean.modes, [&](const MeasuredMode& m) {
+    return std::any_of(disturbances.begin(), disturbances.end(), [&](const Disturbance& d) {
+      return std::any_of(d.bands_hz.begin(), d.bands_hz.end(),
+                         [&](const auto& band) { return m.f_hz >= band.first && m.f_hz <= band.second; });
+    });
+  });
+  clean.notes.push_back(fmt::format("{} lines set aside as disturbed", data.num_lines() - clean.num_lines()));
+  return clean;
+}
+
+// The verdict and the effect it names: an effect the FRFs show that removes, with the effects added
+// after it, at least half the gap; else one the header declares; else whether the gap is
+// significant at all; else whether the test was disturbed.
 void Judge(const Baseline& base, const DiagnosisOptions& options, Diagnosis* out) {
   constexpr double kExplainsGap = 0.5;  // share of the gap an effect must remove to explain it
-  const EffectScore* best = out->effects.empty() ? nullptr : &out->effects.front();
+  const EffectScore* best = out->candidates.empty() ? nullptr : &out->candidates.front();
   const double one_parameter = options.significance * base.noise * 2.0;
   const bool gap_significant =
       out->gap.total > options.gap_fraction * out->gap.reference_chi2 && out->gap.total > one_parameter;
   const EffectScore* header = nullptr;
-  for (const auto& e : out->effects)
+  for (const auto& e : out->candidates)
     if (e.ok && e.significant && e.evidence == Evidence::kHeader) header = &e;
-  if (best && best->significant && best->evidence != Evidence::kHeader && best->reduction >= kExplainsGap) {
+  const double explained = out->added.empty() ? 0.0 : out->added.back().reduction;  // by all added effects
+  if (best && best->significant && best->evidence != Evidence::kHeader && explained >= kExplainsGap) {
     out->verdict = Verdict::kEffect;
     out->verdict_effect = 0;
   } else if (header) {
     out->verdict = Verdict::kEffect;
-    out->verdict_effect = static_cast<int>(header - out->effects.data());
+    out->verdict_effect = static_cast<int>(header - out->candidates.data());
   } else if (gap_significant || (best && best->significant)) {
     out->verdict = Verdict::kUnexplained;
   } else {
-    out->verdict = Verdict::kNone;
+    out->verdict = out->disturbances.empty() ? Verdict::kNone : Verdict::kDisturbance;
   }
 }
 
@@ -315,20 +402,24 @@ const char* ToString(Verdict v) {
     case Verdict::kEffect: return "effect";
     case Verdict::kNone: return "none";
     case Verdict::kUnexplained: return "unexplained";
+    case Verdict::kDisturbance: return "disturbance";
   }
   return "?";
 }
 
-Diagnosis Diagnose(const ChainModel& model, const FitData& data, const ModalEstimate& estimate,
+Diagnosis Diagnose(const ChainModel& model, const FitData& measured, const ModalEstimate& estimate,
                    const DiagnosisOptions& options, Progress* progress) {
   const auto t0 = std::chrono::steady_clock::now();
   Diagnosis out;
   if (!estimate.ok()) out.estimate_failure = estimate.message.empty() ? ToString(estimate.status) : estimate.message;
+  out.disturbances = FindDisturbances(measured, options.disturbance);
+  const FitData data = out.disturbances.empty() ? measured : Undisturbed(measured, out.disturbances);
   out.base = Identify(model, data, options.fit, progress);
   if (!out.base.ok()) {
     out.verdict = Verdict::kUnexplained;
     return out;
   }
+  if (!out.disturbances.empty()) out.disturbance_fit_shift = FitShift(out.base, measured);
   const Baseline base = MeasureBaseline(out.base.fitted_model, data, estimate);
   out.gap = base.gap;
   out.heldout_base = base.heldout;
@@ -337,16 +428,12 @@ Diagnosis Diagnose(const ChainModel& model, const FitData& data, const ModalEsti
       ScoreCandidates(EnumerateEffects(base.fitted, hints, options.kinds), data, estimate, base, options, progress);
   GrowBestFoundation(base, hints, data, estimate, options, &scores);
   std::sort(scores.begin(), scores.end(), Better);
-  out.effects = std::move(scores);
-  ParallelFor(std::min<int>(3, static_cast<int>(out.effects.size())), options.threads,
-              [&](int i) { FillSize(base.fitted, data, options, &out.effects[static_cast<size_t>(i)]); });
-
-  ChainModel accepted = base.fitted;
-  if (!out.effects.empty() && out.effects.front().significant) {
-    accepted = out.effects.front().fitted;
-    out.best_two = BestSecondEffect(out.effects, base, data, estimate, options);
-    if (out.best_two) accepted = out.best_two->fitted;
-  }
+  out.candidates = std::move(scores);
+  ParallelFor(std::min<int>(3, static_cast<int>(out.candidates.size())), options.threads,
+              [&](int i) { FillSize(base.fitted, data, options, &out.candidates[static_cast<size_t>(i)]); });
+  out.added = AddEffects(out.candidates, base, data, estimate, options);
+  NameEquivalents(out.candidates, base, data, options, &out.added);
+  const ChainModel& accepted = out.added.empty() ? base.fitted : out.added.back().fitted;
   const IdentificationProblem pa(accepted, data, ObjectiveWeightsOf(data));
   out.gap_after = AnalyseGap(pa, pa.StartX(), estimate);
   Judge(base, options, &out);

@@ -64,7 +64,9 @@ nlohmann::json EffectJson(const EffectScore& e) {
           {"significant", e.significant},
           {"fitted", e.ok},
           {"size", size},
-          {"identifiable_size", e.identifiable_size}};
+          {"identifiable_size", e.identifiable_size},
+          {"share", e.share},
+          {"equivalent", e.equivalent}};
 }
 
 std::string GapText(const GapBreakdown& g, int max_bands) {
@@ -93,6 +95,64 @@ std::string GapText(const GapBreakdown& g, int max_bands) {
   return o + "\n";
 }
 
+nlohmann::json DisturbancesJson(const Diagnosis& d) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const Disturbance& z : d.disturbances)
+    out.push_back({{"kind", ToString(z.kind)},
+                   {"f_hz", z.f_hz},
+                   {"harmonics_hz", z.harmonics_hz},
+                   {"channels", z.channels},
+                   {"excess", z.excess}});
+  return out;
+}
+
+std::string EffectLabel(const EffectScore& e) { return fmt::format("{} ({})", EffectName(e.kind), e.location); }
+
+std::string HarmonicsText(const Disturbance& z) {
+  std::string h;
+  for (double f : z.harmonics_hz) h += fmt::format("{}{:.1f}", h.empty() ? "" : ", ", f);
+  return h.empty() ? "" : " (harmonics " + h + " Hz)";
+}
+
+// The disturbances found in the data, and whether they move the fit.
+std::string DisturbanceText(const Diagnosis& d) {
+  if (d.disturbances.empty()) return "0. the test: no disturbance found in the data\n\n";
+  std::string o = "0. the test: disturbed (not the machine's structure; its lines are set aside from the fit)\n";
+  for (const Disturbance& z : d.disturbances) {
+    std::string channels;
+    for (const std::string& c : z.channels) channels += (channels.empty() ? "" : " ") + c;
+    o += fmt::format("  {} at {:.2f} Hz{}: incoherent power {:.3g} times its surroundings in {}\n", ToString(z.kind),
+                     z.f_hz, HarmonicsText(z), z.excess, channels);
+  }
+  o += fmt::format(
+      "  with those lines fitted too, the parameters move by at most {:.2f} of their 95 % half-intervals: "
+      "the fit is {}\n\n",
+      d.disturbance_fit_shift, d.disturbance_fit_shift < 1 ? "not affected" : "affected");
+  return o;
+}
+
+// Section 3 of the text: each added effect, its share of the gap and its size.
+std::string AddedEffectsText(const Diagnosis& d) {
+  std::string o = "\n3. how far it shrinks (effects in the order they were added):\n";
+  for (const EffectScore& e : d.added) {
+    o += fmt::format("  + {}: gap -> {:.4g}, {:.0f} % of the gap removed by it ({:.0f} % so far)\n", EffectLabel(e),
+                     e.gap_after, 100 * e.share, 100 * e.reduction);
+    if (!e.equivalent.empty()) {
+      std::string eq;
+      for (const std::string& n : e.equivalent) eq += (eq.empty() ? "" : ", ") + n;
+      o += "    the same physics under other names (the data cannot tell them apart): " + eq + "\n";
+    }
+    o += "    size (95 % interval):\n";
+    for (const auto& p : e.size)
+      o += fmt::format("      {:<28} {:>12.5g} [{:.4g}, {:.4g}] {}\n", p.name, p.value, p.ci95_lo, p.ci95_hi, p.unit);
+    o += fmt::format(
+        "      it changes {:.2f} % of the receptance (RMS, noise-free) beyond what the model without it can take up\n",
+        100 * e.identifiable_size);
+  }
+  return o + "  where the rest lies:\n" + GapText(d.gap_after, 3);
+}
+
+
 }  // namespace
 
 std::string DiagnosisText(const DiagnoseRun& run) {
@@ -101,6 +161,7 @@ std::string DiagnosisText(const DiagnoseRun& run) {
   o += fmt::format("identify diagnose: {} ({}) against {}\n", run.model->name, run.model_path, run.frf_path);
   o += fmt::format("base fit: misfit {:.2f} % (relative RMS), {} of {} starts at the best optimum\n\n",
                    100 * d.base.misfit_total, d.base.starts_reached_best, d.base.starts_total);
+  o += DisturbanceText(d);
   o += "1. where the gap lies (largest shares first):\n" + GapText(d.gap, 6);
   o += "  by mode:\n";
   o += fmt::format("    {:<8} {:>9} {:>9} {:>8} {:>8} {:>9} {:>6} {:>6}\n", "status", "f meas", "f model", "df [%]",
@@ -120,7 +181,7 @@ std::string DiagnosisText(const DiagnoseRun& run) {
   o += fmt::format("    {:<20} {:<28} {:>4} {:>10} {:>10} {:>10} {}\n", "effect", "location", "+par", "gap after",
                    "reduction", "gain/need", "");
   int shown = 0;
-  for (const auto& e : d.effects) {
+  for (const auto& e : d.candidates) {
     if (!e.ok || shown >= 12) continue;
     ++shown;
     const std::string gain = std::isfinite(e.heldout_gain) && e.threshold > 0
@@ -133,24 +194,8 @@ std::string DiagnosisText(const DiagnoseRun& run) {
       "    ({} candidates tried; gain/need: held-out gain over the significance margin; -: removes too little of the "
       "gap "
       "to be scored on held-out lines)\n",
-      d.effects.size());
-  if (!d.effects.empty() && d.effects.front().significant) {
-    const EffectScore& b = d.effects.front();
-    o += "\n3. how far it shrinks:\n";
-    o += fmt::format("  gap {:.4g} -> {:.4g} with {} ({}): {:.0f} % removed\n", b.gap_before, b.gap_after,
-                     EffectName(b.kind), b.location, 100 * b.reduction);
-    if (d.best_two)
-      o += fmt::format("  gap {:.4g} -> {:.4g} adding {} ({}) too: {:.0f} % removed\n", d.best_two->gap_before,
-                       d.best_two->gap_after, EffectName(d.best_two->kind), d.best_two->location,
-                       100 * d.best_two->reduction);
-    o += "  size of the effect (95 % interval):\n";
-    for (const auto& p : b.size)
-      o += fmt::format("    {:<28} {:>12.5g} [{:.4g}, {:.4g}] {}\n", p.name, p.value, p.ci95_lo, p.ci95_hi, p.unit);
-    o += fmt::format(
-        "    it changes {:.2f} % of the receptance (RMS, noise-free) beyond what the model without it can take up\n",
-        100 * b.identifiable_size);
-    o += "  where the rest lies:\n" + GapText(d.gap_after, 3);
-  }
+      d.candidates.size());
+  if (!d.added.empty()) o += AddedEffectsText(d);
   o += fmt::format("\n4. verdict: {}\n  {}\n", ToString(d.verdict), VerdictSentence(d));
   o += fmt::format("time: {:.2f} s\n", d.seconds);
   return o;
@@ -166,25 +211,38 @@ std::string TopBand(const GapBreakdown& g) {
 }
 
 std::string WithSecondEffect(const Diagnosis& d) {
-  if (!d.best_two) return "";
-  return fmt::format("; with {} ({}) as well, {:.0f} % of the gap is removed", EffectName(d.best_two->kind),
-                     d.best_two->location, 100 * d.best_two->reduction);
+  if (d.added.size() < 2) return "";
+  std::string more;
+  for (size_t i = 1; i < d.added.size(); ++i)
+    more += (i > 1 ? (i + 1 == d.added.size() ? " and " : ", ") : "") + EffectLabel(d.added[i]);
+  return fmt::format("; with {} as well, {:.0f} % of the gap is removed", more, 100 * d.added.back().reduction);
 }
 
+std::string DisturbanceSentence(const Diagnosis& d) {
+  if (d.disturbances.empty()) return "";
+  std::string o;
+  for (const Disturbance& z : d.disturbances)
+    o += fmt::format("{}{} at {:.1f} Hz{}", o.empty() ? "" : "; ", ToString(z.kind), z.f_hz, HarmonicsText(z));
+  return fmt::format("the test was disturbed: {}, not a mode of the machine (the fit {})", o,
+                     d.disturbance_fit_shift < 1 ? "is not affected" : "is affected");
+}
+
+std::string WithDisturbance(const Diagnosis& d) { return d.disturbances.empty() ? "" : "; " + DisturbanceSentence(d); }
+
 std::string EffectSentence(const Diagnosis& d) {
-  const EffectScore& e = d.effects[static_cast<size_t>(d.verdict_effect)];
+  const EffectScore& e = d.candidates[static_cast<size_t>(d.verdict_effect)];
   if (e.evidence == Evidence::kHeader)
     return fmt::format(
                "{} ({}): the measurement's header declares it, and the data agree (held-out misfit {:+.3g} with it); "
                "the FRFs alone can hardly tell it from joint damping, which absorbs it in a model without it; it "
                "removes {:.0f} % of the gap",
                EffectName(e.kind), e.location, -e.heldout_gain, 100 * e.reduction) +
-           (d.verdict_effect == 0 ? WithSecondEffect(d) : "");
+           (d.verdict_effect == 0 ? WithSecondEffect(d) : "") + WithDisturbance(d);
   return fmt::format(
              "{} ({}) explains the gap: adding it removes {:.0f} % of it and improves the held-out misfit by {:.3g} "
              "(needs {:.3g} to count)",
              EffectName(e.kind), e.location, 100 * e.reduction, e.heldout_gain, e.threshold) +
-         WithSecondEffect(d);
+         WithSecondEffect(d) + WithDisturbance(d);
 }
 
 }  // namespace
@@ -194,14 +252,21 @@ std::string VerdictSentence(const Diagnosis& d) {
     case Verdict::kEffect: return EffectSentence(d);
     case Verdict::kUnexplained: {
       if (!d.base.ok()) return "the model could not be fitted at all, so no effect can be tested";
-      const EffectScore* best = d.effects.empty() ? nullptr : &d.effects.front();
-      return fmt::format("a significant gap remains that no candidate explains{}; it lies mostly in {}",
+      const EffectScore* best = d.candidates.empty() ? nullptr : &d.candidates.front();
+      return fmt::format("a significant gap remains that no candidate explains{}; it lies mostly in {}{}",
                          best && best->significant
                              ? fmt::format(" (the best, {} at {}, removes only {:.0f} %)", EffectName(best->kind),
                                            best->location, 100 * best->reduction)
                              : "",
-                         TopBand(d.gap_after));
+                         TopBand(d.gap_after), WithDisturbance(d));
     }
+    case Verdict::kDisturbance:
+      return DisturbanceSentence(d) + fmt::format(
+                                          "; with its lines set aside, no candidate improves the held-out misfit "
+                                          "beyond what noise explains (gap {:.3g}, {:.1f} % of the modal estimate's "
+                                          "misfit)",
+                                          d.gap.total,
+                                          d.gap.reference_chi2 > 0 ? 100 * d.gap.total / d.gap.reference_chi2 : 0.0);
     case Verdict::kNone:
       if (!d.estimate_failure.empty())
         return "the modal estimate found no mode in the band (" + d.estimate_failure +
@@ -220,10 +285,14 @@ nlohmann::json DiagnosisJson(const DiagnoseRun& run) {
   nlohmann::json j = {{"model", run.model_path}, {"measurement", run.frf_path}};
   j["verdict"] = ToString(d.verdict);
   j["sentence"] = VerdictSentence(d);
-  j["effects"] = nlohmann::json::array();
-  for (const auto& e : d.effects)
-    if (e.ok) j["effects"].push_back(EffectJson(e));
-  if (d.best_two) j["best_two"] = EffectJson(*d.best_two);
+  j["effects"] = nlohmann::json::array();  // the effects added, in order
+  for (const auto& e : d.added) j["effects"].push_back(EffectJson(e));
+  j["candidates"] = nlohmann::json::array();  // every candidate refitted, best first
+  for (const auto& e : d.candidates)
+    if (e.ok) j["candidates"].push_back(EffectJson(e));
+  if (d.added.size() >= 2) j["best_two"] = EffectJson(d.added[1]);  // the first two together
+  j["disturbances"] = DisturbancesJson(d);
+  j["disturbance_fit_shift"] = d.disturbance_fit_shift;
   j["gap"] = GapJson(d.gap);
   j["gap_after"] = GapJson(d.gap_after);
   j["modes"] = ModesJson(d.gap);
@@ -246,9 +315,9 @@ void AddSummarySections(const DiagnoseRun& run, nlohmann::json* doc) {
                    d.verdict == Verdict::kNone ? ReportStatus::kOk : ReportStatus::kWarning,
                    ""});  // the sentence: beneath
   items.push_back({"gap", d.gap.total, "", ReportStatus::kNone, "standardised misfit beyond the modal estimate's"});
-  if (!d.effects.empty() && d.effects.front().significant)
+  if (!d.added.empty())
     items.push_back(
-        {"gap removed", 100 * d.effects.front().reduction, "%", ReportStatus::kOk, EffectName(d.effects.front().kind)});
+        {"gap removed", 100 * d.added.back().reduction, "%", ReportStatus::kOk, EffectName(d.added.front().kind)});
   items.push_back({"time", d.seconds, "s", ReportStatus::kNone, ""});
   (*doc)["sections"].push_back(SummarySection("summary", "Summary", items));
   (*doc)["sections"].push_back(TextSection("verdict", "Verdict", {VerdictSentence(d)}));
@@ -272,7 +341,7 @@ nlohmann::json GapMapSection(const Diagnosis& d) {
 // held-out gain of the same candidates in the order of the ranking.
 void AddCandidateSections(const Diagnosis& d, nlohmann::json* doc) {
   std::vector<const EffectScore*> shown;
-  for (const auto& e : d.effects)
+  for (const auto& e : d.candidates)
     if (e.ok && shown.size() < kCandidatesShown) shown.push_back(&e);
   std::vector<const EffectScore*> by_removed = shown;
   std::stable_sort(by_removed.begin(), by_removed.end(),
@@ -305,11 +374,11 @@ void AddCandidateSections(const Diagnosis& d, nlohmann::json* doc) {
   (*doc)["sections"].push_back(significance);
 }
 
-// FRFs before and after the winning effect (with the second one when the best two were
-// refitted together); none when either model cannot be evaluated.
+// FRFs before and after the added effects (the winner's candidate refit when none was added);
+// none when either model cannot be evaluated.
 void AddBeforeAndAfterSection(const DiagnoseRun& run, nlohmann::json* doc) {
   const Diagnosis& d = *run.diagnosis;
-  const EffectScore& b = d.best_two ? *d.best_two : d.effects.front();
+  const EffectScore& b = d.added.empty() ? d.candidates.front() : d.added.back();
   const IdentificationProblem before(d.base.fitted_model, *run.data, {});
   const IdentificationProblem after(b.fitted, *run.data, {});
   FitWorkspace wb = before.MakeWorkspace(), wa = after.MakeWorkspace();
@@ -361,7 +430,7 @@ nlohmann::json DiagnoseReportDocument(const DiagnoseRun& run) {
   AddSummarySections(run, &doc);
   doc["sections"].push_back(GapMapSection(d));
   AddCandidateSections(d, &doc);
-  if (!d.effects.empty() && d.effects.front().ok) AddBeforeAndAfterSection(run, &doc);
+  if (!d.candidates.empty() && d.candidates.front().ok) AddBeforeAndAfterSection(run, &doc);
   doc["sections"].push_back(ModesSection(d));
   return doc;
 }

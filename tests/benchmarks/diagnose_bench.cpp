@@ -18,7 +18,7 @@ void BM_DiagnoseDroopRein(benchmark::State& state) {
   options.threads = static_cast<int>(state.range(0));
   Diagnosis result;
   for (auto _ : state) result = DiagnoseMeasurement(model, measured, {}, options, nullptr);
-  state.counters["candidates"] = static_cast<double>(result.effects.size());
+  state.counters["candidates"] = static_cast<double>(result.candidates.size());
   state.SetLabel(std::string("verdict ") + ToString(result.verdict));
 }
 BENCHMARK(BM_DiagnoseDroopRein)

@@ -55,8 +55,8 @@ TEST(Diagnose, OnTheReferenceMachineNoToolModeCandidateCounts) {
   options.kinds = {EffectKind::kToolMode};
   const Diagnosis d = DiagnoseMeasurement(model, measured, {}, options, nullptr);
   EXPECT_EQ(d.verdict, Verdict::kNone) << VerdictSentence(d);
-  ASSERT_FALSE(d.effects.empty());
-  for (const EffectScore& e : d.effects) {
+  ASSERT_FALSE(d.candidates.empty());
+  for (const EffectScore& e : d.candidates) {
     SCOPED_TRACE(e.location);
     EXPECT_EQ(e.kind, EffectKind::kToolMode);
     EXPECT_TRUE(e.ok);
@@ -74,7 +74,7 @@ TEST(Diagnose, ExtraSaddleRotationIsNamedPlacedAndRemovesTheGap) {
   const Diagnosis d = DiagnoseFile("measurements/effects/extra_rotation/frf.csv");
   ASSERT_EQ(d.verdict, Verdict::kEffect) << VerdictSentence(d);
   ASSERT_EQ(d.verdict_effect, 0);
-  const EffectScore& e = d.effects.front();
+  const EffectScore& e = d.candidates.front();
   EXPECT_STREQ(EffectName(e.kind), "extra_rotation");
   EXPECT_EQ(e.location, "saddle about x at K");
   EXPECT_GE(e.reduction, 0.7);

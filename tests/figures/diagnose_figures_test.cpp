@@ -36,7 +36,7 @@ TEST_P(EffectsDataset, NamesItsEffectAndRemovesTheGap) {
   const Diagnosis d = DiagnoseShipped(e.dataset);
   ASSERT_EQ(d.verdict, Verdict::kEffect) << VerdictSentence(d);
   ASSERT_GE(d.verdict_effect, 0);
-  const EffectScore& named = d.effects[static_cast<size_t>(d.verdict_effect)];
+  const EffectScore& named = d.candidates[static_cast<size_t>(d.verdict_effect)];
   EXPECT_STREQ(EffectName(named.kind), e.effect) << VerdictSentence(d);
   if (*e.location) {
     EXPECT_EQ(named.location, e.location);

@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "identify/common/progress.hpp"
+#include "identify/diagnose/disturbance.hpp"
 #include "identify/diagnose/effects.hpp"
 #include "identify/estimation/modal_estimation.hpp"
 #include "identify/fit/fit.hpp"
@@ -49,8 +50,9 @@ enum class Verdict {
   kEffect,       ///< an effect of the library explains the gap (Diagnosis::verdict_effect names it)
   kNone,         ///< no significant gap: the model is as good as the data
   kUnexplained,  ///< a significant gap that no candidate explains
+  kDisturbance,  ///< no structural gap, but the test was disturbed (Diagnosis::disturbances)
 };
-const char* ToString(Verdict v);  ///< "effect", "none", "unexplained"
+const char* ToString(Verdict v);  ///< "effect", "none", "unexplained", "disturbance"
 
 struct GapMode {
   ModeMatch status = ModeMatch::kMatched;
@@ -125,6 +127,12 @@ struct EffectScore {
   ChainModel fitted;  ///< the extended model at its fitted values
   Eigen::VectorXd x;
   bool ok = false;
+  /// Added effects only: the share of the base gap it removes on top of the effects added before it.
+  double share = 0;
+  /// Added effects only: candidates that are the same physics under another name ("kind (location)"):
+  /// their fitted models predict the measured receptance alike to within the margin one parameter
+  /// must earn (a foundation yaw mount at the root and a yaw compliance of the gantry at O).
+  std::vector<std::string> equivalent;
 };
 
 struct DiagnosisOptions {
@@ -142,18 +150,31 @@ struct DiagnosisOptions {
   /// blows' tilts fitted and the noise floor taken off, the gap is 0.1 % of it on the plain
   /// droop_rein data (6.6 % without either), 0.6 % on the gravity_stiffness set.
   double gap_fraction = 0.1;
-  int second_candidates = 4;  ///< best effects tried again on top of the best one
+  /// After an effect is added, the best candidate of each other kind (this many, best first) is
+  /// refitted on top of it; the best significant one is added in turn, up to `max_effects`.
+  int second_candidates = 4;
+  int max_effects = 3;
+  DisturbanceOptions disturbance;
   int threads = 0;
 };
 
 struct Diagnosis {
+  /// The test's disturbances, found in the data (diagnose/disturbance.hpp). Their lines are set
+  /// aside before the base fit: a disturbance neither hides a structural effect nor makes one.
+  std::vector<Disturbance> disturbances;
+  /// How far the base fit moves when the disturbed lines are fitted too: the largest shift of a
+  /// parameter in units of its 95 % half-interval (below 1: the fit is not affected; 0 without
+  /// disturbances).
+  double disturbance_fit_shift = 0;
   FitResult base;
   GapBreakdown gap;                     ///< of the base fit
-  std::vector<EffectScore> effects;     ///< every candidate, best first
-  std::optional<EffectScore> best_two;  ///< the best effect plus the best second one
-  GapBreakdown gap_after;               ///< where the rest lies, after the accepted effect(s)
+  std::vector<EffectScore> candidates;  ///< every candidate, best first
+  /// The effects accepted, in the order they were added: the first the best candidate, each next
+  /// one refitted on top of those before it and significant on held-out lines against them.
+  std::vector<EffectScore> added;
+  GapBreakdown gap_after;  ///< where the rest lies, after the added effects
   Verdict verdict = Verdict::kNone;
-  int verdict_effect = -1;  ///< index in `effects` of the effect the verdict names, or -1
+  int verdict_effect = -1;  ///< index in `candidates` of the effect the verdict names, or -1
   /// Why the modal estimate found no mode in the band (EstimationStatus' message); empty when
   /// it found some. Without modes the gap cannot be measured and no candidate is scored.
   std::string estimate_failure;

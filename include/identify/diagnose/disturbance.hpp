@@ -1,0 +1,65 @@
+// Disturbances of the test: causes of a misfit that are not the machine's structure, found in the
+// data themselves rather than in the model's gap to the modal estimate (which misses them as the
+// model does).
+//
+// A forced vibration uncorrelated with the hammer (a pump, a ballscrew defect, a neighbouring
+// machine) adds response power that the averages do not explain: the coherence dips at its line
+// in every channel of the response axes it reaches, whichever direction the hammer strikes. The
+// incoherent response power of a channel,
+//   N(f) = |w^2 H(f)|^2 (1 - gamma^2(f)) / gamma^2(f)   (acceleration per unit force spectrum),
+// is the sensor noise (flat) plus the scatter of the blows (smooth, following the modes): a
+// forced line is a narrow peak of N at the same frequency for both excitation directions, away
+// from the measured modes, often with harmonics at 2f, 3f.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "identify/fit/fit_data.hpp"
+
+namespace identify {
+
+enum class DisturbanceKind {
+  kForcedLine,  ///< a periodic vibration uncorrelated with the hammer, at f_hz (and harmonics)
+};
+const char* ToString(DisturbanceKind k);  ///< "forced_line"
+
+struct Disturbance {
+  DisturbanceKind kind = DisturbanceKind::kForcedLine;
+  double f_hz = 0;                    ///< the line (interpolated between the analyser's lines)
+  std::vector<double> harmonics_hz;   ///< its harmonics found in the data (2f, 3f, ...)
+  std::vector<std::string> channels;  ///< channels where it stands out
+  double excess = 0;                  ///< incoherent power at the line / around it (median over `channels`)
+  std::vector<std::pair<double, double>> bands_hz;  ///< the lines it spoils, set aside from the fit [Hz]
+};
+
+struct DisturbanceOptions {
+  /// A line counts where the incoherent power exceeds its surroundings by this factor in every
+  /// excitation direction of a response axis: ten times the noise, as a user would call a line
+  /// disturbed. With 5 averages the estimate of N scatters by a factor of about 1.6 (its log has
+  /// a standard deviation near 0.5), so two independent channels both beyond 10 by chance is a
+  /// 1e-11 event per line.
+  double factor = 10.0;
+  /// And where that excess is beyond the channels' own scatter: the axis' standardised excesses
+  /// combined (Stouffer's sum / sqrt(n), each channel's excess over 1.4826 times its median
+  /// absolute excess) above this many standard deviations (a Gaussian tail of 3e-7 per line).
+  double evidence = 5.0;
+  double harmonic_evidence = 3.0;
+  /// A harmonic counts at a lower factor: its frequency is known.
+  double harmonic_factor = 3.0;
+  /// Lines within this distance of a measured mode (or two lines) are not searched: the blows'
+  /// scatter also raises the incoherent power there, as broad as the mode; beyond its half-power
+  /// half-width zeta f it is below the local level the excess is measured from [zeta f].
+  double mode_guard = 1.0;
+  /// Lines each side of the line set aside from the fit (the exponential window's leakage).
+  double set_aside_hz = 3.0;
+};
+
+/// The forced lines in `data` (needs its coherence; none found without it). `data.modes`, if
+/// attached, are the measured modes whose neighbourhoods are not searched.
+std::vector<Disturbance> FindDisturbances(const FitData& data, const DisturbanceOptions& options = {});
+
+/// The lines of `data` outside every disturbance's bands.
+std::vector<int> UndisturbedLines(const FitData& data, const std::vector<Disturbance>& disturbances);
+
+}  // namespace identify

@@ -1,0 +1,233 @@
+#include "identify/diagnose/disturbance.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace identify {
+namespace {
+
+constexpr int kLevelHalfWidth = 12;  // lines each side that set the local level of N
+constexpr int kPeakHalfWidth = 3;    // lines each side left out of it: the line's own leakage
+constexpr double kMinCoherence = 1e-6;
+
+bool HasCoherence(const FitData& d) {
+  for (const FitChannel& ch : d.channels)
+    if ((ch.coherence.array() < 1.0).any()) return true;
+  return false;
+}
+
+// log N per line (rows) and channel (columns): the incoherent acceleration power per unit force
+// power, |w^2 H|^2 (1 - gamma^2) / gamma^2.
+Eigen::MatrixXd LogIncoherentPower(const FitData& d) {
+  Eigen::MatrixXd logn(d.num_lines(), d.num_channels());
+  for (int c = 0; c < d.num_channels(); ++c) {
+    const FitChannel& ch = d.channels[static_cast<size_t>(c)];
+    for (int l = 0; l < d.num_lines(); ++l) {
+      const double g = std::clamp(ch.coherence[l], kMinCoherence, 1.0 - 1e-12);
+      const double w2 = d.omega[l] * d.omega[l];
+      logn(l, c) = std::log(w2 * w2 * std::norm(ch.H[l]) + std::numeric_limits<double>::min()) + std::log((1 - g) / g);
+    }
+  }
+  return logn;
+}
+
+// log N minus its local level (the median around the line, the line's own neighbourhood left out):
+// how far each line stands out of its channel's incoherent power.
+Eigen::MatrixXd Excess(const Eigen::MatrixXd& logn) {
+  const int L = static_cast<int>(logn.rows());
+  Eigen::MatrixXd q = Eigen::MatrixXd::Zero(L, logn.cols());
+  std::vector<double> around;
+  for (Eigen::Index c = 0; c < logn.cols(); ++c)
+    for (int l = 0; l < L; ++l) {
+      around.clear();
+      for (int k = std::max(0, l - kLevelHalfWidth); k <= std::min(L - 1, l + kLevelHalfWidth); ++k)
+        if (std::abs(k - l) > kPeakHalfWidth) around.push_back(logn(k, c));
+      if (around.size() < 4) continue;
+      std::nth_element(around.begin(), around.begin() + static_cast<std::ptrdiff_t>(around.size() / 2), around.end());
+      q(l, c) = logn(l, c) - around[around.size() / 2];
+    }
+  return q;
+}
+
+// Whether channel c can show a line at l: its coherence around l (the median over the level's
+// lines) is at least kMinLevelCoherence. Where the coherence is low already, the estimate of
+// (1 - gamma^2) / gamma^2 from a few averages has an exponential tail (gamma^2 near 0 is as
+// likely as any small value) that makes lines out of nothing, and a disturbance adds little to
+// what the noise does there anyway.
+constexpr double kMinLevelCoherence = 0.5;
+
+Eigen::MatrixXi Usable(const FitData& d) {
+  const int L = d.num_lines();
+  Eigen::MatrixXi use = Eigen::MatrixXi::Zero(L, d.num_channels());
+  std::vector<double> around;
+  for (int c = 0; c < d.num_channels(); ++c)
+    for (int l = 0; l < L; ++l) {
+      around.clear();
+      for (int k = std::max(0, l - kLevelHalfWidth); k <= std::min(L - 1, l + kLevelHalfWidth); ++k)
+        if (std::abs(k - l) > kPeakHalfWidth) around.push_back(d.channels[static_cast<size_t>(c)].coherence[k]);
+      std::nth_element(around.begin(), around.begin() + static_cast<std::ptrdiff_t>(around.size() / 2), around.end());
+      use(l, c) = around[around.size() / 2] >= kMinLevelCoherence;
+    }
+  return use;
+}
+
+// Each channel's excess in units of its own scatter where it is usable: 1.4826 times its median
+// absolute excess over those lines (robust to the lines themselves).
+Eigen::MatrixXd Standardised(const Eigen::MatrixXd& q, const Eigen::MatrixXi& use) {
+  Eigen::MatrixXd z = Eigen::MatrixXd::Zero(q.rows(), q.cols());
+  std::vector<double> a;
+  for (Eigen::Index c = 0; c < q.cols(); ++c) {
+    a.clear();
+    for (Eigen::Index l = 0; l < q.rows(); ++l)
+      if (use(l, c)) a.push_back(std::abs(q(l, c)));
+    if (a.size() < 8) continue;
+    std::nth_element(a.begin(), a.begin() + static_cast<std::ptrdiff_t>(a.size() / 2), a.end());
+    const double spread = std::max(1.4826 * a[a.size() / 2], 1e-3);
+    for (Eigen::Index l = 0; l < q.rows(); ++l)
+      if (use(l, c)) z(l, c) = q(l, c) / spread;
+  }
+  return z;
+}
+
+// Per line, the evidence of a line over the usable channels: their standardised excesses
+// combined (Stouffer: sum / sqrt(n)), and their largest excess. The scatter of the blows also
+// raises the incoherent power, but at the modes, as broad as they are: their neighbourhoods are
+// not searched (NearMode).
+struct LineEvidence {
+  Eigen::MatrixXd channel_z;  // standardised excess per line and channel (0 where not usable)
+  Eigen::VectorXd z;          // combined standardised excess
+  Eigen::VectorXd excess;     // largest log excess of a usable channel
+};
+
+LineEvidence Evidence(const FitData& d, const Eigen::MatrixXd& q) {
+  const Eigen::MatrixXi use = Usable(d);
+  const Eigen::MatrixXd zc = Standardised(q, use);
+  LineEvidence e{zc, Eigen::VectorXd::Zero(d.num_lines()), Eigen::VectorXd::Zero(d.num_lines())};
+  for (int l = 0; l < d.num_lines(); ++l) {
+    const int n = use.row(l).sum();
+    if (n == 0) continue;
+    e.z[l] = zc.row(l).sum() / std::sqrt(static_cast<double>(n));
+    double x = -std::numeric_limits<double>::infinity();
+    for (int c = 0; c < d.num_channels(); ++c)
+      if (use(l, c)) x = std::max(x, q(l, c));
+    e.excess[l] = x;
+  }
+  return e;
+}
+
+// The largest excess of channel c within a line of l (a line between two analyser lines shares
+// its power between them).
+double PeakExcess(const Eigen::MatrixXd& q, int l, int c) {
+  double m = q(l, c);
+  if (l > 0) m = std::max(m, q(l - 1, c));
+  if (l + 1 < q.rows()) m = std::max(m, q(l + 1, c));
+  return m;
+}
+
+bool NearMode(const FitData& d, double f, double guard) {
+  const double df = d.num_lines() > 1 ? d.f_hz[1] - d.f_hz[0] : 1.0;
+  for (const MeasuredMode& m : d.modes)
+    if (std::abs(f - m.f_hz) < std::max(guard * m.zeta * m.f_hz, 2 * df)) return true;
+  return false;
+}
+
+// The line's frequency between analyser lines: the vertex of the parabola through the summed
+// excess of the channels at l - 1, l, l + 1.
+double Interpolate(const FitData& d, const Eigen::MatrixXd& q, int l) {
+  if (l <= 0 || l + 1 >= d.num_lines()) return d.f_hz[l];
+  const double a = q.row(l - 1).sum(), b = q.row(l).sum(), c = q.row(l + 1).sum();
+  const double den = a - 2 * b + c;
+  const double delta = den < 0 ? std::clamp(0.5 * (a - c) / den, -0.5, 0.5) : 0.0;
+  return d.f_hz[l] + delta * (d.f_hz[l + 1] - d.f_hz[l]);
+}
+
+int NearestLine(const FitData& d, double f) {
+  const auto it = std::lower_bound(d.f_hz.data(), d.f_hz.data() + d.num_lines(), f);
+  int l = static_cast<int>(it - d.f_hz.data());
+  if (l >= d.num_lines()) l = d.num_lines() - 1;
+  if (l > 0 && std::abs(d.f_hz[l - 1] - f) < std::abs(d.f_hz[l] - f)) --l;
+  return l;
+}
+
+// The line's harmonics (2f, 3f, ... within the band) that stand out by harmonic_factor.
+void FindHarmonics(const FitData& d, const Eigen::MatrixXd& q, const LineEvidence& e, const DisturbanceOptions& o,
+                   Disturbance* line) {
+  for (int k = 2; k * line->f_hz <= d.f_hz[d.num_lines() - 1]; ++k) {
+    const int l = NearestLine(d, k * line->f_hz);
+    if (e.z[l] > o.harmonic_evidence && e.excess[l] > std::log(o.harmonic_factor))
+      line->harmonics_hz.push_back(Interpolate(d, q, l));
+  }
+}
+
+// The line at analyser line l, in the channels where it stands out beyond their scatter.
+Disturbance MakeLine(const FitData& d, const Eigen::MatrixXd& q, const LineEvidence& e, int l,
+                     const DisturbanceOptions& o) {
+  Disturbance line;
+  line.kind = DisturbanceKind::kForcedLine;
+  line.f_hz = Interpolate(d, q, l);
+  std::vector<double> excess;
+  for (int c = 0; c < d.num_channels(); ++c)
+    if (PeakExcess(e.channel_z, l, c) > o.harmonic_evidence && PeakExcess(q, l, c) > std::log(o.factor)) {
+      line.channels.push_back(d.channels[static_cast<size_t>(c)].name);
+      excess.push_back(std::exp(PeakExcess(q, l, c)));
+    }
+  std::sort(excess.begin(), excess.end());
+  line.excess = excess.empty() ? 0.0 : excess[excess.size() / 2];
+  return line;
+}
+
+bool IsHarmonicOf(const Disturbance& fundamental, double f, double df) {
+  const double k = std::round(f / fundamental.f_hz);
+  return k >= 2 && std::abs(f - k * fundamental.f_hz) < 1.5 * df;
+}
+
+}  // namespace
+
+const char* ToString(DisturbanceKind k) {
+  switch (k) {
+    case DisturbanceKind::kForcedLine: return "forced_line";
+  }
+  return "?";
+}
+
+std::vector<Disturbance> FindDisturbances(const FitData& d, const DisturbanceOptions& o) {
+  std::vector<Disturbance> found;
+  if (d.num_lines() < 2 * kLevelHalfWidth + 1 || !HasCoherence(d)) return found;
+  const Eigen::MatrixXd q = Excess(LogIncoherentPower(d));
+  const LineEvidence e = Evidence(d, q);
+  const Eigen::VectorXd& s = e.z;
+  const double df = d.f_hz[1] - d.f_hz[0];
+  for (int l = 0; l < d.num_lines(); ++l) {
+    if (!(s[l] > o.evidence && e.excess[l] > std::log(o.factor))) continue;
+    bool local_max = true;  // the strongest line within the peak's leakage
+    for (int k = std::max(0, l - kPeakHalfWidth); k <= std::min(d.num_lines() - 1, l + kPeakHalfWidth); ++k)
+      if (s[k] > s[l] || (s[k] == s[l] && k < l)) local_max = false;
+    if (!local_max || NearMode(d, d.f_hz[l], o.mode_guard)) continue;
+    Disturbance line = MakeLine(d, q, e, l, o);
+    if (line.channels.size() < 2) continue;  // a vibration shows in both excitations' channels of an axis
+    const auto fundamental =
+        std::find_if(found.begin(), found.end(), [&](const Disturbance& f) { return IsHarmonicOf(f, line.f_hz, df); });
+    if (fundamental != found.end()) continue;  // its harmonics are collected below
+    found.push_back(line);
+  }
+  for (Disturbance& line : found) {
+    FindHarmonics(d, q, e, o, &line);
+    line.bands_hz.emplace_back(line.f_hz - o.set_aside_hz, line.f_hz + o.set_aside_hz);
+    for (double h : line.harmonics_hz) line.bands_hz.emplace_back(h - o.set_aside_hz, h + o.set_aside_hz);
+  }
+  return found;
+}
+
+std::vector<int> UndisturbedLines(const FitData& data, const std::vector<Disturbance>& disturbances) {
+  std::vector<int> lines;
+  for (int l = 0; l < data.num_lines(); ++l) {
+    bool spoilt = false;
+    for (const Disturbance& dist : disturbances)
+      for (const auto& [lo, hi] : dist.bands_hz) spoilt = spoilt || (data.f_hz[l] >= lo && data.f_hz[l] <= hi);
+    if (!spoilt) lines.push_back(l);
+  }
+  return lines;
+}
+
+}  // namespace identify

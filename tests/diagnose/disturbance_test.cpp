@@ -1,0 +1,94 @@
+// Forced lines found in the data: a vibration uncorrelated with the hammer, put into the virtual
+// hammer test's records (simulate/hammer_test.hpp, TestDisturbance), is found at its frequency with
+// its harmonic and the channels it reaches; the shipped measurements, which have none, show none.
+#include "identify/diagnose/disturbance.hpp"
+
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "identify/estimation/modal_estimation.hpp"
+#include "identify/fit/fit_data.hpp"
+#include "identify/measurement/frf_file.hpp"
+#include "identify/model/model_io.hpp"
+#include "identify/simulate/hammer_test.hpp"
+
+namespace identify {
+namespace {
+
+FitData Prepared(const FrfData& measured, const ChainModel& model) {
+  Diagnostics d;
+  FitData data = ValueOrThrow(PrepareFitData(measured, model, {}, &d), d);
+  EstimateAndAttachModes(measured, &data, nullptr);
+  return data;
+}
+
+FitData Shipped(const std::string& file) {
+  const ChainModel model = LoadChainModelOrThrow("models/droop_rein.json");
+  Diagnostics d;
+  auto read = ReadFrfFile(file, &d);
+  return Prepared(ToReceptance(ValueOrThrow(std::move(read), d)), model);
+}
+
+FitData Disturbed(const TestDisturbance& z, std::uint64_t seed) {
+  const ChainModel model = LoadChainModelOrThrow("models/droop_rein.json");
+  HammerTestOptions o;
+  o.seed = seed;
+  o.disturbance = z;
+  return Prepared(SimulateHammerTest(model, o), model);
+}
+
+TEST(Disturbance, AForcedLineAndItsHarmonicAreFoundAtTheirFrequencies) {
+  // Amplitudes a few times the sensor noise (0.022 m/s^2 per sample): an ordinary pump.
+  for (const double f : {47.3, 118.9, 203.4}) {
+    TestDisturbance z;
+    z.forced_hz = f;
+    z.forced_amplitude = {0.05, 0.02, 0.08};
+    z.harmonic_ratio = 0.5;
+    const std::vector<Disturbance> found = FindDisturbances(Disturbed(z, 7));
+    ASSERT_EQ(found.size(), 1u) << f << " Hz";
+    EXPECT_EQ(found[0].kind, DisturbanceKind::kForcedLine);
+    EXPECT_NEAR(found[0].f_hz, f, 0.5);
+    ASSERT_FALSE(found[0].harmonics_hz.empty()) << f << " Hz";
+    EXPECT_NEAR(found[0].harmonics_hz[0], 2 * f, 1.0);
+    EXPECT_GE(found[0].channels.size(), 2u);
+    EXPECT_GT(found[0].excess, 10.0);
+  }
+}
+
+TEST(Disturbance, ALineInOneResponseAxisIsFoundInItsChannelsOnly) {
+  TestDisturbance z;
+  z.forced_hz = 98.3;  // 11 Hz above the nearest mode: lines within zeta f of one are not searched
+  z.forced_amplitude = {0.0, 0.05, 0.0};
+  const std::vector<Disturbance> found = FindDisturbances(Disturbed(z, 3));
+  ASSERT_EQ(found.size(), 1u);
+  EXPECT_NEAR(found[0].f_hz, 98.3, 0.5);
+  for (const std::string& c : found[0].channels) EXPECT_EQ(c[1], 'y') << c;
+}
+
+TEST(Disturbance, NoneInAnUndisturbedTest) {
+  for (std::uint64_t seed : {1, 2, 3}) EXPECT_TRUE(FindDisturbances(Disturbed({}, seed)).empty()) << seed;
+}
+
+TEST(Disturbance, NoneInTheShippedMeasurements) {
+  for (const char* set : {"droop_rein", "effects/tool_mode", "effects/foundation", "effects/missing_mass",
+                          "effects/extra_rotation", "effects/extra_translation", "effects/joint_coupling",
+                          "effects/hysteretic_damping", "effects/sensor_misalignment", "effects/window_bias",
+                          "effects/gravity_stiffness", "effects/gravity_stiffness_x1000"}) {
+    const std::vector<Disturbance> found = FindDisturbances(Shipped(std::string("measurements/") + set + "/frf.csv"));
+    EXPECT_TRUE(found.empty()) << set << ": " << (found.empty() ? 0.0 : found[0].f_hz) << " Hz";
+  }
+}
+
+TEST(Disturbance, TheLinesSetAsideAreThoseAroundTheLineAndItsHarmonics) {
+  FitData data;
+  data.f_hz = Eigen::VectorXd::LinSpaced(100, 1.0, 100.0);
+  Disturbance d;
+  d.bands_hz = {{10.0, 12.0}, {20.5, 21.5}};
+  const std::vector<int> kept = UndisturbedLines(data, {d});
+  EXPECT_EQ(kept.size(), 100u - 3u - 1u);
+  for (int l : kept) EXPECT_FALSE((data.f_hz[l] >= 10 && data.f_hz[l] <= 12) || data.f_hz[l] == 21.0);
+}
+
+}  // namespace
+}  // namespace identify
