@@ -268,7 +268,7 @@ std::optional<EffectScore> NextEffect(const std::vector<EffectScore>& candidates
   };
   std::vector<const EffectScore*> tries;  // candidates are best first: the first of each kind
   for (const EffectScore& e : candidates)
-    if (static_cast<int>(tries.size()) < options.second_candidates && e.ok && e.heldout_gain > 0 && !taken(e.kind) &&
+    if (static_cast<int>(tries.size()) < options.second_candidates && e.ok && !taken(e.kind) &&
         std::none_of(tries.begin(), tries.end(), [&](const EffectScore* t) { return t->kind == e.kind; }))
       tries.push_back(&e);
   std::vector<EffectScore> next(tries.size());

@@ -6,10 +6,12 @@
 
 #include <string>
 
+#include "identify/common/atomic_file.hpp"
 #include "identify/diagnose/diagnose.hpp"
 #include "identify/measurement/frf_file.hpp"
 #include "identify/model/model_io.hpp"
 #include "identify/report/diagnose_report.hpp"
+#include "identify/simulate/hammer_test.hpp"
 
 namespace identify {
 namespace {
@@ -63,6 +65,51 @@ INSTANTIATE_TEST_SUITE_P(Shipped, EffectsDataset,
 TEST(EffectsDataset, GravityStiffnessIsBelowTheNoise) {
   const Diagnosis d = DiagnoseShipped("gravity_stiffness");
   EXPECT_EQ(d.verdict, Verdict::kNone) << VerdictSentence(d);
+}
+
+// Two effects at once, made here by editing the machine's own description (not by the candidate
+// library): the saddle 35 % heavier with its centre of gravity moved, and the accelerometer turned
+// by 2.9 degrees about z. The mass dominates the gap; the rotation must be found on top of it.
+TEST(TwoEffects, BothAreAddedInTurn) {
+  const ChainModel plain = LoadChainModelOrThrow("models/droop_rein.json");
+  nlohmann::json j = nlohmann::json::parse(ReadFileToString("models/droop_rein.json"));
+  j["observation"] = {{"sensor_angle_z", {{"value", 0.05}}}};
+  for (auto& b : j["bodies"])
+    if (b["name"] == "saddle") {
+      b["mass"] = b["mass"].get<double>() * 1.35;
+      b["cog"] = {b["cog"][0].get<double>() + 0.15, b["cog"][1].get<double>() + 0.1, b["cog"][2].get<double>() - 0.2};
+    }
+  Diagnostics diagnostics;
+  const ChainModel truth = ValueOrThrow(ParseChainModel(j.dump(), "two_effects.json", &diagnostics), diagnostics);
+  HammerTestOptions o;
+  o.seed = 5;
+  const Diagnosis d = DiagnoseMeasurement(plain, SimulateHammerTest(truth, o), {}, DiagnosisOptions{}, nullptr);
+  ASSERT_EQ(d.verdict, Verdict::kEffect) << VerdictSentence(d);
+  ASSERT_GE(d.added.size(), 2u) << VerdictSentence(d);
+  EXPECT_STREQ(EffectName(d.added[0].kind), "missing_mass");
+  EXPECT_EQ(d.added[0].location, "on saddle");
+  EXPECT_STREQ(EffectName(d.added[1].kind), "sensor_misalignment") << VerdictSentence(d);
+  EXPECT_GT(d.added[1].share, 0.0);
+  EXPECT_GE(d.added.back().reduction, 0.95);
+}
+
+// A forced line (a pump at 118.9 Hz with its harmonic) on the plain machine: a disturbance, not a
+// structural effect, and the fit without its lines is the fit of the undisturbed test.
+TEST(Disturbed, AForcedLineIsADisturbanceNotAnEffect) {
+  const ChainModel model = LoadChainModelOrThrow("models/droop_rein.json");
+  HammerTestOptions o;
+  o.seed = 11;
+  o.disturbance.forced_hz = 118.9;
+  o.disturbance.forced_amplitude = {0.05, 0.02, 0.08};
+  o.disturbance.harmonic_ratio = 0.5;
+  const Diagnosis d = DiagnoseMeasurement(model, SimulateHammerTest(model, o), {}, DiagnosisOptions{}, nullptr);
+  EXPECT_EQ(d.verdict, Verdict::kDisturbance) << VerdictSentence(d);
+  ASSERT_EQ(d.disturbances.size(), 1u);
+  EXPECT_NEAR(d.disturbances[0].f_hz, 118.9, 1.0);
+  ASSERT_FALSE(d.disturbances[0].harmonics_hz.empty());
+  EXPECT_NEAR(d.disturbances[0].harmonics_hz[0], 237.8, 1.0);
+  EXPECT_LT(d.disturbance_fit_shift, 1.0);
+  EXPECT_TRUE(d.added.empty());
 }
 
 }  // namespace
