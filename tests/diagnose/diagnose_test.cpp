@@ -68,6 +68,20 @@ TEST(Diagnose, OnTheReferenceMachineNoToolModeCandidateCounts) {
     // Below the reduction that can count, the held-out refits are spared.
     if (e.reduction < options.min_reduction) EXPECT_TRUE(std::isnan(e.heldout_gain));
   }
+  EXPECT_TRUE(d.added.empty());
+  EXPECT_TRUE(d.disturbances.empty());
+  // The JSON scripts read: nothing added, every candidate ranked, no disturbance.
+  FitData data;
+  DiagnoseRun run{"models/droop_rein.json", "frf.csv", "identify diagnose", &model, &measured, &data, nullptr, &d};
+  const nlohmann::json j = DiagnosisJson(run);
+  EXPECT_EQ(j["verdict"], "none");
+  ASSERT_TRUE(j["effects"].is_array());
+  EXPECT_TRUE(j["effects"].empty());
+  EXPECT_EQ(j["candidates"].size(), d.candidates.size());
+  EXPECT_TRUE(j["candidates"][0].contains("equivalent"));
+  ASSERT_TRUE(j["disturbances"].is_array());
+  EXPECT_TRUE(j["disturbances"].empty());
+  EXPECT_EQ(j["disturbance_fit_shift"], 0.0);
 }
 
 TEST(Diagnose, ExtraSaddleRotationIsNamedPlacedAndRemovesTheGap) {

@@ -2,6 +2,7 @@
 // hammer test's records (simulate/hammer_test.hpp, TestDisturbance), is found at its frequency with
 // its harmonic and the channels it reaches; the shipped measurements, which have none, show none.
 #include "identify/diagnose/disturbance.hpp"
+#include "identify/report/diagnose_report.hpp"
 
 #include <gtest/gtest.h>
 
@@ -88,6 +89,34 @@ TEST(Disturbance, TheLinesSetAsideAreThoseAroundTheLineAndItsHarmonics) {
   const std::vector<int> kept = UndisturbedLines(data, {d});
   EXPECT_EQ(kept.size(), 100u - 3u - 1u);
   for (int l : kept) EXPECT_FALSE((data.f_hz[l] >= 10 && data.f_hz[l] <= 12) || data.f_hz[l] == 21.0);
+}
+
+// What a script reads of a disturbed test, and what the user is told.
+TEST(Disturbance, TheVerdictNamesTheLineItsHarmonicsAndChannels) {
+  Diagnosis d;
+  d.verdict = Verdict::kDisturbance;
+  Disturbance z;
+  z.f_hz = 73.4;
+  z.harmonics_hz = {146.8};
+  z.channels = {"Hxx", "Hxy"};
+  z.excess = 250;
+  d.disturbances = {z};
+  d.disturbance_fit_shift = 0.3;
+  const ChainModel model = LoadChainModelOrThrow("models/droop_rein.json");
+  const FrfData measured;
+  const FitData data;
+  const DiagnoseRun run{"m.json", "frf.csv", "identify diagnose", &model, &measured, &data, nullptr, &d};
+  const nlohmann::json j = DiagnosisJson(run);
+  EXPECT_EQ(j["verdict"], "disturbance");
+  ASSERT_EQ(j["disturbances"].size(), 1u);
+  EXPECT_EQ(j["disturbances"][0]["kind"], "forced_line");
+  EXPECT_EQ(j["disturbances"][0]["f_hz"], 73.4);
+  EXPECT_EQ(j["disturbances"][0]["harmonics_hz"], nlohmann::json::array({146.8}));
+  EXPECT_EQ(j["disturbances"][0]["channels"], nlohmann::json::array({"Hxx", "Hxy"}));
+  EXPECT_EQ(j["disturbances"][0]["excess"], 250.0);
+  const std::string sentence = VerdictSentence(d);
+  EXPECT_NE(sentence.find("forced_line at 73.4 Hz (harmonics 146.8 Hz)"), std::string::npos) << sentence;
+  EXPECT_NE(sentence.find("not affected"), std::string::npos) << sentence;
 }
 
 }  // namespace
