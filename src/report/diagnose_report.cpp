@@ -152,7 +152,6 @@ std::string AddedEffectsText(const Diagnosis& d) {
   return o + "  where the rest lies:\n" + GapText(d.gap_after, 3);
 }
 
-
 }  // namespace
 
 std::string DiagnosisText(const DiagnoseRun& run) {
