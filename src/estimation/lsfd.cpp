@@ -1,8 +1,9 @@
 #include "identify/estimation/lsfd.hpp"
 
 #include "identify/common/dense_decompositions.hpp"
-#include <vector>
+#include <algorithm>
 #include <complex>
+#include <vector>
 
 namespace identify {
 
@@ -36,8 +37,7 @@ Eigen::MatrixXcd Basis(const FrfMatrix& H, const Eigen::VectorXcd& poles, bool l
 }
 
 // Channel c's weighted real problem, A = [w Re B; w Im B] and y = [w Re H_c; w Im H_c], into
-// buffers sized once for every channel (at fine line spacings a fresh pair per channel costs more
-// in page faults than the fit).
+// buffers sized once for every channel.
 void WeightedProblem(const FrfMatrix& H, const Eigen::MatrixXcd& B, int c, Eigen::MatrixXd* A, Eigen::VectorXd* y) {
   const int L = H.num_lines();
   const Eigen::VectorXd& w = H.weight[static_cast<size_t>(c)];
@@ -47,87 +47,106 @@ void WeightedProblem(const FrfMatrix& H, const Eigen::MatrixXcd& B, int c, Eigen
   y->tail(L) = w.cwiseProduct(H.H[static_cast<size_t>(c)].imag());
 }
 
-// Row c of MisfitWithoutEachPole from channel c's weighted problem, by the normal equations of the
-// full fit: G = A^T A, b = A^T y.
-void MisfitsOfChannel(const Eigen::MatrixXd& A, const Eigen::VectorXd& y, int P, int c, Eigen::MatrixXd* out) {
-  const auto cols = static_cast<int>(A.cols());
-  const Eigen::MatrixXd G = A.transpose() * A;
-  const Eigen::VectorXd b = A.transpose() * y;
-  const double yy = y.squaredNorm();
-  const Eigen::VectorXd d = G.diagonal().cwiseMax(kScaleFloor).cwiseSqrt().cwiseInverse();
-  const Eigen::MatrixXd Gs = d.asDiagonal() * G * d.asDiagonal();
-  const Eigen::VectorXd bs = d.cwiseProduct(b);
-  for (int j = 0; j < P; ++j) {
-    std::vector<int> keep;
-    for (int q = 0; q < cols; ++q)
-      if (q != 2 * j && q != 2 * j + 1) keep.push_back(q);
-    const auto n = static_cast<Eigen::Index>(keep.size());
-    Eigen::MatrixXd Gk(n, n);
-    Eigen::VectorXd bk(n);
-    for (Eigen::Index r = 0; r < n; ++r) {
-      bk[r] = bs[keep[static_cast<size_t>(r)]];
-      for (Eigen::Index q = 0; q < n; ++q) Gk(r, q) = Gs(keep[static_cast<size_t>(r)], keep[static_cast<size_t>(q)]);
-    }
-    const Eigen::VectorXd x = Gk.ldlt().solve(bk);
-    (*out)(c, j) = std::max(0.0, yy - bk.dot(x));  // min ||y - A x||^2 = y^T y - b^T G^-1 b
-  }
+// The triangular factor of `A` (cols square; the rows of R in A = Q R, with zero rows below them
+// if A has fewer rows than columns).
+Eigen::MatrixXd TriangularFactor(const Eigen::MatrixXd& A, Eigen::HouseholderQR<Eigen::MatrixXd>* qr) {
+  qr->compute(A);
+  const Eigen::Index n = A.cols(), rows = std::min(A.rows(), n);
+  Eigen::MatrixXd R = Eigen::MatrixXd::Zero(n, n);
+  R.topRows(rows) = qr->matrixQR().topRows(rows).triangularView<Eigen::Upper>();
+  return R;
 }
 
-// Channel c of the fit from its weighted problem: Householder QR of A with unit columns.
-void FitChannel(const Eigen::MatrixXd& A, const Eigen::VectorXd& y, bool lower_residual, bool upper_residual, int c,
-                Eigen::HouseholderQR<Eigen::MatrixXd>* qr, Eigen::VectorXd* model, ResidueFit* fit) {
-  const auto P = static_cast<int>(fit->residues.cols());
-  // Column scaling: residues and residual terms differ by orders of magnitude.
-  const Eigen::VectorXd scale = A.colwise().norm().transpose().cwiseMax(kScaleFloor).cwiseInverse();
-  qr->compute(A * scale.asDiagonal());
-  const Eigen::VectorXd x = scale.cwiseProduct(qr->solve(y));
-  for (int j = 0; j < P; ++j) fit->residues(c, j) = cd(x[2 * j], x[2 * j + 1]);
-  int col = 2 * P;
-  if (upper_residual) fit->upper[c] = x[col++];
-  if (lower_residual) fit->lower[c] = x[col++];
-  model->noalias() = A * x;
-  fit->weighted_rss[c] = (*model - y).squaredNorm();
+// The triangle `R` of [A y] with pole j's two columns left out, factored again.
+Eigen::MatrixXd WithoutPole(const Eigen::MatrixXd& R, int j) {
+  const Eigen::Index n = R.cols(), before = 2 * j, after = n - 2 - before;
+  Eigen::MatrixXd K(n, n - 2);
+  K.leftCols(before) = R.leftCols(before);
+  K.rightCols(after) = R.rightCols(after);
+  Eigen::HouseholderQR<Eigen::MatrixXd> qr;
+  return TriangularFactor(K, &qr);
+}
+
+// min ||A x - y||^2 of a triangle R of [A y]: its last diagonal entry squared.
+double MisfitOf(const Eigen::MatrixXd& R) {
+  const Eigen::Index last = R.cols() - 1;
+  return R(last, last) * R(last, last);
 }
 
 }  // namespace
 
-Eigen::MatrixXd MisfitWithoutEachPole(const FrfMatrix& H, const Eigen::VectorXcd& poles, bool lower_residual,
-                                      bool upper_residual) {
+ResidueProblem::ResidueProblem(const FrfMatrix& H, const Eigen::VectorXcd& poles, bool lower_residual,
+                               bool upper_residual)
+    : poles_(static_cast<int>(poles.size())), lower_(lower_residual), upper_(upper_residual) {
   const int L = H.num_lines();
-  const int P = static_cast<int>(poles.size());
+  // The unweighted basis: the weights differ per channel.
   const Eigen::MatrixXcd B = Basis(H, poles, lower_residual, upper_residual);
-  Eigen::MatrixXd out(H.num_channels(), P);
-  Eigen::MatrixXd A(2 * L, B.cols());
+  const auto cols = B.cols();
+  Eigen::MatrixXd Ay(2 * L, cols + 1), A(2 * L, cols);  // [A y], weighted
   Eigen::VectorXd y(2 * L);
+  Eigen::HouseholderQR<Eigen::MatrixXd> qr;
   for (int c = 0; c < H.num_channels(); ++c) {
     WeightedProblem(H, B, c, &A, &y);
-    MisfitsOfChannel(A, y, P, c, &out);
+    // Column scaling: residues and residual terms differ by orders of magnitude.
+    Channel ch;
+    ch.scale = A.colwise().norm().transpose().cwiseMax(kScaleFloor).cwiseInverse();
+    Ay.leftCols(cols) = A * ch.scale.asDiagonal();
+    Ay.col(cols) = y;
+    ch.R = TriangularFactor(Ay, &qr);
+    channels_.push_back(std::move(ch));
   }
-  return out;
 }
 
-ResidueFit FitResidues(const FrfMatrix& H, const Eigen::VectorXcd& poles, bool lower_residual, bool upper_residual,
-                       Eigen::MatrixXd* misfit_without_each_pole) {
-  const int L = H.num_lines();
-  const int P = static_cast<int>(poles.size());
-  const int C = H.num_channels();
+ResidueFit ResidueProblem::Fit() const {
+  const int P = poles_;
+  const auto C = static_cast<Eigen::Index>(channels_.size());
   ResidueFit fit;
   fit.residues = Eigen::MatrixXcd::Zero(C, P);
   fit.upper = Eigen::VectorXd::Zero(C);
   fit.lower = Eigen::VectorXd::Zero(C);
   fit.weighted_rss = Eigen::VectorXd::Zero(C);
-  if (misfit_without_each_pole) misfit_without_each_pole->resize(C, P);
-  // The unweighted basis: the weights differ per channel.
-  const Eigen::MatrixXcd B = Basis(H, poles, lower_residual, upper_residual);
-  Eigen::MatrixXd A(2 * L, B.cols());
-  Eigen::VectorXd y(2 * L), model(2 * L);
-  Eigen::HouseholderQR<Eigen::MatrixXd> qr(2 * L, B.cols());
-  for (int c = 0; c < C; ++c) {
-    WeightedProblem(H, B, c, &A, &y);
-    FitChannel(A, y, lower_residual, upper_residual, c, &qr, &model, &fit);
-    if (misfit_without_each_pole) MisfitsOfChannel(A, y, P, c, misfit_without_each_pole);
+  for (Eigen::Index c = 0; c < C; ++c) {
+    const Channel& ch = channels_[static_cast<size_t>(c)];
+    const Eigen::Index cols = ch.scale.size();
+    Eigen::VectorXd x = ch.R.col(cols).head(cols);
+    ch.R.topLeftCorner(cols, cols).triangularView<Eigen::Upper>().solveInPlace(x);
+    x = ch.scale.cwiseProduct(x);
+    for (int j = 0; j < P; ++j) fit.residues(c, j) = cd(x[2 * j], x[2 * j + 1]);
+    int col = 2 * P;
+    if (upper_) fit.upper[c] = x[col++];
+    if (lower_) fit.lower[c] = x[col++];
+    fit.weighted_rss[c] = MisfitOf(ch.R);
   }
   return fit;
+}
+
+Eigen::MatrixXd ResidueProblem::MisfitWithoutEachPole() const {
+  Eigen::MatrixXd out(static_cast<Eigen::Index>(channels_.size()), poles_);
+  for (size_t c = 0; c < channels_.size(); ++c)
+    for (int j = 0; j < poles_; ++j) out(static_cast<Eigen::Index>(c), j) = MisfitOf(WithoutPole(channels_[c].R, j));
+  return out;
+}
+
+void ResidueProblem::RemovePole(int j) {
+  for (Channel& ch : channels_) {
+    ch.R = WithoutPole(ch.R, j);
+    const Eigen::Index after = ch.scale.size() - 2 * j - 2;
+    ch.scale.segment(2 * j, after) = ch.scale.tail(after).eval();
+    ch.scale.conservativeResize(ch.scale.size() - 2);
+  }
+  --poles_;
+}
+
+Eigen::MatrixXd MisfitWithoutEachPole(const FrfMatrix& H, const Eigen::VectorXcd& poles, bool lower_residual,
+                                      bool upper_residual) {
+  return ResidueProblem(H, poles, lower_residual, upper_residual).MisfitWithoutEachPole();
+}
+
+ResidueFit FitResidues(const FrfMatrix& H, const Eigen::VectorXcd& poles, bool lower_residual, bool upper_residual,
+                       Eigen::MatrixXd* misfit_without_each_pole) {
+  const ResidueProblem problem(H, poles, lower_residual, upper_residual);
+  if (misfit_without_each_pole) *misfit_without_each_pole = problem.MisfitWithoutEachPole();
+  return problem.Fit();
 }
 
 Eigen::VectorXcd SynthesiseReceptance(const Eigen::VectorXcd& poles, const Eigen::VectorXcd& residues, double upper,

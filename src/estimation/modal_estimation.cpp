@@ -363,10 +363,11 @@ Selection SelectCandidates(std::vector<Candidate> candidates, const ModalEstimat
 // are furthest from rank one); returns the residue fit of what is left.
 ResidueFit Prune(const FrfMatrix& H, const ModalEstimationOptions& options, bool check_consistency, Selection* sel) {
   std::vector<EstimatedMode>& modes = sel->modes;
+  ResidueProblem problem(H, sel->Poles(), options.lower_residual, options.upper_residual);
   while (true) {
-    Eigen::MatrixXd without;
-    ResidueFit fit = FitResidues(H, sel->Poles(), options.lower_residual, options.upper_residual, &without);
+    ResidueFit fit = problem.Fit();
     if (modes.empty()) return fit;
+    const Eigen::MatrixXd without = problem.MisfitWithoutEachPole();
     int weakest = -1, least_consistent = -1;
     for (size_t j = 0; j < modes.size(); ++j) {
       double rise = 0.0;
@@ -386,6 +387,7 @@ ResidueFit Prune(const FrfMatrix& H, const ModalEstimationOptions& options, bool
     if (drop < 0 && modes[static_cast<size_t>(weakest)].significance < options.min_mode_significance) drop = weakest;
     if (drop < 0) return fit;
     sel->Erase(static_cast<size_t>(drop));
+    problem.RemovePole(drop);
   }
 }
 

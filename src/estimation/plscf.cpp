@@ -176,12 +176,20 @@ bool SolveDenominator(const std::vector<ElementBlocks>& blocks, int outputs, int
   return true;
 }
 
-// The block companion matrix of D(z)^T = sum_r alpha_r^T z^r (alpha_r = rows r m .. r m + m - 1).
+// The block companion matrix of D(z)^T = sum_r alpha_r^T z^r (alpha_r = rows r m .. r m + m - 1),
+// transposed and with row and column r m + i moved to i n + r: a similarity, so its eigenvalues,
+// and upper Hessenberg but for the last column of each reference's chain of ones, so the
+// eigensolver's Hessenberg reduction (which passes over the columns already reduced) works on the
+// last (m - 1) n columns only.
 Eigen::MatrixXd Companion(const Eigen::MatrixXd& alpha, int n, int m) {
-  Eigen::MatrixXd C = Eigen::MatrixXd::Zero(n * m, n * m);
-  for (int r = 0; r + 1 < n; ++r) C.block(r * m, (r + 1) * m, m, m).setIdentity();
-  for (int r = 0; r < n; ++r) C.block((n - 1) * m, r * m, m, m) = -alpha.block(r * m, 0, m, m).transpose();
-  return C;
+  const int free = n * m;
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(free, free);
+  for (int i = 0; i < m; ++i)
+    for (int r = 0; r + 1 < n; ++r) A(i * n + r + 1, i * n + r) = 1.0;
+  for (int a = 0; a < m; ++a)
+    for (int b = 0; b < m; ++b)
+      for (int r = 0; r < n; ++r) A(b * n + r, a * n + n - 1) = -alpha(r * m + b, a);
+  return A;
 }
 
 // The participation vector of the pole z: the null vector of D(z)^T = sum_r alpha_r^T z^r (m x m),

@@ -67,5 +67,45 @@ TEST(Lsfd, FitsAndMisfitsWithoutEachPoleAtOnceAreThoseOfEachAlone) {
   EXPECT_EQ(without, MisfitWithoutEachPole(H, s, true, false));
 }
 
+TEST(Lsfd, AProblemWithoutAPoleIsTheProblemOfTheOtherPoles) {
+  const auto modes = testing::ReferenceMachineModes();
+  const FrfData data = testing::MakePointFrf(modes, testing::AnalyserLines(), 0.01, 4);
+  const FrfMatrix H = BuildFrfMatrix(data, 0, 0);
+  const Eigen::VectorXcd s = Poles(modes);
+  ResidueProblem problem(H, s, true, true);
+  ASSERT_EQ(problem.num_poles(), 5);
+  const Eigen::MatrixXd without = problem.MisfitWithoutEachPole();
+  problem.RemovePole(1);
+  problem.RemovePole(2);  // the fourth of the five
+  ASSERT_EQ(problem.num_poles(), 3);
+  const Eigen::VectorXcd rest = (Eigen::VectorXcd(3) << s[0], s[2], s[4]).finished();
+  const ResidueFit fit = problem.Fit(), fresh = FitResidues(H, rest, true, true);
+  for (int c = 0; c < H.num_channels(); ++c) {
+    for (int j = 0; j < 3; ++j)
+      EXPECT_LT(std::abs(fit.residues(c, j) - fresh.residues(c, j)), 1e-9 * std::abs(fresh.residues(c, j))) << c << " " << j;
+    EXPECT_NEAR(fit.upper[c], fresh.upper[c], 1e-9 * std::abs(fresh.upper[c]));
+    EXPECT_NEAR(fit.lower[c], fresh.lower[c], 1e-9 * std::abs(fresh.lower[c]));
+    EXPECT_NEAR(fit.weighted_rss[c], fresh.weighted_rss[c], 1e-9 * fresh.weighted_rss[c]);
+    // The misfit without a pole, before it was removed, is that of the fit without it.
+    EXPECT_NEAR(without(c, 1), FitResidues(H, (Eigen::VectorXcd(4) << s[0], s[2], s[3], s[4]).finished(), true, true)
+                                   .weighted_rss[c],
+                1e-9 * without(c, 1));
+  }
+}
+
+TEST(Lsfd, AProblemWithoutPolesFitsTheResidualTermsAlone) {
+  const auto modes = testing::ReferenceMachineModes();
+  const FrfData data = testing::MakePointFrf(modes, testing::AnalyserLines(), 0.0, 1, 1e-10, 2e-5);
+  const FrfMatrix H = BuildFrfMatrix(data, 0, 0);
+  ResidueProblem problem(H, Eigen::VectorXcd(), true, true);
+  const ResidueFit fit = problem.Fit();
+  EXPECT_EQ(fit.residues.cols(), 0);
+  EXPECT_EQ(problem.MisfitWithoutEachPole().cols(), 0);
+  for (int c = 0; c < H.num_channels(); ++c) {
+    EXPECT_GT(fit.weighted_rss[c], 0.0);
+    EXPECT_TRUE(std::isfinite(fit.upper[c]) && std::isfinite(fit.lower[c]));
+  }
+}
+
 }  // namespace
 }  // namespace identify
