@@ -108,6 +108,28 @@ if(IDENTIFY_BUILD_FIGURE_TESTS)
   identify_stage_tests(figures   figures     LINKS diagnose report LABELS figures TIMEOUT 900 NO_UNITY)
 endif()
 
+# The independent blind test of the diagnosis (tests/blind/): its own program, identify_blind,
+# that treats `identify` as a black box (it shares no code with src/diagnose); not run by ctest
+# but for one smoke run (label `blind`) and the unit tests of its interval and model edits.
+add_library(identify_blind_lib STATIC blind/model_edits.cpp blind/trial.cpp blind/score.cpp)
+target_include_directories(identify_blind_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(identify_blind_lib PUBLIC nlohmann_json::nlohmann_json fmt::fmt Eigen3::Eigen)
+add_executable(identify_blind blind/withheld_effects.cpp)
+target_link_libraries(identify_blind PRIVATE identify_blind_lib CLI11::CLI11 Threads::Threads)
+add_executable(identify_blind_tests blind/blind_test.cpp)
+target_link_libraries(identify_blind_tests PRIVATE identify_blind_lib GTest::gtest GTest::gtest_main)
+target_compile_definitions(identify_blind_tests PRIVATE
+  IDENTIFY_SOURCE_DIR="${CMAKE_SOURCE_DIR}" IDENTIFY_BINARY="$<TARGET_FILE:identify>")
+add_dependencies(identify_blind_tests identify)
+add_dependencies(identify_blind identify)
+gtest_discover_tests(identify_blind_tests WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} DISCOVERY_TIMEOUT 60
+  PROPERTIES LABELS blind)
+add_test(NAME BlindSmoke.TwoNoneOneForcedLine
+  COMMAND ${CMAKE_COMMAND} -DBLIND=$<TARGET_FILE:identify_blind> -DIDENTIFY=$<TARGET_FILE:identify>
+          -DOUT=${CMAKE_CURRENT_BINARY_DIR}/blind_smoke -P ${CMAKE_CURRENT_SOURCE_DIR}/blind/smoke.cmake
+  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+set_tests_properties(BlindSmoke.TwoNoneOneForcedLine PROPERTIES LABELS blind TIMEOUT 60)
+
 # The layering the README describes: a stage includes only the headers of the stages it links.
 get_property(stage_links GLOBAL PROPERTY IDENTIFY_STAGE_LINKS)
 string(REPLACE ";" " " stage_links "${stage_links}")

@@ -1,0 +1,190 @@
+// One trial of the independent blind test (trial.hpp): JSON edits of the model, `identify
+// simulate` and `identify diagnose` as subprocesses, the effect size from two noise-free tests.
+#include "blind/trial.hpp"
+
+#include <fmt/format.h>
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+#include <thread>
+
+#include "blind/model_edits.hpp"
+
+namespace identify::blind {
+namespace {
+
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+std::string ReadText(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot read " + p.string());
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+void WriteText(const fs::path& p, const std::string& text) {
+  std::ofstream out(p, std::ios::binary);
+  out << text;
+  if (!out) throw std::runtime_error("cannot write " + p.string());
+}
+
+std::string Quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+/// `identify simulate` of `model` into `out`; throws with its message when it fails.
+void Simulate(const BlindOptions& o, const fs::path& dir, const std::string& model, const std::string& out,
+              std::uint64_t seed, const std::vector<std::string>& extra) {
+  std::vector<std::string> args = {o.identify,           "simulate", (dir / model).string(), "-o",
+                                   (dir / out).string(), "--seed",   std::to_string(seed)};
+  args.insert(args.end(), extra.begin(), extra.end());
+  const fs::path err = dir / (out + ".stderr");
+  if (RunCommand(args, "/dev/null", err.string()) != 0)
+    throw std::runtime_error("identify simulate " + model + " failed: " + ReadText(err));
+}
+
+/// The withheld effect drawn for the class: model edits, simulate options, the truth.
+json DrawEffect(const std::string& cls, json* model, std::mt19937_64* rng, std::vector<std::string>* sim) {
+  const auto& structural = StructuralClasses();
+  if (cls == "pair") {
+    const size_t a = std::uniform_int_distribution<size_t>(0, structural.size() - 1)(*rng);
+    size_t b = std::uniform_int_distribution<size_t>(0, structural.size() - 2)(*rng);
+    if (b >= a) ++b;
+    json parts = json::array({AddStructuralEffect(structural[a], model, rng)});
+    parts.push_back(AddStructuralEffect(structural[b], model, rng));
+    return {{"kind", "pair"}, {"kinds", {structural[a], structural[b]}}, {"parts", parts}};
+  }
+  for (const auto& s : structural)
+    if (s == cls) return AddStructuralEffect(cls, model, rng);
+  if (cls == "none") return {{"kind", "none"}};
+  json truth;
+  *sim = SimulateOptions(cls, rng, &truth);
+  if (sim->empty()) throw std::invalid_argument("unknown class " + cls);
+  return truth;
+}
+
+/// The effect's size: both noise-free tests (no sensor noise, blows along their nominal directions).
+double EffectSize(const BlindOptions& o, const fs::path& dir, std::uint64_t seed, const std::vector<std::string>& sim) {
+  std::vector<std::string> clean = {"--noise", "0", "--blow-deviation", "0"};
+  Simulate(o, dir, "base.json", "base_noise_free.csv", seed, clean);
+  clean.insert(clean.end(), sim.begin(), sim.end());
+  Simulate(o, dir, "model.json", "effect_noise_free.csv", seed, clean);
+  return RelativeRmsChange(ReadText(dir / "base_noise_free.csv"), ReadText(dir / "effect_noise_free.csv"));
+}
+
+/// `identify diagnose` of the neutral FRF file, timed; its JSON document.
+json Diagnose(const BlindOptions& o, const fs::path& dir, TrialResult* t) {
+  const int threads = std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / std::max(1, o.jobs));
+  std::vector<std::string> args = {o.identify,
+                                   "diagnose",
+                                   o.model,
+                                   (dir / "frf.csv").string(),
+                                   "--json",
+                                   "-o",
+                                   (dir / "diagnosis").string(),
+                                   "--no-report",
+                                   "--threads",
+                                   std::to_string(threads)};
+  if (o.diagnose_starts > 0) args.insert(args.end(), {"--starts", std::to_string(o.diagnose_starts)});
+  const auto start = std::chrono::steady_clock::now();
+  const int status = RunCommand(args, (dir / "diagnosis.stdout.json").string(), (dir / "diagnosis.stderr").string());
+  t->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  json j = json::parse(ReadText(dir / "diagnosis.stdout.json"), nullptr, false);
+  if (j.is_discarded() || !j.is_object())
+    throw std::runtime_error(
+        fmt::format("identify diagnose exited with {} and no JSON: {}", status, ReadText(dir / "diagnosis.stderr")));
+  return j;
+}
+
+}  // namespace
+
+std::uint64_t SeedBase(const std::string& set) {
+  if (set == "dev") return 20240001;
+  if (set == "eval") return 77000001;
+  throw std::invalid_argument("--set " + set + ": expected dev or eval");
+}
+
+int RunCommand(const std::vector<std::string>& args, const std::string& stdout_path, const std::string& stderr_path) {
+  std::string cmd;
+  for (const auto& a : args) cmd += (cmd.empty() ? "" : " ") + Quote(a);
+  cmd += " >" + Quote(stdout_path) + " 2>" + Quote(stderr_path) + " </dev/null";
+  const int status = std::system(cmd.c_str());
+  if (status == -1 || !WIFEXITED(status)) return -1;
+  return WEXITSTATUS(status);
+}
+
+std::string SplitHeader(const std::string& csv, std::string* rest) {
+  size_t pos = 0;
+  while (pos < csv.size() && csv[pos] == '#') {
+    const size_t end = csv.find('\n', pos);
+    pos = end == std::string::npos ? csv.size() : end + 1;
+  }
+  if (rest) *rest = csv.substr(pos);
+  return csv.substr(0, pos);
+}
+
+double RelativeRmsChange(const std::string& a_csv, const std::string& b_csv) {
+  std::string a, b;
+  SplitHeader(a_csv, &a), SplitHeader(b_csv, &b);
+  std::istringstream sa(a), sb(b);
+  std::string la, lb;
+  std::getline(sa, la), std::getline(sb, lb);  // the column rows
+  int pairs = 0;  // the <name>_re,<name>_im pairs after freq_hz, before any coherence column
+  std::istringstream names(la);
+  for (std::string n; std::getline(names, n, ',');) pairs += n.size() > 3 && n.compare(n.size() - 3, 3, "_re") == 0;
+  double num = 0, den = 0;
+  while (std::getline(sa, la) && std::getline(sb, lb)) {
+    std::istringstream ra(la), rb(lb);
+    std::string fa, fb;
+    std::getline(ra, fa, ','), std::getline(rb, fb, ',');  // freq_hz
+    for (int c = 0; c < 2 * pairs && std::getline(ra, fa, ',') && std::getline(rb, fb, ','); ++c) {
+      const double x = std::stod(fa), y = std::stod(fb);
+      num += (y - x) * (y - x), den += x * x;
+    }
+  }
+  return den > 0 ? std::sqrt(num / den) : 0.0;
+}
+
+TrialResult RunTrial(const BlindOptions& o, int index, const std::string& dir_name, const std::string& header) {
+  TrialResult t;
+  t.index = index;
+  t.cls = o.classes[static_cast<size_t>(index) % o.classes.size()];
+  std::seed_seq seq{SeedBase(o.set), static_cast<std::uint64_t>(index)};
+  std::mt19937_64 rng(seq);
+  const fs::path dir(dir_name);
+  try {
+    fs::create_directories(dir);
+    json model = json::parse(ReadText(o.model));
+    PerturbBase(&model, &rng);
+    WriteText(dir / "base.json", model.dump(2) + "\n");
+    std::vector<std::string> sim;
+    t.truth = DrawEffect(t.cls, &model, &rng, &sim);
+    t.sim_seed = rng() % 1000000000 + 1;
+    WriteText(dir / "model.json", model.dump(2) + "\n");
+    Simulate(o, dir, "model.json", "simulated.csv", t.sim_seed, sim);
+    if (t.cls != "none") t.effect_size = EffectSize(o, dir, t.sim_seed, sim);
+    std::string data;
+    SplitHeader(ReadText(dir / "simulated.csv"), &data);
+    WriteText(dir / "frf.csv", header + data);  // the neutral header: it names neither window nor effect
+    ScoreTrial(Diagnose(o, dir, &t), &t);
+  } catch (const std::exception& e) {
+    t.error = e.what();
+    t.verdict = t.answered = "error";
+    t.correct = false;
+  }
+  return t;
+}
+
+}  // namespace identify::blind
