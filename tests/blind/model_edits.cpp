@@ -182,7 +182,9 @@ json Foundation(json* model, std::mt19937_64* rng) {
   Vector3d axis = ObliqueAxis(rng, Pick(rng, 2));
   axis.z() = 0.0;
   axis.normalize();
-  return CompliantJoint(model, root, axis, &pivot, LogUniform(rng, 0.003, 0.3), rng, true);
+  // Two decades a hundred times softer than a joint's: the whole moving part rocks on its mounts
+  // (with r = 0.003..0.3 as the other joints, the 57 t it moves would hardly show at P).
+  return CompliantJoint(model, root, axis, &pivot, LogUniform(rng, 0.03, 3.0), rng, true);
 }
 
 json MissingMass(json* model, std::mt19937_64* rng) {

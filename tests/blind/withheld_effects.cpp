@@ -99,13 +99,12 @@ Summary Summarise(const std::vector<TrialResult>& results) {
       ++s.false_alarms.n, s.false_alarms.k += t.verdict != "none";
       continue;
     }
-    add(&s.by_size[SizeBin(t.effect_size)]);
-    if (t.cls == "pair")
-      add(&s.pairs);
-    else if (IsDisturbance(t.cls))
+    if (IsDisturbance(t.cls)) {  // outside the model: their receptance change is no size of an effect
       add(&s.disturbances);
-    else
-      add(&s.structural);
+      continue;
+    }
+    add(&s.by_size[SizeBin(t.effect_size)]);
+    add(t.cls == "pair" ? &s.pairs : &s.structural);
   }
   for (const auto& t : results) s.slowest.push_back(&t);
   std::sort(s.slowest.begin(), s.slowest.end(), [](auto* a, auto* b) { return a->seconds > b->seconds; });
@@ -119,11 +118,12 @@ void PrintText(const BlindOptions& o, const Summary& s, const std::vector<TrialR
   std::cout << "\naccuracy per class (exact 95 % Clopper-Pearson interval):\n";
   for (const auto& c : AllClasses())
     if (s.by_class.count(c)) std::cout << fmt::format("  {:<20} {}\n", c, s.by_class.at(c).Text());
-  std::cout << "\naccuracy per effect size (relative RMS change of the noise-free receptance):\n";
+  std::cout << "\naccuracy of the model effects (singles, window bias, pairs) per effect size (relative RMS change "
+               "of the noise-free receptance):\n";
   for (const char* b : {"< 1 %", "1-3 %", ">= 3 %"})
     if (s.by_size.count(b)) std::cout << fmt::format("  {:<20} {}\n", b, s.by_size.at(b).Text());
-  std::cout << fmt::format("\n  {:<20} {}\n  {:<20} {}\n  {:<20} {}\n", "single structural", s.structural.Text(),
-                           "pairs", s.pairs.Text(), "disturbances", s.disturbances.Text());
+  std::cout << fmt::format("\n  {:<20} {}\n  {:<20} {}\n  {:<20} {}\n", "single effects", s.structural.Text(), "pairs",
+                           s.pairs.Text(), "disturbances", s.disturbances.Text());
   std::cout << fmt::format("  {:<20} {} (here 'right' = false alarms)\n", "false alarms", s.false_alarms.Text());
   std::cout << fmt::format("  {:<20} {}\n", "all", s.all.Text());
   std::cout << "\nconfusion (true class: answered kind x count):\n";
