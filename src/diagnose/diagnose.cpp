@@ -355,9 +355,10 @@ double FitShift(const FitResult& base, const FitData& whole) {
   return shift;
 }
 
-// The data the structural diagnosis works on: without the disturbed lines, and without measured
-// modes that sit in them (the modal estimate may have taken a line for a mode).
-FitData Undisturbed(const FitData& data, const std::vector<Disturbance>& disturbances) {
+// The data the structural diagnosis works on: without the spoilt channels and the disturbed lines,
+// and without measured modes that sit in them (the modal estimate may have taken a line for a mode).
+FitData Undisturbed(const FitData& measured, const std::vector<Disturbance>& disturbances) {
+  const FitData data = WithoutChannels(measured, SpoiltChannels(disturbances));
   FitData clean = SelectLines(data, UndisturbedLines(data, disturbances), true);
   std::erase_if(clean.modes, [&](const MeasuredMode& m) {
     return std::any_of(disturbances.begin(), disturbances.end(), [&](const Disturbance& d) {
@@ -365,7 +366,9 @@ FitData Undisturbed(const FitData& data, const std::vector<Disturbance>& disturb
                          [&](const auto& band) { return m.f_hz >= band.first && m.f_hz <= band.second; });
     });
   });
-  clean.notes.push_back(fmt::format("{} lines set aside as disturbed", data.num_lines() - clean.num_lines()));
+  clean.notes.push_back(fmt::format("{} lines and {} channels set aside as disturbed",
+                                    data.num_lines() - clean.num_lines(),
+                                    measured.num_channels() - data.num_channels()));
   return clean;
 }
 

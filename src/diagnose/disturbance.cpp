@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 namespace identify {
 namespace {
@@ -182,18 +183,94 @@ bool IsHarmonicOf(const Disturbance& fundamental, double f, double df) {
   return k >= 2 && std::abs(f - k * fundamental.f_hz) < 1.5 * df;
 }
 
+constexpr int kMinLowLines = 4;  // lines below half the first mode needed to judge a slope
+// Share of those lines that must be coherent: a channel that sensor noise dominates there (the
+// cross channels, mostly) has a few coherent lines by chance, and no slope to speak of.
+constexpr double kCoherentShare = 0.75;
+
+// The log-log slope of |H| over the lines below f_max (by least squares) where at least
+// kCoherentShare of them have a coherence of kMinLevelCoherence or more, and the ratio of |H| at
+// the lowest line to the highest; NaN otherwise.
+std::pair<double, double> LowFrequencySlope(const FitData& d, const FitChannel& ch, double f_max) {
+  std::vector<double> x, y;
+  int coherent = 0;
+  for (int l = 0; l < d.num_lines() && d.f_hz[l] < f_max; ++l) {
+    coherent += ch.coherence[l] >= kMinLevelCoherence;
+    x.push_back(std::log(d.f_hz[l]));
+    y.push_back(std::log(std::abs(ch.H[l]) + std::numeric_limits<double>::min()));
+  }
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double n = static_cast<double>(x.size());
+  if (static_cast<int>(x.size()) < kMinLowLines || coherent < kCoherentShare * n) return {nan, nan};
+  double mx = 0, my = 0;
+  for (size_t i = 0; i < x.size(); ++i) mx += x[i] / n, my += y[i] / n;
+  double sxx = 0, sxy = 0;
+  for (size_t i = 0; i < x.size(); ++i) sxx += (x[i] - mx) * (x[i] - mx), sxy += (x[i] - mx) * (y[i] - my);
+  return {sxx > 0 ? sxy / sxx : nan, std::exp(y.front() - y.back())};
+}
+
+// The response axes with a channel whose receptance rises toward 0 Hz with high coherence, as one
+// disturbance naming every channel of those axes: an overloaded sensor spoils all it measures.
+std::optional<Disturbance> FindClipping(const FitData& d, const DisturbanceOptions& o) {
+  if (d.modes.empty()) return std::nullopt;
+  double first = std::numeric_limits<double>::infinity();
+  for (const MeasuredMode& m : d.modes) first = std::min(first, m.f_hz);
+  std::vector<int> axes;
+  std::vector<double> ratios;
+  for (const FitChannel& ch : d.channels) {
+    const auto [slope, ratio] = LowFrequencySlope(d, ch, 0.5 * first);
+    if (slope < o.clipping_slope) axes.push_back(ch.response), ratios.push_back(ratio);
+  }
+  if (axes.empty()) return std::nullopt;
+  Disturbance clip;
+  clip.kind = DisturbanceKind::kClipping;
+  for (const FitChannel& ch : d.channels)
+    if (std::find(axes.begin(), axes.end(), ch.response) != axes.end()) clip.channels.push_back(ch.name);
+  std::sort(ratios.begin(), ratios.end());
+  clip.excess = ratios[ratios.size() / 2];
+  return clip;
+}
+
 }  // namespace
+
+std::vector<std::string> SpoiltChannels(const std::vector<Disturbance>& disturbances) {
+  std::vector<std::string> names;
+  for (const Disturbance& z : disturbances)
+    if (z.kind == DisturbanceKind::kClipping) names.insert(names.end(), z.channels.begin(), z.channels.end());
+  return names;
+}
+
+FitData WithoutChannels(const FitData& data, const std::vector<std::string>& names) {
+  FitData out = data;
+  out.channels.clear();
+  std::vector<Eigen::Index> kept;
+  for (int c = 0; c < data.num_channels(); ++c)
+    if (std::find(names.begin(), names.end(), data.channels[static_cast<size_t>(c)].name) == names.end()) {
+      out.channels.push_back(data.channels[static_cast<size_t>(c)]);
+      kept.push_back(c);
+    }
+  for (MeasuredMode& m : out.modes) {
+    Eigen::VectorXcd r(static_cast<Eigen::Index>(kept.size()));
+    for (size_t i = 0; i < kept.size(); ++i) r[static_cast<Eigen::Index>(i)] = m.residues[kept[i]];
+    m.residues = r;
+  }
+  return out;
+}
 
 const char* ToString(DisturbanceKind k) {
   switch (k) {
     case DisturbanceKind::kForcedLine: return "forced_line";
+    case DisturbanceKind::kClipping: return "clipping";
   }
   return "?";
 }
 
-std::vector<Disturbance> FindDisturbances(const FitData& d, const DisturbanceOptions& o) {
+std::vector<Disturbance> FindDisturbances(const FitData& measured, const DisturbanceOptions& o) {
   std::vector<Disturbance> found;
-  if (d.num_lines() < 2 * kLevelHalfWidth + 1 || !HasCoherence(d)) return found;
+  if (measured.num_lines() < 2 * kLevelHalfWidth + 1 || !HasCoherence(measured)) return found;
+  // Clipped channels first: the lines are looked for in the others.
+  const std::optional<Disturbance> clip = FindClipping(measured, o);
+  const FitData d = clip ? WithoutChannels(measured, clip->channels) : measured;
   const Eigen::MatrixXd q = Excess(LogIncoherentPower(d));
   const LineEvidence e = Evidence(d, q);
   const Eigen::VectorXd& s = e.z;
@@ -216,6 +293,7 @@ std::vector<Disturbance> FindDisturbances(const FitData& d, const DisturbanceOpt
     line.bands_hz.emplace_back(line.f_hz - o.set_aside_hz, line.f_hz + o.set_aside_hz);
     for (double h : line.harmonics_hz) line.bands_hz.emplace_back(h - o.set_aside_hz, h + o.set_aside_hz);
   }
+  if (clip) found.push_back(*clip);
   return found;
 }
 

@@ -274,13 +274,10 @@ bool ToolMode(const ChainModel& base, const EffectHints& hints, EffectCandidate*
   tool.mass_spec = {tool.mass, 1e-3 * host.mass, 0.5 * host.mass, false};
   c->model.bodies.push_back(tool);
   const int tb = c->model.num_bodies() - 1;
+  // The tool's springs start together at each hinted frequency (and at 0.7 of the band's top,
+  // where a tool mode sits that no measured mode hints at): a tool mode in an unknown lateral
+  // direction starts isotropic, and the refit turns it.
   std::vector<std::vector<std::pair<std::string, double>>> sets;
-  // High modes are where a local tool mode shows: start its springs at the hinted frequencies
-  // above the model's band middle, or at a few hundred Hz.
-  EffectHints high = hints;
-  high.frequencies_hz.clear();
-  for (double f : hints.frequencies_hz)
-    if (f > 0.5 * hints.band_hi_hz) high.frequencies_hz.push_back(f);
   for (int axis = 0; axis < 2; ++axis) {
     CompliantDof d;
     d.name = UniqueDofName(c->model, tool.name + "_" + kAxisName[axis]);
@@ -290,11 +287,15 @@ bool ToolMode(const ChainModel& base, const EffectHints& hints, EffectCandidate*
     d.body = tb;
     c->model.dofs.push_back(d);
     EffectCandidate one;
-    SetNewDofParameters(&c->model, c->model.num_dofs() - 1, high, &one, {0.7 * hints.band_hi_hz});
+    SetNewDofParameters(&c->model, c->model.num_dofs() - 1, hints, &one, {0.7 * hints.band_hi_hz});
     c->new_parameters.insert(c->new_parameters.end(), one.new_parameters.begin(), one.new_parameters.end());
-    std::vector<std::vector<std::pair<std::string, double>>> combined;
-    CombineStartSets(sets, one.start_sets, 9, &combined);
-    sets = combined;
+    if (axis == 0) {
+      sets = one.start_sets;
+    } else {  // the same frequencies in the same order: zipped
+      for (size_t i = 0; i < sets.size() && i < one.start_sets.size(); ++i)
+        sets[i].insert(sets[i].end(), one.start_sets[i].begin(), one.start_sets[i].end());
+      sets.resize(std::min(sets.size(), one.start_sets.size()));
+    }
   }
   c->new_parameters.push_back("m_" + tool.name);
   c->extra_parameters = 5;

@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <fmt/format.h>
 #include <string>
 
 #include "identify/estimation/modal_estimation.hpp"
@@ -65,6 +66,35 @@ TEST(Disturbance, ALineInOneResponseAxisIsFoundInItsChannelsOnly) {
   ASSERT_EQ(found.size(), 1u);
   EXPECT_NEAR(found[0].f_hz, 98.3, 0.5);
   for (const std::string& c : found[0].channels) EXPECT_EQ(c[1], 'y') << c;
+}
+
+// The x and y axes: at this point z responds little, its channels are noise below the first mode
+// and a clipped z is not seen there (nor does it weigh in the fit).
+TEST(Disturbance, AClippedAxisIsFoundInBothItsChannels) {
+  for (const int axis : {0, 1}) {
+    TestDisturbance z;
+    z.clip_channel = axis;
+    z.clip_level = 0.5;
+    const std::vector<Disturbance> found = FindDisturbances(Disturbed(z, 4));
+    ASSERT_EQ(found.size(), 1u) << "axis " << axis;
+    EXPECT_EQ(found[0].kind, DisturbanceKind::kClipping);
+    for (const std::string& c : found[0].channels) EXPECT_EQ(c[1], "xyz"[axis]) << c;
+    EXPECT_GT(found[0].excess, 1.0);
+    EXPECT_TRUE(found[0].bands_hz.empty());
+  }
+}
+
+TEST(Disturbance, TheFitDataWithoutAChannelKeepTheRestAndTheirResidues) {
+  FitData data = Shipped("measurements/droop_rein/frf.csv");
+  const FitData out = WithoutChannels(data, {"Hyx", "Hyy"});
+  ASSERT_EQ(out.num_channels(), data.num_channels() - 2);
+  for (const FitChannel& ch : out.channels) EXPECT_NE(ch.name[1], 'y');
+  ASSERT_EQ(out.modes.size(), data.modes.size());
+  for (size_t m = 0; m < out.modes.size(); ++m) {
+    ASSERT_EQ(out.modes[m].residues.size(), out.num_channels());
+    EXPECT_EQ(out.modes[m].residues[0], data.modes[m].residues[0]);          // Hxx
+    EXPECT_EQ(out.modes[m].residues.tail(1)[0], data.modes[m].residues[5]);  // Hzy
+  }
 }
 
 TEST(Disturbance, NoneInAnUndisturbedTest) {

@@ -310,9 +310,11 @@ TEST(Effects, AMissingMassStartsOnItsHostAndMayMoveAroundTheMachine) {
 // A tool of 2 % of the host's mass at P on two springs, x and y. Its starts are the hinted modes
 // above the band's middle (180 Hz; 41 Hz is not) and 70 % of the band's top, 175 Hz, which lies
 // within 10 % of 180 Hz: one start, k = 1 kg (2 pi 180)^2 on each axis.
-TEST(Effects, AToolModeHangsAMassOnSpringsAtPAndStartsHigh) {
+// Its springs start together at every hinted frequency and at 0.7 of the band's top: a tool mode
+// may sit anywhere in the band, in any lateral direction.
+TEST(Effects, AToolModeHangsAMassOnSpringsAtPAndStartsAtEveryHint) {
   EffectHints hints = BandHints();
-  hints.frequencies_hz = {41, 180};
+  hints.frequencies_hz = {41, 120};
   EffectCandidate c;
   ASSERT_TRUE(MakeEffect(TwoBodyMachine(), hints, EffectKind::kToolMode, "at P", &c));
   ASSERT_EQ(c.model.num_bodies(), 3);
@@ -328,10 +330,15 @@ TEST(Effects, AToolModeHangsAMassOnSpringsAtPAndStartsHigh) {
   EXPECT_EQ(c.model.dofs[3].body, 2);
   EXPECT_EQ(c.new_parameters, (std::vector<std::string>{"k_tool_x", "b_tool_x", "k_tool_y", "b_tool_y", "m_tool"}));
   EXPECT_EQ(c.extra_parameters, 5);
-  ASSERT_EQ(c.start_sets.size(), 1u);
-  ASSERT_EQ(c.start_sets[0].size(), 4u);
-  EXPECT_NEAR(c.start_sets[0][0].second, KAt(1, 180), 1e-12 * KAt(1, 180));
-  EXPECT_NEAR(c.start_sets[0][2].second, KAt(1, 180), 1e-12 * KAt(1, 180));
+  const std::vector<double> starts_hz = {41, 120, 0.7 * hints.band_hi_hz};
+  ASSERT_EQ(c.start_sets.size(), starts_hz.size());
+  for (size_t i = 0; i < starts_hz.size(); ++i) {
+    ASSERT_EQ(c.start_sets[i].size(), 4u);
+    EXPECT_EQ(c.start_sets[i][0].first, "k_tool_x");
+    EXPECT_EQ(c.start_sets[i][2].first, "k_tool_y");
+    EXPECT_NEAR(c.start_sets[i][0].second, KAt(1, starts_hz[i]), 1e-12 * KAt(1, starts_hz[i]));
+    EXPECT_NEAR(c.start_sets[i][2].second, KAt(1, starts_hz[i]), 1e-12 * KAt(1, starts_hz[i]));
+  }
 }
 
 TEST(Effects, TheObservationEffectsFreeWhatTheModelHasFixed) {

@@ -10,6 +10,14 @@
 // is the sensor noise (flat) plus the scatter of the blows (smooth, following the modes): a
 // forced line is a narrow peak of N at the same frequency for both excitation directions, away
 // from the measured modes, often with harmonics at 2f, 3f.
+//
+// An overloaded (clipped) response channel is not linear in the force: what the clipping cuts off
+// has a mean, so the channel's accelerance does not vanish at 0 Hz, and it is coherent with the
+// force (it grows with each blow), where sensor noise is not. A grounded machine's receptance
+// tends to its static compliance below its first mode; a clipped channel's rises as 1/f^2 there,
+// with high coherence, as no linear grounded structure's can. Such channels are set aside whole.
+// (A double hit that the load cell records and the force window keeps leaves H1 unbiased: the
+// FRFs do not show it, and it needs the time records.)
 #pragma once
 
 #include <string>
@@ -21,8 +29,9 @@ namespace identify {
 
 enum class DisturbanceKind {
   kForcedLine,  ///< a periodic vibration uncorrelated with the hammer, at f_hz (and harmonics)
+  kClipping,    ///< response channels not linear in the force (an overloaded sensor or amplifier)
 };
-const char* ToString(DisturbanceKind k);  ///< "forced_line"
+const char* ToString(DisturbanceKind k);  ///< "forced_line", "clipping"
 
 struct Disturbance {
   DisturbanceKind kind = DisturbanceKind::kForcedLine;
@@ -53,11 +62,21 @@ struct DisturbanceOptions {
   double mode_guard = 1.0;
   /// Lines each side of the line set aside from the fit (the exponential window's leakage).
   double set_aside_hz = 3.0;
+  /// A channel is clipped where, below half the first measured mode and over the lines whose
+  /// coherence is at least 0.5, its receptance falls with frequency by a log-log slope steeper than
+  /// this: a mass line (-2) rather than a static compliance (0).
+  double clipping_slope = -1.0;
 };
 
 /// The forced lines in `data` (needs its coherence; none found without it). `data.modes`, if
 /// attached, are the measured modes whose neighbourhoods are not searched.
 std::vector<Disturbance> FindDisturbances(const FitData& data, const DisturbanceOptions& options = {});
+
+/// The channels a disturbance spoils whole (clipping).
+std::vector<std::string> SpoiltChannels(const std::vector<Disturbance>& disturbances);
+
+/// `data` without the channels named.
+FitData WithoutChannels(const FitData& data, const std::vector<std::string>& names);
 
 /// The lines of `data` outside every disturbance's bands.
 std::vector<int> UndisturbedLines(const FitData& data, const std::vector<Disturbance>& disturbances);
