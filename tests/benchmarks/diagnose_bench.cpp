@@ -1,5 +1,7 @@
-// The diagnosis's cost (goal: one diagnosis of droop_rein in 10 s or less on this 2-core
-// machine, candidates refitted in parallel): the whole of `identify diagnose` without its output.
+// The diagnosis's cost (goal: one diagnosis in 10 s or less on this 2-core machine, candidates
+// refitted in parallel, on droop_rein and on every shipped effect set): the whole of
+// `identify diagnose` without its output. (The independent blind test, tests/blind, reports the
+// slowest tenth of its trials' diagnoses.)
 #include <benchmark/benchmark.h>
 
 #include "identify/diagnose/diagnose.hpp"
@@ -9,18 +11,41 @@
 namespace identify {
 namespace {
 
-void BM_DiagnoseDroopRein(benchmark::State& state) {
+void DiagnoseFile(benchmark::State& state, const std::string& measurement, int threads) {
   const ChainModel model = LoadChainModelOrThrow(IDENTIFY_SOURCE_DIR "/models/droop_rein.json");
   Diagnostics d;
-  auto read = ReadFrfFile(IDENTIFY_SOURCE_DIR "/measurements/droop_rein/frf.csv", &d);
+  auto read = ReadFrfFile(IDENTIFY_SOURCE_DIR "/measurements/" + measurement + "/frf.csv", &d);
   const FrfData measured = ToReceptance(ValueOrThrow(std::move(read), d));
   DiagnosisOptions options;
-  options.threads = static_cast<int>(state.range(0));
+  options.threads = threads;
   Diagnosis result;
   for (auto _ : state) result = DiagnoseMeasurement(model, measured, {}, options, nullptr);
   state.counters["candidates"] = static_cast<double>(result.candidates.size());
+  state.counters["effects"] = static_cast<double>(result.added.size());
   state.SetLabel(std::string("verdict ") + ToString(result.verdict));
 }
+
+void BM_DiagnoseDroopRein(benchmark::State& state) {
+  DiagnoseFile(state, "droop_rein", static_cast<int>(state.range(0)));
+}
+
+// Every shipped effect set, on both cores.
+void BM_DiagnoseEffectSet(benchmark::State& state, const char* set) {
+  DiagnoseFile(state, std::string("effects/") + set, 2);
+}
+#define IDENTIFY_EFFECT_SET(name) \
+  BENCHMARK_CAPTURE(BM_DiagnoseEffectSet, name, #name)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime()
+IDENTIFY_EFFECT_SET(extra_rotation);
+IDENTIFY_EFFECT_SET(extra_translation);
+IDENTIFY_EFFECT_SET(foundation);
+IDENTIFY_EFFECT_SET(gravity_stiffness);
+IDENTIFY_EFFECT_SET(gravity_stiffness_x1000);
+IDENTIFY_EFFECT_SET(hysteretic_damping);
+IDENTIFY_EFFECT_SET(joint_coupling);
+IDENTIFY_EFFECT_SET(missing_mass);
+IDENTIFY_EFFECT_SET(sensor_misalignment);
+IDENTIFY_EFFECT_SET(tool_mode);
+IDENTIFY_EFFECT_SET(window_bias);
 BENCHMARK(BM_DiagnoseDroopRein)
     ->Arg(1)
     ->Arg(2)
