@@ -21,13 +21,20 @@ namespace {
 
 using cd = std::complex<double>;
 
+// The standardised receptance residuals of a problem at x into *r; false where the model cannot be
+// evaluated there.
+bool ReceptanceResidualsAt(const IdentificationProblem& p, const Eigen::VectorXd& x, Eigen::VectorXd* r) {
+  FitWorkspace ws = p.MakeWorkspace();
+  if (!p.Evaluate(x, &ws)) return false;
+  r->resize(p.num_receptance_residuals());
+  p.ReceptanceResiduals(ws, r->data(), nullptr);
+  return true;
+}
+
 // Standardised receptance misfit of a problem at x (sum of squares), or +inf.
 double ReceptanceChi2(const IdentificationProblem& p, const Eigen::VectorXd& x) {
-  FitWorkspace ws = p.MakeWorkspace();
-  if (!p.Evaluate(x, &ws)) return std::numeric_limits<double>::infinity();
-  Eigen::VectorXd r(p.num_receptance_residuals());
-  p.ReceptanceResiduals(ws, r.data(), nullptr);
-  return r.squaredNorm();
+  Eigen::VectorXd r;
+  return ReceptanceResidualsAt(p, x, &r) ? r.squaredNorm() : std::numeric_limits<double>::infinity();
 }
 
 // The two folds of the held-out test: blocks of 8 lines (5 Hz at 0.625 Hz) alternating.
@@ -310,9 +317,8 @@ std::vector<EffectScore> AddEffects(const std::vector<EffectScore>& candidates, 
 // differ by their predictions' difference over the noise.
 Eigen::VectorXd Residuals(const ChainModel& fitted, const FitData& data) {
   const IdentificationProblem p(fitted, data, ObjectiveWeightsOf(data));
-  FitWorkspace ws = p.MakeWorkspace();
-  Eigen::VectorXd r = Eigen::VectorXd::Zero(p.num_receptance_residuals());
-  if (p.Evaluate(p.StartX(), &ws)) p.ReceptanceResiduals(ws, r.data(), nullptr);
+  Eigen::VectorXd r;
+  if (!ReceptanceResidualsAt(p, p.StartX(), &r)) r = Eigen::VectorXd::Zero(p.num_receptance_residuals());
   return r;
 }
 

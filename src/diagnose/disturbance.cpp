@@ -33,20 +33,28 @@ Eigen::MatrixXd LogIncoherentPower(const FitData& d) {
   return logn;
 }
 
-// log N minus its local level (the median around the line, the line's own neighbourhood left out):
-// how far each line stands out of its channel's incoherent power.
+// The median of value(k) over the level's lines around l (kLevelHalfWidth each side, the line's own
+// neighbourhood of kPeakHalfWidth left out); NaN with fewer than 4 of them.
+template <typename Value>
+double MedianAround(int lines, int l, const Value& value) {
+  thread_local std::vector<double> around;
+  around.clear();
+  for (int k = std::max(0, l - kLevelHalfWidth); k <= std::min(lines - 1, l + kLevelHalfWidth); ++k)
+    if (std::abs(k - l) > kPeakHalfWidth) around.push_back(value(k));
+  if (around.size() < 4) return std::numeric_limits<double>::quiet_NaN();
+  std::nth_element(around.begin(), around.begin() + static_cast<std::ptrdiff_t>(around.size() / 2), around.end());
+  return around[around.size() / 2];
+}
+
+// log N minus its local level (the median around the line): how far each line stands out of its
+// channel's incoherent power.
 Eigen::MatrixXd Excess(const Eigen::MatrixXd& logn) {
   const int L = static_cast<int>(logn.rows());
   Eigen::MatrixXd q = Eigen::MatrixXd::Zero(L, logn.cols());
-  std::vector<double> around;
   for (Eigen::Index c = 0; c < logn.cols(); ++c)
     for (int l = 0; l < L; ++l) {
-      around.clear();
-      for (int k = std::max(0, l - kLevelHalfWidth); k <= std::min(L - 1, l + kLevelHalfWidth); ++k)
-        if (std::abs(k - l) > kPeakHalfWidth) around.push_back(logn(k, c));
-      if (around.size() < 4) continue;
-      std::nth_element(around.begin(), around.begin() + static_cast<std::ptrdiff_t>(around.size() / 2), around.end());
-      q(l, c) = logn(l, c) - around[around.size() / 2];
+      const double level = MedianAround(L, l, [&](int k) { return logn(k, c); });
+      if (std::isfinite(level)) q(l, c) = logn(l, c) - level;
     }
   return q;
 }
@@ -61,15 +69,11 @@ constexpr double kMinLevelCoherence = 0.5;
 Eigen::MatrixXi Usable(const FitData& d) {
   const int L = d.num_lines();
   Eigen::MatrixXi use = Eigen::MatrixXi::Zero(L, d.num_channels());
-  std::vector<double> around;
-  for (int c = 0; c < d.num_channels(); ++c)
-    for (int l = 0; l < L; ++l) {
-      around.clear();
-      for (int k = std::max(0, l - kLevelHalfWidth); k <= std::min(L - 1, l + kLevelHalfWidth); ++k)
-        if (std::abs(k - l) > kPeakHalfWidth) around.push_back(d.channels[static_cast<size_t>(c)].coherence[k]);
-      std::nth_element(around.begin(), around.begin() + static_cast<std::ptrdiff_t>(around.size() / 2), around.end());
-      use(l, c) = around[around.size() / 2] >= kMinLevelCoherence;
-    }
+  for (int c = 0; c < d.num_channels(); ++c) {
+    const Eigen::VectorXd& coherence = d.channels[static_cast<size_t>(c)].coherence;
+    for (int l = 0; l < L; ++l)
+      use(l, c) = MedianAround(L, l, [&](int k) { return coherence[k]; }) >= kMinLevelCoherence;
+  }
   return use;
 }
 
