@@ -7,6 +7,7 @@
 #include <limits>
 #include <mutex>
 #include <numbers>
+#include <numeric>
 
 #include "fit/local_solvers.hpp"
 #include "identify/common/diagnostics.hpp"
@@ -94,10 +95,9 @@ struct Refit {
   double cost = std::numeric_limits<double>::infinity();
 };
 
-// Refits a candidate from the current fit: every start set of its new parameters, Levenberg-
-// Marquardt on the whole objective; the best.
-Refit RefitCandidate(const EffectCandidate& c, const FitData& data) {
-  const IdentificationProblem p(c.model, data, ObjectiveWeightsOf(data));
+// The start points of a candidate's refit: the current fit with each start set of its new
+// parameters (the current fit alone without start sets).
+std::vector<Eigen::VectorXd> StartPoints(const EffectCandidate& c, const IdentificationProblem& p) {
   std::vector<Eigen::VectorXd> starts;
   if (c.start_sets.empty()) starts.push_back(p.StartX());
   for (const auto& set : c.start_sets) {
@@ -108,48 +108,93 @@ Refit RefitCandidate(const EffectCandidate& c, const FitData& data) {
     }
     starts.push_back(p.XOf(v).cwiseMax(p.LowerX()).cwiseMin(p.UpperX()));
   }
-  // Some iterations from every start set tell which leads where; the best one is finished. Too
-  // few mislead: a missing mass that ends light and far off at a bound can then still look
-  // better than the start that ends near the truth.
-  Refit best;
-  for (const Eigen::VectorXd& x0 : starts) {
-    const internal::LocalResult r = internal::LevenbergMarquardt(p, x0, true, starts.size() > 1 ? 20 : 50);
-    if (r.cost < best.cost) best = {r.x, r.cost};
-  }
-  if (starts.size() > 1 && std::isfinite(best.cost)) {
-    const internal::LocalResult r = internal::LevenbergMarquardt(p, best.x, true, 50);
-    if (r.cost <= best.cost) best = {r.x, r.cost};
-  }
-  return best;
+  return starts;
 }
 
-EffectScore Score(const EffectCandidate& c, const FitData& data, const ModalEstimate& estimate,
-                  const GapBreakdown& gap0, double heldout_base, double noise, const DiagnosisOptions& options) {
+// A first look at a candidate: some Levenberg-Marquardt iterations from each start set, on every
+// third line (1.9 Hz apart on the reference test: two to three lines across the half-power band
+// of a mode with zeta = 0.03-0.08 at 40 Hz, and the measured modes enter its objective as well),
+// enough to tell which start leads where. Too few mislead: a missing mass that ends light
+// and far off at a bound can then still look better than the start that ends near the truth (a
+// heavier saddle needs about 20 iterations to be found). Its ends, best first; the best cost (of
+// the look's own lines) ranks the candidates worth a full refit.
+struct Look {
+  std::vector<Refit> ends;
+  double cost() const { return ends.empty() ? std::numeric_limits<double>::infinity() : ends.front().cost; }
+};
+constexpr int kLookStride = 3;
+constexpr int kLookIterations = 20;
+
+Look LookAt(const EffectCandidate& c, const FitData& data) {
+  std::vector<int> lines;
+  for (int l = 0; l < data.num_lines(); l += kLookStride) lines.push_back(l);
+  const FitData thinned = SelectLines(data, lines, true);
+  const IdentificationProblem p(c.model, thinned, ObjectiveWeightsOf(thinned));
+  Look look;
+  for (const Eigen::VectorXd& x0 : StartPoints(c, p)) {
+    const internal::LocalResult r = internal::LevenbergMarquardt(p, x0, true, kLookIterations);
+    if (std::isfinite(r.cost)) look.ends.push_back({r.x, r.cost});
+  }
+  std::sort(look.ends.begin(), look.ends.end(), [](const Refit& a, const Refit& b) { return a.cost < b.cost; });
+  return look;
+}
+
+// Refits a candidate from its look: the best end finished on every line, Levenberg-Marquardt on
+// the whole objective.
+Refit RefitCandidate(const EffectCandidate& c, const FitData& data, const Look& look) {
+  if (look.ends.empty()) return {};
+  const IdentificationProblem p(c.model, data, ObjectiveWeightsOf(data));
+  const internal::LocalResult r = internal::LevenbergMarquardt(p, look.ends.front().x, true, 50);
+  return {r.x, r.cost};
+}
+
+// A candidate at x (of its model's parameters): its place, the gap it leaves and what it would
+// need on held-out lines; not yet scored on them.
+EffectScore Placed(const EffectCandidate& c, const FitData& data, const Eigen::VectorXd& x,
+                   const ModalEstimate& estimate, const GapBreakdown& gap0, double noise,
+                   const DiagnosisOptions& options) {
   EffectScore s;
   s.kind = c.kind;
   s.location = c.location;
   s.extra_parameters = c.extra_parameters;
   s.gap_before = gap0.total;
-  const Refit r = RefitCandidate(c, data);
-  if (!std::isfinite(r.cost)) return s;
   const IdentificationProblem p(c.model, data, ObjectiveWeightsOf(data));
   s.ok = true;
-  s.x = r.x;
-  s.fitted = WithParameterValues(c.model, p.parameters(), p.Values(r.x));
+  s.x = x;
+  s.fitted = WithParameterValues(c.model, p.parameters(), p.Values(x));
   s.new_parameters = c.new_parameters;
-  s.gap_after = AnalyseGap(p, r.x, estimate).total;
+  s.gap_after = AnalyseGap(p, x, estimate).total;
   s.reduction = gap0.total > 0 ? (gap0.total - s.gap_after) / gap0.total : 0.0;
   s.threshold = options.significance * noise * (1.0 + std::max(0, c.extra_parameters));
   s.information = s.gap_after + std::log(std::max(2, gap0.residuals)) * noise * std::max(0, c.extra_parameters);
   s.evidence = c.evidence;
   s.mounts = c.mounts;
-  if (c.evidence != Evidence::kHeader && s.reduction < options.min_reduction) {
-    // It cannot count whatever its held-out misfit; the two held-out fits (most of a
-    // candidate's cost) are spared.
-    s.heldout = s.heldout_gain = std::numeric_limits<double>::quiet_NaN();
-    s.score = -std::numeric_limits<double>::infinity();
+  s.heldout = s.heldout_gain = std::numeric_limits<double>::quiet_NaN();
+  s.score = -std::numeric_limits<double>::infinity();
+  return s;
+}
+
+// A candidate left at its look's best end: ranked by the gap it leaves there, never significant.
+EffectScore Glanced(const EffectCandidate& c, const FitData& data, const Look& look, const ModalEstimate& estimate,
+                    const GapBreakdown& gap0, double noise, const DiagnosisOptions& options) {
+  if (look.ends.empty()) {
+    EffectScore s;
+    s.kind = c.kind, s.location = c.location, s.extra_parameters = c.extra_parameters, s.mounts = c.mounts;
     return s;
   }
+  EffectScore s = Placed(c, data, look.ends.front().x, estimate, gap0, noise, options);
+  s.refitted = false;
+  return s;
+}
+
+EffectScore Score(const EffectCandidate& c, const FitData& data, const Look& look, const ModalEstimate& estimate,
+                  const GapBreakdown& gap0, double heldout_base, double noise, const DiagnosisOptions& options) {
+  const Refit r = RefitCandidate(c, data, look);
+  if (!std::isfinite(r.cost)) return Glanced(c, data, Look{}, estimate, gap0, noise, options);
+  EffectScore s = Placed(c, data, r.x, estimate, gap0, noise, options);
+  // Below the least reduction it cannot count whatever its held-out misfit; the two held-out
+  // fits (most of a candidate's cost) are spared.
+  if (c.evidence != Evidence::kHeader && s.reduction < options.min_reduction) return s;
   s.heldout = HeldOut(s.fitted, data, nullptr);
   s.heldout_gain = heldout_base - s.heldout;
   s.score = s.heldout_gain - s.threshold;
@@ -167,7 +212,7 @@ EffectScore Score(const EffectCandidate& c, const FitData& data, const ModalEsti
 // And how much of the receptance it changes that the model without it could not (base: the
 // fitted model without it).
 void FillSize(const ChainModel& base, const FitData& data, const DiagnosisOptions& options, EffectScore* s) {
-  s->identifiable_size = IdentifiableDifference(base, s->fitted);
+  s->identifiable_size = IdentifiableDifference(base, s->fitted, 16, options.threads);
   const IdentificationProblem p(s->fitted, data, ObjectiveWeightsOf(data));
   const FitResult at = EvaluateAt(p, p.StartX(), true, options.fit);
   s->size.clear();
@@ -208,14 +253,53 @@ Baseline MeasureBaseline(const ChainModel& fitted, const FitData& data, const Mo
   return b;
 }
 
+// How many candidates are refitted in full: those whose looks end lowest (and, in the first
+// round, the lowest of each kind, so that every kind is judged by its best place).
+struct Survival {
+  int lowest = 6;
+  bool best_of_each_kind = true;
+};
+
+std::vector<bool> Survivors(const std::vector<EffectCandidate>& candidates, const std::vector<Look>& looks,
+                            const Survival& survival) {
+  std::vector<int> order(candidates.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+    return looks[static_cast<size_t>(a)].cost() < looks[static_cast<size_t>(b)].cost();
+  });
+  std::vector<bool> keep(candidates.size(), false);
+  std::vector<bool> kind_seen(kNumEffectKinds, false);
+  for (size_t rank = 0; rank < order.size(); ++rank) {
+    const auto i = static_cast<size_t>(order[rank]);
+    if (looks[i].ends.empty()) continue;
+    const auto kind = static_cast<size_t>(candidates[i].kind);
+    // A declared effect is a fact of the test: always judged in full.
+    keep[i] = static_cast<int>(rank) < survival.lowest || (survival.best_of_each_kind && !kind_seen[kind]) ||
+              candidates[i].evidence == Evidence::kHeader;
+    kind_seen[kind] = true;
+  }
+  return keep;
+}
+
+// Every candidate looked at, the survivors refitted and scored against `heldout` (the held-out
+// misfit of the model they are added to), the others left at their looks.
 std::vector<EffectScore> ScoreCandidates(const std::vector<EffectCandidate>& candidates, const FitData& data,
-                                         const ModalEstimate& estimate, const Baseline& base,
-                                         const DiagnosisOptions& options, Progress* progress) {
-  if (progress) progress->Start("effects", static_cast<int>(candidates.size()));
+                                         const ModalEstimate& estimate, const GapBreakdown& gap0, double heldout,
+                                         double noise, const Survival& survival, const DiagnosisOptions& options,
+                                         Progress* progress) {
+  const int n = static_cast<int>(candidates.size());
+  if (progress) progress->Start("effects", 2 * n);
+  std::vector<Look> looks(candidates.size());
+  ParallelFor(n, options.threads, [&](int i) {
+    looks[static_cast<size_t>(i)] = LookAt(candidates[static_cast<size_t>(i)], data);
+    if (progress) progress->Step();
+  });
+  const std::vector<bool> keep = Survivors(candidates, looks, survival);
   std::vector<EffectScore> scores(candidates.size());
-  ParallelFor(static_cast<int>(candidates.size()), options.threads, [&](int i) {
-    scores[static_cast<size_t>(i)] =
-        Score(candidates[static_cast<size_t>(i)], data, estimate, base.gap, base.heldout, base.noise, options);
+  ParallelFor(n, options.threads, [&](int i) {
+    const auto k = static_cast<size_t>(i);
+    scores[k] = keep[k] ? Score(candidates[k], data, looks[k], estimate, gap0, heldout, noise, options)
+                        : Glanced(candidates[k], data, looks[k], estimate, gap0, noise, options);
     if (progress) progress->Step();
   });
   if (progress) progress->Finish();
@@ -230,12 +314,11 @@ EffectScore GrowFoundation(EffectScore current, const Baseline& base, const Effe
     std::vector<std::string> grown;
     for (const char* m : {"tx", "ty", "tz", "rx", "ry", "rz"})
       if (current.mounts.find(m) == std::string::npos) grown.push_back(current.mounts + "+" + m);
-    std::vector<EffectScore> trial(grown.size());
-    ParallelFor(static_cast<int>(grown.size()), options.threads, [&](int i) {
-      EffectCandidate c;
-      if (MakeFoundation(base.fitted, hints, grown[static_cast<size_t>(i)], &c))
-        trial[static_cast<size_t>(i)] = Score(c, data, estimate, base.gap, base.heldout, base.noise, options);
-    });
+    std::vector<EffectCandidate> made;
+    for (const std::string& mounts : grown)
+      if (EffectCandidate c; MakeFoundation(base.fitted, hints, mounts, &c)) made.push_back(std::move(c));
+    const std::vector<EffectScore> trial =
+        ScoreCandidates(made, data, estimate, base.gap, base.heldout, base.noise, Survival{2, false}, options, nullptr);
     int pick = -1;
     for (size_t i = 0; i < trial.size(); ++i)
       if (trial[i].ok && trial[i].score > current.score &&
@@ -278,17 +361,16 @@ std::optional<EffectScore> NextEffect(const std::vector<EffectScore>& candidates
     if (static_cast<int>(tries.size()) < options.second_candidates && e.ok && !taken(e.kind) &&
         std::none_of(tries.begin(), tries.end(), [&](const EffectScore* t) { return t->kind == e.kind; }))
       tries.push_back(&e);
-  std::vector<EffectScore> next(tries.size());
-  ParallelFor(static_cast<int>(tries.size()), options.threads, [&](int i) {
-    const EffectScore& e = *tries[static_cast<size_t>(i)];
+  std::vector<EffectCandidate> made;
+  for (const EffectScore* e : tries) {
     EffectCandidate c;
-    const bool made = e.kind == EffectKind::kFoundation ? MakeFoundation(current.fitted, hints, e.mounts, &c)
-                                                        : MakeEffect(current.fitted, hints, e.kind, e.location, &c);
-    if (!made) return;
-    EffectScore s = Score(c, data, estimate, base.gap, current.heldout, base.noise, options);
-    s.gap_before = base.gap.total;
-    next[static_cast<size_t>(i)] = s;
-  });
+    if (e->kind == EffectKind::kFoundation ? MakeFoundation(current.fitted, hints, e->mounts, &c)
+                                           : MakeEffect(current.fitted, hints, e->kind, e->location, &c))
+      made.push_back(std::move(c));
+  }
+  std::vector<EffectScore> next = ScoreCandidates(made, data, estimate, base.gap, current.heldout, base.noise,
+                                                  Survival{3, false}, options, nullptr);
+  for (EffectScore& s : next) s.gap_before = base.gap.total;
   std::optional<EffectScore> best;
   for (auto& s : next)
     if (s.ok && s.significant && (!best || s.score > best->score)) best = s;
@@ -433,13 +515,12 @@ Diagnosis Diagnose(const ChainModel& model, const FitData& measured, const Modal
   out.gap = base.gap;
   out.heldout_base = base.heldout;
   const EffectHints hints = Hints(out.gap, data);
-  std::vector<EffectScore> scores =
-      ScoreCandidates(EnumerateEffects(base.fitted, hints, options.kinds), data, estimate, base, options, progress);
+  std::vector<EffectScore> scores = ScoreCandidates(EnumerateEffects(base.fitted, hints, options.kinds), data, estimate,
+                                                    base.gap, base.heldout, base.noise, Survival{}, options, progress);
   GrowBestFoundation(base, hints, data, estimate, options, &scores);
   std::sort(scores.begin(), scores.end(), Better);
   out.candidates = std::move(scores);
-  ParallelFor(std::min<int>(3, static_cast<int>(out.candidates.size())), options.threads,
-              [&](int i) { FillSize(base.fitted, data, options, &out.candidates[static_cast<size_t>(i)]); });
+  if (!out.candidates.empty()) FillSize(base.fitted, data, options, &out.candidates.front());
   out.added = AddEffects(out.candidates, base, data, estimate, options);
   NameEquivalents(out.candidates, base, data, options, &out.added);
   const ChainModel& accepted = out.added.empty() ? base.fitted : out.added.back().fitted;

@@ -192,44 +192,79 @@ constexpr int kMinLowLines = 4;  // lines below half the first mode needed to ju
 // cross channels, mostly) has a few coherent lines by chance, and no slope to speak of.
 constexpr double kCoherentShare = 0.75;
 
-// The log-log slope of |H| over the lines below f_max (by least squares) where at least
-// kCoherentShare of them have a coherence of kMinLevelCoherence or more, and the ratio of |H| at
-// the lowest line to the highest; NaN otherwise.
-std::pair<double, double> LowFrequencySlope(const FitData& d, const FitChannel& ch, double f_max) {
+// Standard errors above its estimate that a slope's bound lies: a few noisy lines' slope is not
+// taken for a trend (a dozen lines at coherence 0.6 scatter |H| by a factor of two).
+constexpr double kSlopeSigmas = 3.0;
+
+// The log-log slope of |H| (by least squares) over the lines below f_max whose coherence is
+// kMinLevelCoherence or more, where they are at least kCoherentShare of the lines there, plus
+// kSlopeSigmas of its standard error (from the scatter about the line); and the ratio of |H| at
+// the lowest of them to the highest; NaN otherwise. The incoherent lines do not count: the sensor
+// noise, divided by w^2 into a receptance, rises toward 0 Hz as clipping does.
+std::pair<double, double> LowFrequencySlopeBound(const FitData& d, const FitChannel& ch, double f_max) {
   std::vector<double> x, y;
-  int coherent = 0;
+  int lines = 0;
   for (int l = 0; l < d.num_lines() && d.f_hz[l] < f_max; ++l) {
-    coherent += ch.coherence[l] >= kMinLevelCoherence;
+    ++lines;
+    if (ch.coherence[l] < kMinLevelCoherence) continue;
     x.push_back(std::log(d.f_hz[l]));
     y.push_back(std::log(std::abs(ch.H[l]) + std::numeric_limits<double>::min()));
   }
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const double n = static_cast<double>(x.size());
-  if (static_cast<int>(x.size()) < kMinLowLines || coherent < kCoherentShare * n) return {nan, nan};
+  if (static_cast<int>(x.size()) < kMinLowLines || n < kCoherentShare * lines) return {nan, nan};
   double mx = 0, my = 0;
   for (size_t i = 0; i < x.size(); ++i) mx += x[i] / n, my += y[i] / n;
   double sxx = 0, sxy = 0;
   for (size_t i = 0; i < x.size(); ++i) sxx += (x[i] - mx) * (x[i] - mx), sxy += (x[i] - mx) * (y[i] - my);
-  return {sxx > 0 ? sxy / sxx : nan, std::exp(y.front() - y.back())};
+  if (!(sxx > 0)) return {nan, nan};
+  const double slope = sxy / sxx;
+  double scatter = 0;
+  for (size_t i = 0; i < x.size(); ++i) scatter += std::pow(y[i] - my - slope * (x[i] - mx), 2);
+  const double se = std::sqrt(scatter / (n - 2) / sxx);
+  return {slope + kSlopeSigmas * se, std::exp(y.front() - y.back())};
 }
 
-// The response axes with a channel whose receptance rises toward 0 Hz with high coherence, as one
+// Whether the channels of one response axis show a clipped sensor (`slopes`: their slopes' bounds,
+// LowFrequencySlopeBound): its driving-point channel (the response along the blow) falls toward
+// its first mode, which no linear passive structure's can
+// (its poles and zeros alternate, a pole first: below the first mode it only rises); an axis
+// without one (z, struck along x and y only) needs every channel judged to fall, at least two (a
+// cross channel falls into an antiresonance now and then).
+bool AxisClipped(const std::vector<const FitChannel*>& channels, const std::vector<double>& slopes, double limit) {
+  int judged = 0, falling = 0;
+  for (size_t i = 0; i < channels.size(); ++i) {
+    if (std::isnan(slopes[i])) continue;
+    if (channels[i]->response == channels[i]->excitation) return slopes[i] < limit;
+    ++judged, falling += slopes[i] < limit;
+  }
+  return judged >= 2 && falling == judged;
+}
+
+// The response axes whose receptance rises toward 0 Hz with high coherence (AxisClipped), as one
 // disturbance naming every channel of those axes: an overloaded sensor spoils all it measures.
 std::optional<Disturbance> FindClipping(const FitData& d, const DisturbanceOptions& o) {
   if (d.modes.empty()) return std::nullopt;
   double first = std::numeric_limits<double>::infinity();
   for (const MeasuredMode& m : d.modes) first = std::min(first, m.f_hz);
-  std::vector<int> axes;
-  std::vector<double> ratios;
-  for (const FitChannel& ch : d.channels) {
-    const auto [slope, ratio] = LowFrequencySlope(d, ch, 0.5 * first);
-    if (slope < o.clipping_slope) axes.push_back(ch.response), ratios.push_back(ratio);
-  }
-  if (axes.empty()) return std::nullopt;
   Disturbance clip;
   clip.kind = DisturbanceKind::kClipping;
-  for (const FitChannel& ch : d.channels)
-    if (std::find(axes.begin(), axes.end(), ch.response) != axes.end()) clip.channels.push_back(ch.name);
+  std::vector<double> ratios;
+  for (int axis = 0; axis < 3; ++axis) {
+    std::vector<const FitChannel*> channels;
+    std::vector<double> slopes, axis_ratios;
+    for (const FitChannel& ch : d.channels) {
+      if (ch.response != axis) continue;
+      const auto [slope, ratio] = LowFrequencySlopeBound(d, ch, 0.5 * first);
+      channels.push_back(&ch), slopes.push_back(slope), axis_ratios.push_back(ratio);
+    }
+    if (!AxisClipped(channels, slopes, o.clipping_slope)) continue;
+    for (size_t i = 0; i < channels.size(); ++i) {
+      clip.channels.push_back(channels[i]->name);
+      if (slopes[i] < o.clipping_slope) ratios.push_back(axis_ratios[i]);
+    }
+  }
+  if (clip.channels.empty()) return std::nullopt;
   std::sort(ratios.begin(), ratios.end());
   clip.excess = ratios[ratios.size() / 2];
   return clip;

@@ -49,7 +49,7 @@ double ReceptanceDifference(const ChainModel& reference, const ChainModel& other
   return den > 0 ? std::sqrt(num / den) : 0.0;
 }
 
-double IdentifiableDifference(const ChainModel& model, const ChainModel& truth, int starts) {
+double IdentifiableDifference(const ChainModel& model, const ChainModel& truth, int starts, int threads) {
   // The truth's noise-free observed receptances as fit data, every line with the same sigma (the
   // RMS of all of them), so that the fit's cost is the numerator of the normalised difference.
   FitData data;
@@ -106,7 +106,7 @@ double IdentifiableDifference(const ChainModel& model, const ChainModel& truth, 
   double best = ReceptanceDifference(model, truth);
   FitOptions options;
   options.starts = starts;
-  options.threads = 1;
+  options.threads = threads;
   const FitResult r = Identify(model, data, options, nullptr);
   if (r.ok()) best = std::min(best, ReceptanceDifference(truth, r.fitted_model));
   const ChainModel free_blows = WithFreeBlowDirections(model, data, options.blow_bound);

@@ -63,6 +63,7 @@ nlohmann::json EffectJson(const EffectScore& e) {
           {"information", e.information},
           {"significant", e.significant},
           {"fitted", e.ok},
+          {"refitted", e.refitted},
           {"size", size},
           {"identifiable_size", e.identifiable_size},
           {"share", e.share},
@@ -183,7 +184,8 @@ std::string DiagnosisText(const DiagnoseRun& run) {
   for (const auto& e : d.candidates) {
     if (!e.ok || shown >= 12) continue;
     ++shown;
-    const std::string gain = std::isfinite(e.heldout_gain) && e.threshold > 0
+    const std::string gain = !e.refitted ? std::string("look")
+                             : std::isfinite(e.heldout_gain) && e.threshold > 0
                                  ? fmt::format("{:.3g}", e.heldout_gain / e.threshold)
                                  : std::string("-");
     o += fmt::format("    {:<20} {:<28} {:>4} {:>10.4g} {:>9.1f}% {:>10} {}\n", EffectName(e.kind), e.location,
@@ -191,8 +193,8 @@ std::string DiagnosisText(const DiagnoseRun& run) {
   }
   o += fmt::format(
       "    ({} candidates tried; gain/need: held-out gain over the significance margin; -: removes too little of the "
-      "gap "
-      "to be scored on held-out lines)\n",
+      "gap to be scored on held-out lines; look: left after a first look at every other line, its gap there not "
+      "among the lowest)\n",
       d.candidates.size());
   if (!d.added.empty()) o += AddedEffectsText(d);
   o += fmt::format("\n4. verdict: {}\n  {}\n", ToString(d.verdict), VerdictSentence(d));

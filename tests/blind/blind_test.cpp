@@ -128,6 +128,19 @@ TEST(BlindEffectSize, RelativeRmsOfTheReceptances) {
   EXPECT_EQ(rest.substr(0, 7), "freq_hz");
 }
 
+TEST(BlindEffectSize, IdentifiableSizeIsTheFitsMisfitOnItsOwnLines) {
+  // The truth has a line (0.5 Hz) below the fit's band and a channel (Hyy) the fit lacks: neither
+  // counts. On the shared line and channel: |(3,4) - (3,5)| / |(3,4)| = 1/5.
+  const std::string truth =
+      "# format: frf-csv/1\nfreq_hz,Hxx_re,Hxx_im,Hyy_re,Hyy_im,coh_xx,coh_yy\n"
+      "0.5,9,9,9,9,1,1\n1.000,3,4,7,7,1,1\n";
+  const std::string fit =
+      "# format: identify-fit-frf/1\nfreq_hz,Hxx_meas_re,Hxx_meas_im,Hxx_fit_re,Hxx_fit_im,coh_Hxx\n"
+      "1,0,0,3,5,1\n";
+  EXPECT_NEAR(RelativeRmsMisfit(truth, fit), 1.0 / 5.0, 1e-15);
+  EXPECT_THROW(RelativeRmsMisfit(truth, "freq_hz,Hzz_fit_re,Hzz_fit_im\n1,0,0\n"), std::runtime_error);
+}
+
 TrialResult Scored(const std::string& cls, const json& truth, const json& diagnosis) {
   TrialResult t;
   t.cls = cls;

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <random>
 #include <set>
 #include <sstream>
@@ -44,6 +45,11 @@ std::string Quote(const std::string& s) {
   return q + "'";
 }
 
+/// The threads of each of the o.jobs trials run at once.
+int Threads(const BlindOptions& o) {
+  return std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / std::max(1, o.jobs));
+}
+
 /// `identify simulate` of `model` into `out`; throws with its message when it fails.
 void Simulate(const BlindOptions& o, const fs::path& dir, const std::string& model, const std::string& out,
               std::uint64_t seed, const std::vector<std::string>& extra) {
@@ -76,17 +82,41 @@ json DrawEffect(const std::string& cls, json* model, std::mt19937_64* rng, std::
 }
 
 /// The effect's size: both noise-free tests (no sensor noise, blows along their nominal directions).
-double EffectSize(const BlindOptions& o, const fs::path& dir, std::uint64_t seed, const std::vector<std::string>& sim) {
+/// And its identifiable size: the model (o.model, the structure without the effect) fitted by
+/// `identify` to a test with a tenth of the noise, its receptance against the noise-free one.
+void EffectSize(const BlindOptions& o, const fs::path& dir, std::uint64_t seed, const std::vector<std::string>& sim,
+                const std::string& header, TrialResult* t) {
   std::vector<std::string> clean = {"--noise", "0", "--blow-deviation", "0"};
   Simulate(o, dir, "base.json", "base_noise_free.csv", seed, clean);
   clean.insert(clean.end(), sim.begin(), sim.end());
   Simulate(o, dir, "model.json", "effect_noise_free.csv", seed, clean);
-  return RelativeRmsChange(ReadText(dir / "base_noise_free.csv"), ReadText(dir / "effect_noise_free.csv"));
+  const std::string effect = ReadText(dir / "effect_noise_free.csv");
+  t->effect_size = RelativeRmsChange(ReadText(dir / "base_noise_free.csv"), effect);
+  if (IsDisturbance(t->cls)) return;  // outside the model: nothing of it to take up
+  std::vector<std::string> quiet = {"--noise", "0.1", "--blow-deviation", "0"};
+  quiet.insert(quiet.end(), sim.begin(), sim.end());
+  Simulate(o, dir, "model.json", "effect_quiet.csv", seed + 1, quiet);
+  std::string data;  // the neutral header, as the diagnosis gets it: it declares no window
+  SplitHeader(ReadText(dir / "effect_quiet.csv"), &data);
+  WriteText(dir / "effect_quiet.csv", header + data);
+  const fs::path fit = dir / "size_fit";
+  const std::vector<std::string> args = {o.identify,
+                                         (fs::current_path() / o.model).string(),
+                                         (dir / "effect_quiet.csv").string(),
+                                         "-o",
+                                         fit.string(),
+                                         "--no-report",
+                                         "--nominal-blows",
+                                         "--threads",
+                                         std::to_string(Threads(o))};
+  if (RunCommand(args, "/dev/null", (dir / "size_fit.stderr").string()) != 0)
+    throw std::runtime_error("identify (the size's fit) failed: " + ReadText(dir / "size_fit.stderr"));
+  t->identifiable_size = RelativeRmsMisfit(effect, ReadText(fit / "frf_fit.csv"));
 }
 
 /// `identify diagnose` of the neutral FRF file, timed; its JSON document.
 json Diagnose(const BlindOptions& o, const fs::path& dir, TrialResult* t) {
-  const int threads = std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / std::max(1, o.jobs));
+  const int threads = Threads(o);
   std::vector<std::string> args = {o.identify,
                                    "diagnose",
                                    o.model,
@@ -157,6 +187,58 @@ double RelativeRmsChange(const std::string& a_csv, const std::string& b_csv) {
   return den > 0 ? std::sqrt(num / den) : 0.0;
 }
 
+namespace {
+
+/// The numeric table of a CSV text after its '#' lines: column names, rows.
+std::pair<std::vector<std::string>, std::vector<std::vector<double>>> ReadTable(const std::string& csv) {
+  std::string data;
+  SplitHeader(csv, &data);
+  std::istringstream in(data);
+  std::string line;
+  std::vector<std::string> names;
+  std::getline(in, line);
+  std::istringstream header(line);
+  for (std::string n; std::getline(header, n, ',');) names.push_back(n);
+  std::vector<std::vector<double>> rows;
+  while (std::getline(in, line)) {
+    std::istringstream cells(line);
+    std::vector<double> row;
+    for (std::string v; std::getline(cells, v, ',');) row.push_back(std::stod(v));
+    if (row.size() == names.size()) rows.push_back(std::move(row));
+  }
+  return {names, rows};
+}
+
+int Column(const std::vector<std::string>& names, const std::string& name) {
+  const auto it = std::find(names.begin(), names.end(), name);
+  return it == names.end() ? -1 : static_cast<int>(it - names.begin());
+}
+
+}  // namespace
+
+double RelativeRmsMisfit(const std::string& truth_csv, const std::string& fit_csv) {
+  const auto [tn, truth] = ReadTable(truth_csv);
+  const auto [fn, fit] = ReadTable(fit_csv);
+  std::map<long long, const std::vector<double>*> by_line;  // truth rows by frequency in mHz
+  for (const auto& row : truth) by_line[std::llround(1e3 * row[0])] = &row;
+  double num = 0, den = 0;
+  for (size_t c = 0; c < tn.size(); ++c) {
+    if (tn[c].size() <= 3 || tn[c].compare(tn[c].size() - 3, 3, "_re") != 0) continue;
+    const std::string name = tn[c].substr(0, tn[c].size() - 3);
+    const int fr = Column(fn, name + "_fit_re"), fi = Column(fn, name + "_fit_im"), ti = Column(tn, name + "_im");
+    if (fr < 0 || fi < 0 || ti < 0) continue;
+    for (const auto& row : fit) {
+      const auto it = by_line.find(std::llround(1e3 * row[0]));
+      if (it == by_line.end()) continue;
+      const double re = (*it->second)[c], im = (*it->second)[static_cast<size_t>(ti)];
+      const double dr = row[static_cast<size_t>(fr)] - re, di = row[static_cast<size_t>(fi)] - im;
+      num += dr * dr + di * di, den += re * re + im * im;
+    }
+  }
+  if (!(den > 0)) throw std::runtime_error("the size's fit and the noise-free test share no line or channel");
+  return std::sqrt(num / den);
+}
+
 TrialResult RunTrial(const BlindOptions& o, int index, const std::string& dir_name, const std::string& header) {
   TrialResult t;
   t.index = index;
@@ -174,7 +256,7 @@ TrialResult RunTrial(const BlindOptions& o, int index, const std::string& dir_na
     t.sim_seed = rng() % 1000000000 + 1;
     WriteText(dir / "model.json", model.dump(2) + "\n");
     Simulate(o, dir, "model.json", "simulated.csv", t.sim_seed, sim);
-    if (t.cls != "none") t.effect_size = EffectSize(o, dir, t.sim_seed, sim);
+    if (t.cls != "none") EffectSize(o, dir, t.sim_seed, sim, header, &t);
     std::string data;
     SplitHeader(ReadText(dir / "simulated.csv"), &data);
     WriteText(dir / "frf.csv", header + data);  // the neutral header: it names neither window nor effect

@@ -29,6 +29,11 @@ struct TrialResult {
   std::uint64_t sim_seed = 0;
   nlohmann::json truth;
   double effect_size = 0;  ///< relative RMS change of the noise-free receptance the effect causes
+  /// The part of it the model without the effect cannot take up: the relative RMS misfit of the
+  /// model (refitted by `identify`, nominal blows) to a near noise-free test of the machine with
+  /// the effect. An effect the joints' k and b absorb changes the receptance but is not there to
+  /// find. Negative when not measured (no-effect and disturbance trials).
+  double identifiable_size = -1;
   std::string verdict = "error";
   std::string answered = "error";  ///< the kind the diagnosis names (or its verdict)
   nlohmann::json answer;           ///< the diagnosis's verdict, effects and disturbances
@@ -54,6 +59,10 @@ std::string SplitHeader(const std::string& csv, std::string* rest);
 /// Relative RMS difference of the receptances of two frf-csv texts of the same lines and channels:
 /// sqrt(sum |Hb - Ha|^2 / sum |Ha|^2) over every channel and line.
 double RelativeRmsChange(const std::string& a_csv, const std::string& b_csv);
+
+/// Relative RMS misfit of a fit (an `identify` frf_fit.csv: <name>_fit_re/_im) to the receptances
+/// of an frf-csv text, over the fit's lines and channels: sqrt(sum |Hfit - H|^2 / sum |H|^2).
+double RelativeRmsMisfit(const std::string& truth_csv, const std::string& fit_csv);
 
 /// Runs a command; its exit status (-1 when it could not run).
 int RunCommand(const std::vector<std::string>& args, const std::string& stdout_path, const std::string& stderr_path);

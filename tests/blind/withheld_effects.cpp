@@ -67,8 +67,9 @@ std::vector<TrialResult> RunTrials(const BlindOptions& o, const fs::path& work, 
       const int d = ++done;
       if (progress) {
         const std::lock_guard<std::mutex> lock(print);
-        std::cerr << fmt::format("[{}/{}] trial {} {}: {} ({}), size {:.2g} %, {:.1f} s\n", d, o.trials, i, t.cls,
-                                 t.answered, t.correct ? "right" : "wrong", 100 * t.effect_size, t.seconds);
+        std::cerr << fmt::format("[{}/{}] trial {} {}: {} ({}), size {:.2g} % (identifiable {:.2g} %), {:.1f} s\n", d,
+                                 o.trials, i, t.cls, t.answered, t.correct ? "right" : "wrong", 100 * t.effect_size,
+                                 100 * t.identifiable_size, t.seconds);
       }
       results[static_cast<size_t>(i)] = std::move(t);
     }
@@ -80,7 +81,7 @@ std::vector<TrialResult> RunTrials(const BlindOptions& o, const fs::path& work, 
 }
 
 struct Summary {
-  std::map<std::string, Tally> by_class, by_size;
+  std::map<std::string, Tally> by_class, by_size, by_raw_size;
   Tally structural, pairs, disturbances, false_alarms, all;
   std::map<std::string, std::map<std::string, int>> confusion;
   std::vector<const TrialResult*> slowest;
@@ -103,7 +104,8 @@ Summary Summarise(const std::vector<TrialResult>& results) {
       add(&s.disturbances);
       continue;
     }
-    add(&s.by_size[SizeBin(t.effect_size)]);
+    add(&s.by_size[SizeBin(t.identifiable_size)]);
+    add(&s.by_raw_size[SizeBin(t.effect_size)]);
     add(t.cls == "pair" ? &s.pairs : &s.structural);
   }
   for (const auto& t : results) s.slowest.push_back(&t);
@@ -118,10 +120,13 @@ void PrintText(const BlindOptions& o, const Summary& s, const std::vector<TrialR
   std::cout << "\naccuracy per class (exact 95 % Clopper-Pearson interval):\n";
   for (const auto& c : AllClasses())
     if (s.by_class.count(c)) std::cout << fmt::format("  {:<20} {}\n", c, s.by_class.at(c).Text());
-  std::cout << "\naccuracy of the model effects (singles, window bias, pairs) per effect size (relative RMS change "
-               "of the noise-free receptance):\n";
+  std::cout << "\naccuracy of the model effects (singles, window bias, pairs) per identifiable size (relative RMS "
+               "misfit of the model without the effect, refitted, to the noise-free receptance with it):\n";
   for (const char* b : {"< 1 %", "1-3 %", ">= 3 %"})
     if (s.by_size.count(b)) std::cout << fmt::format("  {:<20} {}\n", b, s.by_size.at(b).Text());
+  std::cout << "per effect size (relative RMS change of the noise-free receptance, before any refit):\n";
+  for (const char* b : {"< 1 %", "1-3 %", ">= 3 %"})
+    if (s.by_raw_size.count(b)) std::cout << fmt::format("  {:<20} {}\n", b, s.by_raw_size.at(b).Text());
   std::cout << fmt::format("\n  {:<20} {}\n  {:<20} {}\n  {:<20} {}\n", "single effects", s.structural.Text(), "pairs",
                            s.pairs.Text(), "disturbances", s.disturbances.Text());
   std::cout << fmt::format("  {:<20} {} (here 'right' = false alarms)\n", "false alarms", s.false_alarms.Text());
@@ -137,8 +142,9 @@ void PrintText(const BlindOptions& o, const Summary& s, const std::vector<TrialR
     std::cout << fmt::format("  trial {:4d} {:<20} {:6.1f} s\n", t->index, t->cls, t->seconds);
   std::cout << "\ntrials:\n";
   for (const auto& t : results)
-    std::cout << fmt::format("  {:4d} {:<20} size {:7.3f} %  {:<12} {:<22} {}{}\n", t.index, t.cls, 100 * t.effect_size,
-                             t.verdict, t.answered, t.correct ? "right" : "wrong",
+    std::cout << fmt::format("  {:4d} {:<20} size {:7.3f} % identifiable {:7.3f} %  {:<12} {:<22} {}{}\n", t.index,
+                             t.cls, 100 * t.effect_size, 100 * t.identifiable_size, t.verdict, t.answered,
+                             t.correct ? "right" : "wrong",
                              t.error.empty() ? "" : "  error: " + t.error.substr(0, 200));
   if (s.errors) std::cout << fmt::format("\n{} trials failed to run (counted as wrong)\n", s.errors);
 }
@@ -146,7 +152,8 @@ void PrintText(const BlindOptions& o, const Summary& s, const std::vector<TrialR
 json SummaryJson(const BlindOptions& o, const Summary& s, const std::vector<TrialResult>& results) {
   json j = {{"format", "identify-blind/1"}, {"set", o.set}, {"trials", results.size()}, {"model", o.model}};
   for (const auto& [c, y] : s.by_class) j["by_class"][c] = y.Json();
-  for (const auto& [b, y] : s.by_size) j["by_size"][b] = y.Json();
+  for (const auto& [b, y] : s.by_size) j["by_identifiable_size"][b] = y.Json();
+  for (const auto& [b, y] : s.by_raw_size) j["by_size"][b] = y.Json();
   j["structural"] = s.structural.Json(), j["pairs"] = s.pairs.Json(), j["disturbances"] = s.disturbances.Json();
   j["false_alarms"] = s.false_alarms.Json(), j["all"] = s.all.Json();
   j["confusion"] = s.confusion;
@@ -159,6 +166,7 @@ json SummaryJson(const BlindOptions& o, const Summary& s, const std::vector<Tria
     j["results"].push_back({{"trial", t.index},
                             {"class", t.cls},
                             {"effect_size", t.effect_size},
+                            {"identifiable_size", t.identifiable_size},
                             {"verdict", t.verdict},
                             {"answered", t.answered},
                             {"correct", t.correct},
@@ -175,6 +183,7 @@ json AnswersJson(const BlindOptions& o, const std::vector<TrialResult>& results)
                             {"class", t.cls},
                             {"sim_seed", t.sim_seed},
                             {"effect_size", t.effect_size},
+                            {"identifiable_size", t.identifiable_size},
                             {"truth", t.truth}});
   return j;
 }

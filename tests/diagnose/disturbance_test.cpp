@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <fmt/format.h>
+#include <numbers>
 #include <string>
 
 #include "identify/estimation/modal_estimation.hpp"
@@ -82,6 +83,54 @@ TEST(Disturbance, AClippedAxisIsFoundInBothItsChannels) {
     EXPECT_GT(found[0].excess, 1.0);
     EXPECT_TRUE(found[0].bands_hz.empty());
   }
+}
+
+// The x axis's channels (Hxx driving point, Hxy cross) with the given magnitudes on the lines from
+// 16.25 Hz (0.625 Hz apart; below half a first mode at 46.6 Hz), then flat up to 53 Hz, at one
+// coherence.
+FitData LowBand(std::vector<double> hxx, std::vector<double> hxy, double coherence) {
+  FitData d;
+  const int n = 60;
+  hxx.resize(n, hxx.back()), hxy.resize(n, hxy.back());
+  d.f_hz = Eigen::VectorXd::LinSpaced(n, 16.25, 16.25 + 0.625 * (n - 1));
+  d.omega = 2 * std::numbers::pi * d.f_hz;
+  for (int c = 0; c < 2; ++c) {
+    FitChannel ch;
+    ch.name = c == 0 ? "Hxx" : "Hxy";
+    ch.response = 0;
+    ch.excitation = c;
+    ch.H = Eigen::Map<const Eigen::VectorXd>((c == 0 ? hxx : hxy).data(), n).cast<std::complex<double>>();
+    ch.sigma = Eigen::VectorXd::Constant(n, 1e-9);
+    ch.coherence = Eigen::VectorXd::Constant(n, coherence);
+    d.channels.push_back(ch);
+  }
+  MeasuredMode m;
+  m.f_hz = 46.6;
+  d.modes.push_back(m);
+  return d;
+}
+
+bool Clipped(const FitData& d) {
+  for (const Disturbance& z : FindDisturbances(d))
+    if (z.kind == DisturbanceKind::kClipping) return true;
+  return false;
+}
+
+TEST(Disturbance, ANoisyFallBelowTheFirstModeIsNoClipping) {
+  // A blind trial's driving-point receptance (forced line at 142 Hz, no clipping) at coherence
+  // 0.55-0.8: its least-squares slope is -1.26, its scatter a factor of two.
+  const std::vector<double> noisy = {2.14e-08, 8.78e-09, 1.47e-08, 1.22e-08, 8.63e-09, 1.07e-08,
+                                     1.24e-08, 1.23e-08, 9.93e-09, 1.45e-08, 4.26e-09, 1.38e-08};
+  const std::vector<double> flat(noisy.size(), 1e-8);
+  EXPECT_FALSE(Clipped(LowBand(noisy, flat, 0.6)));
+  // The same lines falling cleanly as 1/f^2 (a clipped sensor's mean, integrated twice): clipped.
+  std::vector<double> mass_line;
+  for (int l = 0; l < 12; ++l) mass_line.push_back(1e-8 * std::pow(16.25 / (16.25 + 0.625 * l), 2));
+  EXPECT_TRUE(Clipped(LowBand(mass_line, flat, 0.99)));
+  // A cross channel falling into an antiresonance while the driving point rises: not clipped.
+  std::vector<double> rising;
+  for (int l = 0; l < 12; ++l) rising.push_back(1e-8 * (1 + 0.02 * l));
+  EXPECT_FALSE(Clipped(LowBand(rising, mass_line, 0.99)));
 }
 
 TEST(Disturbance, TheFitDataWithoutAChannelKeepTheRestAndTheirResidues) {

@@ -96,7 +96,7 @@ double ReceptanceDifference(const ChainModel& reference, const ChainModel& other
 /// An effect that shifts a mode the model's own stiffnesses can shift back, or a spring in
 /// series with a compliant joint about the same axis, is large in ReceptanceDifference and nil
 /// here: no data can tell it from the model with other parameter values.
-double IdentifiableDifference(const ChainModel& model, const ChainModel& truth, int starts = 16);
+double IdentifiableDifference(const ChainModel& model, const ChainModel& truth, int starts = 16, int threads = 1);
 
 /// One candidate effect after its refit.
 struct EffectScore {
@@ -127,6 +127,9 @@ struct EffectScore {
   ChainModel fitted;  ///< the extended model at its fitted values
   Eigen::VectorXd x;
   bool ok = false;
+  /// Refitted in full and scored on held-out lines; false: left at the end of its first look
+  /// (a few iterations from each start set), as its gap there was not among the lowest.
+  bool refitted = true;
   /// Added effects only: the share of the base gap it removes on top of the effects added before it.
   double share = 0;
   /// Added effects only: candidates that are the same physics under another name ("kind (location)"):

@@ -15,7 +15,9 @@
 // has a mean, so the channel's accelerance does not vanish at 0 Hz, and it is coherent with the
 // force (it grows with each blow), where sensor noise is not. A grounded machine's receptance
 // tends to its static compliance below its first mode; a clipped channel's rises as 1/f^2 there,
-// with high coherence, as no linear grounded structure's can. Such channels are set aside whole.
+// with high coherence. The driving-point channel tells: its poles and zeros alternate, a pole
+// first, so below the first mode it can only rise with frequency, where a cross channel may fall
+// into an antiresonance. Such channels are set aside whole, every channel of the sensor's axis.
 // (A double hit that the load cell records and the force window keeps leaves H1 unbiased: the
 // FRFs do not show it, and it needs the time records.)
 #pragma once
@@ -62,9 +64,10 @@ struct DisturbanceOptions {
   double mode_guard = 1.0;
   /// Lines each side of the line set aside from the fit (the exponential window's leakage).
   double set_aside_hz = 3.0;
-  /// A channel is clipped where, below half the first measured mode and over the lines whose
-  /// coherence is at least 0.5, its receptance falls with frequency by a log-log slope steeper than
-  /// this: a mass line (-2) rather than a static compliance (0).
+  /// A response axis is clipped where, below half the first measured mode and over the lines whose
+  /// coherence is at least 0.5, its driving-point receptance (or, without one, every channel's of
+  /// that axis, at least two) falls with frequency by a log-log slope steeper than this: a mass
+  /// line (-2) rather than a static compliance (0).
   double clipping_slope = -1.0;
 };
 
