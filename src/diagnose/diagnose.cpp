@@ -93,19 +93,23 @@ EffectHints Hints(const GapBreakdown& gap, const FitData& data) {
 struct Refit {
   Eigen::VectorXd x;
   double cost = std::numeric_limits<double>::infinity();
+  bool other_optimum = false;  // started from the base fit's other optimum
 };
 
-// The start points of a candidate's refit: the current fit with each start set of its new
-// parameters (the current fit alone without start sets).
-std::vector<Eigen::VectorXd> StartPoints(const EffectCandidate& c, const IdentificationProblem& p) {
+using NamedValues = std::vector<std::pair<std::string, double>>;
+
+// The start points of a candidate's refit: the current fit (or, with `base`, the machine's
+// parameters at those values instead) with each start set of its new parameters (without start
+// sets, that alone).
+std::vector<Eigen::VectorXd> StartPoints(const EffectCandidate& c, const IdentificationProblem& p,
+                                         const NamedValues* base) {
+  const std::vector<NamedValues> sets = c.start_sets.empty() ? std::vector<NamedValues>(1) : c.start_sets;
   std::vector<Eigen::VectorXd> starts;
-  if (c.start_sets.empty()) starts.push_back(p.StartX());
-  for (const auto& set : c.start_sets) {
+  for (const NamedValues& set : sets) {
     Eigen::VectorXd v = StartValues(p.parameters());
-    for (const auto& [name, value] : set) {
-      const int i = FindParameter(p.parameters(), name);
-      if (i >= 0) v[i] = value;
-    }
+    for (const NamedValues* values : {base, &set})
+      for (const auto& [name, value] : values ? *values : NamedValues{})
+        if (const int i = FindParameter(p.parameters(), name); i >= 0) v[i] = value;
     starts.push_back(p.XOf(v).cwiseMax(p.LowerX()).cwiseMin(p.UpperX()));
   }
   return starts;
@@ -125,15 +129,15 @@ struct Look {
 constexpr int kLookStride = 3;
 constexpr int kLookIterations = 20;
 
-Look LookAt(const EffectCandidate& c, const FitData& data) {
+Look LookAt(const EffectCandidate& c, const FitData& data, const NamedValues* base = nullptr) {
   std::vector<int> lines;
   for (int l = 0; l < data.num_lines(); l += kLookStride) lines.push_back(l);
   const FitData thinned = SelectLines(data, lines, true);
   const IdentificationProblem p(c.model, thinned, ObjectiveWeightsOf(thinned));
   Look look;
-  for (const Eigen::VectorXd& x0 : StartPoints(c, p)) {
+  for (const Eigen::VectorXd& x0 : StartPoints(c, p, base)) {
     const internal::LocalResult r = internal::LevenbergMarquardt(p, x0, true, kLookIterations);
-    if (std::isfinite(r.cost)) look.ends.push_back({r.x, r.cost});
+    if (std::isfinite(r.cost)) look.ends.push_back({r.x, r.cost, base != nullptr});
   }
   std::sort(look.ends.begin(), look.ends.end(), [](const Refit& a, const Refit& b) { return a.cost < b.cost; });
   return look;
@@ -145,7 +149,7 @@ Refit RefitCandidate(const EffectCandidate& c, const FitData& data, const Look& 
   if (look.ends.empty()) return {};
   const IdentificationProblem p(c.model, data, ObjectiveWeightsOf(data));
   const internal::LocalResult r = internal::LevenbergMarquardt(p, look.ends.front().x, true, 50);
-  return {r.x, r.cost};
+  return {r.x, r.cost, look.ends.front().other_optimum};
 }
 
 // A candidate at x (of its model's parameters): its place, the gap it leaves and what it would
@@ -187,11 +191,21 @@ EffectScore Glanced(const EffectCandidate& c, const FitData& data, const Look& l
   return s;
 }
 
-EffectScore Score(const EffectCandidate& c, const FitData& data, const Look& look, const ModalEstimate& estimate,
-                  const GapBreakdown& gap0, double heldout_base, double noise, const DiagnosisOptions& options) {
+// A candidate refitted in full and scored on held-out lines. With `other_optimum` (the base fit's
+// other optimum, if it had one) it is looked at from there too, and refitted from the better end:
+// an effect the best optimum has taken up in the wrong parameters may be clear from the other.
+EffectScore Score(const EffectCandidate& c, const FitData& data, Look look, const ModalEstimate& estimate,
+                  const GapBreakdown& gap0, double heldout_base, double noise, const NamedValues* other_optimum,
+                  const DiagnosisOptions& options) {
+  if (other_optimum && !other_optimum->empty()) {
+    const Look other = LookAt(c, data, other_optimum);
+    look.ends.insert(look.ends.end(), other.ends.begin(), other.ends.end());
+    std::sort(look.ends.begin(), look.ends.end(), [](const Refit& a, const Refit& b) { return a.cost < b.cost; });
+  }
   const Refit r = RefitCandidate(c, data, look);
   if (!std::isfinite(r.cost)) return Glanced(c, data, Look{}, estimate, gap0, noise, options);
   EffectScore s = Placed(c, data, r.x, estimate, gap0, noise, options);
+  s.from_other_optimum = r.other_optimum;
   // Below the least reduction it cannot count whatever its held-out misfit; the two held-out
   // fits (most of a candidate's cost) are spared.
   if (c.evidence != Evidence::kHeader && s.reduction < options.min_reduction) return s;
@@ -239,12 +253,28 @@ struct Baseline {
   ChainModel fitted;
   GapBreakdown gap;
   double heldout = 0;
-  double noise = 0;  // the held-out misfit's mean square per residual: its noise scale
+  double noise = 0;           // the held-out misfit's mean square per residual: its noise scale
+  NamedValues other_optimum;  // the machine's parameters at the base fit's other optimum (if any)
 };
 
-Baseline MeasureBaseline(const ChainModel& fitted, const FitData& data, const ModalEstimate& estimate) {
+// The base fit's other optimum (model: the model it was fitted from), the machine's parameters
+// only (the blows' tilts stay those of the best).
+NamedValues OtherOptimum(const FitResult& fit, const ChainModel& model) {
+  NamedValues out;
+  if (!fit.alternative) return out;
+  const std::vector<ParameterInfo> params = ListParameters(model);
+  for (size_t i = 0; i < params.size() && i < static_cast<size_t>(fit.alternative->second.size()); ++i)
+    if (params[i].kind != ParameterKind::kBlowAngle)
+      out.emplace_back(params[i].name, fit.alternative->second[static_cast<Eigen::Index>(i)]);
+  return out;
+}
+
+Baseline MeasureBaseline(const FitResult& fit, const ChainModel& model, const FitData& data,
+                         const ModalEstimate& estimate) {
+  const ChainModel& fitted = fit.fitted_model;
   Baseline b;
   b.fitted = fitted;
+  b.other_optimum = OtherOptimum(fit, model);
   const IdentificationProblem p0(fitted, data, ObjectiveWeightsOf(data));
   b.gap = AnalyseGap(p0, p0.StartX(), estimate);
   int heldout_residuals = 0;
@@ -253,29 +283,34 @@ Baseline MeasureBaseline(const ChainModel& fitted, const FitData& data, const Mo
   return b;
 }
 
-// How many candidates are refitted in full: those whose looks end lowest (and, in the first
-// round, the lowest of each kind, so that every kind is judged by its best place).
+// Which candidates are refitted in full: those whose looks end lowest (and, in the first round,
+// the lowest of each kind, so that every kind is judged by its best place); and which of them
+// from the base fit's other optimum as well (the lowest few, where the base fit had one).
 struct Survival {
   int lowest = 6;
   bool best_of_each_kind = true;
+  const NamedValues* other_optimum = nullptr;
+  int from_other_optimum = 3;
 };
 
-std::vector<bool> Survivors(const std::vector<EffectCandidate>& candidates, const std::vector<Look>& looks,
-                            const Survival& survival) {
+// For each candidate: its rank among the survivors by its look's cost, -1 if not one.
+std::vector<int> Survivors(const std::vector<EffectCandidate>& candidates, const std::vector<Look>& looks,
+                           const Survival& survival) {
   std::vector<int> order(candidates.size());
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
     return looks[static_cast<size_t>(a)].cost() < looks[static_cast<size_t>(b)].cost();
   });
-  std::vector<bool> keep(candidates.size(), false);
+  std::vector<int> keep(candidates.size(), -1);
   std::vector<bool> kind_seen(kNumEffectKinds, false);
   for (size_t rank = 0; rank < order.size(); ++rank) {
     const auto i = static_cast<size_t>(order[rank]);
     if (looks[i].ends.empty()) continue;
     const auto kind = static_cast<size_t>(candidates[i].kind);
     // A declared effect is a fact of the test: always judged in full.
-    keep[i] = static_cast<int>(rank) < survival.lowest || (survival.best_of_each_kind && !kind_seen[kind]) ||
-              candidates[i].evidence == Evidence::kHeader;
+    if (static_cast<int>(rank) < survival.lowest || (survival.best_of_each_kind && !kind_seen[kind]) ||
+        candidates[i].evidence == Evidence::kHeader)
+      keep[i] = static_cast<int>(rank);
     kind_seen[kind] = true;
   }
   return keep;
@@ -294,12 +329,13 @@ std::vector<EffectScore> ScoreCandidates(const std::vector<EffectCandidate>& can
     looks[static_cast<size_t>(i)] = LookAt(candidates[static_cast<size_t>(i)], data);
     if (progress) progress->Step();
   });
-  const std::vector<bool> keep = Survivors(candidates, looks, survival);
+  const std::vector<int> rank = Survivors(candidates, looks, survival);
   std::vector<EffectScore> scores(candidates.size());
   ParallelFor(n, options.threads, [&](int i) {
     const auto k = static_cast<size_t>(i);
-    scores[k] = keep[k] ? Score(candidates[k], data, looks[k], estimate, gap0, heldout, noise, options)
-                        : Glanced(candidates[k], data, looks[k], estimate, gap0, noise, options);
+    const NamedValues* other = rank[k] < survival.from_other_optimum ? survival.other_optimum : nullptr;
+    scores[k] = rank[k] >= 0 ? Score(candidates[k], data, looks[k], estimate, gap0, heldout, noise, other, options)
+                             : Glanced(candidates[k], data, looks[k], estimate, gap0, noise, options);
     if (progress) progress->Step();
   });
   if (progress) progress->Finish();
@@ -511,12 +547,13 @@ Diagnosis Diagnose(const ChainModel& model, const FitData& measured, const Modal
     return out;
   }
   if (!out.disturbances.empty()) out.disturbance_fit_shift = FitShift(out.base, measured);
-  const Baseline base = MeasureBaseline(out.base.fitted_model, data, estimate);
+  const Baseline base = MeasureBaseline(out.base, model, data, estimate);
   out.gap = base.gap;
   out.heldout_base = base.heldout;
   const EffectHints hints = Hints(out.gap, data);
-  std::vector<EffectScore> scores = ScoreCandidates(EnumerateEffects(base.fitted, hints, options.kinds), data, estimate,
-                                                    base.gap, base.heldout, base.noise, Survival{}, options, progress);
+  std::vector<EffectScore> scores =
+      ScoreCandidates(EnumerateEffects(base.fitted, hints, options.kinds), data, estimate, base.gap, base.heldout,
+                      base.noise, Survival{6, true, &base.other_optimum}, options, progress);
   GrowBestFoundation(base, hints, data, estimate, options, &scores);
   std::sort(scores.begin(), scores.end(), Better);
   out.candidates = std::move(scores);

@@ -64,6 +64,7 @@ nlohmann::json EffectJson(const EffectScore& e) {
           {"significant", e.significant},
           {"fitted", e.ok},
           {"refitted", e.refitted},
+          {"from_other_optimum", e.from_other_optimum},
           {"size", size},
           {"identifiable_size", e.identifiable_size},
           {"share", e.share},

@@ -130,6 +130,9 @@ struct EffectScore {
   /// Refitted in full and scored on held-out lines; false: left at the end of its first look
   /// (a few iterations from each start set), as its gap there was not among the lowest.
   bool refitted = true;
+  /// Refitted from the base fit's other optimum (its machine parameters there, not at the best):
+  /// the effect reads better from there.
+  bool from_other_optimum = false;
   /// Added effects only: the share of the base gap it removes on top of the effects added before it.
   double share = 0;
   /// Added effects only: candidates that are the same physics under another name ("kind (location)"):
