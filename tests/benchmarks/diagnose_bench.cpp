@@ -1,8 +1,13 @@
 // The diagnosis's cost (goal: one diagnosis in 10 s or less on this 2-core machine, candidates
 // refitted in parallel, on droop_rein and on every shipped effect set): the whole of
-// `identify diagnose` without its output. (The independent blind test, tests/blind, reports the
-// slowest tenth of its trials' diagnoses.)
+// `identify diagnose` without its output. And any FRF files listed, one per line, in the file that
+// IDENTIFY_BENCH_FRF_LIST names: the independent blind test (tests/blind) writes the slowest tenth
+// of its trials' files to slowest.txt (with --keep), BM_DiagnoseFile/<path> each.
 #include <benchmark/benchmark.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <string>
 
 #include "identify/diagnose/diagnose.hpp"
 #include "identify/measurement/frf_file.hpp"
@@ -11,10 +16,10 @@
 namespace identify {
 namespace {
 
-void DiagnoseFile(benchmark::State& state, const std::string& measurement, int threads) {
+void DiagnosePath(benchmark::State& state, const std::string& path, int threads) {
   const ChainModel model = LoadChainModelOrThrow(IDENTIFY_SOURCE_DIR "/models/droop_rein.json");
   Diagnostics d;
-  auto read = ReadFrfFile(IDENTIFY_SOURCE_DIR "/measurements/" + measurement + "/frf.csv", &d);
+  auto read = ReadFrfFile(path, &d);
   const FrfData measured = ToReceptance(ValueOrThrow(std::move(read), d));
   DiagnosisOptions options;
   options.threads = threads;
@@ -24,6 +29,28 @@ void DiagnoseFile(benchmark::State& state, const std::string& measurement, int t
   state.counters["effects"] = static_cast<double>(result.added.size());
   state.SetLabel(std::string("verdict ") + ToString(result.verdict));
 }
+
+void DiagnoseFile(benchmark::State& state, const std::string& measurement, int threads) {
+  DiagnosePath(state, IDENTIFY_SOURCE_DIR "/measurements/" + measurement + "/frf.csv", threads);
+}
+
+// The files of IDENTIFY_BENCH_FRF_LIST, registered before main runs.
+const int kListedFiles = [] {
+  const char* list = std::getenv("IDENTIFY_BENCH_FRF_LIST");
+  if (!list) return 0;
+  std::ifstream in(list);
+  int n = 0;
+  for (std::string path; std::getline(in, path);) {
+    if (path.empty()) continue;
+    benchmark::RegisterBenchmark(("BM_DiagnoseFile/" + path).c_str(),
+                                 [path](benchmark::State& state) { DiagnosePath(state, path, 2); })
+        ->Unit(benchmark::kSecond)
+        ->Iterations(1)
+        ->UseRealTime();
+    ++n;
+  }
+  return n;
+}();
 
 void BM_DiagnoseDroopRein(benchmark::State& state) {
   DiagnoseFile(state, "droop_rein", static_cast<int>(state.range(0)));

@@ -16,6 +16,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <thread>
+#include <tuple>
 
 #include "blind/model_edits.hpp"
 
@@ -62,14 +63,23 @@ void Simulate(const BlindOptions& o, const fs::path& dir, const std::string& mod
 }
 
 /// The withheld effect drawn for the class: model edits, simulate options, the truth.
-json DrawEffect(const std::string& cls, json* model, std::mt19937_64* rng, std::vector<std::string>* sim) {
+json DrawEffect(const std::string& cls, json* model, std::mt19937_64* rng, std::vector<std::string>* sim,
+                std::vector<json>* part_models) {
   const auto& structural = StructuralClasses();
   if (cls == "pair") {
+    part_models->resize(2);
     const size_t a = std::uniform_int_distribution<size_t>(0, structural.size() - 1)(*rng);
     size_t b = std::uniform_int_distribution<size_t>(0, structural.size() - 2)(*rng);
     if (b >= a) ++b;
+    // Each part alone as well (the same draws on the base), for its own size.
+    const json base = *model;
+    std::mt19937_64 rng_a = *rng;
     json parts = json::array({AddStructuralEffect(structural[a], model, rng)});
+    std::mt19937_64 rng_b = *rng;
     parts.push_back(AddStructuralEffect(structural[b], model, rng));
+    (*part_models)[0] = base, (*part_models)[1] = base;
+    AddStructuralEffect(structural[a], &(*part_models)[0], &rng_a);
+    AddStructuralEffect(structural[b], &(*part_models)[1], &rng_b);
     return {{"kind", "pair"}, {"kinds", {structural[a], structural[b]}}, {"parts", parts}};
   }
   for (const auto& s : structural)
@@ -81,37 +91,52 @@ json DrawEffect(const std::string& cls, json* model, std::mt19937_64* rng, std::
   return truth;
 }
 
-/// The effect's size: both noise-free tests (no sensor noise, blows along their nominal directions).
-/// And its identifiable size: the model (o.model, the structure without the effect) fitted by
-/// `identify` to a test with a tenth of the noise, its receptance against the noise-free one.
-void EffectSize(const BlindOptions& o, const fs::path& dir, std::uint64_t seed, const std::vector<std::string>& sim,
-                const std::string& header, TrialResult* t) {
+/// The size of the effect in `model` (a model file in dir; `tag` names its files): the relative RMS
+/// change of the noise-free receptance against the base's (base_noise_free.csv, no sensor noise,
+/// blows along their nominal directions), and, unless a disturbance, its identifiable size: the
+/// model (o.model, the structure without the effect) fitted by `identify` to a test with a tenth
+/// of the noise, its misfit to the noise-free receptance; at most the change itself (the base's
+/// true k and b take up no less than that, where the fit's weighted objective may stop short).
+std::pair<double, double> SizeOf(const BlindOptions& o, const fs::path& dir, const std::string& model,
+                                 const std::string& tag, std::uint64_t seed, const std::vector<std::string>& sim,
+                                 const std::string& header, bool disturbance) {
   std::vector<std::string> clean = {"--noise", "0", "--blow-deviation", "0"};
-  Simulate(o, dir, "base.json", "base_noise_free.csv", seed, clean);
   clean.insert(clean.end(), sim.begin(), sim.end());
-  Simulate(o, dir, "model.json", "effect_noise_free.csv", seed, clean);
-  const std::string effect = ReadText(dir / "effect_noise_free.csv");
-  t->effect_size = RelativeRmsChange(ReadText(dir / "base_noise_free.csv"), effect);
-  if (IsDisturbance(t->cls)) return;  // outside the model: nothing of it to take up
+  Simulate(o, dir, model, tag + "_noise_free.csv", seed, clean);
+  const std::string effect = ReadText(dir / (tag + "_noise_free.csv"));
+  const double raw = RelativeRmsChange(ReadText(dir / "base_noise_free.csv"), effect);
+  if (disturbance) return {raw, -1.0};  // outside the model: nothing of it to take up
   std::vector<std::string> quiet = {"--noise", "0.1", "--blow-deviation", "0"};
   quiet.insert(quiet.end(), sim.begin(), sim.end());
-  Simulate(o, dir, "model.json", "effect_quiet.csv", seed + 1, quiet);
+  Simulate(o, dir, model, tag + "_quiet.csv", seed + 1, quiet);
   std::string data;  // the neutral header, as the diagnosis gets it: it declares no window
-  SplitHeader(ReadText(dir / "effect_quiet.csv"), &data);
-  WriteText(dir / "effect_quiet.csv", header + data);
-  const fs::path fit = dir / "size_fit";
+  SplitHeader(ReadText(dir / (tag + "_quiet.csv")), &data);
+  WriteText(dir / (tag + "_quiet.csv"), header + data);
+  const fs::path fit = dir / (tag + "_size_fit");
   const std::vector<std::string> args = {o.identify,
                                          (fs::current_path() / o.model).string(),
-                                         (dir / "effect_quiet.csv").string(),
+                                         (dir / (tag + "_quiet.csv")).string(),
                                          "-o",
                                          fit.string(),
                                          "--no-report",
                                          "--nominal-blows",
                                          "--threads",
                                          std::to_string(Threads(o))};
-  if (RunCommand(args, "/dev/null", (dir / "size_fit.stderr").string()) != 0)
-    throw std::runtime_error("identify (the size's fit) failed: " + ReadText(dir / "size_fit.stderr"));
-  t->identifiable_size = RelativeRmsMisfit(effect, ReadText(fit / "frf_fit.csv"));
+  const std::string err = (dir / (tag + "_size_fit.stderr")).string();
+  if (RunCommand(args, "/dev/null", err) != 0)
+    throw std::runtime_error("identify (the size's fit) failed: " + ReadText(err));
+  return {raw, std::min(raw, RelativeRmsMisfit(effect, ReadText(fit / "frf_fit.csv")))};
+}
+
+/// The trial's sizes: of its effect, and of each part of a pair alone (part<k>.json).
+void EffectSize(const BlindOptions& o, const fs::path& dir, std::uint64_t seed, const std::vector<std::string>& sim,
+                const std::string& header, TrialResult* t) {
+  Simulate(o, dir, "base.json", "base_noise_free.csv", seed, {"--noise", "0", "--blow-deviation", "0"});
+  std::tie(t->effect_size, t->identifiable_size) =
+      SizeOf(o, dir, "model.json", "effect", seed, sim, header, IsDisturbance(t->cls));
+  for (int k = 0; fs::exists(dir / fmt::format("part{}.json", k)); ++k)
+    t->part_sizes.push_back(
+        SizeOf(o, dir, fmt::format("part{}.json", k), fmt::format("part{}", k), seed, sim, header, false).second);
 }
 
 /// `identify diagnose` of the neutral FRF file, timed; its JSON document.
@@ -252,7 +277,9 @@ TrialResult RunTrial(const BlindOptions& o, int index, const std::string& dir_na
     PerturbBase(&model, &rng);
     WriteText(dir / "base.json", model.dump(2) + "\n");
     std::vector<std::string> sim;
-    t.truth = DrawEffect(t.cls, &model, &rng, &sim);
+    std::vector<json> parts;
+    t.truth = DrawEffect(t.cls, &model, &rng, &sim, &parts);
+    for (size_t k = 0; k < parts.size(); ++k) WriteText(dir / fmt::format("part{}.json", k), parts[k].dump(2) + "\n");
     t.sim_seed = rng() % 1000000000 + 1;
     WriteText(dir / "model.json", model.dump(2) + "\n");
     Simulate(o, dir, "model.json", "simulated.csv", t.sim_seed, sim);

@@ -34,6 +34,7 @@ struct TrialResult {
   /// the effect. An effect the joints' k and b absorb changes the receptance but is not there to
   /// find. Negative when not measured (no-effect and disturbance trials).
   double identifiable_size = -1;
+  std::vector<double> part_sizes;  ///< pairs: the identifiable size of each part alone
   std::string verdict = "error";
   std::string answered = "error";  ///< the kind the diagnosis names (or its verdict)
   nlohmann::json answer;           ///< the diagnosis's verdict, effects and disturbances

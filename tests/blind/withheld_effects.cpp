@@ -81,7 +81,7 @@ std::vector<TrialResult> RunTrials(const BlindOptions& o, const fs::path& work, 
 }
 
 struct Summary {
-  std::map<std::string, Tally> by_class, by_size, by_raw_size;
+  std::map<std::string, Tally> by_class, by_size, by_raw_size, pairs_by_part;
   Tally structural, pairs, disturbances, false_alarms, all;
   std::map<std::string, std::map<std::string, int>> confusion;
   std::vector<const TrialResult*> slowest;
@@ -107,6 +107,8 @@ Summary Summarise(const std::vector<TrialResult>& results) {
     add(&s.by_size[SizeBin(t.identifiable_size)]);
     add(&s.by_raw_size[SizeBin(t.effect_size)]);
     add(t.cls == "pair" ? &s.pairs : &s.structural);
+    if (t.cls == "pair" && !t.part_sizes.empty())
+      add(&s.pairs_by_part[SizeBin(*std::min_element(t.part_sizes.begin(), t.part_sizes.end()))]);
   }
   for (const auto& t : results) s.slowest.push_back(&t);
   std::sort(s.slowest.begin(), s.slowest.end(), [](auto* a, auto* b) { return a->seconds > b->seconds; });
@@ -129,6 +131,9 @@ void PrintText(const BlindOptions& o, const Summary& s, const std::vector<TrialR
     if (s.by_raw_size.count(b)) std::cout << fmt::format("  {:<20} {}\n", b, s.by_raw_size.at(b).Text());
   std::cout << fmt::format("\n  {:<20} {}\n  {:<20} {}\n  {:<20} {}\n", "single effects", s.structural.Text(), "pairs",
                            s.pairs.Text(), "disturbances", s.disturbances.Text());
+  std::cout << "  pairs by the identifiable size of their smaller part (alone):\n";
+  for (const char* b : {"< 1 %", "1-3 %", ">= 3 %"})
+    if (s.pairs_by_part.count(b)) std::cout << fmt::format("    {:<18} {}\n", b, s.pairs_by_part.at(b).Text());
   std::cout << fmt::format("  {:<20} {} (here 'right' = false alarms)\n", "false alarms", s.false_alarms.Text());
   std::cout << fmt::format("  {:<20} {}\n", "all", s.all.Text());
   std::cout << "\nconfusion (true class: answered kind x count):\n";
@@ -154,6 +159,7 @@ json SummaryJson(const BlindOptions& o, const Summary& s, const std::vector<Tria
   for (const auto& [c, y] : s.by_class) j["by_class"][c] = y.Json();
   for (const auto& [b, y] : s.by_size) j["by_identifiable_size"][b] = y.Json();
   for (const auto& [b, y] : s.by_raw_size) j["by_size"][b] = y.Json();
+  for (const auto& [b, y] : s.pairs_by_part) j["pairs_by_smaller_part"][b] = y.Json();
   j["structural"] = s.structural.Json(), j["pairs"] = s.pairs.Json(), j["disturbances"] = s.disturbances.Json();
   j["false_alarms"] = s.false_alarms.Json(), j["all"] = s.all.Json();
   j["confusion"] = s.confusion;
@@ -167,6 +173,7 @@ json SummaryJson(const BlindOptions& o, const Summary& s, const std::vector<Tria
                             {"class", t.cls},
                             {"effect_size", t.effect_size},
                             {"identifiable_size", t.identifiable_size},
+                            {"part_sizes", t.part_sizes},
                             {"verdict", t.verdict},
                             {"answered", t.answered},
                             {"correct", t.correct},
@@ -184,6 +191,7 @@ json AnswersJson(const BlindOptions& o, const std::vector<TrialResult>& results)
                             {"sim_seed", t.sim_seed},
                             {"effect_size", t.effect_size},
                             {"identifiable_size", t.identifiable_size},
+                            {"part_sizes", t.part_sizes},
                             {"truth", t.truth}});
   return j;
 }
@@ -205,6 +213,11 @@ int Run(BlindOptions o) {
   fs::create_directories(o.out);
   std::ofstream(fs::path(o.out) / "results.json") << summary.dump(2) << "\n";
   std::ofstream(fs::path(o.out) / "answers.json") << AnswersJson(o, results).dump(2) << "\n";
+  if (!temporary) {  // the slowest tenth's FRF files, for the benchmark (IDENTIFY_BENCH_FRF_LIST)
+    std::ofstream list(fs::path(o.out) / "slowest.txt");
+    for (const auto* t : s.slowest)
+      list << fs::absolute(work / fmt::format("trial_{:04d}", t->index) / "frf.csv").string() << "\n";
+  }
   if (o.json)
     std::cout << summary.dump(2) << "\n";
   else
