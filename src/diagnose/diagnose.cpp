@@ -414,6 +414,12 @@ std::optional<EffectScore> NextEffect(const std::vector<EffectScore>& candidates
   return best;
 }
 
+// Whether a gap (the model's misfit beyond the modal estimate's) is significant: above gap_fraction
+// of the reference misfit and above the held-out margin one parameter must earn.
+bool GapSignificant(double gap, double reference_chi2, double noise, const DiagnosisOptions& options) {
+  return gap > options.gap_fraction * reference_chi2 && gap > options.significance * noise * 2.0;
+}
+
 // The effects added one after the other while one more is significant on top of the others.
 std::vector<EffectScore> AddEffects(const std::vector<EffectScore>& candidates, const Baseline& base,
                                     const FitData& data, const ModalEstimate& estimate,
@@ -502,9 +508,7 @@ FitData Undisturbed(const FitData& measured, const std::vector<Disturbance>& dis
 void Judge(const Baseline& base, const DiagnosisOptions& options, Diagnosis* out) {
   constexpr double kExplainsGap = 0.5;  // share of the gap an effect must remove to explain it
   const EffectScore* best = out->candidates.empty() ? nullptr : &out->candidates.front();
-  const double one_parameter = options.significance * base.noise * 2.0;
-  const bool gap_significant =
-      out->gap.total > options.gap_fraction * out->gap.reference_chi2 && out->gap.total > one_parameter;
+  const bool gap_significant = GapSignificant(out->gap.total, out->gap.reference_chi2, base.noise, options);
   const EffectScore* header = nullptr;
   for (const auto& e : out->candidates)
     if (e.ok && e.significant && e.evidence == Evidence::kHeader) header = &e;

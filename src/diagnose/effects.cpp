@@ -255,7 +255,12 @@ bool Hysteretic(const ChainModel& base, int dof, EffectCandidate* c) {
   return true;
 }
 
-bool ToolMode(const ChainModel& base, const EffectHints& hints, EffectCandidate* c) {
+// A tool and holder on two lateral springs at P, along azimuth_deg and 90 degrees from it (in the
+// x-y plane). A real tool's two bending modes need not lie along the machine's axes (an asymmetric
+// holder, a tool mounted turned): x and y springs alone cannot represent a mode along 25 degrees,
+// and the fit then props them up with other effects. Azimuths 0, 30 and 60 degrees put every
+// direction within 15 degrees of a spring.
+bool ToolMode(const ChainModel& base, const EffectHints& hints, double azimuth_deg, EffectCandidate* c) {
   if (base.measurement_point < 0) return false;
   const NamedPoint& P = base.point(base.measurement_point);
   if (P.body < 0) return false;
@@ -263,6 +268,8 @@ bool ToolMode(const ChainModel& base, const EffectHints& hints, EffectCandidate*
   c->kind = EffectKind::kToolMode;
   c->model = base;
   c->location = "at " + P.name;
+  if (azimuth_deg != 0.0)
+    c->location += fmt::format(", springs along {:g} and {:g} deg", azimuth_deg, azimuth_deg + 90.0);
   RigidBody tool;
   tool.name = "tool";
   for (int k = 2; base.FindBody(tool.name) >= 0; ++k) tool.name = "tool" + std::to_string(k);
@@ -275,15 +282,18 @@ bool ToolMode(const ChainModel& base, const EffectHints& hints, EffectCandidate*
   c->model.bodies.push_back(tool);
   const int tb = c->model.num_bodies() - 1;
   // The tool's springs start together at each hinted frequency (and at 0.7 of the band's top,
-  // where a tool mode sits that no measured mode hints at): a tool mode in an unknown lateral
-  // direction starts isotropic, and the refit turns it.
+  // where a tool mode sits that no measured mode hints at): isotropic (a round tool), and with
+  // either spring three times as stiff (a mode along one direction: from isotropic the refit must
+  // travel far to stiffen the other).
   std::vector<std::vector<std::pair<std::string, double>>> sets;
   for (int axis = 0; axis < 2; ++axis) {
     CompliantDof d;
-    d.name = UniqueDofName(c->model, tool.name + "_" + kAxisName[axis]);
+    const std::string axis_name = azimuth_deg == 0.0 ? std::string(kAxisName[axis]) : std::string(1, "uv"[axis]);
+    d.name = UniqueDofName(c->model, tool.name + "_" + axis_name);
     d.description = "added by the diagnosis: tool mode";
     d.kind = DofKind::kTranslation;
-    d.axis = Eigen::Vector3d::Unit(axis);
+    const double a = (azimuth_deg + 90.0 * axis) * std::numbers::pi / 180.0;
+    d.axis = azimuth_deg == 0.0 ? Eigen::Vector3d::Unit(axis) : Eigen::Vector3d(std::cos(a), std::sin(a), 0.0);
     d.body = tb;
     c->model.dofs.push_back(d);
     EffectCandidate one;
@@ -300,6 +310,13 @@ bool ToolMode(const ChainModel& base, const EffectHints& hints, EffectCandidate*
   c->new_parameters.push_back("m_" + tool.name);
   c->extra_parameters = 5;
   c->start_sets = sets;
+  for (const auto& set : sets)
+    for (int stiff = 0; stiff < 2; ++stiff) {  // set: k_u, b_u, k_v, b_v; b ~ sqrt(k) keeps zeta
+      std::vector<std::pair<std::string, double>> one = set;
+      one[static_cast<size_t>(2 * stiff)].second *= 9.0;
+      one[static_cast<size_t>(2 * stiff + 1)].second *= 3.0;
+      c->start_sets.push_back(one);
+    }
   return true;
 }
 
@@ -436,7 +453,9 @@ std::vector<EffectCandidate> EnumerateEffects(const ChainModel& model, const Eff
   if (want(EffectKind::kHystereticDamping))
     for (int i = 0; i < model.num_dofs(); ++i)
       if (Hysteretic(model, i, &(c = {}))) out.push_back(c);
-  if (want(EffectKind::kToolMode) && ToolMode(model, hints, &(c = {}))) out.push_back(c);
+  if (want(EffectKind::kToolMode))
+    for (const double azimuth : {0.0, 30.0, 60.0})
+      if (ToolMode(model, hints, azimuth, &(c = {}))) out.push_back(c);
   if (want(EffectKind::kSensorMisalignment) && SensorMisalignment(model, &(c = {}))) out.push_back(c);
   if (want(EffectKind::kJointCoupling))
     for (int i = 0; i < model.num_dofs(); ++i)

@@ -89,19 +89,20 @@ TEST(Effects, EveryKindHasANameThatReadsBack) {
 
 // On the machine: extra rotations of head about x and z (it has y); translations of head along
 // x, y, z; mounts under base but tx (it has it); the gravity switch; a mass on either body; a
-// hysteretic joint for either DOF; the tool at P; the sensor; the coupling tx-q; the window.
+// hysteretic joint for either DOF; the tool at P (springs along 0, 30 and 60 degrees); the
+// sensor; the coupling tx-q; the window.
 TEST(Effects, TheCandidatesAreEveryPlaceEachEffectCanAct) {
   const std::vector<EffectCandidate> all = EnumerateEffects(TwoBodyMachine(), BandHints());
   std::map<EffectKind, int> count;
   for (const auto& c : all) ++count[c.kind];
-  EXPECT_EQ(all.size(), 19u);
+  EXPECT_EQ(all.size(), 21u);
   EXPECT_EQ(count[EffectKind::kExtraRotation], 2);
   EXPECT_EQ(count[EffectKind::kExtraTranslation], 3);
   EXPECT_EQ(count[EffectKind::kFoundation], 5);
   EXPECT_EQ(count[EffectKind::kGravityStiffness], 1);
   EXPECT_EQ(count[EffectKind::kMissingMass], 2);
   EXPECT_EQ(count[EffectKind::kHystereticDamping], 2);
-  EXPECT_EQ(count[EffectKind::kToolMode], 1);
+  EXPECT_EQ(count[EffectKind::kToolMode], 3);
   EXPECT_EQ(count[EffectKind::kSensorMisalignment], 1);
   EXPECT_EQ(count[EffectKind::kJointCoupling], 1);
   EXPECT_EQ(count[EffectKind::kWindowBias], 1);
@@ -330,15 +331,33 @@ TEST(Effects, AToolModeHangsAMassOnSpringsAtPAndStartsAtEveryHint) {
   EXPECT_EQ(c.model.dofs[3].body, 2);
   EXPECT_EQ(c.new_parameters, (std::vector<std::string>{"k_tool_x", "b_tool_x", "k_tool_y", "b_tool_y", "m_tool"}));
   EXPECT_EQ(c.extra_parameters, 5);
+  // Isotropic at every hint, then at every hint with the x or the y spring three times the
+  // frequency (k nine times, b three times: the same zeta).
   const std::vector<double> starts_hz = {41, 120, 0.7 * hints.band_hi_hz};
-  ASSERT_EQ(c.start_sets.size(), starts_hz.size());
+  ASSERT_EQ(c.start_sets.size(), 3 * starts_hz.size());
   for (size_t i = 0; i < starts_hz.size(); ++i) {
-    ASSERT_EQ(c.start_sets[i].size(), 4u);
-    EXPECT_EQ(c.start_sets[i][0].first, "k_tool_x");
-    EXPECT_EQ(c.start_sets[i][2].first, "k_tool_y");
-    EXPECT_NEAR(c.start_sets[i][0].second, KAt(1, starts_hz[i]), 1e-12 * KAt(1, starts_hz[i]));
-    EXPECT_NEAR(c.start_sets[i][2].second, KAt(1, starts_hz[i]), 1e-12 * KAt(1, starts_hz[i]));
+    const double k = KAt(1, starts_hz[i]);
+    const auto& iso = c.start_sets[i];
+    ASSERT_EQ(iso.size(), 4u);
+    EXPECT_EQ(iso[0].first, "k_tool_x");
+    EXPECT_EQ(iso[2].first, "k_tool_y");
+    EXPECT_NEAR(iso[0].second, k, 1e-12 * k);
+    EXPECT_NEAR(iso[2].second, k, 1e-12 * k);
+    for (size_t stiff = 0; stiff < 2; ++stiff) {
+      const auto& one = c.start_sets[starts_hz.size() + 2 * i + stiff];
+      EXPECT_NEAR(one[2 * stiff].second, 9 * k, 1e-11 * k);
+      EXPECT_NEAR(one[2 * (1 - stiff)].second, k, 1e-12 * k);
+      EXPECT_NEAR(one[2 * stiff + 1].second, 3 * iso[2 * stiff + 1].second, 1e-12 * iso[2 * stiff + 1].second);
+    }
   }
+  // The same tool with its springs turned: along 30 and 120 degrees in the x-y plane.
+  EffectCandidate turned;
+  ASSERT_TRUE(
+      MakeEffect(TwoBodyMachine(), hints, EffectKind::kToolMode, "at P, springs along 30 and 120 deg", &turned));
+  ASSERT_EQ(turned.model.num_dofs(), 4);
+  EXPECT_EQ(turned.model.dofs[2].name, "tool_u");
+  EXPECT_TRUE(turned.model.dofs[2].axis.isApprox(Eigen::Vector3d(std::sqrt(3.0) / 2, 0.5, 0), 1e-15));
+  EXPECT_TRUE(turned.model.dofs[3].axis.isApprox(Eigen::Vector3d(-0.5, std::sqrt(3.0) / 2, 0), 1e-15));
 }
 
 TEST(Effects, TheObservationEffectsFreeWhatTheModelHasFixed) {
