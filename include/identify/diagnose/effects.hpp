@@ -24,7 +24,7 @@ enum class EffectKind {
   kGravityStiffness,    ///< the gravity stiffness Kp switched the other way
   kMissingMass,         ///< a lumped mass on a body (shifting its centre of gravity)
   kHystereticDamping,   ///< structural (hysteretic) instead of viscous damping at a joint
-  kToolMode,            ///< a local tool/holder mode at the measurement point
+  kToolMode,            ///< a local tool/holder mode at the measurement point (two lateral springs, 0/30/60 deg)
   kSensorMisalignment,  ///< the accelerometer frame rotated by a few degrees
   kJointCoupling,       ///< an off-diagonal stiffness between two DOFs
   kWindowBias,          ///< exponential-window damping left in the data
