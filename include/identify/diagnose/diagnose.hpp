@@ -119,10 +119,12 @@ struct EffectScore {
   Evidence evidence = Evidence::kFrf;
   std::string mounts;  ///< foundation only: EffectCandidate::mounts
   std::vector<std::string> new_parameters;
-  std::vector<ParameterEstimate> size;  ///< the effect's own parameters, with 95 % intervals (best ones only)
+  /// The effect's own parameters, with 95 % intervals (the first candidate and the added effects
+  /// only: each costs a 16-start fit).
+  std::vector<ParameterEstimate> size;
   /// IdentifiableDifference of the model without the effect from the fitted model with it: the
-  /// share of the receptance the effect changes beyond what the model's parameters can (best
-  /// ones only).
+  /// share of the receptance the effect changes beyond what the model's parameters can (the
+  /// first candidate and the added effects only).
   double identifiable_size = 0;
   ChainModel fitted;  ///< the extended model at its fitted values
   Eigen::VectorXd x;
