@@ -106,6 +106,7 @@ FitData LowBand(std::vector<double> hxx, std::vector<double> hxy, double coheren
   }
   MeasuredMode m;
   m.f_hz = 46.6;
+  m.residues = Eigen::VectorXcd::Zero(2);  // one per channel, as the estimator gives them
   d.modes.push_back(m);
   return d;
 }
