@@ -310,6 +310,10 @@ std::vector<Disturbance> FindDisturbances(const FitData& measured, const Disturb
   // Clipped channels first: the lines are looked for in the others.
   const std::optional<Disturbance> clip = FindClipping(measured, o);
   const FitData d = clip ? WithoutChannels(measured, clip->channels) : measured;
+  if (d.num_channels() == 0) {  // every channel clipped: none left to look for lines in
+    found.push_back(*clip);
+    return found;
+  }
   const Eigen::MatrixXd q = Excess(LogIncoherentPower(d));
   const LineEvidence e = Evidence(d, q);
   const Eigen::VectorXd& s = e.z;
