@@ -311,7 +311,7 @@ std::vector<Disturbance> FindDisturbances(const FitData& measured, const Disturb
   const std::optional<Disturbance> clip = FindClipping(measured, o);
   const FitData d = clip ? WithoutChannels(measured, clip->channels) : measured;
   if (d.num_channels() == 0) {  // every channel clipped: none left to look for lines in
-    found.push_back(*clip);
+    if (clip) found.push_back(*clip);
     return found;
   }
   const Eigen::MatrixXd q = Excess(LogIncoherentPower(d));
