@@ -36,7 +36,9 @@ double DrawValue(const ParameterInfo& p, double start, std::mt19937_64& rng) {
     case ParameterKind::kSensorAngle: v = sign() * (0.5 + 4.5 * u(rng)) * std::numbers::pi / 180.0; break;
     case ParameterKind::kWindowDecay: v = 0.5 + 4.5 * u(rng); break;
     case ParameterKind::kBodyMass: v = start * log_factor(-0.7, 0.3); break;
-    case ParameterKind::kBodyCog: v = start + (u(rng) - 0.5); break;
+    case ParameterKind::kBodyCog:
+    case ParameterKind::kDofPivot: v = start + (u(rng) - 0.5); break;
+    case ParameterKind::kDofAxisTurn: v = start + 0.3 * (u(rng) - 0.5); break;
     case ParameterKind::kGravityScale: v = log_factor(2.0, 3.5); break;
     case ParameterKind::kBlowAngle: break;  // a tilt of the blows belongs to the test, not to an effect
   }

@@ -167,10 +167,14 @@ EffectScore Placed(const EffectCandidate& c, const FitData& data, const Eigen::V
   s.x = x;
   s.fitted = WithParameterValues(c.model, p.parameters(), p.Values(x));
   s.new_parameters = c.new_parameters;
-  s.gap_after = AnalyseGap(p, x, estimate).total;
+  const GapBreakdown after = AnalyseGap(p, x, estimate);
+  s.gap_after = after.total;
   s.reduction = gap0.total > 0 ? (gap0.total - s.gap_after) / gap0.total : 0.0;
   s.threshold = options.significance * noise * (1.0 + std::max(0, c.extra_parameters));
-  s.information = s.gap_after + std::log(std::max(2, gap0.residuals)) * noise * std::max(0, c.extra_parameters);
+  // The misfit beyond the modal estimate's, not cut at zero as the gap is: candidates that all
+  // fit as well as the estimate still rank by how well they fit.
+  const double beyond = after.model_chi2 - after.reference_chi2 - after.noise_floor;
+  s.information = beyond + std::log(std::max(2, gap0.residuals)) * noise * std::max(0, c.extra_parameters);
   s.evidence = c.evidence;
   s.mounts = c.mounts;
   s.heldout = s.heldout_gain = std::numeric_limits<double>::quiet_NaN();
@@ -348,7 +352,7 @@ EffectScore GrowFoundation(EffectScore current, const Baseline& base, const Effe
   constexpr int kMountsAdded = 2;  // three mounts at the most: more fit the noise of a few modes
   for (int round = 0; round < kMountsAdded; ++round) {
     std::vector<std::string> grown;
-    for (const char* m : {"tx", "ty", "tz", "rx", "ry", "rz"})
+    for (const char* m : {"tx", "ty", "tz", "rx", "ry", "rz", "rock_x", "rock_y"})
       if (current.mounts.find(m) == std::string::npos) grown.push_back(current.mounts + "+" + m);
     std::vector<EffectCandidate> made;
     for (const std::string& mounts : grown)

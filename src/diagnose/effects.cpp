@@ -143,8 +143,57 @@ bool ExtraTranslation(const ChainModel& base, const EffectHints& hints, int b, i
   return true;
 }
 
-// Mounts under the root body: "tx", "ty", "tz" translations, "rx", "ry", "rz" rotations at the
-// root's joint, outside every DOF of the model; `mounts` like "ty+rx+tz".
+// A body's half-extent along each axis: that of the uniform box with its second moments of mass
+// about its COG (int x_a^2 dm = tr(I) / 2 - I_aa), at least 0.1 m.
+Eigen::Vector3d HalfExtent(const RigidBody& b) {
+  Eigen::Vector3d h;
+  for (int a = 0; a < 3; ++a)
+    h[a] = std::max(0.1, std::sqrt(3.0 * std::max(0.5 * b.inertia.trace() - b.inertia(a, a), 0.0) / b.mass));
+  return h;
+}
+
+// Mounts under the root body, outside every DOF of the model: "tx", "ty", "tz" translations and
+// "rx", "ry", "rz" rotations at the root's joint; "rock_x", "rock_y" rockings about a horizontal
+// axis near x or y, its heading fitted and its pivot fitted along the joint's level across it (a machine rocks about
+// the line through its softest mounts, which need not pass under its joint, where the moving part stands on its
+// foundation; rocking about y off the joint is what a vertical mount and the joint's own
+// rotation cannot be with separate springs). `mounts` like "ty+rx+tz".
+using StartSets = std::vector<std::vector<std::pair<std::string, double>>>;
+
+// A rocking mount's pivot and heading, to fit: the pivot along the joint's level across the axis,
+// from either edge of the body (under the joint it is mount rx or ry, with a heading), within
+// twice the body's half-extent; the heading turned about the vertical by up to 45 degrees (rock_x
+// and rock_y between them take every heading of a horizontal axis). The pivot starts at the last
+// edge, whose inertia sets the stiffness's starts (under the joint, where the root may turn
+// about the same axis, M is singular). Returns the pivot's start sets.
+StartSets Rocking(const ChainModel& base, const RigidBody& host, const Eigen::Vector3d& joint, int axis,
+                  CompliantDof* d, EffectCandidate* c) {
+  const Eigen::Vector3d extent = HalfExtent(host);
+  StartSets starts{{}};
+  for (int a = 0; a < 3; ++a) {
+    if (a == axis || std::abs(base.gravity.direction[a]) >= 0.5) continue;  // along the axis, or up
+    const double lo = std::min(joint[a], host.cog[a]) - 2.0 * extent[a];
+    const double hi = std::max(joint[a], host.cog[a]) + 2.0 * extent[a];
+    const std::string name = std::string("pivot_") + "xyz"[a] + "_" + d->name;
+    c->new_parameters.push_back(name);
+    c->extra_parameters += 1;
+    StartSets grown;
+    for (const double at : {joint[a] - extent[a], joint[a] + extent[a]})
+      for (auto set : starts) {
+        set.emplace_back(name, at);
+        grown.push_back(set);
+      }
+    starts = grown;
+    d->pivot[a] = joint[a] + extent[a];
+    d->pivot_spec[a] = {d->pivot[a], lo, hi, false};
+  }
+  d->turn_about = -base.gravity.direction.normalized();
+  d->axis_turn = {0.0, -std::numbers::pi / 4, std::numbers::pi / 4, false};
+  c->new_parameters.push_back("turn_" + d->name);
+  c->extra_parameters += 1;
+  return starts;
+}
+
 bool Foundation(const ChainModel& base, const EffectHints& hints, const std::string& mounts, EffectCandidate* c) {
   const int root = RootBody(base);
   if (root < 0) return false;
@@ -152,23 +201,27 @@ bool Foundation(const ChainModel& base, const EffectHints& hints, const std::str
   c->model = base;
   c->location = "mounts " + mounts;
   c->mounts = mounts;
-  const Eigen::Vector3d pivot = JointPoint(base, root);
+  const Eigen::Vector3d joint = JointPoint(base, root);
   std::vector<CompliantDof> added;
+  std::vector<StartSets> pivot_sets;  // per mount: a rocking's pivot starts, else none
   std::stringstream ss(mounts);
   std::string m;
   while (std::getline(ss, m, '+')) {
-    if (m.size() != 2 || (m[0] != 't' && m[0] != 'r') || m[1] < 'x' || m[1] > 'z') return false;
-    const int axis = m[1] - 'x';
+    const bool rocking = m.size() == 6 && m.rfind("rock_", 0) == 0 && (m[5] == 'x' || m[5] == 'y');
+    if (!rocking && (m.size() != 2 || (m[0] != 't' && m[0] != 'r') || m[1] < 'x' || m[1] > 'z')) return false;
+    const int axis = m.back() - 'x';
     const Eigen::Vector3d n = Eigen::Vector3d::Unit(axis);
     const DofKind kind = m[0] == 't' ? DofKind::kTranslation : DofKind::kRotation;
-    if (HasDof(base, root, kind, n)) return false;
+    if (!rocking && HasDof(base, root, kind, n)) return false;  // a rocking starts off the joint
     CompliantDof d;
     d.name = UniqueDofName(base, "mount_" + m);
     d.description = "added by the diagnosis: foundation mount";
     d.kind = kind;
     d.axis = n;
-    d.pivot = pivot;
+    d.pivot = joint;
     d.body = root;
+    pivot_sets.push_back(rocking ? Rocking(base, base.bodies[static_cast<size_t>(root)], joint, axis, &d, c)
+                                 : StartSets{});
     added.push_back(d);
   }
   if (added.empty()) return false;
@@ -177,14 +230,19 @@ bool Foundation(const ChainModel& base, const EffectHints& hints, const std::str
   // The couplings name their DOFs by index: those behind the mounts moved along.
   const int shift = static_cast<int>(added.size());
   for (auto& cp : c->model.couplings) cp.dof_i += shift, cp.dof_j += shift;
-  std::vector<std::vector<std::pair<std::string, double>>> sets;
+  StartSets sets;
   for (size_t i = 0; i < added.size(); ++i) {
     EffectCandidate one;
     SetNewDofParameters(&c->model, static_cast<int>(i), hints, &one, {20.0, 60.0});
     c->new_parameters.insert(c->new_parameters.end(), one.new_parameters.begin(), one.new_parameters.end());
     c->extra_parameters += one.extra_parameters;
-    std::vector<std::vector<std::pair<std::string, double>>> combined;
-    CombineStartSets(sets, one.start_sets, 8, &combined);
+    StartSets combined;
+    CombineStartSets(sets, one.start_sets, 12, &combined);
+    if (!pivot_sets[i].empty()) {
+      StartSets placed;
+      CombineStartSets(combined, pivot_sets[i], 12, &placed);
+      combined = placed;
+    }
     sets = combined;
   }
   c->start_sets = sets;
@@ -444,7 +502,7 @@ std::vector<EffectCandidate> EnumerateEffects(const ChainModel& model, const Eff
       if (want(EffectKind::kExtraTranslation) && ExtraTranslation(model, hints, b, a, &(c = {}))) out.push_back(c);
     }
   if (want(EffectKind::kFoundation))
-    for (const char* m : {"tx", "ty", "tz", "rx", "ry", "rz"})
+    for (const char* m : {"tx", "ty", "tz", "rx", "ry", "rz", "rock_x", "rock_y"})
       if (Foundation(model, hints, m, &(c = {}))) out.push_back(c);
   if (want(EffectKind::kGravityStiffness) && GravityEffect(model, &(c = {}))) out.push_back(c);
   if (want(EffectKind::kMissingMass))

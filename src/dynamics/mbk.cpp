@@ -32,8 +32,10 @@ Eigen::MatrixXd BodyMass(const ChainModel& model, int b, double mass, const Eige
   return mass * Jv.transpose() * Jv + Jw.transpose() * I * Jw;
 }
 
-// Contribution of one body to Kp (linear in its mass and in its COG).
-Eigen::MatrixXd BodyGravityStiffness(const ChainModel& model, int b, double mass, const Eigen::Vector3d& cog) {
+// Contribution of one body to Kp (linear in its mass and in its COG); with `turned` >= 0 its
+// derivative by the turn of that DOF's axis instead (dn = w x n in every d^2 r it enters).
+Eigen::MatrixXd BodyGravityStiffness(const ChainModel& model, int b, double mass, const Eigen::Vector3d& cog,
+                                     int turned = -1) {
   const int n = model.num_dofs();
   Eigen::MatrixXd Kp = Eigen::MatrixXd::Zero(n, n);
   const double weight = mass * model.gravity.g;
@@ -45,9 +47,16 @@ Eigen::MatrixXd BodyGravityStiffness(const ChainModel& model, int b, double mass
       const CompliantDof& di = model.dofs[static_cast<size_t>(i)];
       const CompliantDof& dj = model.dofs[static_cast<size_t>(j)];
       if (di.kind != DofKind::kRotation) continue;  // an outer translation has no second derivative
-      const Eigen::Vector3d d2r = dj.kind == DofKind::kRotation
-                                      ? Eigen::Vector3d(di.axis.cross(dj.axis.cross(cog - dj.pivot)))
-                                      : Eigen::Vector3d(di.axis.cross(dj.axis));
+      auto second = [&](const Eigen::Vector3d& ni, const Eigen::Vector3d& nj) -> Eigen::Vector3d {
+        return dj.kind == DofKind::kRotation ? ni.cross(nj.cross(cog - dj.pivot)) : ni.cross(nj);
+      };
+      Eigen::Vector3d d2r = Eigen::Vector3d::Zero();
+      if (turned < 0) {
+        d2r = second(di.axis, dj.axis);
+      } else {
+        if (i == turned) d2r += second(di.turn_about.cross(di.axis), dj.axis);
+        if (j == turned && dj.kind == DofKind::kRotation) d2r += second(di.axis, dj.turn_about.cross(dj.axis));
+      }
       const double h = -weight * gdir.dot(d2r);  // V = -sum m g (dir . r)
       Kp(i, j) += h;
       if (i != j) Kp(j, i) += h;
@@ -76,6 +85,28 @@ bool HasBodyParameters(const std::vector<ParameterInfo>& params) {
   for (const auto& p : params)
     if (p.kind == ParameterKind::kBodyMass || p.kind == ParameterKind::kBodyCog) return true;
   return false;
+}
+
+bool HasGeometryParameters(const std::vector<ParameterInfo>& params) {
+  for (const auto& p : params)
+    if (p.kind == ParameterKind::kDofPivot || p.kind == ParameterKind::kDofAxisTurn) return true;
+  return false;
+}
+
+// The model with its fitted pivots and axes where the values put them (M, Kp and G follow).
+ChainModel WithGeometryAt(const ChainModel& model, const std::vector<ParameterInfo>& params,
+                          const Eigen::VectorXd& values) {
+  ChainModel moved = model;
+  for (size_t p = 0; p < params.size(); ++p) {
+    const double v = values[static_cast<Eigen::Index>(p)];
+    if (params[p].kind == ParameterKind::kDofPivot)
+      moved.dofs[static_cast<size_t>(params[p].target / 3)].pivot[params[p].target % 3] = v;
+    if (params[p].kind == ParameterKind::kDofAxisTurn) {
+      CompliantDof& d = moved.dofs[static_cast<size_t>(params[p].target)];
+      d.axis = TurnedAxis(d, v - d.axis_turn.start);
+    }
+  }
+  return moved;
 }
 
 BodyState BodiesAt(const ChainModel& model, const std::vector<ParameterInfo>& params, const Eigen::VectorXd& values) {
@@ -110,7 +141,13 @@ void UpdateMbk(const ChainModel& model, const std::vector<ParameterInfo>& params
   double kp_scale = model.gravity.stiffness_scale.start;
   mbk->window_decay = 0.0;
   Eigen::Matrix3d blow = Eigen::Matrix3d::Identity();
-  if (HasBodyParameters(params)) {  // M and Kp follow the fitted masses and COGs
+  if (HasGeometryParameters(params)) {  // M, Kp and G follow the fitted pivots, axes (and bodies)
+    const ChainModel moved = WithGeometryAt(model, params, values);
+    const BodyState st = BodiesAt(moved, params, values);
+    mbk->M = MassMatrixOf(moved, st);
+    mbk->Kp = GravityStiffnessOf(moved, st);
+    mbk->G = TipMap(moved, moved.measurement_point);
+  } else if (HasBodyParameters(params)) {  // M and Kp follow the fitted masses and COGs
     const BodyState st = BodiesAt(model, params, values);
     mbk->M = MassMatrixOf(model, st);
     mbk->Kp = GravityStiffnessOf(model, st);
@@ -127,7 +164,9 @@ void UpdateMbk(const ChainModel& model, const std::vector<ParameterInfo>& params
       case ParameterKind::kWindowDecay: mbk->window_decay = v; break;
       case ParameterKind::kBlowAngle: blow(t % 3, t / 3) = v; break;
       case ParameterKind::kBodyMass:
-      case ParameterKind::kBodyCog: break;  // above
+      case ParameterKind::kBodyCog:
+      case ParameterKind::kDofPivot:
+      case ParameterKind::kDofAxisTurn: break;  // above
       case ParameterKind::kGravityScale: kp_scale = v; break;
     }
   }
@@ -250,6 +289,57 @@ void CogDerivative(const ChainModel& model, const DerivativePoint& at, int t, Mb
   }
 }
 
+// d/dc_a of rotation t / 3's pivot: the DOF's column of every carried body's Jv and of G moves by
+// -n x e_a (its rotation part stays), so dM = sum_b m_b (dJv^T Jv + Jv^T dJv); Kp is affine in
+// the pivot, so its difference quotient over a unit step is exact.
+void PivotDerivative(const ChainModel& model, const DerivativePoint& at, int t, MbkDerivative* d) {
+  const int n = model.num_dofs();
+  const int i = t / 3, a = t % 3;
+  const CompliantDof& dof = model.dofs[static_cast<size_t>(i)];
+  const Eigen::Vector3d dcol = -dof.axis.cross(Eigen::Vector3d::Unit(a));
+  for (int b = 0; b < model.num_bodies(); ++b) {
+    if (!model.Carries(i, b)) continue;
+    const Eigen::MatrixXd Jv = LinearDisplacementMap(model, b, at.st.cog[static_cast<size_t>(b)]);
+    Eigen::MatrixXd dJ = Eigen::MatrixXd::Zero(3, n);
+    dJ.col(i) = dcol;
+    d->dM += at.st.mass[static_cast<size_t>(b)] * (dJ.transpose() * Jv + Jv.transpose() * dJ);
+  }
+  if (model.gravity.include_stiffness) {
+    ChainModel moved = model;
+    moved.dofs[static_cast<size_t>(i)].pivot[a] += 1.0;
+    d->dK = at.kp_scale * (GravityStiffnessOf(moved, at.st) - GravityStiffnessOf(model, at.st));
+  }
+  d->dG = Eigen::MatrixXd::Zero(3, n);
+  if (model.measurement_point >= 0 && model.Carries(i, model.point(model.measurement_point).body)) d->dG.col(i) = dcol;
+}
+
+// d/dpsi of the turn of rotation t's axis: dn = w x n moves the DOF's column of every carried
+// body's Jv (dn x (g - c)), Jw (dn) and of G (dn x (P - c)).
+void AxisTurnDerivative(const ChainModel& model, const DerivativePoint& at, int t, MbkDerivative* d) {
+  const int n = model.num_dofs();
+  const CompliantDof& dof = model.dofs[static_cast<size_t>(t)];
+  const Eigen::Vector3d dn = dof.turn_about.cross(dof.axis);
+  for (int b = 0; b < model.num_bodies(); ++b) {
+    if (!model.Carries(t, b)) continue;
+    const RigidBody& body = model.bodies[static_cast<size_t>(b)];
+    const double m = at.st.mass[static_cast<size_t>(b)];
+    const Eigen::Vector3d& cog = at.st.cog[static_cast<size_t>(b)];
+    const Eigen::MatrixXd J = BodyJacobian(model, b);
+    const Eigen::MatrixXd Jv = LinearDisplacementMap(model, b, cog), Jw = J.bottomRows(3);
+    Eigen::MatrixXd dJv = Eigen::MatrixXd::Zero(3, n), dJw = Eigen::MatrixXd::Zero(3, n);
+    dJv.col(t) = dn.cross(cog - dof.pivot);
+    dJw.col(t) = dn;
+    const Eigen::Matrix3d I = body.inertia * (m / body.mass);
+    d->dM += m * (dJv.transpose() * Jv + Jv.transpose() * dJv) + dJw.transpose() * I * Jw + Jw.transpose() * I * dJw;
+    if (model.gravity.include_stiffness) d->dK += at.kp_scale * BodyGravityStiffness(model, b, m, cog, t);
+  }
+  d->dG = Eigen::MatrixXd::Zero(3, n);
+  if (model.measurement_point >= 0) {
+    const NamedPoint& P = model.point(model.measurement_point);
+    if (model.Carries(t, P.body)) d->dG.col(t) = dn.cross(P.position - dof.pivot);
+  }
+}
+
 // The derivative of M, B, K, K_loss by one parameter (none by an observation parameter).
 MbkDerivative DerivativeBy(const ChainModel& model, const ParameterInfo& param, const DerivativePoint& at) {
   const int n = model.num_dofs();
@@ -277,6 +367,8 @@ MbkDerivative DerivativeBy(const ChainModel& model, const ParameterInfo& param, 
         d.dK = at.kp_scale * BodyGravityStiffness(model, t, 1.0, at.st.cog[static_cast<size_t>(t)]);
       break;
     case ParameterKind::kBodyCog: CogDerivative(model, at, t, &d); break;
+    case ParameterKind::kDofPivot: PivotDerivative(model, at, t, &d); break;
+    case ParameterKind::kDofAxisTurn: AxisTurnDerivative(model, at, t, &d); break;
   }
   for (int r = 0; r < n; ++r)
     for (int c = 0; c < n; ++c)
@@ -289,10 +381,12 @@ MbkDerivative DerivativeBy(const ChainModel& model, const ParameterInfo& param, 
 
 std::vector<MbkDerivative> MbkDerivatives(const ChainModel& model, const std::vector<ParameterInfo>& params,
                                           const Eigen::VectorXd& values) {
-  const DerivativePoint at = PointAt(model, params, values);
+  const ChainModel moved = HasGeometryParameters(params) ? WithGeometryAt(model, params, values) : ChainModel();
+  const ChainModel& geometry = HasGeometryParameters(params) ? moved : model;
+  const DerivativePoint at = PointAt(geometry, params, values);
   std::vector<MbkDerivative> out;
   out.reserve(params.size());
-  for (const ParameterInfo& param : params) out.push_back(DerivativeBy(model, param, at));
+  for (const ParameterInfo& param : params) out.push_back(DerivativeBy(geometry, param, at));
   return out;
 }
 

@@ -270,7 +270,7 @@ struct ReceptanceJacobianContext {
 // dH_obs(a, b) / dp at line l for the sensor axis a and nominal force direction b of a channel,
 // p a parameter of the machine (or the window decay).
 cd MachineDerivative(const ReceptanceJacobianContext& ctx, const ParameterInfo& info,
-                     const std::vector<MbkDerivative::Entry>& entries, int l, int a, int b) {
+                     const std::vector<MbkDerivative::Entry>& entries, const Eigen::MatrixXd& dG, int l, int a, int b) {
   const Mbk& mbk = ctx.ws.mbk;
   const int n = mbk.num_dofs();
   const cd sl = ctx.s[l];
@@ -285,6 +285,15 @@ cd MachineDerivative(const ReceptanceJacobianContext& ctx, const ParameterInfo& 
   } else {
     for (const auto& e : entries)
       v -= (cd(e.dk, e.dk_loss) + sl * e.db + sl * sl * e.dm) * ctx.XR(3 * e.row + a, l) * ctx.XD(3 * e.col + b, l);
+  }
+  if (dG.size()) {  // H = G Z^-1 G^T with G moving: + R^T (dG X + X^T dG^T) D
+    const Eigen::Matrix3d& R = mbk.R_sensor;
+    const Eigen::Matrix3d& D = mbk.D_blow;
+    for (int q = 0; q < n; ++q) {
+      const double rg = R.col(a).dot(dG.col(q)), gd = D.col(b).dot(dG.col(q));
+      if (rg != 0.0) v += rg * ctx.XD(3 * q + b, l);
+      if (gd != 0.0) v += ctx.XR(3 * q + a, l) * gd;
+    }
   }
   for (size_t c2 = 0; c2 < ctx.causal.size(); ++c2) {
     const int t = mbk.causal[c2].dof;
@@ -309,6 +318,7 @@ void ReceptanceJacobianColumn(const ReceptanceJacobianContext& ctx, int q, Eigen
   const int p = problem.free()[static_cast<size_t>(q)];
   const ParameterInfo& info = problem.parameters()[static_cast<size_t>(p)];
   const auto& entries = ctx.dZ[static_cast<size_t>(p)].entries;
+  const Eigen::MatrixXd& dG = ctx.dZ[static_cast<size_t>(p)].dG;
   const Eigen::Matrix3d dRot = info.kind == ParameterKind::kSensorAngle
                                    ? SensorRotationDerivative(ctx.angle, info.target)
                                    : Eigen::Matrix3d::Zero();
@@ -327,7 +337,7 @@ void ReceptanceJacobianColumn(const ReceptanceJacobianContext& ctx, int q, Eigen
     for (int c = 0; c < C; ++c) {
       const FitChannel& ch = channels[static_cast<size_t>(c)];
       cd d = observation_only ? ObservedAt(H, dterms[static_cast<size_t>(c)], l)
-                              : MachineDerivative(ctx, info, entries, l, ch.response, ch.excitation);
+                              : MachineDerivative(ctx, info, entries, dG, l, ch.response, ch.excitation);
       d *= ctx.window.factor[l];
       if (info.kind == ParameterKind::kWindowDecay && power > 0)  // the factor's own derivative
         d += ctx.window.dfactor[l] * ObservedAt(H, ctx.terms[static_cast<size_t>(c)], l);

@@ -56,7 +56,8 @@ std::vector<Eigen::Matrix3cd> ResidueDerivatives(const Mbk& mbk, const ModalSolu
     const cd zAdz =
         sj * cd(Muj.transpose() * du) + cd(Muj.transpose() * (dsj * uj + sj * du)) + cd(Buj.transpose() * du);
     const cd da = 2.0 * zAdz + zdAz;
-    const Eigen::Vector3cd dpsi = mbk.G.cast<cd>() * du;
+    Eigen::Vector3cd dpsi = mbk.G.cast<cd>() * du;
+    if (d.dG.size()) dpsi += d.dG.cast<cd>() * uj;  // psi = G u: a moved pivot moves G too
     out[static_cast<size_t>(p)] =
         (dpsi * psi.transpose() + psi * dpsi.transpose()) / aj - psi * psi.transpose() * da / (aj * aj);
   }
@@ -73,7 +74,11 @@ std::vector<ReceptanceMatrix> ReceptanceDerivatives(const Mbk& mbk, const ModalS
     const Eigen::MatrixXcd dB = dZ[p].dB.cast<cd>(), dM = dZ[p].dM.cast<cd>();
     for (Eigen::Index l = 0; l < s.size(); ++l) {
       const Eigen::MatrixXcd& Xl = X[static_cast<size_t>(l)];
-      const Eigen::Matrix3cd dH = -Xl.transpose() * (dK + s[l] * dB + s[l] * s[l] * dM) * Xl;
+      Eigen::Matrix3cd dH = -Xl.transpose() * (dK + s[l] * dB + s[l] * s[l] * dM) * Xl;
+      if (dZ[p].dG.size()) {  // H = G X: d(G Z^-1 G^T) also holds dG X + (dG X)^T
+        const Eigen::Matrix3cd dGX = dZ[p].dG.cast<cd>() * Xl;
+        dH += dGX + dGX.transpose();
+      }
       for (int a = 0; a < 3; ++a)
         for (int b = 0; b < 3; ++b) out[p](l, 3 * a + b) = dH(a, b);
     }

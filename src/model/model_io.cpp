@@ -1,6 +1,7 @@
 #include "identify/model/model_io.hpp"
 #include "identify/model/parameters.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <map>
@@ -375,6 +376,21 @@ void ReadGravity(JsonObject& root, Gravity* gravity) {
 }
 
 // --- compliant DOFs ---------------------------------------------------------------------------
+// pivot: [x, y, z] with some coordinates parameters to fit (a rocking axis whose place is unknown).
+void ReadFittedPivot(JsonObject& o, const json& pv, CompliantDof* dof) {
+  for (size_t a = 0; a < 3; ++a) {
+    const std::string path = o.PathOf("pivot") + "[" + std::to_string(a) + "]";
+    if (pv[a].is_object()) {
+      if (auto spec = ReadParameterValue(&pv[a], path, o.file(), o.diagnostics(), false, "in m")) {
+        dof->pivot[static_cast<Eigen::Index>(a)] = spec->start;
+        dof->pivot_spec[a] = *spec;
+      }
+    } else if (auto x = JsonToFinite(pv[a], path, o.file(), o.diagnostics(), "a coordinate in m")) {
+      dof->pivot[static_cast<Eigen::Index>(a)] = *x;
+    }
+  }
+}
+
 // kind, axis and pivot (a rotation's, given by name or coordinates; a translation has none).
 void ReadDofGeometry(JsonObject& o, const ChainModel& m, CompliantDof* dof) {
   if (auto k = o.GetString("kind", true)) {
@@ -387,9 +403,27 @@ void ReadDofGeometry(JsonObject& o, const ChainModel& m, CompliantDof* dof) {
   }
   if (auto a = ReadAxis(o, "axis")) dof->axis = *a;
   if (dof->kind == DofKind::kRotation) {
-    if (auto p = ReadPointRef(o, "pivot", m)) dof->pivot = *p;
+    const json* pv = o.Get("pivot", false);
+    if (pv && pv->is_array() && pv->size() == 3 &&
+        std::any_of(pv->begin(), pv->end(), [](const json& x) { return x.is_object(); })) {
+      ReadFittedPivot(o, *pv, dof);
+    } else if (auto p = ReadPointRef(o, "pivot", m)) {
+      dof->pivot = *p;
+    }
   } else if (o.Has("pivot")) {
     o.Error("pivot", "a translation has no pivot; remove it or make the DOF a rotation");
+  }
+  // axis_turn: the axis turned from the given direction about axis_turn_about (default z), to fit.
+  if (o.Has("axis_turn")) {
+    if (dof->kind != DofKind::kRotation) o.Error("axis_turn", "only a rotation's axis can be turned");
+    if (auto turn = ReadParameter(o, "axis_turn", false, false, "in rad")) dof->axis_turn = *turn;
+    if (o.Has("axis_turn_about"))
+      if (auto w = ReadAxis(o, "axis_turn_about")) dof->turn_about = *w;
+    if (std::abs(dof->turn_about.dot(dof->axis)) > 1.0 - 1e-9)
+      o.Error("axis_turn_about", "is along the axis: turning about it leaves the axis where it is");
+    dof->axis = TurnedAxis(*dof, dof->axis_turn.start);
+  } else if (o.Has("axis_turn_about")) {
+    o.Error("axis_turn_about", "given without axis_turn");
   }
 }
 
@@ -707,11 +741,20 @@ json BodiesToJson(const ChainModel& m) {
 json DofToJson(const ChainModel& m, const CompliantDof& dof) {
   json jd{{"name", dof.name},
           {"kind", ToString(dof.kind)},
-          {"axis", VecToJson(dof.axis)},
+          {"axis", VecToJson(dof.axis_turn.start == 0.0 ? dof.axis : TurnedAxis(dof, -dof.axis_turn.start))},
           {"moves", m.bodies[static_cast<size_t>(dof.body)].name},
           {"stiffness", ParameterToJson(dof.stiffness)}};
   if (!dof.description.empty()) jd["description"] = dof.description;
-  if (dof.kind == DofKind::kRotation) jd["pivot"] = VecToJson(dof.pivot);
+  if (!(dof.axis_turn.fixed && dof.axis_turn.start == 0.0)) {
+    jd["axis_turn"] = ParameterToJson(dof.axis_turn);
+    jd["axis_turn_about"] = VecToJson(dof.turn_about);
+  }
+  if (dof.kind == DofKind::kRotation)
+    jd["pivot"] = dof.pivot_spec[0].fixed && dof.pivot_spec[1].fixed && dof.pivot_spec[2].fixed
+                      ? VecToJson(dof.pivot)
+                      : json::array({ValueOrParameter(dof.pivot.x(), dof.pivot_spec[0]),
+                                     ValueOrParameter(dof.pivot.y(), dof.pivot_spec[1]),
+                                     ValueOrParameter(dof.pivot.z(), dof.pivot_spec[2])});
   if (dof.damping_model == DampingModel::kHysteretic) {
     jd["damping_model"] = "hysteretic";
     jd["loss_factor"] = ParameterToJson(dof.loss_factor);

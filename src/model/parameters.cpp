@@ -1,5 +1,6 @@
 #include "identify/model/parameters.hpp"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 
 namespace identify {
@@ -17,6 +18,12 @@ std::vector<ParameterInfo> ListParameters(const ChainModel& model) {
     } else {
       out.push_back({"b_" + d.name, ParameterKind::kDamping, i, d.damping, true, rot ? "N m s/rad" : "N s/m"});
     }
+    for (int a = 0; a < 3 && rot; ++a)
+      if (!d.pivot_spec[a].fixed)
+        out.push_back({std::string("pivot_") + "xyz"[a] + "_" + d.name, ParameterKind::kDofPivot, 3 * i + a,
+                       d.pivot_spec[a], false, "m"});
+    if (rot && !d.axis_turn.fixed)
+      out.push_back({"turn_" + d.name, ParameterKind::kDofAxisTurn, i, d.axis_turn, false, "rad"});
   }
   for (size_t c = 0; c < model.couplings.size(); ++c) {
     const auto& cp = model.couplings[c];
@@ -52,6 +59,10 @@ std::vector<ParameterInfo> ListParameters(const ChainModel& model) {
       out.push_back({"window_decay", ParameterKind::kWindowDecay, 0, model.observation.window_decay, false, "1/s"});
   }
   return out;
+}
+
+Eigen::Vector3d TurnedAxis(const CompliantDof& dof, double angle) {
+  return (Eigen::AngleAxisd(angle, dof.turn_about) * dof.axis).normalized();
 }
 
 std::string BlowParameterName(int nominal, int component) {
@@ -93,9 +104,18 @@ ChainModel WithParameterValues(const ChainModel& model, const std::vector<Parame
       case ParameterKind::kBodyMass: spec = &out.bodies[static_cast<size_t>(p.target)].mass_spec; break;
       case ParameterKind::kBodyCog: spec = &out.bodies[static_cast<size_t>(p.target / 3)].cog_spec[p.target % 3]; break;
       case ParameterKind::kGravityScale: spec = &out.gravity.stiffness_scale; break;
+      case ParameterKind::kDofAxisTurn: spec = &out.dofs[static_cast<size_t>(p.target)].axis_turn; break;
+      case ParameterKind::kDofPivot:
+        spec = &out.dofs[static_cast<size_t>(p.target / 3)].pivot_spec[p.target % 3];
+        break;
     }
     const double v = values[static_cast<Eigen::Index>(i)];
+    const double before = spec->start;
     spec->start = spec->fixed ? v : std::clamp(v, spec->lower, spec->upper);
+    if (p.kind == ParameterKind::kDofAxisTurn) {
+      CompliantDof& d = out.dofs[static_cast<size_t>(p.target)];
+      d.axis = TurnedAxis(d, spec->start - before);
+    }
     if (spec->fixed) spec->lower = spec->upper = v;
     // Keep the body's nominal values in step with its fitted ones.
     if (p.kind == ParameterKind::kBodyMass) {
@@ -105,6 +125,8 @@ ChainModel WithParameterValues(const ChainModel& model, const std::vector<Parame
     }
     if (p.kind == ParameterKind::kBodyCog)
       out.bodies[static_cast<size_t>(p.target / 3)].cog[p.target % 3] = spec->start;
+    if (p.kind == ParameterKind::kDofPivot)
+      out.dofs[static_cast<size_t>(p.target / 3)].pivot[p.target % 3] = spec->start;
   }
   return out;
 }

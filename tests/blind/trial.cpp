@@ -168,7 +168,8 @@ json Diagnose(const BlindOptions& o, const fs::path& dir, TrialResult* t) {
 std::uint64_t SeedBase(const std::string& set) {
   if (set == "dev") return 20240001;
   if (set == "eval") return 77000001;
-  throw std::invalid_argument("--set " + set + ": expected dev or eval");
+  if (set == "eval2") return 91000001;  // a fresh evaluation set: eval's trials have been looked at
+  throw std::invalid_argument("--set " + set + ": expected dev, eval or eval2");
 }
 
 int RunCommand(const std::vector<std::string>& args, const std::string& stdout_path, const std::string& stderr_path) {
@@ -188,28 +189,6 @@ std::string SplitHeader(const std::string& csv, std::string* rest) {
   }
   if (rest) *rest = csv.substr(pos);
   return csv.substr(0, pos);
-}
-
-double RelativeRmsChange(const std::string& a_csv, const std::string& b_csv) {
-  std::string a, b;
-  SplitHeader(a_csv, &a), SplitHeader(b_csv, &b);
-  std::istringstream sa(a), sb(b);
-  std::string la, lb;
-  std::getline(sa, la), std::getline(sb, lb);  // the column rows
-  int pairs = 0;  // the <name>_re,<name>_im pairs after freq_hz, before any coherence column
-  std::istringstream names(la);
-  for (std::string n; std::getline(names, n, ',');) pairs += n.size() > 3 && n.compare(n.size() - 3, 3, "_re") == 0;
-  double num = 0, den = 0;
-  while (std::getline(sa, la) && std::getline(sb, lb)) {
-    std::istringstream ra(la), rb(lb);
-    std::string fa, fb;
-    std::getline(ra, fa, ','), std::getline(rb, fb, ',');  // freq_hz
-    for (int c = 0; c < 2 * pairs && std::getline(ra, fa, ',') && std::getline(rb, fb, ','); ++c) {
-      const double x = std::stod(fa), y = std::stod(fb);
-      num += (y - x) * (y - x), den += x * x;
-    }
-  }
-  return den > 0 ? std::sqrt(num / den) : 0.0;
 }
 
 namespace {
@@ -240,6 +219,24 @@ int Column(const std::vector<std::string>& names, const std::string& name) {
 }
 
 }  // namespace
+
+double RelativeRmsChange(const std::string& a_csv, const std::string& b_csv) {
+  const auto [names, a] = ReadTable(a_csv);
+  const auto [names_b, b] = ReadTable(b_csv);
+  auto part = [](const std::string& n) {  // a receptance column: <name>_re or <name>_im
+    return n.size() > 3 && (n.compare(n.size() - 3, 3, "_re") == 0 || n.compare(n.size() - 3, 3, "_im") == 0);
+  };
+  double num = 0, den = 0;
+  for (size_t c = 0; c < names.size(); ++c) {
+    const int cb = Column(names_b, names[c]);
+    if (!part(names[c]) || cb < 0) continue;
+    for (size_t l = 0; l < a.size() && l < b.size(); ++l) {
+      const double x = a[l][c], y = b[l][static_cast<size_t>(cb)];
+      num += (y - x) * (y - x), den += x * x;
+    }
+  }
+  return den > 0 ? std::sqrt(num / den) : 0.0;
+}
 
 double RelativeRmsMisfit(const std::string& truth_csv, const std::string& fit_csv) {
   const auto [tn, truth] = ReadTable(truth_csv);

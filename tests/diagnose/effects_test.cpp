@@ -10,6 +10,7 @@
 #include <map>
 #include <numbers>
 #include <set>
+#include <tuple>
 
 #include "identify/model/parameters.hpp"
 #include "support/test_models.hpp"
@@ -88,17 +89,17 @@ TEST(Effects, EveryKindHasANameThatReadsBack) {
 }
 
 // On the machine: extra rotations of head about x and z (it has y); translations of head along
-// x, y, z; mounts under base but tx (it has it); the gravity switch; a mass on either body; a
-// hysteretic joint for either DOF; the tool at P (springs along 0, 30 and 60 degrees); the
-// sensor; the coupling tx-q; the window.
+// x, y, z; mounts under base but tx (it has it), and two rockings about pivots to fit; the
+// gravity switch; a mass on either body; a hysteretic joint for either DOF; the tool at P
+// (springs along 0, 30 and 60 degrees); the sensor; the coupling tx-q; the window.
 TEST(Effects, TheCandidatesAreEveryPlaceEachEffectCanAct) {
   const std::vector<EffectCandidate> all = EnumerateEffects(TwoBodyMachine(), BandHints());
   std::map<EffectKind, int> count;
   for (const auto& c : all) ++count[c.kind];
-  EXPECT_EQ(all.size(), 21u);
+  EXPECT_EQ(all.size(), 23u);
   EXPECT_EQ(count[EffectKind::kExtraRotation], 2);
   EXPECT_EQ(count[EffectKind::kExtraTranslation], 3);
-  EXPECT_EQ(count[EffectKind::kFoundation], 5);
+  EXPECT_EQ(count[EffectKind::kFoundation], 7);
   EXPECT_EQ(count[EffectKind::kGravityStiffness], 1);
   EXPECT_EQ(count[EffectKind::kMissingMass], 2);
   EXPECT_EQ(count[EffectKind::kHystereticDamping], 2);
@@ -234,6 +235,84 @@ TEST(Effects, FoundationMountsGoFirstWithEveryCombinationOfTheirStarts) {
     EXPECT_EQ(set[2].first, "k_mount_tz");
     EXPECT_NEAR(set[2].second, KAt(250, f_tz[i]), 1e-12 * KAt(250, f_tz[i])) << i;
     EXPECT_NEAR(set[3].second, BAt(250, KAt(250, f_tz[i]), 0.05), 1e-12 * BAt(250, KAt(250, f_tz[i]), 0.05)) << i;
+  }
+}
+
+// A rocking mount about y: its heading is fitted, and its pivot along x (across its axis, not up),
+// at the level of base's COG (base has no rotation to give a joint), from either edge of base,
+// whose half-extent is that of the uniform box of its second moment int x^2 dm = (20 + 20 + 10)
+// / 2 - 20 = 5 kg m^2: h = sqrt(3 * 5 / 200) m. It starts at the +h edge, where it carries I_yy
+// of base, 20, base's 200 kg at h, and head at (h, 1 m), 50 (1 + h^2) + 5. Eight combinations
+// of starts.
+TEST(Effects, ARockingMountFitsItsPivotAcrossItsAxisFromEveryStart) {
+  EffectCandidate c;
+  ASSERT_TRUE(MakeEffect(TwoBodyMachine(), {}, EffectKind::kFoundation, "mounts rock_y+tz", &c));
+  EXPECT_EQ(c.location, "mounts rock_y+tz");
+  EXPECT_EQ(c.mounts, "rock_y+tz");
+  ASSERT_EQ(c.model.num_dofs(), 4);
+  const char* names[4] = {"mount_rock_y", "mount_tz", "tx", "q"};
+  for (size_t i = 0; i < 4; ++i) EXPECT_EQ(c.model.dofs[i].name, names[i]);
+  EXPECT_EQ(c.model.dofs[0].kind, DofKind::kRotation);
+  EXPECT_EQ(c.model.dofs[0].axis, Eigen::Vector3d::UnitY());
+  const double h = std::sqrt(3.0 * 5.0 / 200.0);
+  EXPECT_EQ(c.model.dofs[0].pivot, Eigen::Vector3d(h, 0, 1));
+  EXPECT_FALSE(c.model.dofs[0].pivot_spec[0].fixed);
+  EXPECT_TRUE(c.model.dofs[0].pivot_spec[1].fixed);
+  EXPECT_TRUE(c.model.dofs[0].pivot_spec[2].fixed);
+  EXPECT_EQ(c.model.dofs[1].kind, DofKind::kTranslation);
+  EXPECT_EQ(c.model.dofs[1].axis, Eigen::Vector3d::UnitZ());
+  EXPECT_EQ(c.model.dofs[0].body, 0);
+  EXPECT_EQ(c.model.dofs[1].body, 0);
+  EXPECT_EQ(c.new_parameters, (std::vector<std::string>{"pivot_x_mount_rock_y", "turn_mount_rock_y", "k_mount_rock_y",
+                                                        "b_mount_rock_y", "k_mount_tz", "b_mount_tz"}));
+  EXPECT_EQ(c.extra_parameters, 6);
+  // Its heading turns about the vertical by up to 45 degrees either way, from y.
+  EXPECT_EQ(c.model.dofs[0].turn_about, Eigen::Vector3d::UnitZ());
+  EXPECT_FALSE(c.model.dofs[0].axis_turn.fixed);
+  EXPECT_EQ(c.model.dofs[0].axis_turn.start, 0.0);
+  EXPECT_NEAR(c.model.dofs[0].axis_turn.upper, std::numbers::pi / 4, 1e-15);
+  // The pivot may go twice the half-extent past base's COG either way.
+  EXPECT_NEAR(c.model.dofs[0].pivot_spec[0].lower, -2 * h, 1e-12);
+  EXPECT_NEAR(c.model.dofs[0].pivot_spec[0].upper, 2 * h, 1e-12);
+  ASSERT_EQ(c.start_sets.size(), 8u);
+  const double inertia = 20 + 200 * h * h + 50 * (1 + h * h) + 5;
+  std::set<std::tuple<int, int, int>> seen;  // (f_ry, f_tz, pivot: -1, 1)
+  for (const auto& set : c.start_sets) {
+    std::map<std::string, double> v(set.begin(), set.end());
+    ASSERT_EQ(v.size(), 5u);  // the heading starts at 0 in every set
+    const int f_ry = std::abs(v["k_mount_rock_y"] - KAt(inertia, 20)) < 1e-9 * KAt(inertia, 20)   ? 20
+                     : std::abs(v["k_mount_rock_y"] - KAt(inertia, 60)) < 1e-9 * KAt(inertia, 60) ? 60
+                                                                                                  : -1;
+    const int f_tz = std::abs(v["k_mount_tz"] - KAt(250, 20)) < 1e-9 * KAt(250, 20)   ? 20
+                     : std::abs(v["k_mount_tz"] - KAt(250, 60)) < 1e-9 * KAt(250, 60) ? 60
+                                                                                      : -1;
+    EXPECT_NE(f_ry, -1);
+    EXPECT_NE(f_tz, -1);
+    if (f_tz > 0) EXPECT_NEAR(v["b_mount_tz"], BAt(250, KAt(250, f_tz), 0.05), 1e-9 * BAt(250, KAt(250, f_tz), 0.05));
+    const double x = v["pivot_x_mount_rock_y"];
+    const int side = std::abs(x - h) < 1e-12 ? 1 : std::abs(x + h) < 1e-12 ? -1 : 9;
+    EXPECT_NE(side, 9) << x;
+    seen.insert({f_ry, f_tz, side});
+  }
+  EXPECT_EQ(seen.size(), 8u);
+}
+
+// Where the root already turns about the axis at its joint, a rocking mount about it through
+// the joint would be that rotation again (M singular): its pivot starts at either edge only.
+TEST(Effects, ARockingMountAboutTheRootsOwnAxisStartsOffItsJoint) {
+  ChainModel m = TwoBodyMachine();
+  m.dofs[0].kind = DofKind::kRotation;  // base tilts about y at its COG instead of sliding
+  m.dofs[0].axis = Eigen::Vector3d::UnitY();
+  m.dofs[0].pivot = Eigen::Vector3d(0, 0, 1);
+  EffectCandidate c;
+  ASSERT_TRUE(MakeEffect(m, {}, EffectKind::kFoundation, "mounts rock_y", &c));
+  const double h = std::sqrt(3.0 * 5.0 / 200.0);
+  EXPECT_NEAR(std::abs(c.model.dofs[0].pivot.x()), h, 1e-12);
+  EXPECT_EQ(c.model.dofs[0].pivot.x(), c.model.dofs[0].pivot_spec[0].start);
+  ASSERT_EQ(c.start_sets.size(), 4u);  // 20 and 60 Hz, either edge
+  for (const auto& set : c.start_sets) {
+    std::map<std::string, double> v(set.begin(), set.end());
+    EXPECT_NEAR(std::abs(v.at("pivot_x_mount_rock_y")), h, 1e-12);
   }
 }
 

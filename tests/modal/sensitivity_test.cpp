@@ -36,6 +36,7 @@ std::vector<ChainModel> Models() {
   mass.bodies.push_back(extra);
   mass.gravity.include_stiffness = true;
   out.push_back(mass);
+  out.push_back(testing::DroopReinRocking());
   return out;
 }
 

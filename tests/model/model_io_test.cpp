@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <Eigen/Geometry>
 #include <cstdio>
 
 #include "identify/common/atomic_file.hpp"
@@ -269,6 +270,61 @@ TEST(ModelIo, MassAndCogMayBeFitted) {
   auto again = ParseChainModel(ChainModelToJson(m).dump(), "rt.json", &d);
   ASSERT_TRUE(again) << d.ToString();
   EXPECT_FALSE(again->bodies[0].mass_spec.fixed);
+  EXPECT_EQ(ChainModelToJson(*again), ChainModelToJson(m));
+}
+
+TEST(ModelIo, APivotMayBeFitted) {
+  std::string text = Model(kBody, kDof);
+  text.replace(text.find("\"pivot\": [0, 0, 0]"), 18, R"("pivot": [0, {"start": 0.5, "lower": -2, "upper": 2}, 0])");
+  const ChainModel m = ParseOk(text);
+  EXPECT_FALSE(m.dofs[0].pivot_spec[1].fixed);
+  EXPECT_TRUE(m.dofs[0].pivot_spec[0].fixed);
+  EXPECT_EQ(m.dofs[0].pivot.y(), 0.5);
+  const auto params = ListParameters(m);
+  const int p = FindParameter(params, "pivot_y_" + m.dofs[0].name);
+  ASSERT_GE(p, 0);
+  EXPECT_EQ(params[static_cast<size_t>(p)].kind, ParameterKind::kDofPivot);
+  // The fitted value moves the pivot itself.
+  Eigen::VectorXd v = StartValues(params);
+  v[p] = -1.25;
+  EXPECT_EQ(WithParameterValues(m, params, v).dofs[0].pivot.y(), -1.25);
+  // Round trip keeps it a parameter.
+  Diagnostics d;
+  auto again = ParseChainModel(ChainModelToJson(m).dump(), "rt.json", &d);
+  ASSERT_TRUE(again) << d.ToString();
+  EXPECT_FALSE(again->dofs[0].pivot_spec[1].fixed);
+  EXPECT_EQ(ChainModelToJson(*again), ChainModelToJson(m));
+  // A bad coordinate is named.
+  text.replace(text.find("\"pivot\": [0, {"), 14, R"("pivot": ["a", {)");
+  EXPECT_NE(ParseError(text).find("dofs[0].pivot[0]"), std::string::npos) << ParseError(text);
+}
+
+// The axis a file gives, turned by the parameter's start about axis_turn_about; written back as
+// the file gave it.
+TEST(ModelIo, AnAxisMayBeTurnedByAParameter) {
+  std::string text = Model(kBody, kDof);
+  text.replace(
+      text.find("\"pivot\": [0, 0, 0]"), 18,
+      R"("pivot": [0, 0, 0], "axis_turn": {"start": 0.3, "lower": -0.5, "upper": 0.5}, "axis_turn_about": [0, 0, 2])");
+  const ChainModel m = ParseOk(text);
+  const CompliantDof& d = m.dofs[0];
+  EXPECT_FALSE(d.axis_turn.fixed);
+  EXPECT_EQ(d.turn_about, Eigen::Vector3d::UnitZ());
+  const Eigen::Vector3d given = ParseOk(Model(kBody, kDof)).dofs[0].axis;
+  const Eigen::Vector3d expected = Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()) * given;
+  EXPECT_LT((d.axis - expected).norm(), 1e-15);
+  const auto params = ListParameters(m);
+  const int p = FindParameter(params, "turn_" + d.name);
+  ASSERT_GE(p, 0);
+  Eigen::VectorXd v = StartValues(params);
+  v[p] = -0.1;  // from the file's direction, not from where it is now
+  EXPECT_LT((WithParameterValues(m, params, v).dofs[0].axis - Eigen::AngleAxisd(-0.1, Eigen::Vector3d::UnitZ()) * given)
+                .norm(),
+            1e-15);
+  Diagnostics diag;
+  auto again = ParseChainModel(ChainModelToJson(m).dump(), "rt.json", &diag);
+  ASSERT_TRUE(again) << diag.ToString();
+  EXPECT_LT((again->dofs[0].axis - d.axis).norm(), 1e-15);
   EXPECT_EQ(ChainModelToJson(*again), ChainModelToJson(m));
 }
 

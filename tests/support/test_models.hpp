@@ -53,6 +53,30 @@ inline ChainModel KnownTruth() {
 
 // Two bodies and no DOF yet: base (200 kg, COG 1 m up) on the ground, head (50 kg, COG 2 m up)
 // on base, the machine the stage tests add their own DOFs and points to and work out by hand.
+/// The paper's chain on a rocking mount (name "rocking"): the gantry rocks about a horizontal axis
+/// through a pivot to fit (a foundation off the root's joint), its heading fitted too (turned
+/// 0.2 rad from x about z), with gravity stiffness: M, Kp and the tip map G depend on the pivot
+/// and the axis.
+inline ChainModel DroopReinRocking() {
+  ChainModel rocking = DroopRein();
+  CompliantDof f;
+  f.name = "rock";
+  f.kind = DofKind::kRotation;
+  f.axis = Eigen::Vector3d::UnitX();
+  f.pivot = Eigen::Vector3d(0.0, 2.5, 0.4);
+  f.body = rocking.FindBody("gantry");
+  f.stiffness = {4e11, 1e9, 1e13, false};
+  f.damping = {8e7, 1e5, 1e10, false};
+  f.pivot_spec[1] = {2.5, -6, 6, false};
+  f.pivot_spec[2] = {0.4, -3, 3, false};
+  f.axis_turn = {0.2, -0.6, 0.6, false};
+  f.axis = TurnedAxis(f, 0.2);
+  rocking.dofs.insert(rocking.dofs.begin(), f);
+  rocking.gravity.include_stiffness = true;
+  rocking.name = "rocking";
+  return rocking;
+}
+
 inline ChainModel BaseAndHead() {
   ChainModel m;
   RigidBody base;

@@ -69,13 +69,15 @@ Eigen::Matrix3d SensorRotation(double ax, double ay, double az);
 /// for `values` (one per ListParameters(model)). Precondition: the model passed LoadChainModel.
 Mbk AssembleMbk(const ChainModel& model, const std::vector<ParameterInfo>& params, const Eigen::VectorXd& values);
 
-/// Updates only what depends on the parameters (K, B, K_loss, observation) in `mbk`.
+/// Updates only what depends on the parameters (K, B, K_loss, observation; M, Kp where bodies'
+/// masses or COGs are fitted; M, Kp, G where pivots are) in `mbk`.
 void UpdateMbk(const ChainModel& model, const std::vector<ParameterInfo>& params, const Eigen::VectorXd& values,
                Mbk* mbk);
 
 /// The derivative of Z(s) = s^2 M + s B + K (+ i K_loss) with respect to one parameter:
-/// dZ = dK + i dK_loss + s dB + s^2 dM (dM only for a body's mass or COG). Observation
-/// parameters have all zero (they act on the measurement, not on the machine).
+/// dZ = dK + i dK_loss + s dB + s^2 dM (dM only for a body's mass or COG, or a pivot), and of
+/// the tip map G (a pivot only). Observation parameters have all zero (they act on the
+/// measurement, not on the machine).
 struct MbkDerivative {
   Eigen::MatrixXd dK, dK_loss, dB, dM;
   /// The same as the list of its nonzero entries (most derivatives have one or two).
@@ -84,7 +86,8 @@ struct MbkDerivative {
     double dk, dk_loss, db, dm;
   };
   std::vector<Entry> entries;
-  bool zero = true;  ///< an observation parameter
+  Eigen::MatrixXd dG;  ///< 3 x n, dG/dp; empty where G does not depend on p (all but a pivot)
+  bool zero = true;    ///< an observation parameter
 };
 std::vector<MbkDerivative> MbkDerivatives(const ChainModel& model, const std::vector<ParameterInfo>& params,
                                           const Eigen::VectorXd& values);

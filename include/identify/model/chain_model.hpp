@@ -58,9 +58,18 @@ struct CompliantDof {
   DofKind kind = DofKind::kRotation;
   Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();  ///< unit vector (normalised on load)
   Eigen::Vector3d pivot = Eigen::Vector3d::Zero();  ///< a point of the axis [m] (rotations only)
-  int body = -1;                                    ///< the body this DOF moves (with all bodies it carries)
-  ParameterSpec stiffness;                          ///< k [N m/rad] (rotation) or [N/m] (translation)
-  ParameterSpec damping;                            ///< b [N m s/rad] or [N s/m]; unused by a hysteretic joint
+  /// Coordinates of the pivot to fit (a rocking whose axis is known but not where it passes: a
+  /// foundation on its mounts); fixed by default. Only those across the axis are identifiable.
+  ParameterSpec pivot_spec[3] = {{0, 0, 0, true}, {0, 0, 0, true}, {0, 0, 0, true}};
+  /// The axis turned about `turn_about` by this angle [rad] from the direction the file gives
+  /// (`axis` holds the turned axis; its start is the angle it is turned by now): an axis known
+  /// only to lie in a plane (a rocking about a horizontal line of unknown heading). Fixed at 0
+  /// by default; rotations only.
+  ParameterSpec axis_turn = {0, 0, 0, true};
+  Eigen::Vector3d turn_about = Eigen::Vector3d::UnitZ();  ///< unit vector
+  int body = -1;                                          ///< the body this DOF moves (with all bodies it carries)
+  ParameterSpec stiffness;                                ///< k [N m/rad] (rotation) or [N/m] (translation)
+  ParameterSpec damping;                                  ///< b [N m s/rad] or [N s/m]; unused by a hysteretic joint
   DampingModel damping_model = DampingModel::kViscous;
   ParameterSpec loss_factor;  ///< eta [-] of a hysteretic joint
   /// 0: the textbook k (1 + i eta), the same at every frequency (not causal: no real material

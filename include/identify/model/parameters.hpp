@@ -23,7 +23,12 @@ enum class ParameterKind {
   kBodyMass,      ///< mass of body `target` [kg] (its inertia scales with it)
   kBodyCog,       ///< COG coordinate `target % 3` (x, y, z) of body `target / 3` [m]
   kGravityScale,  ///< factor on the gravity stiffness Kp in K [-]
+  kDofPivot,      ///< pivot coordinate `target % 3` (x, y, z) of rotation DOF `target / 3` [m]
+  kDofAxisTurn,   ///< the turn of rotation DOF `target`'s axis about its turn_about [rad]
 };
+
+/// A rotation DOF's axis turned by `angle` [rad] from where it is now (about its turn_about).
+Eigen::Vector3d TurnedAxis(const CompliantDof& dof, double angle);
 
 struct ParameterInfo {
   std::string name;  ///< k_theta, b_theta, ...
