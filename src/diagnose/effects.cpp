@@ -104,6 +104,15 @@ void CombineStartSets(std::vector<std::vector<std::pair<std::string, double>>> a
   if (b.empty()) *out = a;
 }
 
+// A body's half-extent along each axis: that of the uniform box with its second moments of mass
+// about its COG (int x_a^2 dm = tr(I) / 2 - I_aa), at least 0.1 m.
+Eigen::Vector3d HalfExtent(const RigidBody& b) {
+  Eigen::Vector3d h;
+  for (int a = 0; a < 3; ++a)
+    h[a] = std::max(0.1, std::sqrt(3.0 * std::max(0.5 * b.inertia.trace() - b.inertia(a, a), 0.0) / b.mass));
+  return h;
+}
+
 bool ExtraRotation(const ChainModel& base, const EffectHints& hints, int b, int axis, EffectCandidate* c) {
   const Eigen::Vector3d n = Eigen::Vector3d::Unit(axis);
   if (base.bodies[static_cast<size_t>(b)].parent < 0 || DofsOn(base, b).empty()) return false;
@@ -118,9 +127,21 @@ bool ExtraRotation(const ChainModel& base, const EffectHints& hints, int b, int 
   d.axis = n;
   d.pivot = pivot;
   d.body = b;
+  // The pivot is fitted across the axis, from the joint: a compliance inside a body (a column
+  // bending at its foot, a ram at its guideway) turns it about a line that need not pass
+  // through its joint, and a rotation about the wrong line moves the tip in the wrong ratio of
+  // rotation to translation, which a spring elsewhere then imitates.
+  const RigidBody& host = base.bodies[static_cast<size_t>(b)];
+  const Eigen::Vector3d extent = HalfExtent(host);
+  for (int a = 0; a < 3; ++a) {
+    if (a == axis) continue;
+    d.pivot_spec[a] = {pivot[a], std::min(pivot[a], host.cog[a]) - 2.0 * extent[a],
+                       std::max(pivot[a], host.cog[a]) + 2.0 * extent[a], false};
+    c->new_parameters.push_back(std::string("pivot_") + "xyz"[a] + "_" + d.name);
+    c->extra_parameters += 1;
+  }
   c->model.dofs.push_back(d);
-  c->location = fmt::format("{} about {} at {}", base.bodies[static_cast<size_t>(b)].name, kAxisName[axis],
-                            PlaceName(base, pivot));
+  c->location = fmt::format("{} about {} at {}", host.name, kAxisName[axis], PlaceName(base, pivot));
   SetNewDofParameters(&c->model, c->model.num_dofs() - 1, hints, c);
   return true;
 }
@@ -141,15 +162,6 @@ bool ExtraTranslation(const ChainModel& base, const EffectHints& hints, int b, i
   c->location = fmt::format("{} along {}", base.bodies[static_cast<size_t>(b)].name, kAxisName[axis]);
   SetNewDofParameters(&c->model, c->model.num_dofs() - 1, hints, c);
   return true;
-}
-
-// A body's half-extent along each axis: that of the uniform box with its second moments of mass
-// about its COG (int x_a^2 dm = tr(I) / 2 - I_aa), at least 0.1 m.
-Eigen::Vector3d HalfExtent(const RigidBody& b) {
-  Eigen::Vector3d h;
-  for (int a = 0; a < 3; ++a)
-    h[a] = std::max(0.1, std::sqrt(3.0 * std::max(0.5 * b.inertia.trace() - b.inertia(a, a), 0.0) / b.mass));
-  return h;
 }
 
 // Mounts under the root body, outside every DOF of the model: "tx", "ty", "tz" translations and

@@ -14,10 +14,14 @@
 #include "identify/modal/receptance.hpp"
 #include "identify/model/parameters.hpp"
 
+#include "identify/diagnose/effects.hpp"
 #include "identify/estimation/modal_estimation.hpp"
 #include "identify/fit/fit_data.hpp"
+#include "identify/fit/refine.hpp"
 #include "identify/measurement/frf_file.hpp"
 #include "identify/model/model_io.hpp"
+#include "support/synthetic_fit_data.hpp"
+#include "support/test_models.hpp"
 
 namespace identify {
 namespace {
@@ -103,6 +107,49 @@ TEST(Diagnose, ExtraSaddleRotationIsNamedPlacedAndRemovesTheGap) {
       EXPECT_GT(p.ci95_hi, 3.3e9 * 0.98);
     }
   EXPECT_TRUE(found);
+  // Its fitted pivot: the README's K = (1.85, 0, 5.5), within the printed intervals.
+  int placed = 0;
+  for (const auto& p : e.size)
+    if (p.name == "pivot_y_saddle_rx" || p.name == "pivot_z_saddle_rx") {
+      const double truth = p.name == "pivot_y_saddle_rx" ? 0.0 : 5.5;
+      EXPECT_LT(p.ci95_lo, truth) << p.name;
+      EXPECT_GT(p.ci95_hi, truth) << p.name;
+      ++placed;
+    }
+  EXPECT_EQ(placed, 2);
+}
+
+// An extra rotation whose line misses its body's joint: the candidate's pivot, started at the
+// joint, is fitted to where the truth's is (within its interval), and its stiffness with it.
+TEST(Diagnose, AnExtraRotationOffItsJointIsPlacedByItsFittedPivot) {
+  EffectCandidate c;
+  ASSERT_TRUE(MakeEffect(testing::DroopRein(), {}, EffectKind::kExtraRotation, "saddle about x at K", &c));
+  ChainModel truth = c.model;
+  CompliantDof& w = truth.dofs.back();
+  const Eigen::Vector3d K = w.pivot, off(0.0, 0.3, -0.4);
+  for (int a : {1, 2}) {
+    ASSERT_FALSE(w.pivot_spec[a].fixed);
+    ASSERT_GT(K[a] + off[a], w.pivot_spec[a].lower);
+    ASSERT_LT(K[a] + off[a], w.pivot_spec[a].upper);
+    w.pivot_spec[a].start = w.pivot[a] = K[a] + off[a];
+  }
+  const FitData data = testing::MakeSyntheticFitData(truth, 0.01, 5);
+  const auto params = ListParameters(c.model);
+  const Eigen::VectorXd start = StartValues(params);  // the machine at the truth, the pivot at K
+  const FitResult r = RefineFit(c.model, data, start, {});
+  ASSERT_TRUE(r.ok());
+  const Eigen::VectorXd tv = StartValues(ListParameters(truth));
+  int checked = 0;
+  for (const auto& p : r.parameters) {
+    const int i = FindParameter(params, p.name);  // -1: a blow's tilt
+    if (i >= 0 && (p.name.rfind("pivot_", 0) == 0 || p.name == "k_saddle_rx")) {
+      EXPECT_LT(p.ci95_lo, tv[i]) << p.name;
+      EXPECT_GT(p.ci95_hi, tv[i]) << p.name;
+      EXPECT_GT(testing::LogRelativeError(p.value, tv[i]), 1.3) << p.name;  // within 5 %
+      ++checked;
+    }
+  }
+  EXPECT_EQ(checked, 3);  // pivot_y, pivot_z, k
 }
 
 // The gap's noise floor scales with the noise's long-run variance: with moving-average noise

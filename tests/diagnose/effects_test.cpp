@@ -179,8 +179,22 @@ TEST(Effects, AnExtraRotationStartsFromItsOwnInertiaAtTheHintedFrequencies) {
   EXPECT_NEAR(d.damping.start, BAt(inertia, k0, 0.05), 1e-12 * BAt(inertia, k0, 0.05));
   EXPECT_NEAR(d.damping.lower, BAt(inertia, KAt(inertia, 3), 0.001), 1e-12 * BAt(inertia, KAt(inertia, 3), 0.001));
   EXPECT_NEAR(d.damping.upper, BAt(inertia, KAt(inertia, 5000), 1.0), 1e-12 * BAt(inertia, KAt(inertia, 5000), 1.0));
-  EXPECT_EQ(c->new_parameters, (std::vector<std::string>{"k_head_rx", "b_head_rx"}));
-  EXPECT_EQ(c->extra_parameters, 2);
+  EXPECT_EQ(c->new_parameters,
+            (std::vector<std::string>{"pivot_y_head_rx", "pivot_z_head_rx", "k_head_rx", "b_head_rx"}));
+  EXPECT_EQ(c->extra_parameters, 4);
+  // Its pivot is fitted across x from K, within twice head's half-extent past K and its COG
+  // (0, 0, 2): the uniform box of head's second moments (I = diag(5, 5, 2), 50 kg) has
+  // half-extents sqrt(3 (6 - 5) / 50) along y and sqrt(3 (6 - 2) / 50) along z.
+  EXPECT_TRUE(d.pivot_spec[0].fixed);
+  const double hy = std::sqrt(0.06), hz = std::sqrt(0.24);
+  EXPECT_FALSE(d.pivot_spec[1].fixed);
+  EXPECT_EQ(d.pivot_spec[1].start, 0.0);
+  EXPECT_NEAR(d.pivot_spec[1].lower, -2 * hy, 1e-12);
+  EXPECT_NEAR(d.pivot_spec[1].upper, 2 * hy, 1e-12);
+  EXPECT_FALSE(d.pivot_spec[2].fixed);
+  EXPECT_EQ(d.pivot_spec[2].start, 1.0);
+  EXPECT_NEAR(d.pivot_spec[2].lower, 1 - 2 * hz, 1e-12);
+  EXPECT_NEAR(d.pivot_spec[2].upper, 2 + 2 * hz, 1e-12);
   const double starts[3] = {41, 120, 360};
   ASSERT_EQ(c->start_sets.size(), 3u);
   for (size_t i = 0; i < 3; ++i) {
