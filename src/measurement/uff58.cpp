@@ -745,14 +745,22 @@ void UffParser::AddChannels(const std::vector<Dataset>& frfs, Eigen::Index lines
   }
 }
 
-// Each coherence to the FRF of the same response and reference DOF (one that matches none is
-// skipped with a note).
+// Each coherence to the FRF of the same response and reference DOF (node and direction, as the
+// channels label them: entity names are free text), among several such FRFs to the one whose
+// record 1 it repeats (the writer puts the channel's name there in both), else the last; one that
+// matches none is skipped with a note.
 void UffParser::AttachCoherences(const std::vector<Dataset>& coherences, const std::vector<Dataset>& frfs,
                                  Eigen::Index lines, FrfData* data) {
+  auto same_dof = [](const Dof& a, const Dof& b) { return a.node == b.node && a.dir == b.dir; };
   for (const Dataset& ds : coherences) {
     int match = -1;
-    for (size_t c = 0; c < frfs.size(); ++c)
-      if (frfs[c].response == ds.response && frfs[c].reference == ds.reference) match = static_cast<int>(c);
+    bool named = false;
+    for (size_t c = 0; c < frfs.size(); ++c) {
+      if (!same_dof(frfs[c].response, ds.response) || !same_dof(frfs[c].reference, ds.reference)) continue;
+      const bool same_name = frfs[c].id[0] == ds.id[0];
+      if (same_name || !named) match = static_cast<int>(c);
+      named = named || same_name;
+    }
     if (match < 0) {
       diagnostics_->Note(file_, ds.start_line, "",
                          "coherence dataset matches no FRF's response and reference DOF: skipped");

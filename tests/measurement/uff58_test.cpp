@@ -259,6 +259,36 @@ TEST(Uff58, BinaryRoundTripIsExactForEvenAndUnevenAxes) {
   }
 }
 
+// Two FRFs of one response and reference DOF, only the second with a coherence: the coherence
+// stays on it through both encodings (the writer repeats the channel's name in the coherence's
+// record 1; matched on the DOF alone it would go to either). Entity names do not tell DOFs apart.
+TEST(Uff58, ACoherenceStaysOnItsFrfWhereTwoShareItsDofs) {
+  const std::string coherence = Replace(Replace(Replace(Replace(kHeader, "    4         0", "    6         0"),
+                                                        "         5         3", "         2         3"),
+                                                "         8    1    0    0 Displacement         m   ",
+                                                "         0    0    0    0 Coherence            NONE"),
+                                        "H1 : #  2 / #  1", "second");
+  const std::string text = kHeader + kData +
+                           Replace(Replace(kHeader, "H1 : #  2 / #  1", "second"), "0 NONE ", "0 BEAM ") + kData +
+                           coherence + "  9.00000e-01  5.00000e-01  1.00000e-01\n    -1\n";
+  Diagnostics d;
+  const auto data = ParseUff58(text, "u.uff", &d);
+  ASSERT_TRUE(data) << d.ToString();
+  ASSERT_EQ(data->num_channels(), 2);
+  EXPECT_EQ(data->channels[0].response_dof, data->channels[1].response_dof);
+  EXPECT_EQ(data->channels[0].coherence.size(), 0);
+  ASSERT_EQ(data->channels[1].coherence.size(), 3);
+  EXPECT_EQ(data->channels[1].coherence[1], 0.5);
+  for (Uff58Encoding encoding : {Uff58Encoding::kBinary, Uff58Encoding::kAscii}) {
+    Diagnostics db;
+    const auto back = ParseUff58(FormatUff58(*data, encoding), "b.uff", &db);
+    ASSERT_TRUE(back) << db.ToString();
+    ASSERT_EQ(back->num_channels(), 2);
+    EXPECT_EQ(back->channels[0].coherence.size(), 0);
+    EXPECT_EQ(back->channels[1].coherence, data->channels[1].coherence);
+  }
+}
+
 TEST(Uff58, AsciiRoundTripKeepsThirteenDigitsAndTheExactAxis) {
   for (bool even : {true, false}) {
     const FrfData data = RandomData(37, even);
