@@ -9,6 +9,7 @@
 
 #include "identify/dynamics/mbk.hpp"
 #include "identify/modal/poles.hpp"
+#include "identify/model/parameters.hpp"
 
 namespace identify {
 namespace {
@@ -113,6 +114,21 @@ Eigen::Vector3d HalfExtent(const RigidBody& b) {
   return h;
 }
 
+// Frees coordinate a of d's pivot, from `start`, within twice the host's half-extent past its
+// joint and its COG (where a compliance inside the body can turn it); one more parameter of the
+// candidate. Returns the parameter's name.
+std::string FreePivotCoordinate(const RigidBody& host, const Eigen::Vector3d& joint, int a, double start,
+                                CompliantDof* d, EffectCandidate* c) {
+  const Eigen::Vector3d extent = HalfExtent(host);
+  d->pivot[a] = start;
+  d->pivot_spec[a] = {start, std::min(joint[a], host.cog[a]) - 2.0 * extent[a],
+                      std::max(joint[a], host.cog[a]) + 2.0 * extent[a], false};
+  const std::string name = PivotParameterName(d->name, a);
+  c->new_parameters.push_back(name);
+  c->extra_parameters += 1;
+  return name;
+}
+
 bool ExtraRotation(const ChainModel& base, const EffectHints& hints, int b, int axis, EffectCandidate* c) {
   const Eigen::Vector3d n = Eigen::Vector3d::Unit(axis);
   if (base.bodies[static_cast<size_t>(b)].parent < 0 || DofsOn(base, b).empty()) return false;
@@ -132,14 +148,8 @@ bool ExtraRotation(const ChainModel& base, const EffectHints& hints, int b, int 
   // through its joint, and a rotation about the wrong line moves the tip in the wrong ratio of
   // rotation to translation, which a spring elsewhere then imitates.
   const RigidBody& host = base.bodies[static_cast<size_t>(b)];
-  const Eigen::Vector3d extent = HalfExtent(host);
-  for (int a = 0; a < 3; ++a) {
-    if (a == axis) continue;
-    d.pivot_spec[a] = {pivot[a], std::min(pivot[a], host.cog[a]) - 2.0 * extent[a],
-                       std::max(pivot[a], host.cog[a]) + 2.0 * extent[a], false};
-    c->new_parameters.push_back(std::string("pivot_") + "xyz"[a] + "_" + d.name);
-    c->extra_parameters += 1;
-  }
+  for (int a = 0; a < 3; ++a)
+    if (a != axis) FreePivotCoordinate(host, pivot, a, pivot[a], &d, c);
   c->model.dofs.push_back(d);
   c->location = fmt::format("{} about {} at {}", host.name, kAxisName[axis], PlaceName(base, pivot));
   SetNewDofParameters(&c->model, c->model.num_dofs() - 1, hints, c);
@@ -166,10 +176,11 @@ bool ExtraTranslation(const ChainModel& base, const EffectHints& hints, int b, i
 
 // Mounts under the root body, outside every DOF of the model: "tx", "ty", "tz" translations and
 // "rx", "ry", "rz" rotations at the root's joint; "rock_x", "rock_y" rockings about a horizontal
-// axis near x or y, its heading fitted and its pivot fitted along the joint's level across it (a machine rocks about
-// the line through its softest mounts, which need not pass under its joint, where the moving part stands on its
-// foundation; rocking about y off the joint is what a vertical mount and the joint's own
-// rotation cannot be with separate springs). `mounts` like "ty+rx+tz".
+// axis near x or y, its heading fitted and its pivot fitted along the joint's level across it (a
+// machine rocks about the line through its softest mounts, which need not pass under its joint,
+// where the moving part stands on its foundation; rocking about y off the joint is what a
+// vertical mount and the joint's own rotation cannot be with separate springs). `mounts` like
+// "ty+rx+tz".
 using StartSets = std::vector<std::vector<std::pair<std::string, double>>>;
 
 // A rocking mount's pivot and heading, to fit: the pivot along the joint's level across the axis,
@@ -184,11 +195,7 @@ StartSets Rocking(const ChainModel& base, const RigidBody& host, const Eigen::Ve
   StartSets starts{{}};
   for (int a = 0; a < 3; ++a) {
     if (a == axis || std::abs(base.gravity.direction[a]) >= 0.5) continue;  // along the axis, or up
-    const double lo = std::min(joint[a], host.cog[a]) - 2.0 * extent[a];
-    const double hi = std::max(joint[a], host.cog[a]) + 2.0 * extent[a];
-    const std::string name = std::string("pivot_") + "xyz"[a] + "_" + d->name;
-    c->new_parameters.push_back(name);
-    c->extra_parameters += 1;
+    const std::string name = FreePivotCoordinate(host, joint, a, joint[a] + extent[a], d, c);
     StartSets grown;
     for (const double at : {joint[a] - extent[a], joint[a] + extent[a]})
       for (auto set : starts) {
@@ -196,8 +203,6 @@ StartSets Rocking(const ChainModel& base, const RigidBody& host, const Eigen::Ve
         grown.push_back(set);
       }
     starts = grown;
-    d->pivot[a] = joint[a] + extent[a];
-    d->pivot_spec[a] = {d->pivot[a], lo, hi, false};
   }
   d->turn_about = -base.gravity.direction.normalized();
   d->axis_turn = {0.0, -std::numbers::pi / 4, std::numbers::pi / 4, false};

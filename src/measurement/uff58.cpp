@@ -186,7 +186,8 @@ struct Dof {
   long long node = 0;
   int dir = 0;
   bool operator<(const Dof& o) const { return std::tie(node, dir, entity) < std::tie(o.node, o.dir, o.entity); }
-  bool operator==(const Dof& o) const { return node == o.node && dir == o.dir && entity == o.entity; }
+  // The same DOF as the channels label it (Label()): entity names are free text.
+  bool SameDof(const Dof& o) const { return node == o.node && dir == o.dir; }
   std::string Label() const { return std::to_string(node) + ":" + DirectionCode(dir); }
 };
 
@@ -751,12 +752,11 @@ void UffParser::AddChannels(const std::vector<Dataset>& frfs, Eigen::Index lines
 // matches none is skipped with a note.
 void UffParser::AttachCoherences(const std::vector<Dataset>& coherences, const std::vector<Dataset>& frfs,
                                  Eigen::Index lines, FrfData* data) {
-  auto same_dof = [](const Dof& a, const Dof& b) { return a.node == b.node && a.dir == b.dir; };
   for (const Dataset& ds : coherences) {
     int match = -1;
     bool named = false;
     for (size_t c = 0; c < frfs.size(); ++c) {
-      if (!same_dof(frfs[c].response, ds.response) || !same_dof(frfs[c].reference, ds.reference)) continue;
+      if (!frfs[c].response.SameDof(ds.response) || !frfs[c].reference.SameDof(ds.reference)) continue;
       const bool same_name = frfs[c].id[0] == ds.id[0];
       if (same_name || !named) match = static_cast<int>(c);
       named = named || same_name;

@@ -20,8 +20,8 @@ std::vector<ParameterInfo> ListParameters(const ChainModel& model) {
     }
     for (int a = 0; a < 3 && rot; ++a)
       if (!d.pivot_spec[a].fixed)
-        out.push_back({std::string("pivot_") + "xyz"[a] + "_" + d.name, ParameterKind::kDofPivot, 3 * i + a,
-                       d.pivot_spec[a], false, "m"});
+        out.push_back(
+            {PivotParameterName(d.name, a), ParameterKind::kDofPivot, 3 * i + a, d.pivot_spec[a], false, "m"});
     if (rot && !d.axis_turn.fixed)
       out.push_back({"turn_" + d.name, ParameterKind::kDofAxisTurn, i, d.axis_turn, false, "rad"});
   }
@@ -67,6 +67,10 @@ Eigen::Vector3d TurnedAxis(const CompliantDof& dof, double angle) {
 
 std::string BlowParameterName(int nominal, int component) {
   return std::string("blow_") + "xyz"[nominal] + "_" + "xyz"[component];
+}
+
+std::string PivotParameterName(const std::string& dof, int axis) {
+  return std::string("pivot_") + "xyz"[axis] + "_" + dof;
 }
 
 Eigen::VectorXd StartValues(const std::vector<ParameterInfo>& params) {

@@ -48,6 +48,9 @@ std::vector<ParameterInfo> ListParameters(const ChainModel& model);
 /// "blow_x_y": the tilt towards y of the blows nominally along x.
 std::string BlowParameterName(int nominal, int component);
 
+/// "pivot_y_<dof>": the fitted coordinate `axis` (0 x, 1 y, 2 z) of a rotation's pivot.
+std::string PivotParameterName(const std::string& dof, int axis);
+
 /// The values of all parameters from the model's start values.
 Eigen::VectorXd StartValues(const std::vector<ParameterInfo>& params);
 
