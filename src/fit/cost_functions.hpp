@@ -13,24 +13,53 @@
 
 namespace identify::internal {
 
+/// The model evaluated at the x Ceres last asked for (poles, shapes, receptance), shared by the
+/// cost functions of one problem: Ceres evaluates every residual block at the same x in turn,
+/// and the eigensolution is the costliest part of each. One per Ceres problem, which Ceres
+/// runs single-threaded here.
+class SharedEvaluation {
+ public:
+  explicit SharedEvaluation(const IdentificationProblem* problem) : problem_(problem), ws_(problem->MakeWorkspace()) {}
+
+  /// The workspace at x, or nullptr where the model cannot be evaluated there.
+  const FitWorkspace* At(const Eigen::Map<const Eigen::VectorXd>& x) {
+    if (!valid_ || x_.size() != x.size() || x_ != x) {
+      x_ = x;
+      ok_ = problem_->Evaluate(x, &ws_);
+      valid_ = true;
+    }
+    return ok_ ? &ws_ : nullptr;
+  }
+
+ private:
+  const IdentificationProblem* problem_;
+  FitWorkspace ws_;
+  Eigen::VectorXd x_;
+  bool valid_ = false, ok_ = false;
+};
+
 /// One part of the residuals as a Ceres cost function: `Part` says how many residuals it has
 /// (static int Count(problem)) and fills them, and their Jacobian if asked, at an evaluated
-/// workspace (static void Fill(problem, ws, residuals, J)). Each cost function owns a workspace:
-/// one per thread, since Ceres runs single-threaded here.
+/// workspace (static void Fill(problem, ws, residuals, J)).
 template <class Part>
 class ResidualCost final : public ceres::CostFunction {
  public:
-  explicit ResidualCost(const IdentificationProblem* problem) : problem_(problem), ws_(problem->MakeWorkspace()) {
+  /// A cost function of its own (the model evaluated for it alone).
+  explicit ResidualCost(const IdentificationProblem* problem)
+      : ResidualCost(problem, std::make_shared<SharedEvaluation>(problem)) {}
+  ResidualCost(const IdentificationProblem* problem, std::shared_ptr<SharedEvaluation> evaluation)
+      : problem_(problem), evaluation_(std::move(evaluation)) {
     set_num_residuals(Part::Count(*problem));
     mutable_parameter_block_sizes()->push_back(problem->num_free());
   }
 
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
     const Eigen::Map<const Eigen::VectorXd> x(parameters[0], problem_->num_free());
-    if (!problem_->Evaluate(x, &ws_)) return false;  // Ceres shortens the step
+    const FitWorkspace* ws = evaluation_->At(x);
+    if (!ws) return false;  // Ceres shortens the step
     const bool want_jacobian = jacobians && jacobians[0];
     Eigen::MatrixXd J;
-    Part::Fill(*problem_, ws_, residuals, want_jacobian ? &J : nullptr);
+    Part::Fill(*problem_, *ws, residuals, want_jacobian ? &J : nullptr);
     if (want_jacobian)
       Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(jacobians[0], num_residuals(),
                                                                                          problem_->num_free()) = J;
@@ -39,7 +68,7 @@ class ResidualCost final : public ceres::CostFunction {
 
  private:
   const IdentificationProblem* problem_;
-  mutable FitWorkspace ws_;
+  std::shared_ptr<SharedEvaluation> evaluation_;
 };
 
 /// Frequencies, damping ratios and residues of the measured modes. The modes are paired anew at

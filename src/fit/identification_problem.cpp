@@ -172,20 +172,25 @@ void DirectTransferColumns(const Mbk& mbk, const Eigen::VectorXcd& s, Eigen::Mat
   }
 }
 
-// The same X by modal superposition: sum_j U_j psi_j^T / (a_j (s - s_j)), one rank-one update
-// per pole.
-Eigen::MatrixXcd ModalTransferColumns(const ModalSolution& solution, int n, const Eigen::VectorXcd& s) {
-  const int L = static_cast<int>(s.size());
-  Eigen::MatrixXcd X = Eigen::MatrixXcd::Zero(3 * n, L);
-  Eigen::RowVectorXcd inv(L);
-  for (int j = 0; j < solution.num_poles(); ++j) {
-    Eigen::VectorXcd coef(3 * n);
+// The same X by modal superposition, seen along the axes of T (the sensor's R or the blows' D)
+// and transposed (lines x 3 n, entry 3 q + a): sum_j (T^T psi_j) U_j^T / (a_j (s - s_j)), each
+// column a sum of the poles' line factors (the inner dimension, 2 n, is too small for a
+// matrix product to pay).
+Eigen::MatrixXcd ModalTransferRows(const ModalSolution& solution, int n, const Eigen::VectorXcd& s,
+                                   const Eigen::Matrix3d& T) {
+  const int L = static_cast<int>(s.size()), P = solution.num_poles();
+  Eigen::MatrixXcd out = Eigen::MatrixXcd::Zero(L, 3 * n);
+  Eigen::ArrayXcd inv(L);
+  for (int j = 0; j < P; ++j) {
+    for (int l = 0; l < L; ++l) {
+      const cd d = s[l] - solution.s[j];  // 1 / d without the library's rescaling: |d| is far from over- or underflow
+      inv[l] = std::conj(d) / std::norm(d);
+    }
+    const Eigen::Vector3cd psi = T.transpose().cast<cd>() * solution.psi.col(j);
     for (int q = 0; q < n; ++q)
-      for (int b = 0; b < 3; ++b) coef[3 * q + b] = solution.U(q, j) * solution.psi(b, j) / solution.a[j];
-    for (int l = 0; l < L; ++l) inv[l] = 1.0 / (s[l] - solution.s[j]);
-    X.noalias() += coef * inv;
+      for (int b = 0; b < 3; ++b) out.col(3 * q + b).array() += (solution.U(q, j) * psi[b] / solution.a[j]) * inv;
   }
-  return X;
+  return out;
 }
 
 // A window decay left in accelerance data shows in the receptance as (s / i w)^p H(s): the
@@ -251,11 +256,13 @@ Eigen::MatrixXcd ObservedColumns(const Eigen::MatrixXcd& X, const Eigen::Matrix3
 }
 
 // What every column of the receptance Jacobian reads. dH_obs = R^T dH D = -(R^T X^T) dZ (X D),
-// so a rotated sensor or tilted blows cost nothing: XR and XD are X seen along them.
+// so a rotated sensor or tilted blows cost nothing: XR and XD are X seen along them, transposed
+// (lines x 3 n) so that each entry's column runs over the lines and is worked on as one array.
 struct ReceptanceJacobianContext {
   const IdentificationProblem& problem;
   const FitWorkspace& ws;
-  const Eigen::VectorXcd& s;
+  const Eigen::ArrayXcd& s;
+  const Eigen::ArrayXcd& s2;  // s^2
   const Eigen::MatrixXcd& XR;
   const Eigen::MatrixXcd& XD;
   const std::vector<std::vector<CausalLine>>& causal;
@@ -264,50 +271,77 @@ struct ReceptanceJacobianContext {
   const std::vector<MbkDerivative>& dZ;
   const Eigen::VectorXd& dpdx;
   const double* angle;
-  const std::vector<double>& scale;  // per channel and line: sqrt(a3 rho_c) / sigma_c(w)
+  const Eigen::ArrayXXd& scale;  // lines x channels: sqrt(a3 rho_c) / sigma_c(w)
 };
 
-// dH_obs(a, b) / dp at line l for the sensor axis a and nominal force direction b of a channel,
-// p a parameter of the machine (or the window decay).
-cd MachineDerivative(const ReceptanceJacobianContext& ctx, const ParameterInfo& info,
-                     const std::vector<MbkDerivative::Entry>& entries, const Eigen::MatrixXd& dG, int l, int a, int b) {
-  const Mbk& mbk = ctx.ws.mbk;
+// dZ/dp of a machine parameter as entries k + i k_loss + s b + s^2 m; the window decay's is
+// dZ/ds = 2 s M + B + dK/ds (the causal joints' dK/ds added per line).
+std::vector<MbkDerivative::Entry> MachineEntries(const Mbk& mbk, const ParameterInfo& info,
+                                                 const std::vector<MbkDerivative::Entry>& entries) {
+  if (info.kind != ParameterKind::kWindowDecay) return entries;
+  std::vector<MbkDerivative::Entry> out;
   const int n = mbk.num_dofs();
-  const cd sl = ctx.s[l];
-  cd v = 0;
-  if (info.kind == ParameterKind::kWindowDecay) {
-    // dH/dsigma = dH/ds = -X^T (2 s M + B + dK/ds) X
-    for (int r = 0; r < n; ++r)
-      for (int c2 = 0; c2 < n; ++c2) {
-        const double m = mbk.M(r, c2), bb = mbk.B(r, c2);
-        if (m != 0 || bb != 0) v -= ctx.XR(3 * r + a, l) * (2.0 * sl * m + bb) * ctx.XD(3 * c2 + b, l);
+  for (int r = 0; r < n; ++r)
+    for (int c = 0; c < n; ++c)
+      if (mbk.M(r, c) != 0 || mbk.B(r, c) != 0) out.push_back({r, c, mbk.B(r, c), 0.0, 2.0 * mbk.M(r, c), 0.0});
+  return out;
+}
+
+// dH_obs / dp over all lines for each channel (sensor axis a, nominal force direction b), p a
+// parameter of the machine (or the window decay): one column of `d` per channel.
+void MachineDerivative(const ReceptanceJacobianContext& ctx, const ParameterInfo& info,
+                       const std::vector<MbkDerivative::Entry>& entries, const Eigen::MatrixXd& dG,
+                       Eigen::ArrayXXcd* d) {
+  const Mbk& mbk = ctx.ws.mbk;
+  const auto& channels = ctx.problem.data().channels;
+  const int n = mbk.num_dofs(), C = static_cast<int>(channels.size());
+  d->setZero(ctx.s.size(), C);
+  Eigen::ArrayXcd coef, wb[3];
+  for (const auto& e : MachineEntries(mbk, info, entries)) {
+    coef = cd(e.dk, e.dk_loss) + e.db * ctx.s + e.dm * ctx.s2;
+    bool made[3] = {false, false, false};
+    for (int c = 0; c < C; ++c) {
+      const int a = channels[static_cast<size_t>(c)].response, b = channels[static_cast<size_t>(c)].excitation;
+      if (!made[b]) {  // shared by the channels of one blow direction
+        wb[b] = coef * ctx.XD.col(3 * e.col + b).array();
+        made[b] = true;
       }
-  } else {
-    for (const auto& e : entries)
-      v -= (cd(e.dk, e.dk_loss) + sl * e.db + sl * sl * e.dm) * ctx.XR(3 * e.row + a, l) * ctx.XD(3 * e.col + b, l);
+      d->col(c) -= ctx.XR.col(3 * e.row + a).array() * wb[b];
+    }
   }
   if (dG.size()) {  // H = G Z^-1 G^T with G moving: + R^T (dG X + X^T dG^T) D
     const Eigen::Matrix3d& R = mbk.R_sensor;
     const Eigen::Matrix3d& D = mbk.D_blow;
-    for (int q = 0; q < n; ++q) {
-      const double rg = R.col(a).dot(dG.col(q)), gd = D.col(b).dot(dG.col(q));
-      if (rg != 0.0) v += rg * ctx.XD(3 * q + b, l);
-      if (gd != 0.0) v += ctx.XR(3 * q + a, l) * gd;
+    for (int c = 0; c < C; ++c) {
+      const int a = channels[static_cast<size_t>(c)].response, b = channels[static_cast<size_t>(c)].excitation;
+      for (int q = 0; q < n; ++q) {
+        const double rg = R.col(a).dot(dG.col(q)), gd = D.col(b).dot(dG.col(q));
+        if (rg != 0.0) d->col(c) += rg * ctx.XD.col(3 * q + b).array();
+        if (gd != 0.0) d->col(c) += gd * ctx.XR.col(3 * q + a).array();
+      }
     }
   }
   for (size_t c2 = 0; c2 < ctx.causal.size(); ++c2) {
     const int t = mbk.causal[c2].dof;
-    const CausalLine& cl = ctx.causal[c2][static_cast<size_t>(l)];
-    const cd dz = info.kind == ParameterKind::kWindowDecay                      ? cl.ds
-                  : info.target == t && info.kind == ParameterKind::kStiffness  ? cl.dk
-                  : info.target == t && info.kind == ParameterKind::kLossFactor ? cl.deta
-                                                                                : cd(0);
-    if (dz != cd(0)) v -= dz * ctx.XR(3 * t + a, l) * ctx.XD(3 * t + b, l);
+    const bool own = info.target == t;
+    if (info.kind != ParameterKind::kWindowDecay &&
+        !(own && (info.kind == ParameterKind::kStiffness || info.kind == ParameterKind::kLossFactor)))
+      continue;
+    for (int l = 0; l < d->rows(); ++l) {
+      const CausalLine& cl = ctx.causal[c2][static_cast<size_t>(l)];
+      const cd dz = info.kind == ParameterKind::kWindowDecay ? cl.ds
+                    : info.kind == ParameterKind::kStiffness ? cl.dk
+                                                             : cl.deta;
+      for (int c = 0; c < C; ++c) {
+        const int a = channels[static_cast<size_t>(c)].response, b = channels[static_cast<size_t>(c)].excitation;
+        (*d)(l, c) -= dz * ctx.XR(l, 3 * t + a) * ctx.XD(l, 3 * t + b);
+      }
+    }
   }
-  return v;
 }
 
-// Column q of the receptance Jacobian.
+// Column q of the receptance Jacobian: the real and imaginary parts of a channel's derivatives lie
+// next to each other, line after line, as a complex vector does in memory.
 void ReceptanceJacobianColumn(const ReceptanceJacobianContext& ctx, int q, Eigen::MatrixXd* J) {
   const IdentificationProblem& problem = ctx.problem;
   const auto& channels = problem.data().channels;
@@ -317,34 +351,31 @@ void ReceptanceJacobianColumn(const ReceptanceJacobianContext& ctx, int q, Eigen
   const ReceptanceMatrix& H = ctx.ws.H;
   const int p = problem.free()[static_cast<size_t>(q)];
   const ParameterInfo& info = problem.parameters()[static_cast<size_t>(p)];
-  const auto& entries = ctx.dZ[static_cast<size_t>(p)].entries;
-  const Eigen::MatrixXd& dG = ctx.dZ[static_cast<size_t>(p)].dG;
-  const Eigen::Matrix3d dRot = info.kind == ParameterKind::kSensorAngle
-                                   ? SensorRotationDerivative(ctx.angle, info.target)
-                                   : Eigen::Matrix3d::Zero();
-  Eigen::Matrix3d dD = Eigen::Matrix3d::Zero();
-  if (info.kind == ParameterKind::kBlowAngle) dD(info.target % 3, info.target / 3) = 1.0;
   const bool observation_only = info.kind == ParameterKind::kSensorAngle || info.kind == ParameterKind::kBlowAngle;
-  // For an observation parameter, the terms of d(R^T H D) = dR^T H D or R^T H dD.
-  std::vector<std::vector<Term>> dterms(static_cast<size_t>(C));
-  if (observation_only)
-    for (int c = 0; c < C; ++c)
-      dterms[static_cast<size_t>(c)] = ObservedTerms(
+  Eigen::ArrayXXcd d(L, C);
+  if (observation_only) {
+    // The terms of d(R^T H D) = dR^T H D or R^T H dD.
+    const Eigen::Matrix3d dRot = info.kind == ParameterKind::kSensorAngle
+                                     ? SensorRotationDerivative(ctx.angle, info.target)
+                                     : Eigen::Matrix3d::Zero();
+    Eigen::Matrix3d dD = Eigen::Matrix3d::Zero();
+    if (info.kind == ParameterKind::kBlowAngle) dD(info.target % 3, info.target / 3) = 1.0;
+    for (int c = 0; c < C; ++c) {
+      const std::vector<Term> dterms = ObservedTerms(
           info.kind == ParameterKind::kSensorAngle ? dRot : R, info.kind == ParameterKind::kBlowAngle ? dD : D,
           channels[static_cast<size_t>(c)].response, channels[static_cast<size_t>(c)].excitation);
-  const int power = problem.data().window_power;
-  for (int l = 0; l < L; ++l) {
-    for (int c = 0; c < C; ++c) {
-      const FitChannel& ch = channels[static_cast<size_t>(c)];
-      cd d = observation_only ? ObservedAt(H, dterms[static_cast<size_t>(c)], l)
-                              : MachineDerivative(ctx, info, entries, dG, l, ch.response, ch.excitation);
-      d *= ctx.window.factor[l];
-      if (info.kind == ParameterKind::kWindowDecay && power > 0)  // the factor's own derivative
-        d += ctx.window.dfactor[l] * ObservedAt(H, ctx.terms[static_cast<size_t>(c)], l);
-      d *= ctx.scale[static_cast<size_t>(c * L + l)] * ctx.dpdx[q];
-      (*J)(2 * (c * L + l), q) = d.real();
-      (*J)(2 * (c * L + l) + 1, q) = d.imag();
+      for (int l = 0; l < L; ++l) d(l, c) = ObservedAt(H, dterms, l);
     }
+  } else {
+    MachineDerivative(ctx, info, ctx.dZ[static_cast<size_t>(p)].entries, ctx.dZ[static_cast<size_t>(p)].dG, &d);
+  }
+  const int power = problem.data().window_power;
+  for (int c = 0; c < C; ++c) {
+    Eigen::ArrayXcd dc = d.col(c) * ctx.window.factor.array();
+    if (info.kind == ParameterKind::kWindowDecay && power > 0)  // the factor's own derivative
+      for (int l = 0; l < L; ++l) dc[l] += ctx.window.dfactor[l] * ObservedAt(H, ctx.terms[static_cast<size_t>(c)], l);
+    Eigen::Map<Eigen::ArrayXcd>(reinterpret_cast<cd*>(J->col(q).data() + 2 * c * L), L) =
+        dc * (ctx.scale.col(c) * ctx.dpdx[q]);
   }
 }
 
@@ -606,25 +637,25 @@ void IdentificationProblem::ReceptanceResiduals(const FitWorkspace& ws, double* 
     }
   }
   if (!J) return;
-  J->setZero(num_receptance_residuals(), nq);
+  J->resize(num_receptance_residuals(), nq);  // every entry is written below
 
-  if (!direct) X = ModalTransferColumns(ws.solution, n, s);
   const std::vector<std::vector<CausalLine>> causal = CausalLines(ws.mbk, s);
-  const Eigen::MatrixXcd XRo = R.isIdentity(0.0) ? Eigen::MatrixXcd() : ObservedColumns(X, R, n);
-  const Eigen::MatrixXcd XDo = D.isIdentity(0.0) ? Eigen::MatrixXcd() : ObservedColumns(X, D, n);
+  auto seen_along = [&](const Eigen::Matrix3d& T) -> Eigen::MatrixXcd {
+    if (!direct) return ModalTransferRows(ws.solution, n, s, T);
+    return (T.isIdentity(0.0) ? X : ObservedColumns(X, T, n)).transpose();
+  };
+  const Eigen::MatrixXcd XR = seen_along(R);
+  const Eigen::MatrixXcd XD = D == R ? XR : seen_along(D);  // a perfect test: both the identity
   const std::vector<MbkDerivative> dZ = MbkDerivatives(model_, params_, ws.values);
   const Eigen::VectorXd dpdx = ValueDerivative(XOf(ws.values));
   double angle[3] = {0, 0, 0};
   SensorAngles(ws.values, angle);
-  std::vector<double> scale(static_cast<size_t>(C * L));
+  Eigen::ArrayXXd scale(L, C);
   for (int c = 0; c < C; ++c)
-    for (int l = 0; l < L; ++l)
-      scale[static_cast<size_t>(c * L + l)] =
-          std::sqrt(weights_.receptance * data_.channels[static_cast<size_t>(c)].weight) /
-          data_.channels[static_cast<size_t>(c)].sigma[l];
-  const ReceptanceJacobianContext ctx{
-      *this, ws,    s,    R.isIdentity(0.0) ? X : XRo, D.isIdentity(0.0) ? X : XDo, causal, terms, window, dZ,
-      dpdx,  angle, scale};
+    scale.col(c) = std::sqrt(weights_.receptance * data_.channels[static_cast<size_t>(c)].weight) /
+                   data_.channels[static_cast<size_t>(c)].sigma.array();
+  const Eigen::ArrayXcd sa = s.array(), s2 = sa.square();
+  const ReceptanceJacobianContext ctx{*this, ws, sa, s2, XR, XD, causal, terms, window, dZ, dpdx, angle, scale};
   for (int q = 0; q < nq; ++q) ReceptanceJacobianColumn(ctx, q, J);
 }
 

@@ -96,8 +96,9 @@ LocalResult LevenbergMarquardt(const IdentificationProblem& problem, const Eigen
   po.cost_function_ownership = ceres::TAKE_OWNERSHIP;
   ceres::Problem cp(po);
   double* x = out.x.data();
-  if (problem.num_modal_residuals() > 0) cp.AddResidualBlock(new ModalCost(&problem), nullptr, x);
-  if (with_receptance) cp.AddResidualBlock(new ReceptanceCost(&problem), nullptr, x);
+  const auto evaluation = std::make_shared<SharedEvaluation>(&problem);
+  if (problem.num_modal_residuals() > 0) cp.AddResidualBlock(new ModalCost(&problem, evaluation), nullptr, x);
+  if (with_receptance) cp.AddResidualBlock(new ReceptanceCost(&problem, evaluation), nullptr, x);
   for (int i = 0; i < n; ++i) {
     cp.SetParameterLowerBound(x, i, problem.LowerX()[i]);
     cp.SetParameterUpperBound(x, i, problem.UpperX()[i]);
@@ -110,6 +111,10 @@ LocalResult LevenbergMarquardt(const IdentificationProblem& problem, const Eigen
   so.function_tolerance = 1e-10;
   so.parameter_tolerance = 1e-10;
   so.gradient_tolerance = 1e-12;
+  // With bounds, Ceres follows each step with a projected line search; its default (cubic)
+  // interpolation evaluates the gradient, a whole Jacobian, at every trial point. Bisection
+  // needs the cost alone: the same Armijo test of the same steps at a fraction of the cost.
+  so.line_search_interpolation_type = ceres::BISECTION;
   so.logging_type = ceres::SILENT;
   so.num_threads = 1;
   ceres::Solver::Summary summary;
