@@ -168,8 +168,9 @@ json Diagnose(const BlindOptions& o, const fs::path& dir, TrialResult* t) {
 std::uint64_t SeedBase(const std::string& set) {
   if (set == "dev") return 20240001;
   if (set == "eval") return 77000001;
-  if (set == "eval2") return 91000001;  // a fresh evaluation set: eval's trials have been looked at
-  throw std::invalid_argument("--set " + set + ": expected dev, eval or eval2");
+  if (set == "eval2") return 91000001;  // eval's trials have been looked at
+  if (set == "eval3") return 53000001;  // a fresh evaluation set: eval2's have been compared run by run
+  throw std::invalid_argument("--set " + set + ": expected dev, eval, eval2 or eval3");
 }
 
 int RunCommand(const std::vector<std::string>& args, const std::string& stdout_path, const std::string& stderr_path) {
