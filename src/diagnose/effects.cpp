@@ -156,7 +156,14 @@ bool ExtraRotation(const ChainModel& base, const EffectHints& hints, int b, int 
   return true;
 }
 
-bool ExtraTranslation(const ChainModel& base, const EffectHints& hints, int b, int axis, EffectCandidate* c) {
+// A compliance inside a body along a direction leaning from the axis `axis` toward another: the
+// direction turned about the third axis `about` by up to 45 degrees, to fit (a guideway or a
+// column yields along the direction its stiffnesses set, which need not be one of the machine's
+// axes; a translation along the wrong direction moves the tip in the wrong ratio of directions,
+// which a rotation about a fitted pivot then imitates). The two candidates of an axis lean in its
+// two planes; neighbouring axes' candidates meet at 45 degrees.
+bool ExtraTranslation(const ChainModel& base, const EffectHints& hints, int b, int axis, int about,
+                      EffectCandidate* c) {
   const Eigen::Vector3d n = Eigen::Vector3d::Unit(axis);
   if (base.bodies[static_cast<size_t>(b)].parent < 0 || DofsOn(base, b).empty()) return false;
   if (HasDof(base, b, DofKind::kTranslation, n)) return false;
@@ -168,8 +175,13 @@ bool ExtraTranslation(const ChainModel& base, const EffectHints& hints, int b, i
   d.kind = DofKind::kTranslation;
   d.axis = n;
   d.body = b;
+  d.turn_about = Eigen::Vector3d::Unit(about);
+  d.axis_turn = {0.0, -std::numbers::pi / 4, std::numbers::pi / 4, false};
+  c->new_parameters.push_back("turn_" + d.name);
+  c->extra_parameters += 1;
   c->model.dofs.push_back(d);
-  c->location = fmt::format("{} along {}", base.bodies[static_cast<size_t>(b)].name, kAxisName[axis]);
+  c->location = fmt::format("{} along {} leaning toward {}", base.bodies[static_cast<size_t>(b)].name, kAxisName[axis],
+                            kAxisName[3 - axis - about]);
   SetNewDofParameters(&c->model, c->model.num_dofs() - 1, hints, c);
   return true;
 }
@@ -516,7 +528,9 @@ std::vector<EffectCandidate> EnumerateEffects(const ChainModel& model, const Eff
   for (int b = 0; b < model.num_bodies(); ++b)
     for (int a = 0; a < 3; ++a) {
       if (want(EffectKind::kExtraRotation) && ExtraRotation(model, hints, b, a, &(c = {}))) out.push_back(c);
-      if (want(EffectKind::kExtraTranslation) && ExtraTranslation(model, hints, b, a, &(c = {}))) out.push_back(c);
+      if (want(EffectKind::kExtraTranslation))
+        for (int about = 0; about < 3; ++about)
+          if (about != a && ExtraTranslation(model, hints, b, a, about, &(c = {}))) out.push_back(c);
     }
   if (want(EffectKind::kFoundation))
     for (const char* m : {"tx", "ty", "tz", "rx", "ry", "rz", "rock_x", "rock_y"})

@@ -55,7 +55,7 @@ Eigen::MatrixXd BodyGravityStiffness(const ChainModel& model, int b, double mass
         d2r = second(di.axis, dj.axis);
       } else {
         if (i == turned) d2r += second(di.turn_about.cross(di.axis), dj.axis);
-        if (j == turned && dj.kind == DofKind::kRotation) d2r += second(di.axis, dj.turn_about.cross(dj.axis));
+        if (j == turned) d2r += second(di.axis, dj.turn_about.cross(dj.axis));
       }
       const double h = -weight * gdir.dot(d2r);  // V = -sum m g (dir . r)
       Kp(i, j) += h;
@@ -313,8 +313,9 @@ void PivotDerivative(const ChainModel& model, const DerivativePoint& at, int t, 
   if (model.measurement_point >= 0 && model.Carries(i, model.point(model.measurement_point).body)) d->dG.col(i) = dcol;
 }
 
-// d/dpsi of the turn of rotation t's axis: dn = w x n moves the DOF's column of every carried
-// body's Jv (dn x (g - c)), Jw (dn) and of G (dn x (P - c)).
+// d/dpsi of the turn of DOF t's axis: dn = w x n moves the DOF's column of every carried body's
+// Jv (dn x (g - c) for a rotation, dn for a translation), Jw (dn; a translation has none) and of G
+// (dn x (P - c), or dn).
 void AxisTurnDerivative(const ChainModel& model, const DerivativePoint& at, int t, MbkDerivative* d) {
   const int n = model.num_dofs();
   const CompliantDof& dof = model.dofs[static_cast<size_t>(t)];
@@ -327,8 +328,9 @@ void AxisTurnDerivative(const ChainModel& model, const DerivativePoint& at, int 
     const Eigen::MatrixXd J = BodyJacobian(model, b);
     const Eigen::MatrixXd Jv = LinearDisplacementMap(model, b, cog), Jw = J.bottomRows(3);
     Eigen::MatrixXd dJv = Eigen::MatrixXd::Zero(3, n), dJw = Eigen::MatrixXd::Zero(3, n);
-    dJv.col(t) = dn.cross(cog - dof.pivot);
-    dJw.col(t) = dn;
+    const bool rotation = dof.kind == DofKind::kRotation;
+    dJv.col(t) = rotation ? Eigen::Vector3d(dn.cross(cog - dof.pivot)) : dn;
+    if (rotation) dJw.col(t) = dn;
     const Eigen::Matrix3d I = body.inertia * (m / body.mass);
     d->dM += m * (dJv.transpose() * Jv + Jv.transpose() * dJv) + dJw.transpose() * I * Jw + Jw.transpose() * I * dJw;
     if (model.gravity.include_stiffness) d->dK += at.kp_scale * BodyGravityStiffness(model, b, m, cog, t);
@@ -336,7 +338,8 @@ void AxisTurnDerivative(const ChainModel& model, const DerivativePoint& at, int 
   d->dG = Eigen::MatrixXd::Zero(3, n);
   if (model.measurement_point >= 0) {
     const NamedPoint& P = model.point(model.measurement_point);
-    if (model.Carries(t, P.body)) d->dG.col(t) = dn.cross(P.position - dof.pivot);
+    if (model.Carries(t, P.body))
+      d->dG.col(t) = dof.kind == DofKind::kRotation ? Eigen::Vector3d(dn.cross(P.position - dof.pivot)) : dn;
   }
 }
 

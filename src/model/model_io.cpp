@@ -415,7 +415,6 @@ void ReadDofGeometry(JsonObject& o, const ChainModel& m, CompliantDof* dof) {
   }
   // axis_turn: the axis turned from the given direction about axis_turn_about (default z), to fit.
   if (o.Has("axis_turn")) {
-    if (dof->kind != DofKind::kRotation) o.Error("axis_turn", "only a rotation's axis can be turned");
     if (auto turn = ReadParameter(o, "axis_turn", false, false, "in rad")) dof->axis_turn = *turn;
     if (o.Has("axis_turn_about"))
       if (auto w = ReadAxis(o, "axis_turn_about")) dof->turn_about = *w;

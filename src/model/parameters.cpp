@@ -22,7 +22,7 @@ std::vector<ParameterInfo> ListParameters(const ChainModel& model) {
       if (!d.pivot_spec[a].fixed)
         out.push_back(
             {PivotParameterName(d.name, a), ParameterKind::kDofPivot, 3 * i + a, d.pivot_spec[a], false, "m"});
-    if (rot && !d.axis_turn.fixed)
+    if (!d.axis_turn.fixed)
       out.push_back({"turn_" + d.name, ParameterKind::kDofAxisTurn, i, d.axis_turn, false, "rad"});
   }
   for (size_t c = 0; c < model.couplings.size(); ++c) {

@@ -89,16 +89,16 @@ TEST(Effects, EveryKindHasANameThatReadsBack) {
 }
 
 // On the machine: extra rotations of head about x and z (it has y); translations of head along
-// x, y, z; mounts under base but tx (it has it), and two rockings about pivots to fit; the
-// gravity switch; a mass on either body; a hysteretic joint for either DOF; the tool at P
-// (springs along 0, 30 and 60 degrees); the sensor; the coupling tx-q; the window.
+// x, y, z, each leaning in its two planes; mounts under base but tx (it has it), and two rockings about pivots to fit;
+// the gravity switch; a mass on either body; a hysteretic joint for either DOF; the tool at P (springs along 0, 30 and
+// 60 degrees); the sensor; the coupling tx-q; the window.
 TEST(Effects, TheCandidatesAreEveryPlaceEachEffectCanAct) {
   const std::vector<EffectCandidate> all = EnumerateEffects(TwoBodyMachine(), BandHints());
   std::map<EffectKind, int> count;
   for (const auto& c : all) ++count[c.kind];
-  EXPECT_EQ(all.size(), 23u);
+  EXPECT_EQ(all.size(), 26u);
   EXPECT_EQ(count[EffectKind::kExtraRotation], 2);
-  EXPECT_EQ(count[EffectKind::kExtraTranslation], 3);
+  EXPECT_EQ(count[EffectKind::kExtraTranslation], 6);
   EXPECT_EQ(count[EffectKind::kFoundation], 7);
   EXPECT_EQ(count[EffectKind::kGravityStiffness], 1);
   EXPECT_EQ(count[EffectKind::kMissingMass], 2);
@@ -109,6 +109,10 @@ TEST(Effects, TheCandidatesAreEveryPlaceEachEffectCanAct) {
   EXPECT_EQ(count[EffectKind::kWindowBias], 1);
   for (const char* location : {"head about x at K", "head about z at K"})
     EXPECT_NE(FindCandidate(all, EffectKind::kExtraRotation, location), nullptr) << location;
+  for (const char* location :
+       {"head along x leaning toward y", "head along x leaning toward z", "head along y leaning toward x",
+        "head along y leaning toward z", "head along z leaning toward x", "head along z leaning toward y"})
+    EXPECT_NE(FindCandidate(all, EffectKind::kExtraTranslation, location), nullptr) << location;
   for (const char* location : {"mounts ty", "mounts tz", "mounts rx", "mounts ry", "mounts rz"})
     EXPECT_NE(FindCandidate(all, EffectKind::kFoundation, location), nullptr) << location;
   EXPECT_NE(FindCandidate(all, EffectKind::kJointCoupling, "tx-q"), nullptr);
@@ -212,9 +216,15 @@ TEST(Effects, ANewDofTakesANameNoDofHas) {
   ChainModel m = TwoBodyMachine();
   m.dofs[1].name = "head_tx";
   EffectCandidate c;
-  ASSERT_TRUE(MakeEffect(m, {}, EffectKind::kExtraTranslation, "head along x", &c));
+  ASSERT_TRUE(MakeEffect(m, {}, EffectKind::kExtraTranslation, "head along x leaning toward y", &c));
   EXPECT_EQ(c.model.dofs.back().name, "head_tx2");
   EXPECT_EQ(c.model.dofs.back().kind, DofKind::kTranslation);
+  // Its direction starts along x and may turn about z (toward y) by 45 degrees either way.
+  EXPECT_EQ(c.model.dofs.back().axis, Eigen::Vector3d::UnitX());
+  EXPECT_EQ(c.model.dofs.back().turn_about, Eigen::Vector3d::UnitZ());
+  EXPECT_NEAR(c.model.dofs.back().axis_turn.upper, std::numbers::pi / 4, 1e-15);
+  EXPECT_FALSE(c.model.dofs.back().axis_turn.fixed);
+  EXPECT_NE(std::find(c.new_parameters.begin(), c.new_parameters.end(), "turn_head_tx2"), c.new_parameters.end());
   // A translation of head moves its 50 kg: at the default 100 Hz, k = 50 (2 pi 100)^2.
   EXPECT_NEAR(c.model.dofs.back().stiffness.start, KAt(50, 100), 1e-12 * KAt(50, 100));
 }

@@ -143,5 +143,30 @@ TEST(Mbk, DerivativesOfKAndBMatchFiniteDifferences) {
   }
 }
 
+// The turn of a slide's direction moves M, the gravity stiffness Kp (a rotation before it turns
+// the slide's direction in the gravity field) and the tip map G: each as its central difference.
+TEST(Mbk, DerivativesByTheTurnOfASlideMatchFiniteDifferences) {
+  ChainModel m = testing::DroopReinLeaningSlide();
+  m.gravity.include_stiffness = true;
+  const auto params = ListParameters(m);
+  const int p = FindParameter(params, "turn_slide");
+  ASSERT_GE(p, 0);
+  const Eigen::VectorXd v = StartValues(params);
+  const MbkDerivative d = MbkDerivatives(m, params, v)[static_cast<size_t>(p)];
+  const double h = 1e-6;
+  Eigen::VectorXd vp = v, vm = v;
+  vp[p] += h;
+  vm[p] -= h;
+  const Mbk a = AssembleMbk(m, params, vp), b = AssembleMbk(m, params, vm);
+  const Eigen::MatrixXd dM = (a.M - b.M) / (2 * h), dK = (a.K - b.K) / (2 * h), dG = (a.G - b.G) / (2 * h);
+  ASSERT_GT(dM.cwiseAbs().maxCoeff(), 1.0);  // the turn moves something to check
+  ASSERT_GT(dK.cwiseAbs().maxCoeff(), 1.0);
+  ASSERT_EQ(d.dG.rows(), 3);
+  EXPECT_LT((dM - d.dM).cwiseAbs().maxCoeff(), 1e-6 * dM.cwiseAbs().maxCoeff());
+  EXPECT_LT((dK - d.dK).cwiseAbs().maxCoeff(), 1e-6 * dK.cwiseAbs().maxCoeff());
+  EXPECT_LT((dG - d.dG).cwiseAbs().maxCoeff(), 1e-8);
+  EXPECT_GT(dG.col(m.FindDof("slide")).norm(), 0.1);
+}
+
 }  // namespace
 }  // namespace identify

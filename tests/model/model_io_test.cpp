@@ -344,5 +344,20 @@ TEST(ModelIo, FixedParametersAndTranslations) {
   EXPECT_EQ(m.dofs[0].axis, Eigen::Vector3d::UnitZ());  // normalised
 }
 
+// A translation's direction may be fitted as a rotation's axis is: the slide's turn is a
+// parameter, and the file it is written to gives it back.
+TEST(ModelIo, ASlidesDirectionMayBeTurnedByAParameter) {
+  const ChainModel m = testing::DroopReinLeaningSlide();
+  ASSERT_GE(FindParameter(ListParameters(m), "turn_slide"), 0);
+  Diagnostics diag;
+  auto again = ParseChainModel(ChainModelToJson(m).dump(), "rt.json", &diag);
+  ASSERT_TRUE(again) << diag.ToString();
+  const CompliantDof& d = again->dofs[static_cast<size_t>(again->FindDof("slide"))];
+  EXPECT_EQ(d.kind, DofKind::kTranslation);
+  EXPECT_LT((d.axis - Eigen::AngleAxisd(0.2, Eigen::Vector3d(0.0, 0.6, 0.8)) * Eigen::Vector3d::UnitX()).norm(), 1e-15);
+  EXPECT_FALSE(d.axis_turn.fixed);
+  EXPECT_EQ(ChainModelToJson(*again), ChainModelToJson(m));
+}
+
 }  // namespace
 }  // namespace identify

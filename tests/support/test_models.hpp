@@ -77,6 +77,26 @@ inline ChainModel DroopReinRocking() {
   return rocking;
 }
 
+/// The paper's chain with a compliant slide in the spindle (name "leaning slide") whose direction
+/// is fitted: along x turned 0.2 rad about an oblique axis, with gravity stiffness, so that M, Kp
+/// and G depend on the turn of a translation.
+inline ChainModel DroopReinLeaningSlide() {
+  ChainModel m = DroopRein();
+  CompliantDof t;
+  t.name = "slide";
+  t.kind = DofKind::kTranslation;
+  t.axis = Eigen::Vector3d::UnitX();
+  t.body = m.FindBody("spindle");
+  t.stiffness = {3e9, 1e7, 1e12, false};
+  t.damping = {1e5, 1e2, 1e8, false};
+  t.turn_about = Eigen::Vector3d(0.0, 0.6, 0.8);
+  t.axis_turn = {0.2, -0.6, 0.6, false};
+  t.axis = TurnedAxis(t, 0.2);
+  m.dofs.push_back(t);
+  m.name = "leaning slide";
+  return m;
+}
+
 inline ChainModel BaseAndHead() {
   ChainModel m;
   RigidBody base;

@@ -63,8 +63,8 @@ struct CompliantDof {
   ParameterSpec pivot_spec[3] = {{0, 0, 0, true}, {0, 0, 0, true}, {0, 0, 0, true}};
   /// The axis turned about `turn_about` by this angle [rad] from the direction the file gives
   /// (`axis` holds the turned axis; its start is the angle it is turned by now): an axis known
-  /// only to lie in a plane (a rocking about a horizontal line of unknown heading). Fixed at 0
-  /// by default; rotations only.
+  /// only to lie in a plane (a rocking about a horizontal line of unknown heading, a compliance
+  /// whose direction leans from the machine's axes). Fixed at 0 by default.
   ParameterSpec axis_turn = {0, 0, 0, true};
   Eigen::Vector3d turn_about = Eigen::Vector3d::UnitZ();  ///< unit vector
   int body = -1;                                          ///< the body this DOF moves (with all bodies it carries)
