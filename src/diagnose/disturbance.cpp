@@ -182,6 +182,26 @@ Disturbance MakeLine(const FitData& d, const Eigen::MatrixXd& q, const LineEvide
   return line;
 }
 
+// A line found where no mode hides it may be the harmonic of one that a mode does hide (a pump at
+// 60 Hz under a 60 Hz mode, seen at 120 Hz): its fundamental f / k (k = 2, 3) counts at the
+// harmonics' lower factor, its frequency being known, and even within a mode's band, if it
+// stands out of its neighbourhood there (the blows' scatter raises a mode's whole band, not one
+// line). The lowest such fundamental, else the line as found.
+void FindFundamental(const FitData& d, const Eigen::MatrixXd& q, const LineEvidence& e, const DisturbanceOptions& o,
+                     Disturbance* line) {
+  for (int k = 3; k >= 2; --k) {
+    const double f = line->f_hz / k;
+    if (f < d.f_hz[0]) continue;
+    const int l = NearestLine(d, f);
+    bool local_max = true;  // the strongest line within the peak's leakage: a line, not a slope
+    for (int j = std::max(0, l - kPeakHalfWidth); j <= std::min(d.num_lines() - 1, l + kPeakHalfWidth); ++j)
+      if (std::abs(j - l) > 1 && e.z[j] >= e.z[l]) local_max = false;
+    if (!local_max || !(e.z[l] > o.harmonic_evidence && e.excess[l] > std::log(o.harmonic_factor))) continue;
+    line->f_hz = Interpolate(d, q, l);
+    return;
+  }
+}
+
 bool IsHarmonicOf(const Disturbance& fundamental, double f, double df) {
   const double k = std::round(f / fundamental.f_hz);
   return k >= 2 && std::abs(f - k * fundamental.f_hz) < 1.5 * df;
@@ -331,6 +351,16 @@ std::vector<Disturbance> FindDisturbances(const FitData& measured, const Disturb
     if (fundamental != found.end()) continue;  // its harmonics are collected below
     found.push_back(line);
   }
+  for (Disturbance& line : found) FindFundamental(d, q, e, o, &line);
+  // Lines that turn out the same fundamental or its harmonics are collected with it.
+  std::sort(found.begin(), found.end(), [](const Disturbance& a, const Disturbance& b) { return a.f_hz < b.f_hz; });
+  std::vector<Disturbance> merged;
+  for (const Disturbance& line : found)
+    if (std::none_of(merged.begin(), merged.end(), [&](const Disturbance& f) {
+          return std::abs(f.f_hz - line.f_hz) < 1.5 * df || IsHarmonicOf(f, line.f_hz, df);
+        }))
+      merged.push_back(line);
+  found = std::move(merged);
   for (Disturbance& line : found) {
     FindHarmonics(d, q, e, o, &line);
     line.bands_hz.emplace_back(line.f_hz - o.set_aside_hz, line.f_hz + o.set_aside_hz);

@@ -169,8 +169,9 @@ std::uint64_t SeedBase(const std::string& set) {
   if (set == "dev") return 20240001;
   if (set == "eval") return 77000001;
   if (set == "eval2") return 91000001;  // eval's trials have been looked at
-  if (set == "eval3") return 53000001;  // a fresh evaluation set: eval2's have been compared run by run
-  throw std::invalid_argument("--set " + set + ": expected dev, eval, eval2 or eval3");
+  if (set == "eval3") return 53000001;  // eval2's have been compared run by run
+  if (set == "eval4") return 64000001;  // a fresh evaluation set: eval3's misses have been looked at
+  throw std::invalid_argument("--set " + set + ": expected dev, eval, eval2, eval3 or eval4");
 }
 
 int RunCommand(const std::vector<std::string>& args, const std::string& stdout_path, const std::string& stderr_path) {

@@ -59,6 +59,28 @@ TEST(Disturbance, AForcedLineAndItsHarmonicAreFoundAtTheirFrequencies) {
   }
 }
 
+// A pump whose frequency a mode hides (NearMode leaves a mode's band unsearched: the blows'
+// scatter raises it) shows at its harmonic; its fundamental is then looked for at half that,
+// where it counts at the harmonic's lower factor, and named with the harmonic. A line no mode
+// hides keeps its frequency (the test above).
+TEST(Disturbance, AForcedLineAtAModeIsFoundFromItsHarmonic) {
+  const FitData clean = Disturbed(TestDisturbance{}, 7);
+  ASSERT_GE(clean.modes.size(), 3u);
+  for (size_t m = 1; m < 3; ++m) {
+    const double f = clean.modes[m].f_hz + 0.2;
+    TestDisturbance z;
+    z.forced_hz = f;
+    z.forced_amplitude = {0.1, 0.05, 0.1};
+    z.harmonic_ratio = 0.6;
+    const std::vector<Disturbance> found = FindDisturbances(Disturbed(z, 7));
+    ASSERT_EQ(found.size(), 1u) << f << " Hz";
+    EXPECT_EQ(found[0].kind, DisturbanceKind::kForcedLine);
+    EXPECT_NEAR(found[0].f_hz, f, 0.5) << "mode " << m;
+    ASSERT_FALSE(found[0].harmonics_hz.empty()) << f << " Hz";
+    EXPECT_NEAR(found[0].harmonics_hz[0], 2 * f, 1.0);
+  }
+}
+
 TEST(Disturbance, ALineInOneResponseAxisIsFoundInItsChannelsOnly) {
   TestDisturbance z;
   z.forced_hz = 98.3;  // 11 Hz above the nearest mode: lines within zeta f of one are not searched
