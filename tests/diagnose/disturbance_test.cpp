@@ -41,21 +41,29 @@ FitData Disturbed(const TestDisturbance& z, std::uint64_t seed) {
   return Prepared(SimulateHammerTest(model, o), model);
 }
 
+// What a pump at f (with a harmonic) leaves in the test: one forced line, found at f with its
+// harmonic at 2 f. The found line, for further checks.
+Disturbance FoundPump(double f, const Eigen::Vector3d& amplitude, double harmonic_ratio) {
+  TestDisturbance z;
+  z.forced_hz = f;
+  z.forced_amplitude = amplitude;
+  z.harmonic_ratio = harmonic_ratio;
+  const std::vector<Disturbance> found = FindDisturbances(Disturbed(z, 7));
+  EXPECT_EQ(found.size(), 1u) << f << " Hz";
+  if (found.empty()) return {};
+  EXPECT_EQ(found[0].kind, DisturbanceKind::kForcedLine);
+  EXPECT_NEAR(found[0].f_hz, f, 0.5);
+  EXPECT_FALSE(found[0].harmonics_hz.empty()) << f << " Hz";
+  if (!found[0].harmonics_hz.empty()) EXPECT_NEAR(found[0].harmonics_hz[0], 2 * f, 1.0);
+  return found[0];
+}
+
 TEST(Disturbance, AForcedLineAndItsHarmonicAreFoundAtTheirFrequencies) {
   // Amplitudes a few times the sensor noise (0.022 m/s^2 per sample): an ordinary pump.
   for (const double f : {47.3, 118.9, 203.4}) {
-    TestDisturbance z;
-    z.forced_hz = f;
-    z.forced_amplitude = {0.05, 0.02, 0.08};
-    z.harmonic_ratio = 0.5;
-    const std::vector<Disturbance> found = FindDisturbances(Disturbed(z, 7));
-    ASSERT_EQ(found.size(), 1u) << f << " Hz";
-    EXPECT_EQ(found[0].kind, DisturbanceKind::kForcedLine);
-    EXPECT_NEAR(found[0].f_hz, f, 0.5);
-    ASSERT_FALSE(found[0].harmonics_hz.empty()) << f << " Hz";
-    EXPECT_NEAR(found[0].harmonics_hz[0], 2 * f, 1.0);
-    EXPECT_GE(found[0].channels.size(), 2u);
-    EXPECT_GT(found[0].excess, 10.0);
+    const Disturbance line = FoundPump(f, {0.05, 0.02, 0.08}, 0.5);
+    EXPECT_GE(line.channels.size(), 2u);
+    EXPECT_GT(line.excess, 10.0);
   }
 }
 
@@ -66,19 +74,7 @@ TEST(Disturbance, AForcedLineAndItsHarmonicAreFoundAtTheirFrequencies) {
 TEST(Disturbance, AForcedLineAtAModeIsFoundFromItsHarmonic) {
   const FitData clean = Disturbed(TestDisturbance{}, 7);
   ASSERT_GE(clean.modes.size(), 3u);
-  for (size_t m = 1; m < 3; ++m) {
-    const double f = clean.modes[m].f_hz + 0.2;
-    TestDisturbance z;
-    z.forced_hz = f;
-    z.forced_amplitude = {0.1, 0.05, 0.1};
-    z.harmonic_ratio = 0.6;
-    const std::vector<Disturbance> found = FindDisturbances(Disturbed(z, 7));
-    ASSERT_EQ(found.size(), 1u) << f << " Hz";
-    EXPECT_EQ(found[0].kind, DisturbanceKind::kForcedLine);
-    EXPECT_NEAR(found[0].f_hz, f, 0.5) << "mode " << m;
-    ASSERT_FALSE(found[0].harmonics_hz.empty()) << f << " Hz";
-    EXPECT_NEAR(found[0].harmonics_hz[0], 2 * f, 1.0);
-  }
+  for (size_t m = 1; m < 3; ++m) FoundPump(clean.modes[m].f_hz + 0.2, {0.1, 0.05, 0.1}, 0.6);
 }
 
 TEST(Disturbance, ALineInOneResponseAxisIsFoundInItsChannelsOnly) {
