@@ -45,26 +45,21 @@ std::pair<std::vector<int>, std::vector<int>> Folds(int lines) {
   return {a, b};
 }
 
-// One way of the held-out test (fold k = 0 or 1): `model` (start values: where to start) fitted
-// on one fold's lines, on the receptance alone, predicting the other's. Its misfit there, and the
-// number of residuals it has.
-std::pair<double, int> HeldOutFold(const ChainModel& model, const FitData& data, int k) {
-  const auto [fa, fb] = Folds(data.num_lines());
-  const FitData fit = SelectLines(data, k == 0 ? fa : fb, false), other = SelectLines(data, k == 0 ? fb : fa, false);
-  const ObjectiveWeights w{0.0, 0.0, 1.0, 0.0};
-  const IdentificationProblem pf(model, fit, w), po(model, other, w);
-  const internal::LocalResult r = internal::LevenbergMarquardt(pf, pf.StartX(), true, 20);
-  return {ReceptanceChi2(po, std::isfinite(r.cost) ? r.x : pf.StartX()), po.num_receptance_residuals()};
-}
-
-// Held-out misfit of `model`: both ways summed, and the number of residuals.
+// Held-out misfit of `model` (start values: where to start): fitted on one fold, predicting the
+// other, both ways, on the receptance alone. Returns the sum, and the number of residuals.
 double HeldOut(const ChainModel& model, const FitData& data, int* residuals) {
+  const auto [fa, fb] = Folds(data.num_lines());
+  const FitData A = SelectLines(data, fa, false), B = SelectLines(data, fb, false);
+  const ObjectiveWeights w{0.0, 0.0, 1.0, 0.0};
   double total = 0;
   int n = 0;
   for (int k = 0; k < 2; ++k) {
-    const auto [chi2, count] = HeldOutFold(model, data, k);
-    total += chi2;
-    n += count;
+    const FitData& fit = k == 0 ? A : B;
+    const FitData& other = k == 0 ? B : A;
+    const IdentificationProblem pf(model, fit, w), po(model, other, w);
+    const internal::LocalResult r = internal::LevenbergMarquardt(pf, pf.StartX(), true, 20);
+    total += ReceptanceChi2(po, std::isfinite(r.cost) ? r.x : pf.StartX());
+    n += po.num_receptance_residuals();
   }
   if (residuals) *residuals = n;
   return total;
@@ -134,52 +129,18 @@ struct Look {
 constexpr int kLookStride = 3;
 constexpr int kLookIterations = 20;
 
-// A look's problem (every third line) and its start points; each start is one piece of work.
-struct LookPlan {
-  IdentificationProblem problem;
-  std::vector<Eigen::VectorXd> starts;
-  bool from_base = false;  // started from given machine values (the base fit's other optimum)
-};
-
-LookPlan PlanLook(const EffectCandidate& c, const FitData& data, const NamedValues* base) {
+Look LookAt(const EffectCandidate& c, const FitData& data, const NamedValues* base = nullptr) {
   std::vector<int> lines;
   for (int l = 0; l < data.num_lines(); l += kLookStride) lines.push_back(l);
   const FitData thinned = SelectLines(data, lines, true);
-  LookPlan plan{IdentificationProblem(c.model, thinned, ObjectiveWeightsOf(thinned)), {}, base != nullptr};
-  plan.starts = StartPoints(c, plan.problem, base);
-  return plan;
-}
-
-// Start k of a look, run; a cost of +inf where it ends nowhere.
-Refit LookFrom(const LookPlan& plan, size_t k) {
-  const internal::LocalResult r = internal::LevenbergMarquardt(plan.problem, plan.starts[k], true, kLookIterations);
-  return {r.x, r.cost, plan.from_base};
-}
-
-// Looks at every plan, each start a piece of work of its own (the candidates' numbers of starts
-// differ): the ends of each plan, best first.
-std::vector<Look> LookAll(const std::vector<LookPlan>& plans, int threads, Progress* progress) {
-  std::vector<std::pair<size_t, size_t>> pieces;
-  for (size_t i = 0; i < plans.size(); ++i)
-    for (size_t k = 0; k < plans[i].starts.size(); ++k) pieces.push_back({i, k});
-  std::vector<Refit> ends(pieces.size());
-  ParallelFor(static_cast<int>(pieces.size()), threads, [&](int p) {
-    const auto [i, k] = pieces[static_cast<size_t>(p)];
-    ends[static_cast<size_t>(p)] = LookFrom(plans[i], k);
-    if (progress) progress->Step();
-  });
-  std::vector<Look> looks(plans.size());
-  for (size_t p = 0; p < pieces.size(); ++p)
-    if (std::isfinite(ends[p].cost)) looks[pieces[p].first].ends.push_back(std::move(ends[p]));
-  for (Look& look : looks)
-    std::sort(look.ends.begin(), look.ends.end(), [](const Refit& a, const Refit& b) { return a.cost < b.cost; });
-  return looks;
-}
-
-int StartCount(const std::vector<LookPlan>& plans) {
-  int n = 0;
-  for (const LookPlan& plan : plans) n += static_cast<int>(plan.starts.size());
-  return n;
+  const IdentificationProblem p(c.model, thinned, ObjectiveWeightsOf(thinned));
+  Look look;
+  for (const Eigen::VectorXd& x0 : StartPoints(c, p, base)) {
+    const internal::LocalResult r = internal::LevenbergMarquardt(p, x0, true, kLookIterations);
+    if (std::isfinite(r.cost)) look.ends.push_back({r.x, r.cost, base != nullptr});
+  }
+  std::sort(look.ends.begin(), look.ends.end(), [](const Refit& a, const Refit& b) { return a.cost < b.cost; });
+  return look;
 }
 
 // Refits a candidate from its look: the best end finished on every line, Levenberg-Marquardt on
@@ -234,37 +195,35 @@ EffectScore Glanced(const EffectCandidate& c, const FitData& data, const Look& l
   return s;
 }
 
-// A candidate refitted in full from the best end of its look (the ends from the base fit's other
-// optimum included, where it was looked at from there too: an effect the best optimum has taken
-// up in the wrong parameters may be clear from the other), placed, not yet scored on held-out lines.
-EffectScore Refitted(const EffectCandidate& c, const FitData& data, const Look& look, const ModalEstimate& estimate,
-                     const GapBreakdown& gap0, double noise, const DiagnosisOptions& options) {
+// A candidate refitted in full and scored on held-out lines. With `other_optimum` (the base fit's
+// other optimum, if it had one) it is looked at from there too, and refitted from the better end:
+// an effect the best optimum has taken up in the wrong parameters may be clear from the other.
+EffectScore Score(const EffectCandidate& c, const FitData& data, Look look, const ModalEstimate& estimate,
+                  const GapBreakdown& gap0, double heldout_base, double noise, const NamedValues* other_optimum,
+                  const DiagnosisOptions& options) {
+  if (other_optimum && !other_optimum->empty()) {
+    const Look other = LookAt(c, data, other_optimum);
+    look.ends.insert(look.ends.end(), other.ends.begin(), other.ends.end());
+    std::sort(look.ends.begin(), look.ends.end(), [](const Refit& a, const Refit& b) { return a.cost < b.cost; });
+  }
   const Refit r = RefitCandidate(c, data, look);
   if (!std::isfinite(r.cost)) return Glanced(c, data, Look{}, estimate, gap0, noise, options);
   EffectScore s = Placed(c, data, r.x, estimate, gap0, noise, options);
   s.from_other_optimum = r.other_optimum;
-  return s;
-}
-
-// Whether a refitted candidate is scored on held-out lines: below the least reduction it cannot
-// count whatever its held-out misfit, and the two held-out fits (most of its cost) are spared.
-bool NeedsHeldOut(const EffectCandidate& c, const EffectScore& s, const DiagnosisOptions& options) {
-  return s.ok && (c.evidence == Evidence::kHeader || s.reduction >= options.min_reduction);
-}
-
-// A refitted candidate scored on its held-out misfit against the model's it is added to.
-void Judged(const EffectCandidate& c, double heldout, double heldout_base, const DiagnosisOptions& options,
-            EffectScore* s) {
-  s->heldout = heldout;
-  s->heldout_gain = heldout_base - s->heldout;
-  s->score = s->heldout_gain - s->threshold;
+  // Below the least reduction it cannot count whatever its held-out misfit; the two held-out
+  // fits (most of a candidate's cost) are spared.
+  if (c.evidence != Evidence::kHeader && s.reduction < options.min_reduction) return s;
+  s.heldout = HeldOut(s.fitted, data, nullptr);
+  s.heldout_gain = heldout_base - s.heldout;
+  s.score = s.heldout_gain - s.threshold;
   if (c.evidence == Evidence::kHeader) {
     // Declared by the measurement itself: present unless the data contradict it (the model with
     // it predicts the held-out lines clearly worse).
-    s->significant = s->heldout_gain > -s->threshold;
+    s.significant = s.heldout_gain > -s.threshold;
   } else {
-    s->significant = s->heldout_gain > s->threshold && s->reduction >= options.min_reduction;
+    s.significant = s.heldout_gain > s.threshold && s.reduction >= options.min_reduction;
   }
+  return s;
 }
 
 // The effect's own parameters with their 95 % intervals (the covariance of the whole refit).
@@ -362,55 +321,27 @@ std::vector<int> Survivors(const std::vector<EffectCandidate>& candidates, const
 }
 
 // Every candidate looked at, the survivors refitted and scored against `heldout` (the held-out
-// misfit of the model they are added to), the others left at their looks. Each stage's pieces
-// (a look's start, a refit, a held-out fold) are spread over the threads on their own, so that
-// one candidate with many starts or a slow refit does not hold up the others.
+// misfit of the model they are added to), the others left at their looks.
 std::vector<EffectScore> ScoreCandidates(const std::vector<EffectCandidate>& candidates, const FitData& data,
                                          const ModalEstimate& estimate, const GapBreakdown& gap0, double heldout,
                                          double noise, const Survival& survival, const DiagnosisOptions& options,
                                          Progress* progress) {
   const int n = static_cast<int>(candidates.size());
-  std::vector<LookPlan> plans;
-  for (const EffectCandidate& c : candidates) plans.push_back(PlanLook(c, data, nullptr));
-  if (progress) progress->Start("effects", StartCount(plans) + n);
-  std::vector<Look> looks = LookAll(plans, options.threads, progress);
+  if (progress) progress->Start("effects", 2 * n);
+  std::vector<Look> looks(candidates.size());
+  ParallelFor(n, options.threads, [&](int i) {
+    looks[static_cast<size_t>(i)] = LookAt(candidates[static_cast<size_t>(i)], data);
+    if (progress) progress->Step();
+  });
   const std::vector<int> rank = Survivors(candidates, looks, survival);
-
-  // The lowest survivors looked at from the base fit's other optimum too.
-  std::vector<int> from_other;
-  std::vector<LookPlan> other_plans;
-  if (survival.other_optimum && !survival.other_optimum->empty())
-    for (int i = 0; i < n; ++i)
-      if (rank[static_cast<size_t>(i)] >= 0 && rank[static_cast<size_t>(i)] < survival.from_other_optimum) {
-        from_other.push_back(i);
-        other_plans.push_back(PlanLook(candidates[static_cast<size_t>(i)], data, survival.other_optimum));
-      }
-  const std::vector<Look> other_looks = LookAll(other_plans, options.threads, nullptr);
-  for (size_t k = 0; k < from_other.size(); ++k) {
-    Look& look = looks[static_cast<size_t>(from_other[k])];
-    look.ends.insert(look.ends.end(), other_looks[k].ends.begin(), other_looks[k].ends.end());
-    std::sort(look.ends.begin(), look.ends.end(), [](const Refit& a, const Refit& b) { return a.cost < b.cost; });
-  }
-
   std::vector<EffectScore> scores(candidates.size());
   ParallelFor(n, options.threads, [&](int i) {
     const auto k = static_cast<size_t>(i);
-    scores[k] = rank[k] >= 0 ? Refitted(candidates[k], data, looks[k], estimate, gap0, noise, options)
+    const NamedValues* other = rank[k] < survival.from_other_optimum ? survival.other_optimum : nullptr;
+    scores[k] = rank[k] >= 0 ? Score(candidates[k], data, looks[k], estimate, gap0, heldout, noise, other, options)
                              : Glanced(candidates[k], data, looks[k], estimate, gap0, noise, options);
     if (progress) progress->Step();
   });
-
-  std::vector<std::pair<size_t, int>> folds;  // (candidate, fold) of those scored on held-out lines
-  for (size_t k = 0; k < candidates.size(); ++k)
-    if (rank[k] >= 0 && NeedsHeldOut(candidates[k], scores[k], options))
-      folds.push_back({k, 0}), folds.push_back({k, 1});
-  std::vector<double> fold_chi2(folds.size());
-  ParallelFor(static_cast<int>(folds.size()), options.threads, [&](int f) {
-    const auto [k, fold] = folds[static_cast<size_t>(f)];
-    fold_chi2[static_cast<size_t>(f)] = HeldOutFold(scores[k].fitted, data, fold).first;
-  });
-  for (size_t f = 0; f < folds.size(); f += 2)
-    Judged(candidates[folds[f].first], fold_chi2[f] + fold_chi2[f + 1], heldout, options, &scores[folds[f].first]);
   if (progress) progress->Finish();
   return scores;
 }
