@@ -172,12 +172,10 @@ void DirectTransferColumns(const Mbk& mbk, const Eigen::VectorXcd& s, Eigen::Mat
   }
 }
 
-// The same X by modal superposition, seen along the axes of T (the sensor's R or the blows' D)
-// and transposed (lines x 3 n, entry 3 q + a): sum_j (T^T psi_j) U_j^T / (a_j (s - s_j)), each
-// column a sum of the poles' line factors (the inner dimension, 2 n, is too small for a
-// matrix product to pay).
-Eigen::MatrixXcd ModalTransferRows(const ModalSolution& solution, int n, const Eigen::VectorXcd& s,
-                                   const Eigen::Matrix3d& T) {
+// The same X by modal superposition, transposed (lines x 3 n, entry 3 q + b):
+// sum_j psi_j U_j^T / (a_j (s - s_j)), each column a sum of the poles' line factors (the inner
+// dimension, 2 n, is too small for a matrix product to pay).
+Eigen::MatrixXcd ModalTransferRows(const ModalSolution& solution, int n, const Eigen::VectorXcd& s) {
   const int L = static_cast<int>(s.size()), P = solution.num_poles();
   Eigen::MatrixXcd out = Eigen::MatrixXcd::Zero(L, 3 * n);
   Eigen::ArrayXcd inv(L);
@@ -186,9 +184,9 @@ Eigen::MatrixXcd ModalTransferRows(const ModalSolution& solution, int n, const E
       const cd d = s[l] - solution.s[j];  // 1 / d without the library's rescaling: |d| is far from over- or underflow
       inv[l] = std::conj(d) / std::norm(d);
     }
-    const Eigen::Vector3cd psi = T.transpose().cast<cd>() * solution.psi.col(j);
     for (int q = 0; q < n; ++q)
-      for (int b = 0; b < 3; ++b) out.col(3 * q + b).array() += (solution.U(q, j) * psi[b] / solution.a[j]) * inv;
+      for (int b = 0; b < 3; ++b)
+        out.col(3 * q + b).array() += (solution.U(q, j) * solution.psi(b, j) / solution.a[j]) * inv;
   }
   return out;
 }
@@ -244,14 +242,15 @@ std::vector<std::vector<CausalLine>> CausalLines(const Mbk& mbk, const Eigen::Ve
   return causal;
 }
 
-// X as the test sees it along the axes of T (the sensor's R, or the blows' D): row 3 q + a is
-// sum_k T(k, a) X(3 q + k).
-Eigen::MatrixXcd ObservedColumns(const Eigen::MatrixXcd& X, const Eigen::Matrix3d& T, int n) {
-  Eigen::MatrixXcd out = Eigen::MatrixXcd::Zero(3 * n, X.cols());
+// X^T (lines x 3 n) as the test sees it along the axes of T (the sensor's R, or the blows' D):
+// column 3 q + a is sum_k T(k, a) X^T(3 q + k).
+Eigen::MatrixXcd ObservedColumns(const Eigen::MatrixXcd& Xt, const Eigen::Matrix3d& T, int n) {
+  if (T.isIdentity(0.0)) return Xt;
+  Eigen::MatrixXcd out = Eigen::MatrixXcd::Zero(Xt.rows(), 3 * n);
   for (int q = 0; q < n; ++q)
     for (int a = 0; a < 3; ++a)
       for (int k = 0; k < 3; ++k)
-        if (T(k, a) != 0.0) out.row(3 * q + a) += T(k, a) * X.row(3 * q + k);
+        if (T(k, a) != 0.0) out.col(3 * q + a) += T(k, a) * Xt.col(3 * q + k);
   return out;
 }
 
@@ -640,12 +639,8 @@ void IdentificationProblem::ReceptanceResiduals(const FitWorkspace& ws, double* 
   J->resize(num_receptance_residuals(), nq);  // every entry is written below
 
   const std::vector<std::vector<CausalLine>> causal = CausalLines(ws.mbk, s);
-  auto seen_along = [&](const Eigen::Matrix3d& T) -> Eigen::MatrixXcd {
-    if (!direct) return ModalTransferRows(ws.solution, n, s, T);
-    return (T.isIdentity(0.0) ? X : ObservedColumns(X, T, n)).transpose();
-  };
-  const Eigen::MatrixXcd XR = seen_along(R);
-  const Eigen::MatrixXcd XD = D == R ? XR : seen_along(D);  // a perfect test: both the identity
+  const Eigen::MatrixXcd Xt = direct ? Eigen::MatrixXcd(X.transpose()) : ModalTransferRows(ws.solution, n, s);
+  const Eigen::MatrixXcd XR = ObservedColumns(Xt, R, n), XD = ObservedColumns(Xt, D, n);
   const std::vector<MbkDerivative> dZ = MbkDerivatives(model_, params_, ws.values);
   const Eigen::VectorXd dpdx = ValueDerivative(XOf(ws.values));
   double angle[3] = {0, 0, 0};
