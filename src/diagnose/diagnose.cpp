@@ -450,13 +450,15 @@ Eigen::VectorXd Residuals(const ChainModel& fitted, const FitData& data) {
   return r;
 }
 
-// Each added effect's equivalents: the significant candidates of another kind or place whose fitted
-// model predicts the measured receptance as the effect's does, to within the margin one parameter
-// must earn on held-out lines (the data cannot tell them apart).
+// Each added effect's other names: the same model under another name (SamePhysicsNames), and the
+// significant candidates of another kind or place whose fitted model predicts the measured
+// receptance as the effect's does, to within the margin one parameter must earn on held-out lines
+// (the data cannot tell them apart).
 void NameEquivalents(const std::vector<EffectScore>& candidates, const Baseline& base, const FitData& data,
                      const DiagnosisOptions& options, std::vector<EffectScore>* added) {
   const double margin = options.significance * base.noise * 2.0;
   for (EffectScore& e : *added) {
+    e.equivalent = SamePhysicsNames(e.kind, e.mounts, e.fitted);
     const Eigen::VectorXd re = Residuals(e.fitted, data);
     for (const EffectScore& c : candidates) {
       if (!c.ok || !c.significant || (c.kind == e.kind && c.location == e.location)) continue;
@@ -465,7 +467,7 @@ void NameEquivalents(const std::vector<EffectScore>& candidates, const Baseline&
         continue;
       const Eigen::VectorXd rc = Residuals(c.fitted, data);
       if (rc.size() == re.size() && (rc - re).squaredNorm() < margin)
-        e.equivalent.push_back(fmt::format("{} ({})", EffectName(c.kind), c.location));
+        e.indistinguishable.push_back(fmt::format("{} ({})", EffectName(c.kind), c.location));
     }
   }
 }

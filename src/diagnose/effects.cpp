@@ -187,7 +187,9 @@ bool ExtraTranslation(const ChainModel& base, const EffectHints& hints, int b, i
 }
 
 // Mounts under the root body, outside every DOF of the model: "tx", "ty", "tz" translations and
-// "rx", "ry", "rz" rotations at the root's joint; "rock_x", "rock_y" rockings about a horizontal
+// "rx", "ry" rotations at the root's joint; "rz" a yaw about the vertical through a point fitted
+// across it, from the joint (a machine yaws about the centre of its mounts' stiffness, which need
+// not lie under its joint); "rock_x", "rock_y" rockings about a horizontal
 // axis near x or y, its heading fitted and its pivot fitted along the joint's level across it (a
 // machine rocks about the line through its softest mounts, which need not pass under its joint,
 // where the moving part stands on its foundation; rocking about y off the joint is what a
@@ -249,6 +251,9 @@ bool Foundation(const ChainModel& base, const EffectHints& hints, const std::str
     d.axis = n;
     d.pivot = joint;
     d.body = root;
+    if (kind == DofKind::kRotation && !rocking && std::abs(base.gravity.direction.normalized().dot(n)) >= 0.5)
+      for (int a = 0; a < 3; ++a)
+        if (a != axis) FreePivotCoordinate(base.bodies[static_cast<size_t>(root)], joint, a, joint[a], &d, c);
     pivot_sets.push_back(rocking ? Rocking(base, base.bodies[static_cast<size_t>(root)], joint, axis, &d, c)
                                  : StartSets{});
     added.push_back(d);
@@ -551,6 +556,31 @@ std::vector<EffectCandidate> EnumerateEffects(const ChainModel& model, const Eff
       for (int j = i + 1; j < model.num_dofs(); ++j)
         if (Coupling(model, i, j, &(c = {}))) out.push_back(c);
   if (want(EffectKind::kWindowBias) && WindowBias(model, hints, &(c = {}))) out.push_back(c);
+  return out;
+}
+
+std::vector<std::string> SamePhysicsNames(EffectKind kind, const std::string& mounts, const ChainModel& fitted) {
+  std::vector<std::string> out;
+  if (kind != EffectKind::kFoundation) return out;
+  auto direction = [](const Eigen::Vector3d& n) {
+    for (int a = 0; a < 3; ++a)
+      if (std::abs(std::abs(n[a]) - 1.0) < 1e-6) return std::string(kAxisName[a]);
+    return fmt::format("({:.3g}, {:.3g}, {:.3g})", n.x(), n.y(), n.z());
+  };
+  std::stringstream ss(mounts);
+  std::string m;
+  while (std::getline(ss, m, '+')) {
+    const int i = fitted.FindDof("mount_" + m);
+    if (i < 0) continue;
+    const CompliantDof& d = fitted.dofs[static_cast<size_t>(i)];
+    const std::string& body = fitted.bodies[static_cast<size_t>(d.body)].name;
+    if (d.kind == DofKind::kRotation)
+      out.push_back(fmt::format("{} ({} about {} at {})", EffectName(EffectKind::kExtraRotation), body,
+                                direction(d.axis), PlaceName(fitted, d.pivot)));
+    else
+      out.push_back(
+          fmt::format("{} ({} along {})", EffectName(EffectKind::kExtraTranslation), body, direction(d.axis)));
+  }
   return out;
 }
 

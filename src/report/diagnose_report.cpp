@@ -68,7 +68,8 @@ nlohmann::json EffectJson(const EffectScore& e) {
           {"size", size},
           {"identifiable_size", e.identifiable_size},
           {"share", e.share},
-          {"equivalent", e.equivalent}};
+          {"equivalent", e.equivalent},
+          {"indistinguishable", e.indistinguishable}};
 }
 
 std::string GapText(const GapBreakdown& g, int max_bands) {
@@ -139,11 +140,14 @@ std::string AddedEffectsText(const Diagnosis& d) {
   for (const EffectScore& e : d.added) {
     o += fmt::format("  + {}: gap -> {:.4g}, {:.0f} % of the gap removed by it ({:.0f} % so far)\n", EffectLabel(e),
                      e.gap_after, 100 * e.share, 100 * e.reduction);
-    if (!e.equivalent.empty()) {
-      std::string eq;
-      for (const std::string& n : e.equivalent) eq += (eq.empty() ? "" : ", ") + n;
-      o += "    the same physics under other names (the data cannot tell them apart): " + eq + "\n";
-    }
+    auto list = [](const std::vector<std::string>& names) {
+      std::string l;
+      for (const std::string& n : names) l += (l.empty() ? "" : ", ") + n;
+      return l;
+    };
+    if (!e.equivalent.empty()) o += "    the same model under other names: " + list(e.equivalent) + "\n";
+    if (!e.indistinguishable.empty())
+      o += "    other physics the data cannot tell apart from it: " + list(e.indistinguishable) + "\n";
     o += "    size (95 % interval):\n";
     for (const auto& p : e.size)
       o += fmt::format("      {:<28} {:>12.5g} [{:.4g}, {:.4g}] {}\n", p.name, p.value, p.ci95_lo, p.ci95_hi, p.unit);

@@ -155,6 +155,12 @@ TEST(BlindScore, TodaysAndTheNewLayout) {
   EXPECT_TRUE(Scored("tool_mode", {}, {{"verdict", "effect"}, {"effects", json::array({tool, mass})}}).correct);
   EXPECT_TRUE(
       Scored("tool_mode", {}, {{"verdict", "effect"}, {"effects", json::array({mass})}}).correct);  // equivalent
+  const json mounts = {{"effect", "foundation"},
+                       {"significant", true},
+                       {"equivalent", {"extra_rotation (gantry about z at (1, 2, 0))"}},
+                       {"indistinguishable", {"missing_mass (on gantry)"}}};
+  EXPECT_TRUE(Scored("extra_rotation", {}, {{"verdict", "effect"}, {"effects", json::array({mounts})}}).correct);
+  EXPECT_FALSE(Scored("missing_mass", {}, {{"verdict", "effect"}, {"effects", json::array({mounts})}}).correct);
   EXPECT_FALSE(Scored("tool_mode", {}, {{"verdict", "unexplained"}, {"effects", json::array({tool})}}).correct);
   EXPECT_FALSE(Scored("missing_mass", {}, {{"verdict", "effect"}, {"effects", json::array({tool, mass})}}).correct);
   const json pair = {{"kinds", {"tool_mode", "missing_mass"}}};

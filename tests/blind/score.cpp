@@ -15,14 +15,16 @@ using nlohmann::json;
 /// Tolerance of a forced line's frequency [Hz].
 constexpr double kLineToleranceHz = 1.0;
 
-/// An effect's kind and the kinds it is named equivalent to.
+/// An effect's kind and the kinds it is named equivalent to (the same model under another name,
+/// "kind (location)" or "kind"). The candidates the data cannot tell from it (`indistinguishable`)
+/// are other physics, and do not count.
 std::set<std::string> Names(const json& e) {
   std::set<std::string> out;
   if (!e.is_object()) return out;
   if (e.contains("effect") && e["effect"].is_string()) out.insert(e["effect"].get<std::string>());
   if (e.contains("equivalent") && e["equivalent"].is_array())
     for (const auto& n : e["equivalent"])
-      if (n.is_string()) out.insert(n.get<std::string>());
+      if (n.is_string()) out.insert(n.get<std::string>().substr(0, n.get<std::string>().find(" (")));
   return out;
 }
 

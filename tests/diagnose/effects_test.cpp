@@ -321,6 +321,42 @@ TEST(Effects, ARockingMountFitsItsPivotAcrossItsAxisFromEveryStart) {
   EXPECT_EQ(seen.size(), 8u);
 }
 
+// A yaw mount turns base about the vertical through a point fitted across it (x and y), from
+// base's COG (its joint), twice base's half-extent past it either way (in x, h as above; in y,
+// int y^2 dm = (20 + 20 + 10) / 2 - 20 = 5 kg m^2 too).
+TEST(Effects, AYawMountFitsTheVerticalItTurnsAbout) {
+  EffectCandidate c;
+  ASSERT_TRUE(MakeEffect(TwoBodyMachine(), {}, EffectKind::kFoundation, "mounts rz", &c));
+  const CompliantDof& d = c.model.dofs[0];
+  EXPECT_EQ(d.name, "mount_rz");
+  EXPECT_EQ(d.axis, Eigen::Vector3d::UnitZ());
+  EXPECT_EQ(d.pivot, Eigen::Vector3d(0, 0, 1));
+  EXPECT_EQ(c.new_parameters,
+            (std::vector<std::string>{"pivot_x_mount_rz", "pivot_y_mount_rz", "k_mount_rz", "b_mount_rz"}));
+  EXPECT_EQ(c.extra_parameters, 4);
+  const double h = std::sqrt(3.0 * 5.0 / 200.0);
+  for (int a : {0, 1}) {
+    EXPECT_FALSE(d.pivot_spec[a].fixed) << a;
+    EXPECT_NEAR(d.pivot_spec[a].lower, -2 * h, 1e-12) << a;
+    EXPECT_NEAR(d.pivot_spec[a].upper, 2 * h, 1e-12) << a;
+  }
+  EXPECT_TRUE(d.pivot_spec[2].fixed);
+}
+
+// A foundation's mounts are compliances of the root body against the ground: each is also an
+// extra rotation or translation of it, named along its fitted axis and about its fitted pivot.
+TEST(Effects, AFoundationsMountsAreAlsoNamedAsTheRootBodysOwnCompliances) {
+  EffectCandidate c;
+  ASSERT_TRUE(MakeEffect(TwoBodyMachine(), {}, EffectKind::kFoundation, "mounts rock_y+tz", &c));
+  ChainModel fitted = c.model;
+  fitted.dofs[0].pivot = Eigen::Vector3d(0.25, 0, 1);
+  fitted.dofs[0].axis = Eigen::Vector3d(0.6, 0.8, 0);  // turned by the fit
+  EXPECT_EQ(SamePhysicsNames(EffectKind::kFoundation, c.mounts, fitted),
+            (std::vector<std::string>{"extra_rotation (base about (0.6, 0.8, 0) at (0.25, 0, 1))",
+                                      "extra_translation (base along z)"}));
+  EXPECT_TRUE(SamePhysicsNames(EffectKind::kMissingMass, "", fitted).empty());
+}
+
 // Where the root already turns about the axis at its joint, a rocking mount about it through
 // the joint would be that rotation again (M singular): its pivot starts at either edge only.
 TEST(Effects, ARockingMountAboutTheRootsOwnAxisStartsOffItsJoint) {

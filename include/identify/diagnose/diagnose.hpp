@@ -137,10 +137,13 @@ struct EffectScore {
   bool from_other_optimum = false;
   /// Added effects only: the share of the base gap it removes on top of the effects added before it.
   double share = 0;
-  /// Added effects only: candidates that are the same physics under another name ("kind (location)"):
-  /// their fitted models predict the measured receptance alike to within the margin one parameter
-  /// must earn (a foundation yaw mount at the root and a yaw compliance of the gantry at O).
+  /// Added effects only: the same model under other names ("kind (location)"; SamePhysicsNames:
+  /// a foundation yaw mount at the root is a yaw compliance of the gantry).
   std::vector<std::string> equivalent;
+  /// Added effects only: the significant candidates of other physics whose fitted models predict
+  /// the measured receptance alike to within the margin one parameter must earn ("kind
+  /// (location)"): the data cannot tell them apart from this one.
+  std::vector<std::string> indistinguishable;
 };
 
 struct DiagnosisOptions {

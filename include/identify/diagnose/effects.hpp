@@ -76,6 +76,12 @@ std::vector<EffectCandidate> EnumerateEffects(const ChainModel& model, const Eff
 /// rx ry rz joined by '+'); false if none can be placed.
 bool MakeFoundation(const ChainModel& model, const EffectHints& hints, const std::string& mounts, EffectCandidate* out);
 
+/// The same model under other names ("kind (location)"): a foundation's mounts are compliances
+/// of the root body against the ground, so each is also an extra rotation or translation of that
+/// body, along its fitted axis and about its fitted pivot in `fitted` (the candidates leave the
+/// root body to the foundation). Empty for the other kinds.
+std::vector<std::string> SamePhysicsNames(EffectKind kind, const std::string& mounts, const ChainModel& fitted);
+
 /// One candidate of `kind` at `location` (as EnumerateEffects names it), or false.
 bool MakeEffect(const ChainModel& model, const EffectHints& hints, EffectKind kind, const std::string& location,
                 EffectCandidate* out);
