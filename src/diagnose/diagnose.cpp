@@ -545,11 +545,11 @@ const char* ToString(Verdict v) {
 }
 
 Diagnosis Diagnose(const ChainModel& model, const FitData& measured, const ModalEstimate& estimate,
-                   const DiagnosisOptions& options, Progress* progress) {
+                   const DiagnosisOptions& options, Progress* progress, const FitData* record) {
   const auto t0 = std::chrono::steady_clock::now();
   Diagnosis out;
   if (!estimate.ok()) out.estimate_failure = estimate.message.empty() ? ToString(estimate.status) : estimate.message;
-  out.disturbances = FindDisturbances(measured, options.disturbance);
+  out.disturbances = FindDisturbances(measured, options.disturbance, record);
   const FitData data = out.disturbances.empty() ? measured : Undisturbed(measured, out.disturbances);
   out.base = Identify(model, data, options.fit, progress);
   if (!out.base.ok()) {
@@ -585,7 +585,12 @@ Diagnosis DiagnoseMeasurement(const ChainModel& model, const FrfData& measured, 
   auto prepared = PrepareFitData(measured, model, data_options, &diagnostics);
   FitData data = ValueOrThrow(std::move(prepared), diagnostics);
   ModalEstimate estimate = EstimateAndAttachModes(measured, &data, progress);
-  Diagnosis d = Diagnose(model, data, estimate, options, progress);
+  // Every line of the file, for the disturbance search (a clipped sensor's record needs the low
+  // lines the fit's band leaves to noise).
+  FitDataOptions whole_options = data_options;
+  whole_options.band_lo_hz = measured.freq_hz.size() > 0 ? measured.freq_hz[0] : 0.0;
+  std::optional<FitData> record = PrepareFitData(measured, model, whole_options, &diagnostics);
+  Diagnosis d = Diagnose(model, data, estimate, options, progress, record ? &*record : nullptr);
   if (data_out) *data_out = std::move(data);
   if (estimate_out) *estimate_out = std::move(estimate);
   return d;

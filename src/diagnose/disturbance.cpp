@@ -3,7 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <optional>
+
+#include <unsupported/Eigen/FFT>
 
 namespace identify {
 namespace {
@@ -261,28 +264,92 @@ bool AxisClipped(const std::vector<const FitChannel*>& channels, const std::vect
   return judged >= 2 && falling == judged;
 }
 
-// The response axes whose receptance rises toward 0 Hz with high coherence (AxisClipped), as one
-// disturbance naming every channel of those axes: an overloaded sensor spoils all it measures.
-std::optional<Disturbance> FindClipping(const FitData& d, const DisturbanceOptions& o) {
+// A channel's response to a blow, in time: its accelerance -w^2 H on the analyser's grid of lines
+// (the fitted lines; those left out are zero), tapered to zero at the top line by a half Hann
+// window (a band-limited pulse that rings little), and transformed back. The first three
+// quarters of the block: the causal lags. Empty where the lines are not on one grid from 0 Hz.
+std::vector<double> BlowResponse(const FitData& d, const FitChannel& ch) {
+  const int L = d.num_lines();
+  if (L < 2) return {};
+  const double df = (d.f_hz.tail(L - 1) - d.f_hz.head(L - 1)).minCoeff();
+  if (!(df > 0)) return {};
+  std::vector<long> bin(static_cast<size_t>(L));
+  for (int l = 0; l < L; ++l) {
+    bin[static_cast<size_t>(l)] = std::lround(d.f_hz[l] / df);
+    if (std::abs(d.f_hz[l] - bin[static_cast<size_t>(l)] * df) > 1e-3 * df) return {};
+  }
+  constexpr size_t kMaxSamples = size_t{1} << 20;  // a grid this fine is no hammer test's
+  size_t n = 2;
+  while (n < 2 * static_cast<size_t>(bin.back() + 1)) n *= 2;
+  if (n > kMaxSamples) return {};
+  std::vector<std::complex<double>> spectrum(n / 2 + 1, 0.0);
+  const double top = d.f_hz[L - 1];
+  for (int l = 0; l < L; ++l) {
+    const double taper = 0.5 * (1 + std::cos(std::numbers::pi * d.f_hz[l] / top));
+    spectrum[static_cast<size_t>(bin[static_cast<size_t>(l)])] = -d.omega[l] * d.omega[l] * ch.H[l] * taper;
+  }
+  Eigen::FFT<double> fft;
+  fft.SetFlag(Eigen::FFT<double>::HalfSpectrum);
+  std::vector<double> a;
+  fft.inv(a, spectrum, static_cast<Eigen::Index>(n));
+  a.resize(3 * n / 4);
+  return a;
+}
+
+// Peaks of |a| (local maxima) within `within` of the largest: the half-cycles a clipped sensor
+// cuts to its limit.
+int FlatTopPeaks(const std::vector<double>& a, double within) {
+  std::vector<double> peaks;
+  for (size_t i = 1; i + 1 < a.size(); ++i)
+    if (std::abs(a[i]) >= std::abs(a[i - 1]) && std::abs(a[i]) > std::abs(a[i + 1])) peaks.push_back(std::abs(a[i]));
+  if (peaks.empty()) return 0;
+  const double top = *std::max_element(peaks.begin(), peaks.end());
+  return static_cast<int>(std::count_if(peaks.begin(), peaks.end(), [&](double p) { return p >= (1 - within) * top; }));
+}
+
+// The flat-topped half-cycles that a channel's response to a blow may have at the most without a
+// sensor's limit: two per half-cycle of the slowest-decaying measured mode whose peak is within
+// `within` of the one before it (its envelope falls by exp(-pi zeta) per half-cycle, a second
+// mode's beat may bring it back once), and never below `floor`. Unbounded without measured modes.
+double FlatTopAllowed(const FitData& d, double within, int floor) {
+  double zeta = std::numeric_limits<double>::infinity();
+  for (const MeasuredMode& m : d.modes)
+    if (m.zeta > 0) zeta = std::min(zeta, m.zeta);
+  if (!std::isfinite(zeta)) return std::numeric_limits<double>::infinity();
+  return std::max<double>(floor, 2.0 * (1.0 + std::log(1.0 / (1.0 - within)) / (std::numbers::pi * zeta)));
+}
+
+// The response axes whose receptance rises toward 0 Hz with high coherence (AxisClipped), or one
+// of whose channels' response to a blow is cut flat at its peaks (FlatTopPeaks beyond what the
+// measured modes' decay allows), as one disturbance naming every channel of those axes: an
+// overloaded sensor spoils all it measures.
+std::optional<Disturbance> FindClipping(const FitData& d, const DisturbanceOptions& o, const FitData& record) {
   if (d.modes.empty()) return std::nullopt;
   double first = std::numeric_limits<double>::infinity();
   for (const MeasuredMode& m : d.modes) first = std::min(first, m.f_hz);
   Disturbance clip;
   clip.kind = DisturbanceKind::kClipping;
   std::vector<double> ratios;
+  const double allowed = FlatTopAllowed(d, o.flat_top_within, o.flat_top_peaks);
   for (int axis = 0; axis < 3; ++axis) {
     std::vector<const FitChannel*> channels;
     std::vector<double> slopes, axis_ratios;
+    double flat_top = 0;  // the most flat-topped peaks of a channel, over those allowed
     for (const FitChannel& ch : d.channels) {
       if (ch.response != axis) continue;
       const auto [slope, ratio] = LowFrequencySlopeBound(d, ch, 0.5 * first);
       channels.push_back(&ch), slopes.push_back(slope), axis_ratios.push_back(ratio);
+      for (const FitChannel& whole : record.channels)
+        if (whole.name == ch.name)
+          flat_top = std::max(flat_top, FlatTopPeaks(BlowResponse(record, whole), o.flat_top_within) / allowed);
     }
-    if (!AxisClipped(channels, slopes, o.clipping_slope)) continue;
+    const bool falling = AxisClipped(channels, slopes, o.clipping_slope);
+    if (!falling && flat_top < 1) continue;
     for (size_t i = 0; i < channels.size(); ++i) {
       clip.channels.push_back(channels[i]->name);
-      if (slopes[i] < o.clipping_slope) ratios.push_back(axis_ratios[i]);
+      if (falling && slopes[i] < o.clipping_slope) ratios.push_back(axis_ratios[i]);
     }
+    if (!falling) ratios.push_back(flat_top);
   }
   if (clip.channels.empty()) return std::nullopt;
   std::sort(ratios.begin(), ratios.end());
@@ -324,11 +391,11 @@ const char* ToString(DisturbanceKind k) {
   return "?";
 }
 
-std::vector<Disturbance> FindDisturbances(const FitData& measured, const DisturbanceOptions& o) {
+std::vector<Disturbance> FindDisturbances(const FitData& measured, const DisturbanceOptions& o, const FitData* record) {
   std::vector<Disturbance> found;
   if (measured.num_lines() < 2 * kLevelHalfWidth + 1 || !HasCoherence(measured)) return found;
   // Clipped channels first: the lines are looked for in the others.
-  const std::optional<Disturbance> clip = FindClipping(measured, o);
+  const std::optional<Disturbance> clip = FindClipping(measured, o, record ? *record : measured);
   const FitData d = clip ? WithoutChannels(measured, clip->channels) : measured;
   if (d.num_channels() == 0) {  // every channel clipped: none left to look for lines in
     if (clip) found.push_back(*clip);

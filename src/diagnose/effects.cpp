@@ -339,11 +339,15 @@ bool Hysteretic(const ChainModel& base, int dof, EffectCandidate* c) {
   const int j = MostStrainingMode(mbk, sol, dof);
   h.reference_hz = j >= 0 ? NaturalFrequencyHz(sol.s[j]) : w / (2.0 * std::numbers::pi);
   h.damping_model = DampingModel::kHysteretic;
-  h.loss_factor = {eta, 1e-4, 2.0, false};
-  h.damping = {0.0, 0.0, 0.0, true};
+  // A joint dissipates both ways (a film of oil in it, friction and micro-slip at its contacts):
+  // the loss factor joins the viscous b, which stays fitted (the pure hysteretic joint is b at
+  // its lower bound). Each starts with half the dissipation at w; the loss then also at 1.5 of
+  // the matched one (twice the dissipation).
+  h.loss_factor = {0.5 * eta, 1e-4, 2.0, false};
+  h.damping.start = std::clamp(0.5 * d.damping.start, d.damping.lower, d.damping.upper);
   c->new_parameters = {"eta_" + d.name};
-  c->extra_parameters = 0;  // eta replaces b
-  c->start_sets = {{{"eta_" + d.name, eta}}, {{"eta_" + d.name, std::clamp(2.0 * eta, 1e-3, 1.0)}}};
+  c->extra_parameters = 1;
+  c->start_sets = {{{"eta_" + d.name, 0.5 * eta}}, {{"eta_" + d.name, std::clamp(1.5 * eta, 1e-4, 2.0)}}};
   return true;
 }
 

@@ -170,8 +170,9 @@ std::uint64_t SeedBase(const std::string& set) {
   if (set == "eval") return 77000001;
   if (set == "eval2") return 91000001;  // eval's trials have been looked at
   if (set == "eval3") return 53000001;  // eval2's have been compared run by run
-  if (set == "eval4") return 64000001;  // a fresh evaluation set: eval3's misses have been looked at
-  throw std::invalid_argument("--set " + set + ": expected dev, eval, eval2, eval3 or eval4");
+  if (set == "eval4") return 64000001;  // eval3's misses have been looked at
+  if (set == "eval5") return 35000001;  // a fresh evaluation set: eval4's misses have been looked at
+  throw std::invalid_argument("--set " + set + ": expected dev, eval, eval2, eval3, eval4 or eval5");
 }
 
 int RunCommand(const std::vector<std::string>& args, const std::string& stdout_path, const std::string& stderr_path) {

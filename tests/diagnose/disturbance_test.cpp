@@ -7,6 +7,8 @@
 #include <gtest/gtest.h>
 
 #include <fmt/format.h>
+#include <algorithm>
+#include <complex>
 #include <numbers>
 #include <string>
 
@@ -150,6 +152,57 @@ TEST(Disturbance, ANoisyFallBelowTheFirstModeIsNoClipping) {
   std::vector<double> rising;
   for (int l = 0; l < 12; ++l) rising.push_back(1e-8 * (1 + 0.02 * l));
   EXPECT_FALSE(Clipped(LowBand(rising, mass_line, 0.99)));
+}
+
+// One response axis (x), its two channels the receptance of one decaying record per unit blow:
+// a(t) = exp(-zeta w t) sin(w t) at 50 Hz, cut at +-level (a sensor at its limit), on the
+// analyser's grid (2048 samples at 1280 Hz, lines 0.625 .. 500 Hz, H = A / -w^2, the DFT summed
+// here by hand). Below 30 Hz, noise (coherence 0.2) hides the lines: no slope to judge there.
+// The measured mode is the record's own.
+FitData ClippedRecord(double zeta, double level) {
+  constexpr int kSamples = 2048, kLines = 800;
+  constexpr double kRate = 1280.0, kHz = 50.0;
+  const double w0 = 2 * std::numbers::pi * kHz;
+  std::vector<double> a(kSamples);
+  for (int n = 0; n < kSamples; ++n) {
+    const double t = n / kRate;
+    a[static_cast<size_t>(n)] = std::clamp(std::exp(-zeta * w0 * t) * std::sin(w0 * t), -level, level);
+  }
+  FitData d;
+  d.f_hz = Eigen::VectorXd::LinSpaced(kLines, 0.625, 0.625 * kLines);
+  d.omega = 2 * std::numbers::pi * d.f_hz;
+  Eigen::VectorXcd H(kLines);
+  for (int l = 0; l < kLines; ++l) {
+    std::complex<double> A = 0;
+    for (int n = 0; n < kSamples; ++n) A += a[static_cast<size_t>(n)] * std::polar(1.0, -d.omega[l] * n / kRate);
+    H[l] = A / kRate / -(d.omega[l] * d.omega[l]);
+  }
+  for (int c = 0; c < 2; ++c) {
+    FitChannel ch;
+    ch.name = c == 0 ? "Hxx" : "Hxy";
+    ch.response = 0;
+    ch.excitation = c;
+    ch.H = H;
+    ch.sigma = Eigen::VectorXd::Constant(kLines, 1e-12);
+    ch.coherence = (d.f_hz.array() < 30.0).select(0.2, Eigen::VectorXd::Constant(kLines, 0.99));
+    d.channels.push_back(ch);
+  }
+  MeasuredMode m;
+  m.f_hz = kHz, m.zeta = zeta;
+  m.residues = Eigen::VectorXcd::Zero(2);
+  d.modes.push_back(m);
+  return d;
+}
+
+// A record cut at 40 % of its peak holds 10 half-cycles at the limit (at zeta = 3 %: exp(-pi
+// zeta k) > 0.4 for k < 9.7); uncut, it decays from its first. A record of a lightly damped mode
+// (zeta = 0.2 %) has eight half-cycles within 3 % of its first peak uncut (exp(-pi zeta k) >= 0.97
+// for k <= 4.8, each sign): the mode's own decay allows them.
+TEST(Disturbance, ARecordCutFlatAtItsPeaksIsClippingWhereNoiseHidesTheLowLines) {
+  EXPECT_TRUE(Clipped(ClippedRecord(0.03, 0.4)));
+  EXPECT_FALSE(Clipped(ClippedRecord(0.03, 10.0)));
+  EXPECT_FALSE(Clipped(ClippedRecord(0.002, 10.0)));
+  EXPECT_TRUE(Clipped(ClippedRecord(0.002, 0.4)));  // 460 half-cycles at the limit
 }
 
 TEST(Disturbance, TheFitDataWithoutAChannelKeepTheRestAndTheirResidues) {

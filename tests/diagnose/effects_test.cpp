@@ -401,17 +401,21 @@ TEST(Effects, AHystereticJointDissipatesAsTheViscousOneAtItsFrequency) {
   ASSERT_TRUE(MakeEffect(m, {}, EffectKind::kHystereticDamping, "joint t", &c));
   const CompliantDof& h = c.model.dofs[0];
   EXPECT_EQ(h.damping_model, DampingModel::kHysteretic);
-  EXPECT_NEAR(h.loss_factor.start, 6e-3, 1e-15);
+  // Half the dissipation each way: eta = 3e-3 and b = 30 (still fitted, within its bounds).
+  EXPECT_NEAR(h.loss_factor.start, 3e-3, 1e-15);
   EXPECT_EQ(h.loss_factor.lower, 1e-4);
   EXPECT_EQ(h.loss_factor.upper, 2.0);
   EXPECT_FALSE(h.loss_factor.fixed);
   EXPECT_NEAR(h.reference_hz, 100 / (2 * std::numbers::pi), 1e-9);
-  EXPECT_TRUE(h.damping.fixed);
-  EXPECT_EQ(h.damping.start, 0.0);
+  EXPECT_FALSE(h.damping.fixed);
+  EXPECT_EQ(h.damping.start, 30.0);
+  EXPECT_EQ(h.damping.lower, 1.0);
+  EXPECT_EQ(h.damping.upper, 1e4);
   EXPECT_EQ(c.new_parameters, (std::vector<std::string>{"eta_t"}));
-  EXPECT_EQ(c.extra_parameters, 0);
+  EXPECT_EQ(c.extra_parameters, 1);
   ASSERT_EQ(c.start_sets.size(), 2u);
-  EXPECT_NEAR(c.start_sets[1][0].second, 1.2e-2, 1e-15);  // twice the matched loss factor
+  EXPECT_NEAR(c.start_sets[0][0].second, 3e-3, 1e-15);
+  EXPECT_NEAR(c.start_sets[1][0].second, 9e-3, 1e-15);  // twice the dissipation at w
   // Not offered where the joint is hysteretic already, or its k or b is not fitted.
   EffectCandidate again;
   EXPECT_FALSE(MakeEffect(c.model, {}, EffectKind::kHystereticDamping, "joint t", &again));

@@ -195,9 +195,10 @@ struct Diagnosis {
 };
 
 /// Fits `model` to `data` (measured modes attached), then diagnoses the gap. `estimate` is the
-/// modal estimate of the same measurement.
+/// modal estimate of the same measurement. `record`, if given, is the same measurement on every
+/// line of its file, for the disturbance search (FindDisturbances).
 Diagnosis Diagnose(const ChainModel& model, const FitData& data, const ModalEstimate& estimate,
-                   const DiagnosisOptions& options, Progress* progress);
+                   const DiagnosisOptions& options, Progress* progress, const FitData* record = nullptr);
 
 /// The whole diagnosis of a measurement as the command runs it: the fit data (PrepareFitData
 /// with `data_options`; throws InputError when the measurement cannot be fitted), the modal

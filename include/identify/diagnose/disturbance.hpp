@@ -17,7 +17,10 @@
 // tends to its static compliance below its first mode; a clipped channel's rises as 1/f^2 there,
 // with high coherence. The driving-point channel tells: its poles and zeros alternate, a pole
 // first, so below the first mode it can only rise with frequency, where a cross channel may fall
-// into an antiresonance. Such channels are set aside whole, every channel of the sensor's axis.
+// into an antiresonance. Where noise hides the low lines, the response to a blow tells: the
+// accelerance transformed back is the record the sensor gave (per unit blow), and a clipped one
+// has several half-cycles cut flat at the same level. Such channels are set aside whole, every
+// channel of the sensor's axis.
 // (A double hit that the load cell records and the force window keeps leaves H1 unbiased: the
 // FRFs do not show it, and it needs the time records.)
 #pragma once
@@ -40,7 +43,11 @@ struct Disturbance {
   double f_hz = 0;                    ///< the line (interpolated between the analyser's lines)
   std::vector<double> harmonics_hz;   ///< its harmonics found in the data (2f, 3f, ...)
   std::vector<std::string> channels;  ///< channels where it stands out
-  double excess = 0;                  ///< incoherent power at the line / around it (median over `channels`)
+  /// Forced line: the incoherent power at the line over that around it (median over `channels`).
+  /// Clipping: the receptance's rise toward 0 Hz (|H| at the lowest judged line over the highest,
+  /// median over the falling channels), or, for an axis found by its flat tops, their count over
+  /// the count allowed.
+  double excess = 0;
   std::vector<std::pair<double, double>> bands_hz;  ///< the lines it spoils, set aside from the fit [Hz]
 };
 
@@ -69,11 +76,21 @@ struct DisturbanceOptions {
   /// that axis, at least two) falls with frequency by a log-log slope steeper than this: a mass
   /// line (-2) rather than a static compliance (0).
   double clipping_slope = -1.0;
+  /// Or where a channel's response to a blow (its accelerance transformed back) has more peaks
+  /// within this share of its largest than the measured modes' decay allows, and at least
+  /// `flat_top_peaks`: a sensor at its limit cuts every half-cycle that would exceed it to the
+  /// same level, where a linear structure's response decays from its largest peak (by exp(-pi
+  /// zeta) per half-cycle of its slowest mode; at zeta = 2 %, 3 % takes one and a half).
+  double flat_top_within = 0.03;
+  int flat_top_peaks = 5;
 };
 
 /// The forced lines in `data` (needs its coherence; none found without it). `data.modes`, if
-/// attached, are the measured modes whose neighbourhoods are not searched.
-std::vector<Disturbance> FindDisturbances(const FitData& data, const DisturbanceOptions& options = {});
+/// attached, are the measured modes whose neighbourhoods are not searched. `record`, if given,
+/// is the same measurement on every line of its file (the fit's band leaves out the low lines
+/// that noise dominates), whose responses to a blow are judged for flat tops; else `data`'s.
+std::vector<Disturbance> FindDisturbances(const FitData& data, const DisturbanceOptions& options = {},
+                                          const FitData* record = nullptr);
 
 /// The channels a disturbance spoils whole (clipping).
 std::vector<std::string> SpoiltChannels(const std::vector<Disturbance>& disturbances);

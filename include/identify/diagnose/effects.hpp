@@ -51,7 +51,7 @@ struct EffectCandidate {
   /// Alternative start values of the new parameters (each a full list of name = value); the
   /// refit keeps the best. Empty: the model's own start values.
   std::vector<std::vector<std::pair<std::string, double>>> start_sets;
-  /// Change of the number of free parameters (a hysteretic joint trades b for eta: 0).
+  /// Change of the number of free parameters (a hysteretic joint adds eta to its b: 1).
   int extra_parameters = 0;
   Evidence evidence = Evidence::kFrf;
   /// Foundation only: the mounts, as MakeEffect's location names them after "mounts " (`tz+ry`).
