@@ -228,9 +228,12 @@ EffectScore Score(const EffectCandidate& c, const FitData& data, Look look, cons
 
 // The effect's own parameters with their 95 % intervals (the covariance of the whole refit).
 // And how much of the receptance it changes that the model without it could not (base: the
-// fitted model without it).
+// fitted model without it). `base` is fitted to the data, which hold the effect: from there,
+// Levenberg-Marquardt reaches the best fit of the effect's receptance, and the multistart fit (for
+// a model far from it, at its nominal values) is spared; it took more than half of a diagnosis
+// that adds three effects.
 void FillSize(const ChainModel& base, const FitData& data, const DiagnosisOptions& options, EffectScore* s) {
-  s->identifiable_size = IdentifiableDifference(base, s->fitted, 16, options.threads);
+  s->identifiable_size = IdentifiableDifference(base, s->fitted, 0, options.threads);
   const IdentificationProblem p(s->fitted, data, ObjectiveWeightsOf(data));
   const FitResult at = EvaluateAt(p, p.StartX(), true, options.fit);
   s->size.clear();

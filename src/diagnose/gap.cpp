@@ -107,8 +107,10 @@ double IdentifiableDifference(const ChainModel& model, const ChainModel& truth, 
   FitOptions options;
   options.starts = starts;
   options.threads = threads;
-  const FitResult r = Identify(model, data, options, nullptr);
-  if (r.ok()) best = std::min(best, ReceptanceDifference(truth, r.fitted_model));
+  if (starts > 0) {
+    const FitResult r = Identify(model, data, options, nullptr);
+    if (r.ok()) best = std::min(best, ReceptanceDifference(truth, r.fitted_model));
+  }
   const ChainModel free_blows = WithFreeBlowDirections(model, data, options.blow_bound);
   FitData receptance_only = data;
   receptance_only.modes.clear();

@@ -152,7 +152,8 @@ std::string AddedEffectsText(const Diagnosis& d) {
     for (const auto& p : e.size)
       o += fmt::format("      {:<28} {:>12.5g} [{:.4g}, {:.4g}] {}\n", p.name, p.value, p.ci95_lo, p.ci95_hi, p.unit);
     o += fmt::format(
-        "      it changes {:.2f} % of the receptance (RMS, noise-free) beyond what the model without it can take up\n",
+        "      it changes {:.2f} % of the receptance (RMS, noise-free) beyond what the model without it takes up from "
+        "its fit to the data\n",
         100 * e.identifiable_size);
   }
   return o + "  where the rest lies:\n" + GapText(d.gap_after, 3);

@@ -92,7 +92,8 @@ double ReceptanceDifference(const ChainModel& reference, const ChainModel& other
 
 /// Normalised RMS difference (as ReceptanceDifference) between `truth` and the best that `model`
 /// can do: `model` (machine parameters and blows' tilts) fitted to the noise-free receptances of
-/// `truth`, by the multistart fit (`starts`) and by Levenberg-Marquardt from its start values.
+/// `truth`, by the multistart fit (`starts`; 0: none) and by Levenberg-Marquardt from its start
+/// values.
 /// An effect that shifts a mode the model's own stiffnesses can shift back, or a spring in
 /// series with a compliant joint about the same axis, is large in ReceptanceDifference and nil
 /// here: no data can tell it from the model with other parameter values.
@@ -120,11 +121,11 @@ struct EffectScore {
   std::string mounts;  ///< foundation only: EffectCandidate::mounts
   std::vector<std::string> new_parameters;
   /// The effect's own parameters, with 95 % intervals (the first candidate and the added effects
-  /// only: each costs a 16-start fit).
+  /// only: each costs a covariance and a fit).
   std::vector<ParameterEstimate> size;
-  /// IdentifiableDifference of the model without the effect from the fitted model with it: the
-  /// share of the receptance the effect changes beyond what the model's parameters can (the
-  /// first candidate and the added effects only).
+  /// IdentifiableDifference of the model without the effect (fitted to the data, Levenberg-Marquardt
+  /// from there) from the fitted model with it: the share of the receptance the effect changes
+  /// beyond what the model's parameters take up (the first candidate and the added effects only).
   double identifiable_size = 0;
   ChainModel fitted;  ///< the extended model at its fitted values
   Eigen::VectorXd x;
