@@ -161,6 +161,13 @@ TEST(BlindScore, TodaysAndTheNewLayout) {
                        {"indistinguishable", {"missing_mass (on gantry)"}}};
   EXPECT_TRUE(Scored("extra_rotation", {}, {{"verdict", "effect"}, {"effects", json::array({mounts})}}).correct);
   EXPECT_FALSE(Scored("missing_mass", {}, {{"verdict", "effect"}, {"effects", json::array({mounts})}}).correct);
+  // One effect does not name both parts of a pair, whatever its equivalent names.
+  const json rock = {{"kinds", {"foundation", "extra_rotation"}}};
+  EXPECT_FALSE(
+      Scored("pair", rock, {{"verdict", "effect"}, {"effects", json::array({mounts})}, {"candidates", {}}}).correct);
+  EXPECT_TRUE(
+      Scored("pair", rock, {{"verdict", "effect"}, {"effects", json::array({mounts, mounts})}, {"candidates", {}}})
+          .correct);
   EXPECT_FALSE(Scored("tool_mode", {}, {{"verdict", "unexplained"}, {"effects", json::array({tool})}}).correct);
   EXPECT_FALSE(Scored("missing_mass", {}, {{"verdict", "effect"}, {"effects", json::array({tool, mass})}}).correct);
   const json pair = {{"kinds", {"tool_mode", "missing_mass"}}};

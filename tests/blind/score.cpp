@@ -46,9 +46,12 @@ std::vector<json> AddedEffects(const json& d) {
   return out;
 }
 
-bool Named(const std::vector<json>& effects, const std::string& kind) {
-  for (const auto& e : effects)
-    if (Names(e).count(kind)) return true;
+/// Both kinds named, each by an effect of its own (one effect's equivalent names do not stand for
+/// a second effect).
+bool BothNamed(const std::vector<json>& effects, const std::string& a, const std::string& b) {
+  for (size_t i = 0; i < effects.size(); ++i)
+    for (size_t j = 0; j < effects.size(); ++j)
+      if (i != j && Names(effects[i]).count(a) && Names(effects[j]).count(b)) return true;
   return false;
 }
 
@@ -96,7 +99,7 @@ void ScoreTrial(const json& d, TrialResult* t) {
     t->correct = t->verdict == "none";
   } else if (cls == "pair") {
     const json& k = t->truth.at("kinds");
-    t->correct = t->verdict == "effect" && Named(added, k[0]) && Named(added, k[1]);
+    t->correct = t->verdict == "effect" && BothNamed(added, k[0], k[1]);
   } else if (cls == "forced_line" || cls == "double_hit" || cls == "clipping") {
     t->correct = t->verdict == "disturbance" && DisturbanceFound(d, t->truth);
   } else {
