@@ -17,10 +17,14 @@ namespace {
 constexpr double kTwoPi = 2.0 * std::numbers::pi;
 const char* kAxisName[3] = {"x", "y", "z"};
 
+std::string Coordinates(const Eigen::Vector3d& v) {
+  return fmt::format("({:.3g}, {:.3g}, {:.3g})", v.x(), v.y(), v.z());
+}
+
 std::string PlaceName(const ChainModel& m, const Eigen::Vector3d& r) {
   for (const auto& p : m.points)
     if ((p.position - r).norm() < 1e-9) return p.name;
-  return fmt::format("({:.3g}, {:.3g}, {:.3g})", r.x(), r.y(), r.z());
+  return Coordinates(r);
 }
 
 int RootBody(const ChainModel& m) {
@@ -347,7 +351,8 @@ bool Hysteretic(const ChainModel& base, int dof, EffectCandidate* c) {
   h.damping.start = std::clamp(0.5 * d.damping.start, d.damping.lower, d.damping.upper);
   c->new_parameters = {"eta_" + d.name};
   c->extra_parameters = 1;
-  c->start_sets = {{{"eta_" + d.name, 0.5 * eta}}, {{"eta_" + d.name, std::clamp(1.5 * eta, 1e-4, 2.0)}}};
+  c->start_sets = {{{"eta_" + d.name, 0.5 * eta}},
+                   {{"eta_" + d.name, std::clamp(1.5 * eta, h.loss_factor.lower, h.loss_factor.upper)}}};
   return true;
 }
 
@@ -569,7 +574,7 @@ std::vector<std::string> SamePhysicsNames(EffectKind kind, const std::string& mo
   auto direction = [](const Eigen::Vector3d& n) {
     for (int a = 0; a < 3; ++a)
       if (std::abs(std::abs(n[a]) - 1.0) < 1e-6) return std::string(kAxisName[a]);
-    return fmt::format("({:.3g}, {:.3g}, {:.3g})", n.x(), n.y(), n.z());
+    return Coordinates(n);
   };
   std::stringstream ss(mounts);
   std::string m;
