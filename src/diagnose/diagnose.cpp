@@ -395,7 +395,15 @@ std::optional<EffectScore> NextEffect(const std::vector<EffectScore>& candidates
                                       const DiagnosisOptions& options) {
   const EffectScore& current = added.back();
   const IdentificationProblem pc(current.fitted, data, ObjectiveWeightsOf(data));
-  const EffectHints hints = Hints(AnalyseGap(pc, pc.StartX(), estimate), data);
+  const GapBreakdown gap = AnalyseGap(pc, pc.StartX(), estimate);
+  const EffectHints hints = Hints(gap, data);
+  // Judged as the first effect is against the base: against the model it is added to, its gap (of
+  // which it must remove min_reduction) and its held-out misfit's scale (the base's, less what the
+  // effects so far have taken up). Against the base's, a second effect had to earn on held-out
+  // lines what the first had: the larger effect's misfit hid the smaller one.
+  const double noise = base.heldout > 0 ? base.noise * current.heldout / base.heldout : base.noise;
+  // Nothing left that one more parameter could earn on held-out lines: no further effect.
+  if (gap.total <= options.significance * noise * 2.0) return std::nullopt;
   auto taken = [&](EffectKind k) {
     return std::any_of(added.begin(), added.end(), [&](const EffectScore& e) { return e.kind == k; });
   };
@@ -411,9 +419,12 @@ std::optional<EffectScore> NextEffect(const std::vector<EffectScore>& candidates
                                            : MakeEffect(current.fitted, hints, e->kind, e->location, &c))
       made.push_back(std::move(c));
   }
-  std::vector<EffectScore> next = ScoreCandidates(made, data, estimate, base.gap, current.heldout, base.noise,
-                                                  Survival{3, false}, options, nullptr);
-  for (EffectScore& s : next) s.gap_before = base.gap.total;
+  std::vector<EffectScore> next =
+      ScoreCandidates(made, data, estimate, gap, current.heldout, noise, Survival{3, false}, options, nullptr);
+  for (EffectScore& s : next) {  // reductions are of the base gap, as the first effect's
+    s.gap_before = base.gap.total;
+    s.reduction = base.gap.total > 0 ? (base.gap.total - s.gap_after) / base.gap.total : 0.0;
+  }
   std::optional<EffectScore> best;
   for (auto& s : next)
     if (s.ok && s.significant && (!best || s.score > best->score)) best = s;
@@ -593,6 +604,17 @@ Diagnosis DiagnoseMeasurement(const ChainModel& model, const FrfData& measured, 
   FitDataOptions whole_options = data_options;
   whole_options.band_lo_hz = measured.freq_hz.size() > 0 ? measured.freq_hz[0] : 0.0;
   std::optional<FitData> record = PrepareFitData(measured, model, whole_options, &diagnostics);
+  // A clipped sensor's channels are not linear in the force: the modes are estimated again without
+  // them, else their distorted peaks move the measured modes the fit pairs with (and the reference
+  // the gap is measured from), and the base fit's misfit then reads as a structural effect.
+  const std::vector<std::string> spoilt =
+      SpoiltChannels(FindDisturbances(data, options.disturbance, record ? &*record : nullptr));
+  if (!spoilt.empty()) {
+    FrfData linear = measured;
+    std::erase_if(linear.channels, [&](const FrfChannel& c) { return std::ranges::count(spoilt, c.name) > 0; });
+    data.modes.clear();
+    estimate = EstimateAndAttachModes(linear, &data, progress);
+  }
   Diagnosis d = Diagnose(model, data, estimate, options, progress, record ? &*record : nullptr);
   if (data_out) *data_out = std::move(data);
   if (estimate_out) *estimate_out = std::move(estimate);

@@ -360,7 +360,11 @@ bool Hysteretic(const ChainModel& base, int dof, EffectCandidate* c) {
 // x-y plane). A real tool's two bending modes need not lie along the machine's axes (an asymmetric
 // holder, a tool mounted turned): x and y springs alone cannot represent a mode along 25 degrees,
 // and the fit then props them up with other effects. Azimuths 0, 30 and 60 degrees put every
-// direction within 15 degrees of a spring.
+// direction within 15 degrees of a spring, and the first spring's heading is fitted from there (up
+// to 45 degrees either way): the two springs' stiffnesses and that heading span every lateral
+// stiffness of the tool (a symmetric 2 x 2 matrix), a mode along one direction (the other spring
+// stiff) at any heading among them, where 15 degrees off puts a quarter of the mode's motion in
+// the wrong direction.
 bool ToolMode(const ChainModel& base, const EffectHints& hints, double azimuth_deg, EffectCandidate* c) {
   if (base.measurement_point < 0) return false;
   const NamedPoint& P = base.point(base.measurement_point);
@@ -396,6 +400,10 @@ bool ToolMode(const ChainModel& base, const EffectHints& hints, double azimuth_d
     const double a = (azimuth_deg + 90.0 * axis) * std::numbers::pi / 180.0;
     d.axis = azimuth_deg == 0.0 ? Eigen::Vector3d::Unit(axis) : Eigen::Vector3d(std::cos(a), std::sin(a), 0.0);
     d.body = tb;
+    if (axis == 0) {
+      d.turn_about = Eigen::Vector3d::UnitZ();
+      d.axis_turn = {0.0, -std::numbers::pi / 4, std::numbers::pi / 4, false};
+    }
     c->model.dofs.push_back(d);
     EffectCandidate one;
     SetNewDofParameters(&c->model, c->model.num_dofs() - 1, hints, &one, {0.7 * hints.band_hi_hz});
@@ -409,7 +417,8 @@ bool ToolMode(const ChainModel& base, const EffectHints& hints, double azimuth_d
     }
   }
   c->new_parameters.push_back("m_" + tool.name);
-  c->extra_parameters = 5;
+  c->new_parameters.push_back("turn_" + c->model.dofs[static_cast<size_t>(c->model.num_dofs() - 2)].name);
+  c->extra_parameters = 6;
   c->start_sets = sets;
   for (const auto& set : sets)
     for (int stiff = 0; stiff < 2; ++stiff) {  // set: k_u, b_u, k_v, b_v; b ~ sqrt(k) keeps zeta

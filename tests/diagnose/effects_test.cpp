@@ -472,8 +472,18 @@ TEST(Effects, AToolModeHangsAMassOnSpringsAtPAndStartsAtEveryHint) {
   EXPECT_EQ(c.model.dofs[3].name, "tool_y");
   EXPECT_EQ(c.model.dofs[3].axis, Eigen::Vector3d::UnitY());
   EXPECT_EQ(c.model.dofs[3].body, 2);
-  EXPECT_EQ(c.new_parameters, (std::vector<std::string>{"k_tool_x", "b_tool_x", "k_tool_y", "b_tool_y", "m_tool"}));
-  EXPECT_EQ(c.extra_parameters, 5);
+  EXPECT_EQ(c.new_parameters,
+            (std::vector<std::string>{"k_tool_x", "b_tool_x", "k_tool_y", "b_tool_y", "m_tool", "turn_tool_x"}));
+  EXPECT_EQ(c.extra_parameters, 6);
+  // The first spring's heading is fitted, up to 45 degrees either way about the vertical: turned
+  // by 30 degrees it lies where the 30-degree candidate's first spring does.
+  const CompliantDof& u = c.model.dofs[2];
+  EXPECT_FALSE(u.axis_turn.fixed);
+  EXPECT_EQ(u.axis_turn.start, 0.0);
+  EXPECT_DOUBLE_EQ(u.axis_turn.lower, -std::numbers::pi / 4);
+  EXPECT_DOUBLE_EQ(u.axis_turn.upper, std::numbers::pi / 4);
+  EXPECT_TRUE(TurnedAxis(u, std::numbers::pi / 6).isApprox(Eigen::Vector3d(std::sqrt(3.0) / 2, 0.5, 0), 1e-15));
+  EXPECT_TRUE(c.model.dofs[3].axis_turn.fixed);  // the second stays at 90 degrees from the start
   // Isotropic at every hint, then at every hint with the x or the y spring three times the
   // frequency (k nine times, b three times: the same zeta).
   const std::vector<double> starts_hz = {41, 120, 0.7 * hints.band_hi_hz};

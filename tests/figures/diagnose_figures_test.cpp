@@ -4,7 +4,9 @@
 // README) and the plain machine get "none".
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <string>
+#include <vector>
 
 #include "identify/common/atomic_file.hpp"
 #include "identify/diagnose/diagnose.hpp"
@@ -67,11 +69,21 @@ TEST(EffectsDataset, GravityStiffnessIsBelowTheNoise) {
   EXPECT_EQ(d.verdict, Verdict::kNone) << VerdictSentence(d);
 }
 
+// The diagnosis, with the reference model, of a virtual hammer test (seed `seed`) of the machine
+// that `truth` describes (the reference's description edited).
+Diagnosis DiagnoseTestOf(const nlohmann::json& truth, const char* name, int seed) {
+  Diagnostics diagnostics;
+  const ChainModel machine = ValueOrThrow(ParseChainModel(truth.dump(), name, &diagnostics), diagnostics);
+  HammerTestOptions o;
+  o.seed = seed;
+  return DiagnoseMeasurement(LoadChainModelOrThrow("models/droop_rein.json"), SimulateHammerTest(machine, o), {},
+                             DiagnosisOptions{}, nullptr);
+}
+
 // Two effects at once, made here by editing the machine's own description (not by the candidate
 // library): the saddle 35 % heavier with its centre of gravity moved, and the accelerometer turned
 // by 2.9 degrees about z. The mass dominates the gap; the rotation must be found on top of it.
 TEST(TwoEffects, BothAreAddedInTurn) {
-  const ChainModel plain = LoadChainModelOrThrow("models/droop_rein.json");
   nlohmann::json j = nlohmann::json::parse(ReadFileToString("models/droop_rein.json"));
   j["observation"] = {{"sensor_angle_z", {{"value", 0.05}}}};
   for (auto& b : j["bodies"])
@@ -79,17 +91,47 @@ TEST(TwoEffects, BothAreAddedInTurn) {
       b["mass"] = b["mass"].get<double>() * 1.35;
       b["cog"] = {b["cog"][0].get<double>() + 0.15, b["cog"][1].get<double>() + 0.1, b["cog"][2].get<double>() - 0.2};
     }
-  Diagnostics diagnostics;
-  const ChainModel truth = ValueOrThrow(ParseChainModel(j.dump(), "two_effects.json", &diagnostics), diagnostics);
-  HammerTestOptions o;
-  o.seed = 5;
-  const Diagnosis d = DiagnoseMeasurement(plain, SimulateHammerTest(truth, o), {}, DiagnosisOptions{}, nullptr);
+  const Diagnosis d = DiagnoseTestOf(j, "two_effects.json", 5);
   ASSERT_EQ(d.verdict, Verdict::kEffect) << VerdictSentence(d);
   ASSERT_GE(d.added.size(), 2u) << VerdictSentence(d);
   EXPECT_STREQ(EffectName(d.added[0].kind), "missing_mass");
   EXPECT_EQ(d.added[0].location, "on saddle");
   EXPECT_STREQ(EffectName(d.added[1].kind), "sensor_misalignment") << VerdictSentence(d);
   EXPECT_GT(d.added[1].share, 0.0);
+  EXPECT_GE(d.added.back().reduction, 0.95);
+}
+
+// A large effect hiding a small one, both made here by editing the machine's description: a tool
+// of 49.5 kg on one lateral spring along 98.5 degrees (284 Hz), which takes up 96 % of the gap,
+// and the accelerometer turned by 1.4 degrees about an oblique axis, which leaves its misfit in
+// the cross channels. Against the base fit's held-out misfit the misalignment would have to earn
+// what the tool mode did; against the misfit the tool mode leaves, it counts. The tool's spring
+// lies between the candidates' headings (90 and 120 degrees): the fitted heading takes it up.
+TEST(TwoEffects, ASmallOneUnderALargeOneIsFoundOnWhatTheLargeOneLeaves) {
+  nlohmann::json j = nlohmann::json::parse(ReadFileToString("models/droop_rein.json"));
+  j["observation"] = {{"sensor_angle_x", {{"value", -0.0195}}},
+                      {"sensor_angle_y", {{"value", -0.0139}}},
+                      {"sensor_angle_z", {{"value", -0.003}}}};
+  const double pi = 3.14159265358979323846, azimuth = 98.5 * pi / 180, m = 49.5, w = 2 * pi * 283.6;
+  const double k = m * w * w, b = 2 * 0.042 * std::sqrt(k * m);
+  j["bodies"].push_back({{"name", "tool"},
+                         {"carried_by", "spindle"},
+                         {"mass", m},
+                         {"cog", {2.12, 0.34, 2.70}},
+                         {"inertia", {{"xx", 0}, {"yy", 0}, {"zz", 0}, {"xy", 0}, {"xz", 0}, {"yz", 0}}}});
+  j["dofs"].push_back({{"name", "tool_spring"},
+                       {"kind", "translation"},
+                       {"axis", {std::cos(azimuth), std::sin(azimuth), 0.0}},
+                       {"moves", "tool"},
+                       {"stiffness", {{"start", k}, {"lower", k / 100}, {"upper", k * 100}}},
+                       {"damping", {{"start", b}, {"lower", b / 100}, {"upper", b * 100}}}});
+  const Diagnosis d = DiagnoseTestOf(j, "tool_and_sensor.json", 7);
+  ASSERT_EQ(d.verdict, Verdict::kEffect) << VerdictSentence(d);
+  ASSERT_EQ(d.added.size(), 2u) << VerdictSentence(d);
+  EXPECT_STREQ(EffectName(d.added[0].kind), "tool_mode");
+  EXPECT_STREQ(EffectName(d.added[1].kind), "sensor_misalignment") << VerdictSentence(d);
+  for (const ParameterEstimate& p : d.added[0].size)
+    if (p.name == "m_tool") EXPECT_NEAR(p.value, m, 0.1 * m);
   EXPECT_GE(d.added.back().reduction, 0.95);
 }
 
@@ -109,6 +151,23 @@ TEST(Disturbed, AForcedLineIsADisturbanceNotAnEffect) {
   ASSERT_FALSE(d.disturbances[0].harmonics_hz.empty());
   EXPECT_NEAR(d.disturbances[0].harmonics_hz[0], 237.8, 1.0);
   EXPECT_LT(d.disturbance_fit_shift, 1.0);
+  EXPECT_TRUE(d.added.empty());
+}
+
+// An overloaded x accelerometer (cut at 28 % of its peak) on the plain machine: a disturbance. Its
+// channels are set aside, and the modes are estimated again without them; with the modes of its
+// distorted peaks the fit's misfit read as a foundation (the verdict was "effect").
+TEST(Disturbed, AClippedAxisIsADisturbanceAndNoEffectAppears) {
+  const ChainModel model = LoadChainModelOrThrow("models/droop_rein.json");
+  HammerTestOptions o;
+  o.seed = 4;
+  o.disturbance.clip_channel = 0;
+  o.disturbance.clip_level = 0.28;
+  const Diagnosis d = DiagnoseMeasurement(model, SimulateHammerTest(model, o), {}, DiagnosisOptions{}, nullptr);
+  EXPECT_EQ(d.verdict, Verdict::kDisturbance) << VerdictSentence(d);
+  ASSERT_EQ(d.disturbances.size(), 1u);
+  EXPECT_EQ(d.disturbances[0].kind, DisturbanceKind::kClipping);
+  EXPECT_EQ(d.disturbances[0].channels, (std::vector<std::string>{"Hxx", "Hxy"}));
   EXPECT_TRUE(d.added.empty());
 }
 
