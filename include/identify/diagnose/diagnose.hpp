@@ -152,7 +152,8 @@ struct DiagnosisOptions {
   std::vector<EffectKind> kinds;  ///< effects to try; empty: all
   /// An effect is significant if its held-out gain exceeds `significance` times the held-out
   /// misfit's noise scale (its mean square per residual) times (1 + extra parameters), and
-  /// removes at least `min_reduction` of the gap. Calibrated by `identify blindtest` (false
+  /// removes at least `min_reduction` of the gap: both those of the model it is added to (the base
+  /// fit, or the model with the effects added so far). Calibrated by `identify blindtest` (false
   /// alarms on data without effect).
   double significance = 40.0;
   double min_reduction = 0.2;
