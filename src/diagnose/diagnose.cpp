@@ -260,6 +260,7 @@ struct Baseline {
   ChainModel fitted;
   GapBreakdown gap;
   double heldout = 0;
+  int heldout_residuals = 0;
   double noise = 0;           // the held-out misfit's mean square per residual: its noise scale
   NamedValues other_optimum;  // the machine's parameters at the base fit's other optimum (if any)
 };
@@ -284,9 +285,8 @@ Baseline MeasureBaseline(const FitResult& fit, const ChainModel& model, const Fi
   b.other_optimum = OtherOptimum(fit, model);
   const IdentificationProblem p0(fitted, data, ObjectiveWeightsOf(data));
   b.gap = AnalyseGap(p0, p0.StartX(), estimate);
-  int heldout_residuals = 0;
-  b.heldout = HeldOut(fitted, data, &heldout_residuals);
-  b.noise = b.heldout / std::max(1, heldout_residuals);
+  b.heldout = HeldOut(fitted, data, &b.heldout_residuals);
+  b.noise = b.heldout / std::max(1, b.heldout_residuals);
   return b;
 }
 
@@ -387,6 +387,15 @@ void GrowBestFoundation(const Baseline& base, const EffectHints& hints, const Fi
   if (best.reduction >= options.min_reduction) best = GrowFoundation(best, base, hints, data, estimate, options);
 }
 
+// The held-out gain one parameter must earn at this noise scale.
+double OneParameterMargin(double noise, const DiagnosisOptions& options) { return options.significance * noise * 2.0; }
+
+// Whether a gap (the model's misfit beyond the modal estimate's) is significant: above gap_fraction
+// of the reference misfit and above the held-out margin one parameter must earn.
+bool GapSignificant(double gap, double reference_chi2, double noise, const DiagnosisOptions& options) {
+  return gap > options.gap_fraction * reference_chi2 && gap > OneParameterMargin(noise, options);
+}
+
 // The next effect on top of `current` (the last one added): the best candidate of each kind not
 // yet added, refitted on the model with the effects so far, scored against its held-out misfit.
 // The best significant one, if any.
@@ -398,12 +407,12 @@ std::optional<EffectScore> NextEffect(const std::vector<EffectScore>& candidates
   const GapBreakdown gap = AnalyseGap(pc, pc.StartX(), estimate);
   const EffectHints hints = Hints(gap, data);
   // Judged as the first effect is against the base: against the model it is added to, its gap (of
-  // which it must remove min_reduction) and its held-out misfit's scale (the base's, less what the
-  // effects so far have taken up). Against the base's, a second effect had to earn on held-out
+  // which it must remove min_reduction) and its held-out misfit per residual (the base's, less what
+  // the effects so far have taken up). Against the base's, a second effect had to earn on held-out
   // lines what the first had: the larger effect's misfit hid the smaller one.
-  const double noise = base.heldout > 0 ? base.noise * current.heldout / base.heldout : base.noise;
+  const double noise = current.heldout / std::max(1, base.heldout_residuals);
   // Nothing left that one more parameter could earn on held-out lines: no further effect.
-  if (gap.total <= options.significance * noise * 2.0) return std::nullopt;
+  if (gap.total <= OneParameterMargin(noise, options)) return std::nullopt;
   auto taken = [&](EffectKind k) {
     return std::any_of(added.begin(), added.end(), [&](const EffectScore& e) { return e.kind == k; });
   };
@@ -430,12 +439,6 @@ std::optional<EffectScore> NextEffect(const std::vector<EffectScore>& candidates
     if (s.ok && s.significant && (!best || s.score > best->score)) best = s;
   if (best) FillSize(current.fitted, data, options, &*best);
   return best;
-}
-
-// Whether a gap (the model's misfit beyond the modal estimate's) is significant: above gap_fraction
-// of the reference misfit and above the held-out margin one parameter must earn.
-bool GapSignificant(double gap, double reference_chi2, double noise, const DiagnosisOptions& options) {
-  return gap > options.gap_fraction * reference_chi2 && gap > options.significance * noise * 2.0;
 }
 
 // The effects added one after the other while one more is significant on top of the others.
@@ -470,7 +473,7 @@ Eigen::VectorXd Residuals(const ChainModel& fitted, const FitData& data) {
 // (the data cannot tell them apart).
 void NameEquivalents(const std::vector<EffectScore>& candidates, const Baseline& base, const FitData& data,
                      const DiagnosisOptions& options, std::vector<EffectScore>* added) {
-  const double margin = options.significance * base.noise * 2.0;
+  const double margin = OneParameterMargin(base.noise, options);
   for (EffectScore& e : *added) {
     e.equivalent = SamePhysicsNames(e.kind, e.mounts, e.fitted);
     const Eigen::VectorXd re = Residuals(e.fitted, data);
@@ -559,11 +562,11 @@ const char* ToString(Verdict v) {
 }
 
 Diagnosis Diagnose(const ChainModel& model, const FitData& measured, const ModalEstimate& estimate,
-                   const DiagnosisOptions& options, Progress* progress, const FitData* record) {
+                   std::vector<Disturbance> disturbances, const DiagnosisOptions& options, Progress* progress) {
   const auto t0 = std::chrono::steady_clock::now();
   Diagnosis out;
   if (!estimate.ok()) out.estimate_failure = estimate.message.empty() ? ToString(estimate.status) : estimate.message;
-  out.disturbances = FindDisturbances(measured, options.disturbance, record);
+  out.disturbances = std::move(disturbances);
   const FitData data = out.disturbances.empty() ? measured : Undisturbed(measured, out.disturbances);
   out.base = Identify(model, data, options.fit, progress);
   if (!out.base.ok()) {
@@ -603,19 +606,21 @@ Diagnosis DiagnoseMeasurement(const ChainModel& model, const FrfData& measured, 
   // lines the fit's band leaves to noise).
   FitDataOptions whole_options = data_options;
   whole_options.band_lo_hz = measured.freq_hz.size() > 0 ? measured.freq_hz[0] : 0.0;
-  std::optional<FitData> record = PrepareFitData(measured, model, whole_options, &diagnostics);
+  const std::optional<FitData> record = PrepareFitData(measured, model, whole_options, &diagnostics);
+  const FitData* whole = record ? &*record : nullptr;
+  std::vector<Disturbance> disturbances = FindDisturbances(data, options.disturbance, whole);
   // A clipped sensor's channels are not linear in the force: the modes are estimated again without
   // them, else their distorted peaks move the measured modes the fit pairs with (and the reference
-  // the gap is measured from), and the base fit's misfit then reads as a structural effect.
-  const std::vector<std::string> spoilt =
-      SpoiltChannels(FindDisturbances(data, options.disturbance, record ? &*record : nullptr));
-  if (!spoilt.empty()) {
+  // the gap is measured from), and the base fit's misfit then reads as a structural effect. The
+  // search is made again with those modes (their neighbourhoods are not searched for lines).
+  if (const std::vector<std::string> spoilt = SpoiltChannels(disturbances); !spoilt.empty()) {
     FrfData linear = measured;
     std::erase_if(linear.channels, [&](const FrfChannel& c) { return std::ranges::count(spoilt, c.name) > 0; });
     data.modes.clear();
     estimate = EstimateAndAttachModes(linear, &data, progress);
+    disturbances = FindDisturbances(data, options.disturbance, whole);
   }
-  Diagnosis d = Diagnose(model, data, estimate, options, progress, record ? &*record : nullptr);
+  Diagnosis d = Diagnose(model, data, estimate, std::move(disturbances), options, progress);
   if (data_out) *data_out = std::move(data);
   if (estimate_out) *estimate_out = std::move(estimate);
   return d;

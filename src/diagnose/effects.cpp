@@ -391,6 +391,7 @@ bool ToolMode(const ChainModel& base, const EffectHints& hints, double azimuth_d
   // either spring three times as stiff (a mode along one direction: from isotropic the refit must
   // travel far to stiffen the other).
   std::vector<std::vector<std::pair<std::string, double>>> sets;
+  std::string turn;  // the first spring's heading, fitted
   for (int axis = 0; axis < 2; ++axis) {
     CompliantDof d;
     const std::string axis_name = azimuth_deg == 0.0 ? std::string(kAxisName[axis]) : std::string(1, "uv"[axis]);
@@ -403,6 +404,7 @@ bool ToolMode(const ChainModel& base, const EffectHints& hints, double azimuth_d
     if (axis == 0) {
       d.turn_about = Eigen::Vector3d::UnitZ();
       d.axis_turn = {0.0, -std::numbers::pi / 4, std::numbers::pi / 4, false};
+      turn = "turn_" + d.name;
     }
     c->model.dofs.push_back(d);
     EffectCandidate one;
@@ -417,7 +419,7 @@ bool ToolMode(const ChainModel& base, const EffectHints& hints, double azimuth_d
     }
   }
   c->new_parameters.push_back("m_" + tool.name);
-  c->new_parameters.push_back("turn_" + c->model.dofs[static_cast<size_t>(c->model.num_dofs() - 2)].name);
+  c->new_parameters.push_back(turn);
   c->extra_parameters = 6;
   c->start_sets = sets;
   for (const auto& set : sets)

@@ -196,11 +196,11 @@ struct Diagnosis {
   double seconds = 0;
 };
 
-/// Fits `model` to `data` (measured modes attached), then diagnoses the gap. `estimate` is the
-/// modal estimate of the same measurement. `record`, if given, is the same measurement on every
-/// line of its file, for the disturbance search (FindDisturbances).
+/// Fits `model` to `data` (measured modes attached) without what `disturbances` spoil (as
+/// FindDisturbances finds them in `data`), then diagnoses the gap. `estimate` is the modal estimate
+/// of the same measurement.
 Diagnosis Diagnose(const ChainModel& model, const FitData& data, const ModalEstimate& estimate,
-                   const DiagnosisOptions& options, Progress* progress, const FitData* record = nullptr);
+                   std::vector<Disturbance> disturbances, const DiagnosisOptions& options, Progress* progress);
 
 /// The whole diagnosis of a measurement as the command runs it: the fit data (PrepareFitData
 /// with `data_options`; throws InputError when the measurement cannot be fitted), the modal
