@@ -152,6 +152,16 @@ Refit RefitCandidate(const EffectCandidate& c, const FitData& data, const Look& 
   return {r.x, r.cost, look.ends.front().other_optimum};
 }
 
+// The share of the gap `before` that a model leaving `after` removes. A model that leaves no gap
+// removes all of it, also of a gap that was 0: the modal estimate may fit no better than the base
+// model (a weak mode it missed, residues it biased), and an effect then shows against the model,
+// on held-out lines, where the reference shows none. Without this a gap of 0 stopped every
+// candidate before its held-out test, while a gap of 1 let all of them through.
+double Reduction(double before, double after) {
+  if (before > 0) return (before - after) / before;
+  return after <= 0 ? 1.0 : 0.0;
+}
+
 // A candidate at x (of its model's parameters): its place, the gap it leaves and what it would
 // need on held-out lines; not yet scored on them.
 EffectScore Placed(const EffectCandidate& c, const FitData& data, const Eigen::VectorXd& x,
@@ -169,7 +179,7 @@ EffectScore Placed(const EffectCandidate& c, const FitData& data, const Eigen::V
   s.new_parameters = c.new_parameters;
   const GapBreakdown after = AnalyseGap(p, x, estimate);
   s.gap_after = after.total;
-  s.reduction = gap0.total > 0 ? (gap0.total - s.gap_after) / gap0.total : 0.0;
+  s.reduction = Reduction(gap0.total, s.gap_after);
   s.threshold = options.significance * noise * (1.0 + std::max(0, c.extra_parameters));
   // The misfit beyond the modal estimate's, not cut at zero as the gap is: candidates that all
   // fit as well as the estimate still rank by how well they fit.
@@ -432,7 +442,7 @@ std::optional<EffectScore> NextEffect(const std::vector<EffectScore>& candidates
       ScoreCandidates(made, data, estimate, gap, current.heldout, noise, Survival{3, false}, options, nullptr);
   for (EffectScore& s : next) {  // reductions are of the base gap, as the first effect's
     s.gap_before = base.gap.total;
-    s.reduction = base.gap.total > 0 ? (base.gap.total - s.gap_after) / base.gap.total : 0.0;
+    s.reduction = Reduction(base.gap.total, s.gap_after);
   }
   std::optional<EffectScore> best;
   for (auto& s : next)

@@ -245,6 +245,12 @@ std::string EffectSentence(const Diagnosis& d) {
                "removes {:.0f} % of the gap",
                EffectName(e.kind), e.location, -e.heldout_gain, 100 * e.reduction) +
            (d.verdict_effect == 0 ? WithSecondEffect(d) : "") + WithDisturbance(d);
+  if (!(d.gap.total > 0))  // no gap to the modal estimate: the effect shows against the model alone
+    return fmt::format(
+               "{} ({}) is in the data although the modal estimate fits them no better than the base model (gap 0 "
+               "against it): adding it improves the held-out misfit by {:.3g} (needs {:.3g} to count)",
+               EffectName(e.kind), e.location, e.heldout_gain, e.threshold) +
+           WithDisturbance(d);
   return fmt::format(
              "{} ({}) explains the gap: adding it removes {:.0f} % of it and improves the held-out misfit by {:.3g} "
              "(needs {:.3g} to count)",
@@ -322,9 +328,12 @@ void AddSummarySections(const DiagnoseRun& run, nlohmann::json* doc) {
                    d.verdict == Verdict::kNone ? ReportStatus::kOk : ReportStatus::kWarning,
                    ""});  // the sentence: beneath
   items.push_back({"gap", d.gap.total, "", ReportStatus::kNone, "standardised misfit beyond the modal estimate's"});
-  if (!d.added.empty())
+  if (!d.added.empty() && d.gap.total > 0)
     items.push_back(
         {"gap removed", 100 * d.added.back().reduction, "%", ReportStatus::kOk, EffectName(d.added.front().kind)});
+  else if (!d.added.empty())  // no gap to the modal estimate to remove: the held-out gain decided
+    items.push_back(
+        {"held-out gain", d.added.front().heldout_gain, "", ReportStatus::kOk, EffectName(d.added.front().kind)});
   items.push_back({"time", d.seconds, "s", ReportStatus::kNone, ""});
   (*doc)["sections"].push_back(SummarySection("summary", "Summary", items));
   (*doc)["sections"].push_back(TextSection("verdict", "Verdict", {VerdictSentence(d)}));

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -133,6 +134,34 @@ TEST(TwoEffects, ASmallOneUnderALargeOneIsFoundOnWhatTheLargeOneLeaves) {
   for (const ParameterEstimate& p : d.added[0].size)
     if (p.name == "m_tool") EXPECT_NEAR(p.value, m, 0.1 * m);
   EXPECT_GE(d.added.back().reduction, 0.95);
+}
+
+// A small joint coupling (theta-gamma, 0.0464) on a machine whose joints are away from the model's
+// start values, as the blind test draws them (eval6's trial 217, seed 3 of its virtual test). The
+// modal estimate fits these data worse than the base model does (a gap of 0 against it), yet the
+// coupling improves the held-out misfit twice over what it must: it is found, not stopped before
+// its held-out test for removing "0 % of a gap of 0" (the verdict was "none").
+TEST(SmallEffect, IsFoundWhereTheModalEstimateFitsNoBetterThanTheModel) {
+  nlohmann::json j = nlohmann::json::parse(ReadFileToString("models/droop_rein.json"));
+  const std::map<std::string, std::pair<double, double>> kb = {{"theta", {1.3725e11, 4.136e7}},
+                                                               {"beta", {9.318e9, 4.618e6}},
+                                                               {"alpha", {2.003e8, 1.1643e5}},
+                                                               {"zeta", {3.827e8, 1.1955e5}},
+                                                               {"gamma", {1.2693e9, 1.3235e5}}};
+  for (auto& dof : j["dofs"]) {
+    dof["stiffness"]["start"] = kb.at(dof["name"]).first;
+    dof["damping"]["start"] = kb.at(dof["name"]).second;
+  }
+  j["couplings"] = {{{"coefficient", {{"value", 0.0464}}}, {"dofs", {"theta", "gamma"}}}};
+  const Diagnosis d = DiagnoseTestOf(j, "small_coupling.json", 3);
+  EXPECT_EQ(d.gap.total, 0.0) << "the case this test is about: the modal estimate is no reference here";
+  ASSERT_EQ(d.verdict, Verdict::kEffect) << VerdictSentence(d);
+  ASSERT_FALSE(d.added.empty());
+  EXPECT_STREQ(EffectName(d.added[0].kind), "joint_coupling");
+  EXPECT_EQ(d.added[0].location, "theta-gamma");
+  for (const ParameterEstimate& p : d.added[0].size)
+    if (p.name == "kc_theta_gamma") EXPECT_NEAR(p.value, 0.0464, 0.2 * 0.0464);
+  EXPECT_NE(VerdictSentence(d).find("no better than the base model"), std::string::npos) << VerdictSentence(d);
 }
 
 // A forced line (a pump at 118.9 Hz with its harmonic) on the plain machine: a disturbance, not a

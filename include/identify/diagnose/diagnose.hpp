@@ -105,7 +105,7 @@ struct EffectScore {
   std::string location;
   int extra_parameters = 0;
   double gap_before = 0, gap_after = 0;
-  double reduction = 0;     ///< (gap_before - gap_after) / gap_before
+  double reduction = 0;     ///< (gap_before - gap_after) / gap_before; 1 if both are 0
   double heldout = 0;       ///< held-out misfit (standardised, both folds)
   double heldout_gain = 0;  ///< held-out misfit of the model without the effect minus this one
   double threshold = 0;     ///< the gain it needs to be significant
@@ -153,8 +153,10 @@ struct DiagnosisOptions {
   /// An effect is significant if its held-out gain exceeds `significance` times the held-out
   /// misfit's noise scale (its mean square per residual) times (1 + extra parameters), and
   /// removes at least `min_reduction` of the gap: both those of the model it is added to (the base
-  /// fit, or the model with the effects added so far). Calibrated by `identify blindtest` (false
-  /// alarms on data without effect).
+  /// fit, or the model with the effects added so far). A model that leaves no gap removes all of
+  /// it, also of a gap of 0: where the modal estimate fits no better than the base model, the
+  /// held-out gain alone decides. Calibrated by `identify blindtest` (false alarms on data without
+  /// effect).
   double significance = 40.0;
   double min_reduction = 0.2;
   /// The gap is significant (verdict not "none") if it exceeds this fraction of the reference
