@@ -8,6 +8,7 @@
 #include <mutex>
 #include <numbers>
 #include <numeric>
+#include <optional>
 
 #include "fit/local_solvers.hpp"
 #include "identify/common/diagnostics.hpp"
@@ -129,18 +130,58 @@ struct Look {
 constexpr int kLookStride = 3;
 constexpr int kLookIterations = 20;
 
-Look LookAt(const EffectCandidate& c, const FitData& data, const NamedValues* base = nullptr) {
+FitData LookLines(const FitData& data) {
   std::vector<int> lines;
   for (int l = 0; l < data.num_lines(); l += kLookStride) lines.push_back(l);
-  const FitData thinned = SelectLines(data, lines, true);
+  return SelectLines(data, lines, true);
+}
+
+// One start of a look: its end, if the model can be evaluated there.
+std::optional<Refit> LookFrom(const IdentificationProblem& thinned, const Eigen::VectorXd& x0, bool other_optimum) {
+  const internal::LocalResult r = internal::LevenbergMarquardt(thinned, x0, true, kLookIterations);
+  if (!std::isfinite(r.cost)) return std::nullopt;
+  return Refit{r.x, r.cost, other_optimum};
+}
+
+void SortEnds(Look* look) {
+  std::sort(look->ends.begin(), look->ends.end(), [](const Refit& a, const Refit& b) { return a.cost < b.cost; });
+}
+
+Look LookAt(const EffectCandidate& c, const FitData& data, const NamedValues* base = nullptr) {
+  const FitData thinned = LookLines(data);
   const IdentificationProblem p(c.model, thinned, ObjectiveWeightsOf(thinned));
   Look look;
-  for (const Eigen::VectorXd& x0 : StartPoints(c, p, base)) {
-    const internal::LocalResult r = internal::LevenbergMarquardt(p, x0, true, kLookIterations);
-    if (std::isfinite(r.cost)) look.ends.push_back({r.x, r.cost, base != nullptr});
-  }
-  std::sort(look.ends.begin(), look.ends.end(), [](const Refit& a, const Refit& b) { return a.cost < b.cost; });
+  for (const Eigen::VectorXd& x0 : StartPoints(c, p, base))
+    if (std::optional<Refit> end = LookFrom(p, x0, base != nullptr)) look.ends.push_back(std::move(*end));
+  SortEnds(&look);
   return look;
+}
+
+// The looks of many candidates, every start of each a piece of work of its own: a candidate's
+// starts (1 to 12) then spread over the cores, where a round of few candidates would otherwise
+// wait on the one with the most.
+std::vector<Look> LookAtAll(const std::vector<EffectCandidate>& candidates, const FitData& data, int threads,
+                            Progress* progress) {
+  const FitData thinned = LookLines(data);
+  std::vector<IdentificationProblem> problems;
+  problems.reserve(candidates.size());
+  std::vector<std::pair<size_t, Eigen::VectorXd>> starts;  // (candidate, start point)
+  for (size_t i = 0; i < candidates.size(); ++i) {
+    problems.emplace_back(candidates[i].model, thinned, ObjectiveWeightsOf(thinned));
+    for (Eigen::VectorXd& x0 : StartPoints(candidates[i], problems.back(), nullptr))
+      starts.emplace_back(i, std::move(x0));
+  }
+  std::vector<std::optional<Refit>> ends(starts.size());
+  ParallelFor(static_cast<int>(starts.size()), threads, [&](int k) {
+    const auto& [i, x0] = starts[static_cast<size_t>(k)];
+    ends[static_cast<size_t>(k)] = LookFrom(problems[i], x0, false);
+    if (progress) progress->Step();
+  });
+  std::vector<Look> looks(candidates.size());
+  for (size_t k = 0; k < starts.size(); ++k)
+    if (ends[k]) looks[starts[k].first].ends.push_back(std::move(*ends[k]));
+  for (Look& look : looks) SortEnds(&look);
+  return looks;
 }
 
 // Refits a candidate from its look: the best end finished on every line, Levenberg-Marquardt on
@@ -340,12 +381,10 @@ std::vector<EffectScore> ScoreCandidates(const std::vector<EffectCandidate>& can
                                          double noise, const Survival& survival, const DiagnosisOptions& options,
                                          Progress* progress) {
   const int n = static_cast<int>(candidates.size());
-  if (progress) progress->Start("effects", 2 * n);
-  std::vector<Look> looks(candidates.size());
-  ParallelFor(n, options.threads, [&](int i) {
-    looks[static_cast<size_t>(i)] = LookAt(candidates[static_cast<size_t>(i)], data);
-    if (progress) progress->Step();
-  });
+  int starts = 0;
+  for (const EffectCandidate& c : candidates) starts += std::max<int>(1, static_cast<int>(c.start_sets.size()));
+  if (progress) progress->Start("effects", starts + n);
+  const std::vector<Look> looks = LookAtAll(candidates, data, options.threads, progress);
   const std::vector<int> rank = Survivors(candidates, looks, survival);
   std::vector<EffectScore> scores(candidates.size());
   ParallelFor(n, options.threads, [&](int i) {

@@ -172,8 +172,9 @@ std::uint64_t SeedBase(const std::string& set) {
   if (set == "eval3") return 53000001;  // eval2's have been compared run by run
   if (set == "eval4") return 64000001;  // eval3's misses have been looked at
   if (set == "eval5") return 35000001;  // eval4's misses have been looked at
-  if (set == "eval6") return 48000001;  // a fresh evaluation set: eval5's misses have been looked at
-  throw std::invalid_argument("--set " + set + ": expected dev, eval, eval2, eval3, eval4, eval5 or eval6");
+  if (set == "eval6") return 48000001;  // eval5's misses have been looked at
+  if (set == "eval7") return 26000001;  // a fresh evaluation set: eval6's misses have been looked at
+  throw std::invalid_argument("--set " + set + ": expected dev, eval, eval2, ..., eval6 or eval7");
 }
 
 int RunCommand(const std::vector<std::string>& args, const std::string& stdout_path, const std::string& stderr_path) {
