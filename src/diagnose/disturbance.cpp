@@ -133,6 +133,24 @@ double PeakExcess(const Eigen::MatrixXd& q, int l, int c) {
   return m;
 }
 
+// Whether the line at l stands out, by the factor that finds it, in every record of one sensor
+// axis: a vibration the hammer does not cause is in that sensor's response to every blow, and
+// shows in a channel too incoherent to search for lines in as well. Chance raises one channel at
+// a time: two channels of different sensors and blows standing out at one line are not a
+// vibration (a channel of low coherence may still stand out a few times by chance).
+bool InEveryRecordOfAnAxis(const FitData& d, const Eigen::MatrixXd& q, int l, const DisturbanceOptions& o) {
+  for (int axis = 0; axis < 3; ++axis) {
+    int records = 0, seen = 0;
+    for (int c = 0; c < d.num_channels(); ++c) {
+      if (d.channels[static_cast<size_t>(c)].response != axis) continue;
+      ++records;
+      seen += PeakExcess(q, l, c) > std::log(o.factor);
+    }
+    if (records > 0 && seen == records) return true;
+  }
+  return false;
+}
+
 bool NearMode(const FitData& d, double f, double guard) {
   const double df = d.num_lines() > 1 ? d.f_hz[1] - d.f_hz[0] : 1.0;
   for (const MeasuredMode& m : d.modes)
@@ -412,7 +430,8 @@ std::vector<Disturbance> FindDisturbances(const FitData& measured, const Disturb
       if (s[k] > s[l] || (s[k] == s[l] && k < l)) local_max = false;
     if (!local_max || NearMode(d, d.f_hz[l], o.mode_guard)) continue;
     Disturbance line = MakeLine(d, q, e, l, o);
-    if (line.channels.size() < 2) continue;  // a vibration shows in both excitations' channels of an axis
+    // A vibration shows in both excitations' channels of an axis.
+    if (line.channels.size() < 2 || !InEveryRecordOfAnAxis(d, q, l, o)) continue;
     const auto fundamental =
         std::find_if(found.begin(), found.end(), [&](const Disturbance& f) { return IsHarmonicOf(f, line.f_hz, df); });
     if (fundamental != found.end()) continue;  // its harmonics are collected below

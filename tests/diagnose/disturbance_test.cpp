@@ -89,6 +89,30 @@ TEST(Disturbance, ALineInOneResponseAxisIsFoundInItsChannelsOnly) {
   for (const std::string& c : found[0].channels) EXPECT_EQ(c[1], 'y') << c;
 }
 
+// A line raised 100 times in the incoherent power of some channels at one line (their coherence
+// lowered there). In Hxx and Hyy alone, two sensors' responses to two blows, it is chance (such
+// pairs were false alarms of the blind test on tests without any disturbance); in every channel,
+// as a pump shows, it is a vibration.
+FitData WithIncoherentBump(FitData d, double f, const std::vector<std::string>& channels) {
+  const auto l =
+      static_cast<Eigen::Index>(std::lower_bound(d.f_hz.data(), d.f_hz.data() + d.num_lines(), f) - d.f_hz.data());
+  for (FitChannel& ch : d.channels)
+    if (channels.empty() || std::ranges::count(channels, ch.name) > 0) {
+      const double g = ch.coherence[l], ratio = 100.0 * (1.0 - g) / g;  // (1 - g^2) / g^2, 100 times
+      ch.coherence[l] = 1.0 / (1.0 + ratio);
+    }
+  return d;
+}
+
+TEST(Disturbance, ALineInTwoSensorsAtOnceIsChanceAndInEveryRecordOfOneAVibration) {
+  const FitData clean = Disturbed(TestDisturbance{}, 7);
+  ASSERT_TRUE(FindDisturbances(clean).empty());
+  EXPECT_TRUE(FindDisturbances(WithIncoherentBump(clean, 150.0, {"Hxx", "Hyy"})).empty());
+  const std::vector<Disturbance> found = FindDisturbances(WithIncoherentBump(clean, 150.0, {}));
+  ASSERT_EQ(found.size(), 1u);
+  EXPECT_NEAR(found[0].f_hz, 150.0, 1.0);
+}
+
 // The x and y axes: at this point z responds little, its channels are noise below the first mode
 // and a clipped z is not seen there (nor does it weigh in the fit).
 TEST(Disturbance, AClippedAxisIsFoundInBothItsChannels) {
