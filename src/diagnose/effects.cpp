@@ -169,7 +169,9 @@ bool ExtraRotation(const ChainModel& base, const EffectHints& hints, int b, int 
 bool ExtraTranslation(const ChainModel& base, const EffectHints& hints, int b, int axis, int about,
                       EffectCandidate* c) {
   const Eigen::Vector3d n = Eigen::Vector3d::Unit(axis);
-  if (base.bodies[static_cast<size_t>(b)].parent < 0 || DofsOn(base, b).empty()) return false;
+  // The root body too: its translation against the ground along a leaning axis is a foundation
+  // mount no axis-aligned mount is (SamePhysicsNames names it so).
+  if (DofsOn(base, b).empty()) return false;
   if (HasDof(base, b, DofKind::kTranslation, n)) return false;
   c->kind = EffectKind::kExtraTranslation;
   c->model = base;
@@ -581,6 +583,13 @@ std::vector<EffectCandidate> EnumerateEffects(const ChainModel& model, const Eff
 
 std::vector<std::string> SamePhysicsNames(EffectKind kind, const std::string& mounts, const ChainModel& fitted) {
   std::vector<std::string> out;
+  if (kind == EffectKind::kExtraTranslation) {  // of the root body: a foundation mount
+    const int root = RootBody(fitted);
+    for (const CompliantDof& d : fitted.dofs)
+      if (d.body == root && d.description == "added by the diagnosis: compliant translation")
+        out.push_back(fmt::format("{} (a mount along {})", EffectName(EffectKind::kFoundation), Coordinates(d.axis)));
+    return out;
+  }
   if (kind != EffectKind::kFoundation) return out;
   auto direction = [](const Eigen::Vector3d& n) {
     for (int a = 0; a < 3; ++a)

@@ -89,16 +89,16 @@ TEST(Effects, EveryKindHasANameThatReadsBack) {
 }
 
 // On the machine: extra rotations of head about x and z (it has y); translations of head along
-// x, y, z, each leaning in its two planes; mounts under base but tx (it has it), and two rockings about pivots to fit;
-// the gravity switch; a mass on either body; a hysteretic joint for either DOF; the tool at P (springs along 0, 30 and
-// 60 degrees); the sensor; the coupling tx-q; the window.
+// x, y, z and of base along y, z (it has x), each leaning in its two planes; mounts under base but tx (it has it), and
+// two rockings about pivots to fit; the gravity switch; a mass on either body; a hysteretic joint for either DOF; the
+// tool at P (springs along 0, 30 and 60 degrees); the sensor; the coupling tx-q; the window.
 TEST(Effects, TheCandidatesAreEveryPlaceEachEffectCanAct) {
   const std::vector<EffectCandidate> all = EnumerateEffects(TwoBodyMachine(), BandHints());
   std::map<EffectKind, int> count;
   for (const auto& c : all) ++count[c.kind];
-  EXPECT_EQ(all.size(), 26u);
+  EXPECT_EQ(all.size(), 30u);
   EXPECT_EQ(count[EffectKind::kExtraRotation], 2);
-  EXPECT_EQ(count[EffectKind::kExtraTranslation], 6);
+  EXPECT_EQ(count[EffectKind::kExtraTranslation], 10);
   EXPECT_EQ(count[EffectKind::kFoundation], 7);
   EXPECT_EQ(count[EffectKind::kGravityStiffness], 1);
   EXPECT_EQ(count[EffectKind::kMissingMass], 2);
@@ -111,7 +111,9 @@ TEST(Effects, TheCandidatesAreEveryPlaceEachEffectCanAct) {
     EXPECT_NE(FindCandidate(all, EffectKind::kExtraRotation, location), nullptr) << location;
   for (const char* location :
        {"head along x leaning toward y", "head along x leaning toward z", "head along y leaning toward x",
-        "head along y leaning toward z", "head along z leaning toward x", "head along z leaning toward y"})
+        "head along y leaning toward z", "head along z leaning toward x", "head along z leaning toward y",
+        "base along y leaning toward x", "base along y leaning toward z", "base along z leaning toward x",
+        "base along z leaning toward y"})
     EXPECT_NE(FindCandidate(all, EffectKind::kExtraTranslation, location), nullptr) << location;
   for (const char* location : {"mounts ty", "mounts tz", "mounts rx", "mounts ry", "mounts rz"})
     EXPECT_NE(FindCandidate(all, EffectKind::kFoundation, location), nullptr) << location;
@@ -355,6 +357,22 @@ TEST(Effects, AFoundationsMountsAreAlsoNamedAsTheRootBodysOwnCompliances) {
             (std::vector<std::string>{"extra_rotation (base about (0.6, 0.8, 0) at (0.25, 0, 1))",
                                       "extra_translation (base along z)"}));
   EXPECT_TRUE(SamePhysicsNames(EffectKind::kMissingMass, "", fitted).empty());
+}
+
+// The root body's own translation against the ground, along a leaning axis, is a foundation mount
+// along that axis (one no axis-aligned mount is): named so, along its fitted axis.
+TEST(Effects, ATranslationOfTheRootBodyIsAlsoNamedAFoundationMount) {
+  EffectCandidate c;
+  ASSERT_TRUE(MakeEffect(TwoBodyMachine(), {}, EffectKind::kExtraTranslation, "base along z leaning toward x", &c));
+  ChainModel fitted = c.model;
+  CompliantDof& d = fitted.dofs.back();
+  ASSERT_EQ(d.body, 0);
+  d.axis = Eigen::Vector3d(0.6, 0, 0.8);  // z turned toward x by the fit
+  EXPECT_EQ(SamePhysicsNames(EffectKind::kExtraTranslation, "", fitted),
+            (std::vector<std::string>{"foundation (a mount along (0.6, 0, 0.8))"}));
+  EffectCandidate head;
+  ASSERT_TRUE(MakeEffect(TwoBodyMachine(), {}, EffectKind::kExtraTranslation, "head along x leaning toward y", &head));
+  EXPECT_TRUE(SamePhysicsNames(EffectKind::kExtraTranslation, "", head.model).empty());
 }
 
 // Where the root already turns about the axis at its joint, a rocking mount about it through
