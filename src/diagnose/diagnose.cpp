@@ -159,9 +159,9 @@ Look LookAt(const EffectCandidate& c, const FitData& data, const NamedValues* ba
 
 // The looks of many candidates, every start of each a piece of work of its own: a candidate's
 // starts (1 to 12) then spread over the cores, where a round of few candidates would otherwise
-// wait on the one with the most.
+// wait on the one with the most. The progress counts each start, then `steps_after` more.
 std::vector<Look> LookAtAll(const std::vector<EffectCandidate>& candidates, const FitData& data, int threads,
-                            Progress* progress) {
+                            int steps_after, Progress* progress) {
   const FitData thinned = LookLines(data);
   std::vector<IdentificationProblem> problems;
   problems.reserve(candidates.size());
@@ -171,6 +171,7 @@ std::vector<Look> LookAtAll(const std::vector<EffectCandidate>& candidates, cons
     for (Eigen::VectorXd& x0 : StartPoints(candidates[i], problems.back(), nullptr))
       starts.emplace_back(i, std::move(x0));
   }
+  if (progress) progress->Start("effects", static_cast<int>(starts.size()) + steps_after);
   std::vector<std::optional<Refit>> ends(starts.size());
   ParallelFor(static_cast<int>(starts.size()), threads, [&](int k) {
     const auto& [i, x0] = starts[static_cast<size_t>(k)];
@@ -381,10 +382,7 @@ std::vector<EffectScore> ScoreCandidates(const std::vector<EffectCandidate>& can
                                          double noise, const Survival& survival, const DiagnosisOptions& options,
                                          Progress* progress) {
   const int n = static_cast<int>(candidates.size());
-  int starts = 0;
-  for (const EffectCandidate& c : candidates) starts += std::max<int>(1, static_cast<int>(c.start_sets.size()));
-  if (progress) progress->Start("effects", starts + n);
-  const std::vector<Look> looks = LookAtAll(candidates, data, options.threads, progress);
+  const std::vector<Look> looks = LookAtAll(candidates, data, options.threads, n, progress);
   const std::vector<int> rank = Survivors(candidates, looks, survival);
   std::vector<EffectScore> scores(candidates.size());
   ParallelFor(n, options.threads, [&](int i) {
