@@ -175,8 +175,9 @@ std::uint64_t SeedBase(const std::string& set) {
   if (set == "eval6") return 48000001;  // eval5's misses have been looked at
   if (set == "eval7") return 26000001;  // eval6's misses have been looked at
   if (set == "eval8") return 17000001;  // eval7's misses have been looked at
-  if (set == "eval9") return 83000001;  // a fresh evaluation set: eval8's misses have been looked at
-  throw std::invalid_argument("--set " + set + ": expected dev, eval, eval2, ..., eval8 or eval9");
+  if (set == "eval9") return 83000001;  // eval8's misses have been looked at
+  if (set == "eval10") return 71000001;  // a fresh evaluation set: eval9's misses have been looked at
+  throw std::invalid_argument("--set " + set + ": expected dev, eval, eval2, ..., eval9 or eval10");
 }
 
 int RunCommand(const std::vector<std::string>& args, const std::string& stdout_path, const std::string& stderr_path) {
