@@ -247,12 +247,23 @@ EffectScore Glanced(const EffectCandidate& c, const FitData& data, const Look& l
   return s;
 }
 
+// `on` (the model a candidate is added to) at the candidate's fitted values of the parameters they
+// share: the effect taken out, the machine left where the candidate's fit has moved it.
+ChainModel WithoutTheEffect(const ChainModel& on, const ChainModel& fitted) {
+  const std::vector<ParameterInfo> shared = ListParameters(on), all = ListParameters(fitted);
+  const Eigen::VectorXd from = StartValues(all);
+  Eigen::VectorXd v = StartValues(shared);
+  for (size_t i = 0; i < shared.size(); ++i)
+    if (const int j = FindParameter(all, shared[i].name); j >= 0) v[static_cast<Eigen::Index>(i)] = from[j];
+  return WithParameterValues(on, shared, v);
+}
+
 // A candidate refitted in full and scored on held-out lines. With `other_optimum` (the base fit's
 // other optimum, if it had one) it is looked at from there too, and refitted from the better end:
 // an effect the best optimum has taken up in the wrong parameters may be clear from the other.
-EffectScore Score(const EffectCandidate& c, const FitData& data, Look look, const ModalEstimate& estimate,
-                  const GapBreakdown& gap0, double heldout_base, double noise, const NamedValues* other_optimum,
-                  const DiagnosisOptions& options) {
+EffectScore Score(const EffectCandidate& c, const ChainModel& on, const FitData& data, Look look,
+                  const ModalEstimate& estimate, const GapBreakdown& gap0, double heldout_base, double noise,
+                  const NamedValues* other_optimum, const DiagnosisOptions& options) {
   if (other_optimum && !other_optimum->empty()) {
     const Look other = LookAt(c, data, other_optimum);
     look.ends.insert(look.ends.end(), other.ends.begin(), other.ends.end());
@@ -267,6 +278,13 @@ EffectScore Score(const EffectCandidate& c, const FitData& data, Look look, cons
   if (c.evidence != Evidence::kHeader && s.reduction < options.min_reduction) return s;
   s.heldout = HeldOut(s.fitted, data, nullptr);
   s.heldout_gain = heldout_base - s.heldout;
+  // A gain the model without the effect also makes, from where the candidate's fit has moved the
+  // machine, is not the effect's: the base fit weighs the measured modes too, and where they pull
+  // it off the receptance's own optimum (channels set aside, a biased modal estimate), any one
+  // more parameter lets it reach that optimum, and every kind of candidate then earns about the
+  // same on held-out lines. Checked where it would count.
+  if (c.evidence != Evidence::kHeader && s.heldout_gain > s.threshold && s.reduction >= options.min_reduction)
+    s.heldout_gain = std::min(heldout_base, HeldOut(WithoutTheEffect(on, s.fitted), data, nullptr)) - s.heldout;
   s.score = s.heldout_gain - s.threshold;
   if (c.evidence == Evidence::kHeader) {
     // Declared by the measurement itself: present unless the data contradict it (the model with
@@ -377,10 +395,10 @@ std::vector<int> Survivors(const std::vector<EffectCandidate>& candidates, const
 
 // Every candidate looked at, the survivors refitted and scored against `heldout` (the held-out
 // misfit of the model they are added to), the others left at their looks.
-std::vector<EffectScore> ScoreCandidates(const std::vector<EffectCandidate>& candidates, const FitData& data,
-                                         const ModalEstimate& estimate, const GapBreakdown& gap0, double heldout,
-                                         double noise, const Survival& survival, const DiagnosisOptions& options,
-                                         Progress* progress) {
+std::vector<EffectScore> ScoreCandidates(const std::vector<EffectCandidate>& candidates, const ChainModel& on,
+                                         const FitData& data, const ModalEstimate& estimate, const GapBreakdown& gap0,
+                                         double heldout, double noise, const Survival& survival,
+                                         const DiagnosisOptions& options, Progress* progress) {
   const int n = static_cast<int>(candidates.size());
   const std::vector<Look> looks = LookAtAll(candidates, data, options.threads, n, progress);
   const std::vector<int> rank = Survivors(candidates, looks, survival);
@@ -388,7 +406,7 @@ std::vector<EffectScore> ScoreCandidates(const std::vector<EffectCandidate>& can
   ParallelFor(n, options.threads, [&](int i) {
     const auto k = static_cast<size_t>(i);
     const NamedValues* other = rank[k] < survival.from_other_optimum ? survival.other_optimum : nullptr;
-    scores[k] = rank[k] >= 0 ? Score(candidates[k], data, looks[k], estimate, gap0, heldout, noise, other, options)
+    scores[k] = rank[k] >= 0 ? Score(candidates[k], on, data, looks[k], estimate, gap0, heldout, noise, other, options)
                              : Glanced(candidates[k], data, looks[k], estimate, gap0, noise, options);
     if (progress) progress->Step();
   });
@@ -407,8 +425,8 @@ EffectScore GrowFoundation(EffectScore current, const Baseline& base, const Effe
     std::vector<EffectCandidate> made;
     for (const std::string& mounts : grown)
       if (EffectCandidate c; MakeFoundation(base.fitted, hints, mounts, &c)) made.push_back(std::move(c));
-    const std::vector<EffectScore> trial =
-        ScoreCandidates(made, data, estimate, base.gap, base.heldout, base.noise, Survival{2, false}, options, nullptr);
+    const std::vector<EffectScore> trial = ScoreCandidates(made, base.fitted, data, estimate, base.gap, base.heldout,
+                                                           base.noise, Survival{2, false}, options, nullptr);
     int pick = -1;
     for (size_t i = 0; i < trial.size(); ++i)
       if (trial[i].ok && trial[i].score > current.score &&
@@ -475,8 +493,8 @@ std::optional<EffectScore> NextEffect(const std::vector<EffectScore>& candidates
                                            : MakeEffect(current.fitted, hints, e->kind, e->location, &c))
       made.push_back(std::move(c));
   }
-  std::vector<EffectScore> next =
-      ScoreCandidates(made, data, estimate, gap, current.heldout, noise, Survival{3, false}, options, nullptr);
+  std::vector<EffectScore> next = ScoreCandidates(made, current.fitted, data, estimate, gap, current.heldout, noise,
+                                                  Survival{3, false}, options, nullptr);
   for (EffectScore& s : next) {  // reductions are of the base gap, as the first effect's
     s.gap_before = base.gap.total;
     s.reduction = Reduction(base.gap.total, s.gap_after);
@@ -626,8 +644,8 @@ Diagnosis Diagnose(const ChainModel& model, const FitData& measured, const Modal
   out.heldout_base = base.heldout;
   const EffectHints hints = Hints(out.gap, data);
   std::vector<EffectScore> scores =
-      ScoreCandidates(EnumerateEffects(base.fitted, hints, options.kinds), data, estimate, base.gap, base.heldout,
-                      base.noise, Survival{6, true, &base.other_optimum}, options, progress);
+      ScoreCandidates(EnumerateEffects(base.fitted, hints, options.kinds), base.fitted, data, estimate, base.gap,
+                      base.heldout, base.noise, Survival{6, true, &base.other_optimum}, options, progress);
   GrowBestFoundation(base, hints, data, estimate, options, &scores);
   std::sort(scores.begin(), scores.end(), Better);
   out.candidates = std::move(scores);

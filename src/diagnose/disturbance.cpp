@@ -412,9 +412,14 @@ const char* ToString(DisturbanceKind k) {
 std::vector<Disturbance> FindDisturbances(const FitData& measured, const DisturbanceOptions& o, const FitData* record) {
   std::vector<Disturbance> found;
   if (measured.num_lines() < 2 * kLevelHalfWidth + 1 || !HasCoherence(measured)) return found;
-  // Clipped channels first: the lines are looked for in the others.
+  // Clipped channels first: the lines are looked for in the others, on every line of the file: a
+  // vibration below the fit's band lowers the coherence where the band would start, and so moves
+  // that start above it (a line found at the band's edge is then its leakage, and a harmonic in
+  // the band has its fundamental outside).
   const std::optional<Disturbance> clip = FindClipping(measured, o, record ? *record : measured);
-  const FitData d = clip ? WithoutChannels(measured, clip->channels) : measured;
+  const FitData& searched = record && HasCoherence(*record) ? *record : measured;
+  FitData d = clip ? WithoutChannels(searched, clip->channels) : searched;
+  d.modes = measured.modes;
   if (d.num_channels() == 0) {  // every channel clipped: none left to look for lines in
     if (clip) found.push_back(*clip);
     return found;

@@ -133,29 +133,55 @@ std::string FreePivotCoordinate(const RigidBody& host, const Eigen::Vector3d& jo
   return name;
 }
 
-bool ExtraRotation(const ChainModel& base, const EffectHints& hints, int b, int axis, EffectCandidate* c) {
+// The rotation DOF of body b about n, or -1.
+int RotationAbout(const ChainModel& m, int b, const Eigen::Vector3d& n) {
+  for (int i : DofsOn(m, b)) {
+    const auto& d = m.dofs[static_cast<size_t>(i)];
+    if (d.kind == DofKind::kRotation && std::abs(std::abs(d.axis.dot(n)) - 1.0) < 1e-9) return i;
+  }
+  return -1;
+}
+
+// A rotation of body b about the axis `axis`, with its pivot fitted across the axis. `side` 0:
+// from the body's joint, where the body has no rotation about that axis. `side` +1 or -1: where
+// it has one, about a parallel line off that joint (a column bending along its height above the
+// tilt of its foot, a spindle in its bearings below the ram's tilt), on one side of it along the
+// body's longest direction across the axis, at least a quarter of the body's extent there away:
+// at the joint the two rotations would be one, and near it a second spring in series with the
+// joint's, which imitates a joint's frequency-dependent damping (a hysteretic joint) instead.
+bool ExtraRotation(const ChainModel& base, const EffectHints& hints, int b, int axis, int side, EffectCandidate* c) {
   const Eigen::Vector3d n = Eigen::Vector3d::Unit(axis);
   if (base.bodies[static_cast<size_t>(b)].parent < 0 || DofsOn(base, b).empty()) return false;
-  if (HasDof(base, b, DofKind::kRotation, n)) return false;
+  const int parallel = RotationAbout(base, b, n);
+  if ((parallel >= 0) != (side != 0)) return false;
   c->kind = EffectKind::kExtraRotation;
   c->model = base;
-  const Eigen::Vector3d pivot = JointPoint(base, b);
+  const Eigen::Vector3d joint = parallel >= 0 ? base.dofs[static_cast<size_t>(parallel)].pivot : JointPoint(base, b);
+  const RigidBody& host = base.bodies[static_cast<size_t>(b)];
+  const Eigen::Vector3d extent = HalfExtent(host);
+  int along = -1;  // the longest direction across the axis
+  for (int a = 0; a < 3; ++a)
+    if (a != axis && (along < 0 || extent[a] > extent[along])) along = a;
   CompliantDof d;
-  d.name = UniqueDofName(base, base.bodies[static_cast<size_t>(b)].name + "_r" + kAxisName[axis]);
+  d.name = UniqueDofName(base, host.name + "_r" + kAxisName[axis]);
   d.description = "added by the diagnosis: compliant rotation";
   d.kind = DofKind::kRotation;
   d.axis = n;
-  d.pivot = pivot;
+  d.pivot = joint;
+  d.pivot[along] += side * extent[along];
   d.body = b;
   // The pivot is fitted across the axis, from the joint: a compliance inside a body (a column
   // bending at its foot, a ram at its guideway) turns it about a line that need not pass
   // through its joint, and a rotation about the wrong line moves the tip in the wrong ratio of
   // rotation to translation, which a spring elsewhere then imitates.
-  const RigidBody& host = base.bodies[static_cast<size_t>(b)];
   for (int a = 0; a < 3; ++a)
-    if (a != axis) FreePivotCoordinate(host, pivot, a, pivot[a], &d, c);
+    if (a != axis) FreePivotCoordinate(host, joint, a, d.pivot[a], &d, c);
+  if (side > 0) d.pivot_spec[along].lower = joint[along] + 0.5 * extent[along];
+  if (side < 0) d.pivot_spec[along].upper = joint[along] - 0.5 * extent[along];
   c->model.dofs.push_back(d);
-  c->location = fmt::format("{} about {} at {}", host.name, kAxisName[axis], PlaceName(base, pivot));
+  c->location = side == 0 ? fmt::format("{} about {} at {}", host.name, kAxisName[axis], PlaceName(base, joint))
+                          : fmt::format("{} about {} off {} toward {}{}", host.name, kAxisName[axis],
+                                        PlaceName(base, joint), side > 0 ? "+" : "-", kAxisName[along]);
   SetNewDofParameters(&c->model, c->model.num_dofs() - 1, hints, c);
   return true;
 }
@@ -316,7 +342,10 @@ bool MissingMass(const ChainModel& base, int b, EffectCandidate* c) {
   const std::string mn = "m_" + m.name;
   c->new_parameters = {mn, "cog_x_" + m.name, "cog_y_" + m.name, "cog_z_" + m.name};
   c->extra_parameters = 4;
-  for (double frac : {0.05, 0.15})
+  // Its mass from 5 % of its host to 30 % (a factor of two to three apart: a heavy lump started
+  // light ends at a light one elsewhere, and the gap is then taken up by another effect; heavier
+  // still, a lump is a body the model should carry).
+  for (double frac : {0.05, 0.15, 0.3})
     for (double dz : {0.0, 1.5, -1.5})
       c->start_sets.push_back({{mn, frac * host.mass},
                                {"cog_x_" + m.name, host.cog.x()},
@@ -554,7 +583,9 @@ std::vector<EffectCandidate> EnumerateEffects(const ChainModel& model, const Eff
   EffectCandidate c;
   for (int b = 0; b < model.num_bodies(); ++b)
     for (int a = 0; a < 3; ++a) {
-      if (want(EffectKind::kExtraRotation) && ExtraRotation(model, hints, b, a, &(c = {}))) out.push_back(c);
+      if (want(EffectKind::kExtraRotation))
+        for (const int side : {0, 1, -1})
+          if (ExtraRotation(model, hints, b, a, side, &(c = {}))) out.push_back(c);
       if (want(EffectKind::kExtraTranslation))
         for (int about = 0; about < 3; ++about)
           if (about != a && ExtraTranslation(model, hints, b, a, about, &(c = {}))) out.push_back(c);

@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Dense>
+
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -88,7 +90,9 @@ TEST(Effects, EveryKindHasANameThatReadsBack) {
   EXPECT_EQ(unchanged, EffectKind::kToolMode);
 }
 
-// On the machine: extra rotations of head about x and z (it has y); translations of head along
+// On the machine: extra rotations of head about x and z at K, and about y off K on either side (it
+// has y at K);
+// translations of head along
 // x, y, z and of base along y, z (it has x), each leaning in its two planes; mounts under base but tx (it has it), and
 // two rockings about pivots to fit; the gravity switch; a mass on either body; a hysteretic joint for either DOF; the
 // tool at P (springs along 0, 30 and 60 degrees); the sensor; the coupling tx-q; the window.
@@ -96,8 +100,8 @@ TEST(Effects, TheCandidatesAreEveryPlaceEachEffectCanAct) {
   const std::vector<EffectCandidate> all = EnumerateEffects(TwoBodyMachine(), BandHints());
   std::map<EffectKind, int> count;
   for (const auto& c : all) ++count[c.kind];
-  EXPECT_EQ(all.size(), 30u);
-  EXPECT_EQ(count[EffectKind::kExtraRotation], 2);
+  EXPECT_EQ(all.size(), 32u);
+  EXPECT_EQ(count[EffectKind::kExtraRotation], 4);
   EXPECT_EQ(count[EffectKind::kExtraTranslation], 10);
   EXPECT_EQ(count[EffectKind::kFoundation], 7);
   EXPECT_EQ(count[EffectKind::kGravityStiffness], 1);
@@ -107,7 +111,8 @@ TEST(Effects, TheCandidatesAreEveryPlaceEachEffectCanAct) {
   EXPECT_EQ(count[EffectKind::kSensorMisalignment], 1);
   EXPECT_EQ(count[EffectKind::kJointCoupling], 1);
   EXPECT_EQ(count[EffectKind::kWindowBias], 1);
-  for (const char* location : {"head about x at K", "head about z at K"})
+  for (const char* location :
+       {"head about x at K", "head about z at K", "head about y off K toward +z", "head about y off K toward -z"})
     EXPECT_NE(FindCandidate(all, EffectKind::kExtraRotation, location), nullptr) << location;
   for (const char* location :
        {"head along x leaning toward y", "head along x leaning toward z", "head along y leaning toward x",
@@ -159,8 +164,34 @@ TEST(Effects, EveryCandidatesNewParametersAreFreeCountedAndStartInsideTheirBound
   }
   EffectCandidate none;
   EXPECT_FALSE(MakeEffect(base, hints, EffectKind::kExtraRotation, "head about y at K", &none));  // q is that rotation
-  EXPECT_FALSE(MakeEffect(base, hints, EffectKind::kFoundation, "mounts tx", &none));             // tx is that mount
+  EXPECT_TRUE(MakeEffect(base, hints, EffectKind::kExtraRotation, "head about y off K toward -z", &none));  // parallel
+  EXPECT_FALSE(MakeEffect(base, hints, EffectKind::kFoundation, "mounts tx", &none));  // tx is that mount
   EXPECT_FALSE(MakeEffect(base, hints, EffectKind::kFoundation, "mounts up", &none));
+}
+
+// A second rotation of head about y, parallel to q's: head's half-extents are sqrt(3 (6 - 5) / 50)
+// = 0.245 m across x and sqrt(3 (6 - 2) / 50) = 0.49 m along z, so it starts 0.49 m above K (or
+// below, the other candidate) and stays at least 0.245 m above (below) it; both pivot coordinates
+// across y are fitted. There the two rotations are two (the mass matrix is positive definite); at
+// K they would be one.
+TEST(Effects, AParallelRotationStartsOffItsJointAlongTheBodyAndStaysOff) {
+  const auto all = EnumerateEffects(TwoBodyMachine(), BandHints(), {EffectKind::kExtraRotation});
+  const double h = std::sqrt(0.24);
+  for (const int side : {1, -1}) {
+    const EffectCandidate* c = FindCandidate(
+        all, EffectKind::kExtraRotation, side > 0 ? "head about y off K toward +z" : "head about y off K toward -z");
+    ASSERT_NE(c, nullptr) << side;
+    const CompliantDof& d = c->model.dofs.back();
+    EXPECT_EQ(d.axis, Eigen::Vector3d::UnitY());
+    EXPECT_NEAR(d.pivot.z(), 1.0 + side * h, 1e-12);
+    EXPECT_NEAR(side > 0 ? d.pivot_spec[2].lower : d.pivot_spec[2].upper, 1.0 + side * 0.5 * h, 1e-12);
+    EXPECT_FALSE(d.pivot_spec[0].fixed);
+    EXPECT_EQ(c->extra_parameters, 4);  // k, b, pivot x and z
+    EXPECT_EQ(MassMatrix(c->model).llt().info(), Eigen::Success);
+    ChainModel at_joint = c->model;
+    at_joint.dofs.back().pivot = Eigen::Vector3d(0, 0, 1);
+    EXPECT_NEAR(MassMatrix(at_joint).determinant(), 0.0, 1e-9 * MassMatrix(c->model).determinant());
+  }
 }
 
 // The rotation of head about x through q's pivot K: M_ii = m |x cross (cog - K)|^2 + I_xx = 50 + 5.
@@ -463,10 +494,12 @@ TEST(Effects, AMissingMassStartsOnItsHostAndMayMoveAroundTheMachine) {
   }
   EXPECT_EQ(c.new_parameters, (std::vector<std::string>{"m_missing_mass_on_head", "cog_x_missing_mass_on_head",
                                                         "cog_y_missing_mass_on_head", "cog_z_missing_mass_on_head"}));
-  ASSERT_EQ(c.start_sets.size(), 6u);  // 5 % and 15 %, each at the COG and 1.5 m above and below
+  ASSERT_EQ(c.start_sets.size(), 9u);  // 5, 15 and 30 %, each at the COG and 1.5 m above and below
   EXPECT_DOUBLE_EQ(c.start_sets[4][0].second, 7.5);
   EXPECT_DOUBLE_EQ(c.start_sets[4][3].second, 3.5);
   EXPECT_DOUBLE_EQ(c.start_sets[5][3].second, 0.5);
+  EXPECT_DOUBLE_EQ(c.start_sets[8][0].second, 15.0);
+  EXPECT_DOUBLE_EQ(c.start_sets[8][3].second, 0.5);
 }
 
 // A tool of 2 % of the host's mass at P on two springs, x and y. Its starts are the hinted modes

@@ -164,6 +164,75 @@ TEST(SmallEffect, IsFoundWhereTheModalEstimateFitsNoBetterThanTheModel) {
   EXPECT_NE(VerdictSentence(d).find("no better than the base model"), std::string::npos) << VerdictSentence(d);
 }
 
+// A heavy lump: 1877 kg (24 % of the saddle) 0.8 m above the saddle's centre of gravity, on a
+// machine whose joints are off the model's (eval8's trial 58). Started at 5 and 15 % of its host
+// only, the missing mass ended light and low (2650 kg at z = 2.9 m, 56 % of the gap), and the
+// sliding block's extra rotation was named first.
+TEST(HeavyLump, IsNamedAMissingMassAtItsPlace) {
+  nlohmann::json j = nlohmann::json::parse(ReadFileToString("models/droop_rein.json"));
+  const std::map<std::string, std::pair<double, double>> kb = {{"theta", {3.152e11, 6.814e7}},
+                                                               {"beta", {8.277e9, 2.848e6}},
+                                                               {"alpha", {2.426e8, 5.156e4}},
+                                                               {"zeta", {3.8e8, 1.427e5}},
+                                                               {"gamma", {7.771e8, 1.163e5}}};
+  for (auto& dof : j["dofs"]) {
+    dof["stiffness"]["start"] = kb.at(dof["name"]).first;
+    dof["damping"]["start"] = kb.at(dof["name"]).second;
+  }
+  j["bodies"].push_back({{"name", "lump"},
+                         {"carried_by", "saddle"},
+                         {"mass", 1876.8},
+                         {"cog", {2.1358, -0.4274, 6.1883}},
+                         {"inertia", {{"xx", 0}, {"yy", 0}, {"zz", 0}, {"xy", 0}, {"xz", 0}, {"yz", 0}}}});
+  const Diagnosis d = DiagnoseTestOf(j, "heavy_lump.json", 943674794);
+  ASSERT_EQ(d.verdict, Verdict::kEffect) << VerdictSentence(d);
+  ASSERT_FALSE(d.added.empty());
+  EXPECT_STREQ(EffectName(d.added[0].kind), "missing_mass") << VerdictSentence(d);
+  EXPECT_EQ(d.added[0].location, "on saddle");
+  for (const ParameterEstimate& p : d.added[0].size) {
+    if (p.name == "m_missing_mass_on_saddle") EXPECT_NEAR(p.value, 1876.8, 0.2 * 1876.8);
+    if (p.name == "cog_z_missing_mass_on_saddle") EXPECT_NEAR(p.value, 6.19, 0.3);
+  }
+}
+
+// An x sensor cut at 45 % of its peak on a machine whose joints are off the model's (eval8's trial
+// 96): its channels are set aside, and the base fit on the others, which weighs the measured modes
+// too, is pulled off the receptance's own optimum. Any one more parameter let the held-out fit
+// reach that optimum: gravity stiffness, couplings, translations and a mass all gained about 2500
+// against the 132 one parameter must earn. Counted against the model without the effect from
+// where the candidate's fit moved the machine, they gain nothing of their own.
+TEST(Disturbed, AGainThatEveryKindOfCandidateMakesIsNoEffect) {
+  nlohmann::json j = nlohmann::json::parse(ReadFileToString("models/droop_rein.json"));
+  const std::map<std::string, std::pair<double, double>> kb = {{"theta", {3.125e11, 7.847e7}},
+                                                               {"beta", {1.615e10, 3.753e6}},
+                                                               {"alpha", {5.659e8, 1.22e5}},
+                                                               {"zeta", {8.628e8, 2.292e5}},
+                                                               {"gamma", {6.548e8, 8.086e4}}};
+  for (auto& dof : j["dofs"]) {
+    dof["stiffness"]["start"] = kb.at(dof["name"]).first;
+    dof["damping"]["start"] = kb.at(dof["name"]).second;
+  }
+  Diagnostics diagnostics;
+  const ChainModel machine = ValueOrThrow(ParseChainModel(j.dump(), "trial_96.json", &diagnostics), diagnostics);
+  HammerTestOptions o;
+  o.seed = 210812916;
+  o.disturbance.clip_channel = 0;
+  o.disturbance.clip_level = 0.4477;
+  const Diagnosis d = DiagnoseMeasurement(LoadChainModelOrThrow("models/droop_rein.json"),
+                                          SimulateHammerTest(machine, o), {}, DiagnosisOptions{}, nullptr);
+  ASSERT_FALSE(d.disturbances.empty());
+  EXPECT_EQ(d.disturbances.back().kind, DisturbanceKind::kClipping);
+  int judged = 0;
+  for (const EffectScore& e : d.candidates)
+    if (e.kind == EffectKind::kGravityStiffness || e.kind == EffectKind::kJointCoupling) {
+      if (!std::isfinite(e.heldout_gain)) continue;
+      ++judged;
+      EXPECT_LT(e.heldout_gain, e.threshold) << EffectName(e.kind) << " " << e.location;
+      EXPECT_FALSE(e.significant) << EffectName(e.kind) << " " << e.location;
+    }
+  EXPECT_GE(judged, 2);
+}
+
 // A forced line (a pump at 118.9 Hz with its harmonic) on the plain machine: a disturbance, not a
 // structural effect, and the fit without its lines is the fit of the undisturbed test.
 TEST(Disturbed, AForcedLineIsADisturbanceNotAnEffect) {

@@ -80,15 +80,21 @@ struct DisturbanceOptions {
   /// within this share of its largest than the measured modes' decay allows, and at least
   /// `flat_top_peaks`: a sensor at its limit cuts every half-cycle that would exceed it to the
   /// same level, where a linear structure's response decays from its largest peak (by exp(-pi
-  /// zeta) per half-cycle of its slowest mode; at zeta = 2 %, 3 % takes one and a half).
-  double flat_top_within = 0.03;
-  int flat_top_peaks = 5;
+  /// zeta) per half-cycle of its slowest mode; at zeta = 2 %, 7 % takes two and a half). The
+  /// response is rebuilt from the analyser's lines (to 500 Hz on the reference test, tapered), so
+  /// a cut half-cycle keeps its level only to a few per cent, the less the shorter it is: on the
+  /// development sets' clipped records the cut peaks spread over 2-9 % below the largest, where
+  /// 3 % found a third of them. At least seven: two modes' beat brings a linear response's peaks
+  /// back to within 7 % of its largest up to six times there (a damping of 1 % allows as many).
+  double flat_top_within = 0.07;
+  int flat_top_peaks = 7;
 };
 
 /// The forced lines in `data` (needs its coherence; none found without it). `data.modes`, if
 /// attached, are the measured modes whose neighbourhoods are not searched. `record`, if given,
 /// is the same measurement on every line of its file (the fit's band leaves out the low lines
-/// that noise dominates), whose responses to a blow are judged for flat tops; else `data`'s.
+/// that noise dominates), whose responses to a blow are judged for flat tops and whose lines are
+/// searched for forced lines; else `data`'s.
 std::vector<Disturbance> FindDisturbances(const FitData& data, const DisturbanceOptions& options = {},
                                           const FitData* record = nullptr);
 
