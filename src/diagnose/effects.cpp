@@ -51,12 +51,17 @@ Eigen::Vector3d JointPoint(const ChainModel& m, int b) {
   return m.bodies[static_cast<size_t>(b)].cog;
 }
 
-bool HasDof(const ChainModel& m, int b, DofKind kind, const Eigen::Vector3d& axis) {
+// The DOF of body b of this kind along (about) `axis`, or -1.
+int DofAlong(const ChainModel& m, int b, DofKind kind, const Eigen::Vector3d& axis) {
   for (int i : DofsOn(m, b)) {
     const auto& d = m.dofs[static_cast<size_t>(i)];
-    if (d.kind == kind && std::abs(std::abs(d.axis.dot(axis)) - 1.0) < 1e-9) return true;
+    if (d.kind == kind && std::abs(std::abs(d.axis.dot(axis)) - 1.0) < 1e-9) return i;
   }
-  return false;
+  return -1;
+}
+
+bool HasDof(const ChainModel& m, int b, DofKind kind, const Eigen::Vector3d& axis) {
+  return DofAlong(m, b, kind, axis) >= 0;
 }
 
 std::string UniqueDofName(const ChainModel& m, const std::string& base) {
@@ -133,15 +138,6 @@ std::string FreePivotCoordinate(const RigidBody& host, const Eigen::Vector3d& jo
   return name;
 }
 
-// The rotation DOF of body b about n, or -1.
-int RotationAbout(const ChainModel& m, int b, const Eigen::Vector3d& n) {
-  for (int i : DofsOn(m, b)) {
-    const auto& d = m.dofs[static_cast<size_t>(i)];
-    if (d.kind == DofKind::kRotation && std::abs(std::abs(d.axis.dot(n)) - 1.0) < 1e-9) return i;
-  }
-  return -1;
-}
-
 // A rotation of body b about the axis `axis`, with its pivot fitted across the axis. `side` 0:
 // from the body's joint, where the body has no rotation about that axis. `side` +1 or -1: where
 // it has one, about a parallel line off that joint (a column bending along its height above the
@@ -152,7 +148,7 @@ int RotationAbout(const ChainModel& m, int b, const Eigen::Vector3d& n) {
 bool ExtraRotation(const ChainModel& base, const EffectHints& hints, int b, int axis, int side, EffectCandidate* c) {
   const Eigen::Vector3d n = Eigen::Vector3d::Unit(axis);
   if (base.bodies[static_cast<size_t>(b)].parent < 0 || DofsOn(base, b).empty()) return false;
-  const int parallel = RotationAbout(base, b, n);
+  const int parallel = DofAlong(base, b, DofKind::kRotation, n);
   if ((parallel >= 0) != (side != 0)) return false;
   c->kind = EffectKind::kExtraRotation;
   c->model = base;

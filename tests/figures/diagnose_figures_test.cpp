@@ -4,6 +4,7 @@
 // README) and the plain machine get "none".
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <map>
 #include <string>
@@ -72,6 +73,18 @@ TEST(EffectsDataset, GravityStiffnessIsBelowTheNoise) {
 
 // The diagnosis, with the reference model, of a virtual hammer test (seed `seed`) of the machine
 // that `truth` describes (the reference's description edited).
+// The reference machine's description with its joints' k and b as a blind trial drew them
+// (theta, beta, alpha, zeta, gamma in turn): the machine off the model that trial tested.
+nlohmann::json ReferenceWithJoints(const std::array<std::pair<double, double>, 5>& kb) {
+  nlohmann::json j = nlohmann::json::parse(ReadFileToString("models/droop_rein.json"));
+  const std::map<std::string, size_t> index = {{"theta", 0}, {"beta", 1}, {"alpha", 2}, {"zeta", 3}, {"gamma", 4}};
+  for (auto& dof : j["dofs"]) {
+    dof["stiffness"]["start"] = kb.at(index.at(dof["name"])).first;
+    dof["damping"]["start"] = kb.at(index.at(dof["name"])).second;
+  }
+  return j;
+}
+
 Diagnosis DiagnoseTestOf(const nlohmann::json& truth, const char* name, int seed) {
   Diagnostics diagnostics;
   const ChainModel machine = ValueOrThrow(ParseChainModel(truth.dump(), name, &diagnostics), diagnostics);
@@ -142,16 +155,8 @@ TEST(TwoEffects, ASmallOneUnderALargeOneIsFoundOnWhatTheLargeOneLeaves) {
 // coupling improves the held-out misfit twice over what it must: it is found, not stopped before
 // its held-out test for removing "0 % of a gap of 0" (the verdict was "none").
 TEST(SmallEffect, IsFoundWhereTheModalEstimateFitsNoBetterThanTheModel) {
-  nlohmann::json j = nlohmann::json::parse(ReadFileToString("models/droop_rein.json"));
-  const std::map<std::string, std::pair<double, double>> kb = {{"theta", {1.3725e11, 4.136e7}},
-                                                               {"beta", {9.318e9, 4.618e6}},
-                                                               {"alpha", {2.003e8, 1.1643e5}},
-                                                               {"zeta", {3.827e8, 1.1955e5}},
-                                                               {"gamma", {1.2693e9, 1.3235e5}}};
-  for (auto& dof : j["dofs"]) {
-    dof["stiffness"]["start"] = kb.at(dof["name"]).first;
-    dof["damping"]["start"] = kb.at(dof["name"]).second;
-  }
+  nlohmann::json j = ReferenceWithJoints(
+      {{{1.3725e11, 4.136e7}, {9.318e9, 4.618e6}, {2.003e8, 1.1643e5}, {3.827e8, 1.1955e5}, {1.2693e9, 1.3235e5}}});
   j["couplings"] = {{{"coefficient", {{"value", 0.0464}}}, {"dofs", {"theta", "gamma"}}}};
   const Diagnosis d = DiagnoseTestOf(j, "small_coupling.json", 3);
   EXPECT_EQ(d.gap.total, 0.0) << "the case this test is about: the modal estimate is no reference here";
@@ -169,16 +174,8 @@ TEST(SmallEffect, IsFoundWhereTheModalEstimateFitsNoBetterThanTheModel) {
 // only, the missing mass ended light and low (2650 kg at z = 2.9 m, 56 % of the gap), and the
 // sliding block's extra rotation was named first.
 TEST(HeavyLump, IsNamedAMissingMassAtItsPlace) {
-  nlohmann::json j = nlohmann::json::parse(ReadFileToString("models/droop_rein.json"));
-  const std::map<std::string, std::pair<double, double>> kb = {{"theta", {3.152e11, 6.814e7}},
-                                                               {"beta", {8.277e9, 2.848e6}},
-                                                               {"alpha", {2.426e8, 5.156e4}},
-                                                               {"zeta", {3.8e8, 1.427e5}},
-                                                               {"gamma", {7.771e8, 1.163e5}}};
-  for (auto& dof : j["dofs"]) {
-    dof["stiffness"]["start"] = kb.at(dof["name"]).first;
-    dof["damping"]["start"] = kb.at(dof["name"]).second;
-  }
+  nlohmann::json j = ReferenceWithJoints(
+      {{{3.152e11, 6.814e7}, {8.277e9, 2.848e6}, {2.426e8, 5.156e4}, {3.8e8, 1.427e5}, {7.771e8, 1.163e5}}});
   j["bodies"].push_back({{"name", "lump"},
                          {"carried_by", "saddle"},
                          {"mass", 1876.8},
@@ -202,16 +199,8 @@ TEST(HeavyLump, IsNamedAMissingMassAtItsPlace) {
 // against the 132 one parameter must earn. Counted against the model without the effect from
 // where the candidate's fit moved the machine, they gain nothing of their own.
 TEST(Disturbed, AGainThatEveryKindOfCandidateMakesIsNoEffect) {
-  nlohmann::json j = nlohmann::json::parse(ReadFileToString("models/droop_rein.json"));
-  const std::map<std::string, std::pair<double, double>> kb = {{"theta", {3.125e11, 7.847e7}},
-                                                               {"beta", {1.615e10, 3.753e6}},
-                                                               {"alpha", {5.659e8, 1.22e5}},
-                                                               {"zeta", {8.628e8, 2.292e5}},
-                                                               {"gamma", {6.548e8, 8.086e4}}};
-  for (auto& dof : j["dofs"]) {
-    dof["stiffness"]["start"] = kb.at(dof["name"]).first;
-    dof["damping"]["start"] = kb.at(dof["name"]).second;
-  }
+  nlohmann::json j = ReferenceWithJoints(
+      {{{3.125e11, 7.847e7}, {1.615e10, 3.753e6}, {5.659e8, 1.22e5}, {8.628e8, 2.292e5}, {6.548e8, 8.086e4}}});
   Diagnostics diagnostics;
   const ChainModel machine = ValueOrThrow(ParseChainModel(j.dump(), "trial_96.json", &diagnostics), diagnostics);
   HammerTestOptions o;
