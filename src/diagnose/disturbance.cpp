@@ -412,10 +412,13 @@ const char* ToString(DisturbanceKind k) {
 std::vector<Disturbance> FindDisturbances(const FitData& measured, const DisturbanceOptions& o, const FitData* record) {
   std::vector<Disturbance> found;
   if (measured.num_lines() < 2 * kLevelHalfWidth + 1 || !HasCoherence(measured)) return found;
-  // Clipped channels first: the lines are looked for in the others, on every line of the file: a
-  // vibration below the fit's band lowers the coherence where the band would start, and so moves
-  // that start above it (a line found at the band's edge is then its leakage, and a harmonic in
-  // the band has its fundamental outside).
+  // Clipped channels first: the lines are looked for in the others, in the fit's band, with every
+  // line of the file around them: a vibration below the band lowers the coherence where the band
+  // would start, and so moves that start above it; its harmonic in the band then has its
+  // fundamental outside, where FindFundamental looks for it (at the harmonics' lower factor, its
+  // frequency being known). Lines below the band are not searched on their own: noise dominates
+  // there, and chance raises a channel of each blow beyond the factor now and then (a foundation
+  // trial of eval10 had Hxx and Hxy at 11 times at 13 Hz, the band starting at 18.75 Hz).
   const std::optional<Disturbance> clip = FindClipping(measured, o, record ? *record : measured);
   const FitData& searched = record && HasCoherence(*record) ? *record : measured;
   FitData d = clip ? WithoutChannels(searched, clip->channels) : searched;
@@ -428,8 +431,9 @@ std::vector<Disturbance> FindDisturbances(const FitData& measured, const Disturb
   const LineEvidence e = Evidence(d, q);
   const Eigen::VectorXd& s = e.z;
   const double df = d.f_hz[1] - d.f_hz[0];
+  const double band_lo = measured.f_hz[0];
   for (int l = 0; l < d.num_lines(); ++l) {
-    if (!(s[l] > o.evidence && e.excess[l] > std::log(o.factor))) continue;
+    if (d.f_hz[l] < band_lo || !(s[l] > o.evidence && e.excess[l] > std::log(o.factor))) continue;
     bool local_max = true;  // the strongest line within the peak's leakage
     for (int k = std::max(0, l - kPeakHalfWidth); k <= std::min(d.num_lines() - 1, l + kPeakHalfWidth); ++k)
       if (s[k] > s[l] || (s[k] == s[l] && k < l)) local_max = false;

@@ -222,6 +222,25 @@ TEST(Disturbed, AGainThatEveryKindOfCandidateMakesIsNoEffect) {
   EXPECT_GE(judged, 2);
 }
 
+// A foundation rocking about a leaning line through (1.01, 1.51, 0) (eval10's trial 256, 1 %
+// identifiable): below the fit's band (from 18.75 Hz) noise dominates, and at 13.1 Hz Hxx and
+// Hxy stood out 11 times by chance; searched there on their own, they were named a forced line
+// and the verdict was `disturbance`. Below the band only a harmonic's fundamental is looked for.
+TEST(Disturbed, AChanceExcessBelowTheBandIsNoForcedLine) {
+  nlohmann::json j = ReferenceWithJoints(
+      {{{1.214e11, 4.927e7}, {1.293e10, 3.217e6}, {2.04e8, 5.392e4}, {1.195e9, 2.707e5}, {1.184e9, 1.326e5}}});
+  j["dofs"].push_back({{"name", "rocking"},
+                       {"kind", "rotation"},
+                       {"moves", "gantry"},
+                       {"axis", {-0.44814, 0.89397, 0.0}},
+                       {"pivot", {1.0131, 1.5135, 0.0}},
+                       {"stiffness", {{"start", 1.0743e12}, {"lower", 1.0743e10}, {"upper", 1.0743e14}}},
+                       {"damping", {{"start", 7.5715e7}, {"lower", 7.5715e5}, {"upper", 7.5715e9}}}});
+  const Diagnosis d = DiagnoseTestOf(j, "rocking_foundation.json", 4821673);
+  for (const Disturbance& z : d.disturbances) ADD_FAILURE() << ToString(z.kind) << " at " << z.f_hz << " Hz";
+  EXPECT_NE(d.verdict, Verdict::kDisturbance) << VerdictSentence(d);
+}
+
 // A forced line (a pump at 118.9 Hz with its harmonic) on the plain machine: a disturbance, not a
 // structural effect, and the fit without its lines is the fit of the undisturbed test.
 TEST(Disturbed, AForcedLineIsADisturbanceNotAnEffect) {
