@@ -168,14 +168,14 @@ json Diagnose(const BlindOptions& o, const fs::path& dir, TrialResult* t) {
 std::uint64_t SeedBase(const std::string& set) {
   if (set == "dev") return 20240001;
   if (set == "eval") return 77000001;
-  if (set == "eval2") return 91000001;  // eval's trials have been looked at
-  if (set == "eval3") return 53000001;  // eval2's have been compared run by run
-  if (set == "eval4") return 64000001;  // eval3's misses have been looked at
-  if (set == "eval5") return 35000001;  // eval4's misses have been looked at
-  if (set == "eval6") return 48000001;  // eval5's misses have been looked at
-  if (set == "eval7") return 26000001;  // eval6's misses have been looked at
-  if (set == "eval8") return 17000001;  // eval7's misses have been looked at
-  if (set == "eval9") return 83000001;  // eval8's misses have been looked at
+  if (set == "eval2") return 91000001;   // eval's trials have been looked at
+  if (set == "eval3") return 53000001;   // eval2's have been compared run by run
+  if (set == "eval4") return 64000001;   // eval3's misses have been looked at
+  if (set == "eval5") return 35000001;   // eval4's misses have been looked at
+  if (set == "eval6") return 48000001;   // eval5's misses have been looked at
+  if (set == "eval7") return 26000001;   // eval6's misses have been looked at
+  if (set == "eval8") return 17000001;   // eval7's misses have been looked at
+  if (set == "eval9") return 83000001;   // eval8's misses have been looked at
   if (set == "eval10") return 71000001;  // eval9's misses have been looked at
   if (set == "eval11") return 44000001;  // a fresh evaluation set: eval10's misses have been looked at
   throw std::invalid_argument("--set " + set + ": expected dev, eval, eval2, ..., eval10 or eval11");
