@@ -283,7 +283,7 @@ EffectScore Score(const EffectCandidate& c, const ChainModel& on, const FitData&
   // it off the receptance's own optimum (channels set aside, a biased modal estimate), any one
   // more parameter lets it reach that optimum, and every kind of candidate then earns about the
   // same on held-out lines. Checked where it would count.
-  if (c.evidence != Evidence::kHeader && s.heldout_gain > s.threshold && s.reduction >= options.min_reduction)
+  if (c.evidence != Evidence::kHeader && s.heldout_gain > s.threshold)  // its reduction counts (above)
     s.heldout_gain = std::min(heldout_base, HeldOut(WithoutTheEffect(on, s.fitted), data, nullptr)) - s.heldout;
   s.score = s.heldout_gain - s.threshold;
   if (c.evidence == Evidence::kHeader) {
