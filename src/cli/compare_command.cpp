@@ -170,7 +170,7 @@ class CompareCommand : public Command {
       for (const auto& w : WarningTexts(fit_diagnostics)) io.err << w << "\n";
 
     Progress progress(io.interactive);
-    const ModalEstimate estimate = EstimateAndAttachModes(measured, &data, &progress);
+    const ModalEstimate estimate = EstimateAndAttachModes(measured, &data, &progress, options_.fit.threads);
 
     const std::vector<std::string> labels = Labels(model_paths);
     Comparison comparison = patterns_only_ ? CompareTipPatterns(models, labels, data)

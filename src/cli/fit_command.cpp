@@ -90,7 +90,7 @@ class FitCommand : public Command {
 
     // The measured modes: the rational-fraction (pLSCF + LSFD) estimate of the same FRFs.
     Progress progress(io.interactive);
-    const ModalEstimate estimate = EstimateAndAttachModes(in.measured, &data, &progress);
+    const ModalEstimate estimate = EstimateAndAttachModes(in.measured, &data, &progress, options_.threads);
 
     const FitResult result = Identify(in.model, data, options_, &progress);
 

@@ -147,35 +147,28 @@ void SortEnds(Look* look) {
   std::sort(look->ends.begin(), look->ends.end(), [](const Refit& a, const Refit& b) { return a.cost < b.cost; });
 }
 
-Look LookAt(const EffectCandidate& c, const FitData& data, const NamedValues* base = nullptr) {
-  const FitData thinned = LookLines(data);
-  const IdentificationProblem p(c.model, thinned, ObjectiveWeightsOf(thinned));
-  Look look;
-  for (const Eigen::VectorXd& x0 : StartPoints(c, p, base))
-    if (std::optional<Refit> end = LookFrom(p, x0, base != nullptr)) look.ends.push_back(std::move(*end));
-  SortEnds(&look);
-  return look;
-}
-
 // The looks of many candidates, every start of each a piece of work of its own: a candidate's
 // starts (1 to 12) then spread over the cores, where a round of few candidates would otherwise
-// wait on the one with the most. The progress counts each start, then `steps_after` more.
+// wait on the one with the most. `from[i]`, where given and not null, is where candidate i is
+// looked at from instead of the model it is added to (the base fit's other optimum). The progress
+// counts each start, then `steps_after` more.
 std::vector<Look> LookAtAll(const std::vector<EffectCandidate>& candidates, const FitData& data, int threads,
-                            int steps_after, Progress* progress) {
+                            int steps_after, Progress* progress, const std::vector<const NamedValues*>& from = {}) {
   const FitData thinned = LookLines(data);
   std::vector<IdentificationProblem> problems;
   problems.reserve(candidates.size());
   std::vector<std::pair<size_t, Eigen::VectorXd>> starts;  // (candidate, start point)
   for (size_t i = 0; i < candidates.size(); ++i) {
     problems.emplace_back(candidates[i].model, thinned, ObjectiveWeightsOf(thinned));
-    for (Eigen::VectorXd& x0 : StartPoints(candidates[i], problems.back(), nullptr))
+    if (!from.empty() && from[i] == nullptr) continue;
+    for (Eigen::VectorXd& x0 : StartPoints(candidates[i], problems.back(), from.empty() ? nullptr : from[i]))
       starts.emplace_back(i, std::move(x0));
   }
   if (progress) progress->Start("effects", static_cast<int>(starts.size()) + steps_after);
   std::vector<std::optional<Refit>> ends(starts.size());
   ParallelFor(static_cast<int>(starts.size()), threads, [&](int k) {
     const auto& [i, x0] = starts[static_cast<size_t>(k)];
-    ends[static_cast<size_t>(k)] = LookFrom(problems[i], x0, false);
+    ends[static_cast<size_t>(k)] = LookFrom(problems[i], x0, !from.empty());
     if (progress) progress->Step();
   });
   std::vector<Look> looks(candidates.size());
@@ -251,24 +244,13 @@ EffectScore Glanced(const EffectCandidate& c, const FitData& data, const Look& l
 // share: the effect taken out, the machine left where the candidate's fit has moved it.
 ChainModel WithoutTheEffect(const ChainModel& on, const ChainModel& fitted) {
   const std::vector<ParameterInfo> shared = ListParameters(on), all = ListParameters(fitted);
-  const Eigen::VectorXd from = StartValues(all);
-  Eigen::VectorXd v = StartValues(shared);
-  for (size_t i = 0; i < shared.size(); ++i)
-    if (const int j = FindParameter(all, shared[i].name); j >= 0) v[static_cast<Eigen::Index>(i)] = from[j];
-  return WithParameterValues(on, shared, v);
+  return WithParameterValues(on, shared, ValuesByName(all, StartValues(all), shared));
 }
 
-// A candidate refitted in full and scored on held-out lines. With `other_optimum` (the base fit's
-// other optimum, if it had one) it is looked at from there too, and refitted from the better end:
-// an effect the best optimum has taken up in the wrong parameters may be clear from the other.
-EffectScore Score(const EffectCandidate& c, const ChainModel& on, const FitData& data, Look look,
+// A candidate refitted in full from its look's best end and scored on held-out lines.
+EffectScore Score(const EffectCandidate& c, const ChainModel& on, const FitData& data, const Look& look,
                   const ModalEstimate& estimate, const GapBreakdown& gap0, double heldout_base, double noise,
-                  const NamedValues* other_optimum, const DiagnosisOptions& options) {
-  if (other_optimum && !other_optimum->empty()) {
-    const Look other = LookAt(c, data, other_optimum);
-    look.ends.insert(look.ends.end(), other.ends.begin(), other.ends.end());
-    std::sort(look.ends.begin(), look.ends.end(), [](const Refit& a, const Refit& b) { return a.cost < b.cost; });
-  }
+                  const DiagnosisOptions& options) {
   const Refit r = RefitCandidate(c, data, look);
   if (!std::isfinite(r.cost)) return Glanced(c, data, Look{}, estimate, gap0, noise, options);
   EffectScore s = Placed(c, data, r.x, estimate, gap0, noise, options);
@@ -400,13 +382,33 @@ std::vector<EffectScore> ScoreCandidates(const std::vector<EffectCandidate>& can
                                          double heldout, double noise, const Survival& survival,
                                          const DiagnosisOptions& options, Progress* progress) {
   const int n = static_cast<int>(candidates.size());
-  const std::vector<Look> looks = LookAtAll(candidates, data, options.threads, n, progress);
+  std::vector<Look> looks = LookAtAll(candidates, data, options.threads, n, progress);
   const std::vector<int> rank = Survivors(candidates, looks, survival);
+  // The lowest survivors looked at from the base fit's other optimum too, where it had one, and
+  // refitted from the better end: an effect the best optimum has taken up in the wrong parameters
+  // may be clear from the other.
+  if (survival.other_optimum && !survival.other_optimum->empty()) {
+    std::vector<const NamedValues*> from(candidates.size(), nullptr);
+    for (size_t k = 0; k < candidates.size(); ++k)
+      if (rank[k] >= 0 && rank[k] < survival.from_other_optimum) from[k] = survival.other_optimum;
+    std::vector<Look> other = LookAtAll(candidates, data, options.threads, 0, nullptr, from);
+    for (size_t k = 0; k < candidates.size(); ++k) {
+      looks[k].ends.insert(looks[k].ends.end(), other[k].ends.begin(), other[k].ends.end());
+      SortEnds(&looks[k]);
+    }
+  }
+  // The survivors first, lowest first (their refits and held-out fits are most of the work, and
+  // the cores would otherwise wait on one started last), then the glances.
+  std::vector<int> order(candidates.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+    const int ra = rank[static_cast<size_t>(a)], rb = rank[static_cast<size_t>(b)];
+    return (ra >= 0) != (rb >= 0) ? ra >= 0 : ra < rb;
+  });
   std::vector<EffectScore> scores(candidates.size());
   ParallelFor(n, options.threads, [&](int i) {
-    const auto k = static_cast<size_t>(i);
-    const NamedValues* other = rank[k] < survival.from_other_optimum ? survival.other_optimum : nullptr;
-    scores[k] = rank[k] >= 0 ? Score(candidates[k], on, data, looks[k], estimate, gap0, heldout, noise, other, options)
+    const auto k = static_cast<size_t>(order[static_cast<size_t>(i)]);
+    scores[k] = rank[k] >= 0 ? Score(candidates[k], on, data, looks[k], estimate, gap0, heldout, noise, options)
                              : Glanced(candidates[k], data, looks[k], estimate, gap0, noise, options);
     if (progress) progress->Step();
   });
@@ -666,7 +668,7 @@ Diagnosis DiagnoseMeasurement(const ChainModel& model, const FrfData& measured, 
   Diagnostics diagnostics;
   auto prepared = PrepareFitData(measured, model, data_options, &diagnostics);
   FitData data = ValueOrThrow(std::move(prepared), diagnostics);
-  ModalEstimate estimate = EstimateAndAttachModes(measured, &data, progress);
+  ModalEstimate estimate = EstimateAndAttachModes(measured, &data, progress, options.threads);
   // Every line of the file, for the disturbance search (a clipped sensor's record needs the low
   // lines the fit's band leaves to noise).
   FitDataOptions whole_options = data_options;
@@ -682,7 +684,7 @@ Diagnosis DiagnoseMeasurement(const ChainModel& model, const FrfData& measured, 
     FrfData linear = measured;
     std::erase_if(linear.channels, [&](const FrfChannel& c) { return std::ranges::count(spoilt, c.name) > 0; });
     data.modes.clear();
-    estimate = EstimateAndAttachModes(linear, &data, progress);
+    estimate = EstimateAndAttachModes(linear, &data, progress, options.threads);
     disturbances = FindDisturbances(data, options.disturbance, whole);
   }
   Diagnosis d = Diagnose(model, data, estimate, std::move(disturbances), options, progress);

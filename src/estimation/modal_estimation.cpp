@@ -122,6 +122,7 @@ std::string ModalEstimationOptions::Validate() const {
   if ((band_lo_hz != 0.0 || band_hi_hz != 0.0) && !(band_hi_hz > band_lo_hz))
     return rule("band_hi_hz", band_hi_hz, "must be greater than band_lo_hz");
   if (max_order < 1 || max_order > 200) return rule("max_order", max_order, "must be 1 to 200");
+  if (threads < 0) return rule("threads", threads, "must be >= 0 (0: every core)");
   if (min_order < 1 || min_order > max_order) return rule("min_order", min_order, "must be 1 to max_order");
   if (!(stable_frequency > 0.0)) return rule("stable_frequency", stable_frequency, "must be > 0");
   if (!(stable_damping > 0.0)) return rule("stable_damping", stable_damping, "must be > 0");
@@ -280,7 +281,7 @@ void AppendCandidates(const std::vector<Cluster>& clusters, const std::vector<St
 bool AnalyseBand(const FrfMatrix& H, int band, double lo, double hi, const ModalEstimationOptions& options,
                  const std::function<void()>& after_order, std::vector<StabilisationPole>* stabilisation,
                  std::vector<Candidate>* candidates) {
-  const std::vector<PlscfOrder> orders = EstimatePolesPlscf(H, options.max_order, after_order);
+  const std::vector<PlscfOrder> orders = EstimatePolesPlscf(H, options.max_order, after_order, options.threads);
   const size_t first = stabilisation->size();
   if (AppendStabilisationPoles(H, band, lo, hi, options, orders, stabilisation) == 0) return false;
   AppendCandidates(ClusterStablePoles(*stabilisation, first, options), *stabilisation, options, candidates);

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <numbers>
 #include "identify/common/dense_decompositions.hpp"
+#include "identify/common/parallel.hpp"
 
 #include "estimation/real_eigenvalues.hpp"
 
@@ -228,22 +229,24 @@ void PolesOf(const Eigen::MatrixXd& alpha, int n, int m, double dt, PlscfOrder* 
 
 double PlscfSamplingTime(const FrfMatrix& H) { return std::numbers::pi / H.omega.maxCoeff(); }
 
-std::vector<PlscfOrder> EstimatePolesPlscf(const FrfMatrix& H, int max_order,
-                                           const std::function<void()>& after_order) {
+std::vector<PlscfOrder> EstimatePolesPlscf(const FrfMatrix& H, int max_order, const std::function<void()>& after_order,
+                                           int threads) {
   const int m = H.num_references();
   const double dt = PlscfSamplingTime(H);
   std::vector<ElementBlocks> blocks;  // (o, j) -> index o * m + j
   for (const ElementSums& e : ComputeSums(H, max_order)) blocks.push_back(BlocksOf(e));
-  std::vector<PlscfOrder> orders;
-  for (int n = 1; n <= max_order; ++n) {
-    if (n > 1 && after_order) after_order();
-    PlscfOrder result;
-    result.order = n;
+  // Each order solves its own normal equations from the shared sums: independent pieces of work,
+  // the highest (costliest) first, so that no core is left with a large one at the end.
+  std::vector<PlscfOrder> orders(static_cast<size_t>(std::max(0, max_order)));
+  ParallelFor(max_order, threads, [&](int i) {
+    const int k = max_order - 1 - i;
+    PlscfOrder& result = orders[static_cast<size_t>(k)];
+    result.order = k + 1;
     Eigen::MatrixXd alpha;
-    if (SolveDenominator(blocks, H.num_outputs(), m, n, &alpha)) PolesOf(alpha, n, m, dt, &result);
-    orders.push_back(std::move(result));
-  }
-  if (after_order) after_order();
+    if (SolveDenominator(blocks, H.num_outputs(), m, k + 1, &alpha)) PolesOf(alpha, k + 1, m, dt, &result);
+  });
+  if (after_order)
+    for (int n = 0; n < max_order; ++n) after_order();
   return orders;
 }
 

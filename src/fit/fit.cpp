@@ -382,13 +382,7 @@ FitResult Identify(const ChainModel& model, const FitData& data, const FitOption
   // The search's end points and alternative, in the input model's parameters (the fixed blows
   // at zero are not among the machine's).
   const std::vector<ParameterInfo> from = ListParameters(machine), to = ListParameters(model);
-  auto to_input = [&](const Eigen::VectorXd& v) {
-    if (v.size() == 0) return v;
-    Eigen::VectorXd out = StartValues(to);
-    for (size_t i = 0; i < to.size(); ++i)
-      if (const int j = FindParameter(from, to[i].name); j >= 0) out[static_cast<Eigen::Index>(i)] = v[j];
-    return out;
-  };
+  auto to_input = [&](const Eigen::VectorXd& v) { return v.size() == 0 ? v : ValuesByName(from, v, to); };
   for (Eigen::VectorXd& v : stage.start_values) v = to_input(v);
   if (stage.alternative) stage.alternative->second = to_input(stage.alternative->second);
   if (!stage.ok() || !(options.blow_directions || had_free)) return stage;

@@ -353,8 +353,9 @@ void AttachMeasuredModes(const ModalEstimate& estimate, FitData* data) {
   }
 }
 
-ModalEstimate EstimateAndAttachModes(const FrfData& measured, FitData* data, Progress* progress) {
+ModalEstimate EstimateAndAttachModes(const FrfData& measured, FitData* data, Progress* progress, int threads) {
   ModalEstimationOptions estimation;
+  estimation.threads = threads;
   estimation.band_lo_hz = data->band_lo_hz;
   estimation.band_hi_hz = data->band_hi_hz;
   int last = 0;

@@ -85,6 +85,14 @@ int FindParameter(const std::vector<ParameterInfo>& params, const std::string& n
   return -1;
 }
 
+Eigen::VectorXd ValuesByName(const std::vector<ParameterInfo>& from, const Eigen::VectorXd& values,
+                             const std::vector<ParameterInfo>& to) {
+  Eigen::VectorXd out = StartValues(to);
+  for (size_t i = 0; i < to.size(); ++i)
+    if (const int j = FindParameter(from, to[i].name); j >= 0) out[static_cast<Eigen::Index>(i)] = values[j];
+  return out;
+}
+
 ChainModel WithParameterValues(const ChainModel& model, const std::vector<ParameterInfo>& params,
                                const Eigen::VectorXd& values) {
   ChainModel out = model;

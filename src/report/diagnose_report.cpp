@@ -117,16 +117,34 @@ std::string HarmonicsText(const Disturbance& z) {
   return h.empty() ? "" : " (harmonics " + h + " Hz)";
 }
 
+std::string ChannelList(const Disturbance& z) {
+  std::string channels;
+  for (const std::string& c : z.channels) channels += (channels.empty() ? "" : ", ") + c;
+  return channels;
+}
+
+// One disturbance in the user's terms: what it is and where (a clipped sensor by its channels: it
+// has no frequency).
+std::string DisturbanceSummary(const Disturbance& z) {
+  if (z.kind == DisturbanceKind::kClipping) return fmt::format("{} in {}", ToString(z.kind), ChannelList(z));
+  return fmt::format("{} at {:.1f} Hz{}", ToString(z.kind), z.f_hz, HarmonicsText(z));
+}
+
+// What a disturbance's `excess` measures, with it (and, for a line, where it stands out).
+std::string DisturbanceEvidence(const Disturbance& z) {
+  if (z.kind == DisturbanceKind::kClipping)
+    return fmt::format("not linear in the force (its measure {:.3g})", z.excess);
+  return fmt::format("incoherent power {:.3g} times its surroundings in {}", z.excess, ChannelList(z));
+}
+
 // The disturbances found in the data, and whether they move the fit.
 std::string DisturbanceText(const Diagnosis& d) {
   if (d.disturbances.empty()) return "0. the test: no disturbance found in the data\n\n";
-  std::string o = "0. the test: disturbed (not the machine's structure; its lines are set aside from the fit)\n";
-  for (const Disturbance& z : d.disturbances) {
-    std::string channels;
-    for (const std::string& c : z.channels) channels += (channels.empty() ? "" : " ") + c;
-    o += fmt::format("  {} at {:.2f} Hz{}: incoherent power {:.3g} times its surroundings in {}\n", ToString(z.kind),
-                     z.f_hz, HarmonicsText(z), z.excess, channels);
-  }
+  std::string o =
+      "0. the test: disturbed (not the machine's structure; the lines and channels it spoils are set aside from the "
+      "fit)\n";
+  for (const Disturbance& z : d.disturbances)
+    o += fmt::format("  {}: {}\n", DisturbanceSummary(z), DisturbanceEvidence(z));
   o += fmt::format(
       "  with those lines fitted too, the parameters move by at most {:.2f} of their 95 % half-intervals: "
       "the fit is {}\n\n",
@@ -228,8 +246,7 @@ std::string WithSecondEffect(const Diagnosis& d) {
 std::string DisturbanceSentence(const Diagnosis& d) {
   if (d.disturbances.empty()) return "";
   std::string o;
-  for (const Disturbance& z : d.disturbances)
-    o += fmt::format("{}{} at {:.1f} Hz{}", o.empty() ? "" : "; ", ToString(z.kind), z.f_hz, HarmonicsText(z));
+  for (const Disturbance& z : d.disturbances) o += (o.empty() ? "" : "; ") + DisturbanceSummary(z);
   return fmt::format("the test was disturbed: {}, not a mode of the machine (the fit {})", o,
                      d.disturbance_fit_shift < 1 ? "is not affected" : "is affected");
 }

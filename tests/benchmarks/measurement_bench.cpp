@@ -21,7 +21,8 @@ const FrfData& DroopRein() {
 }
 
 // The whole estimate (three stabilisation diagrams of orders 1..40, selection, refinement, LSFD,
-// significance, fit quality, CMIF) on the measured DROOP & REIN file: 800 lines x 6 channels.
+// significance, fit quality, CMIF) on the measured DROOP & REIN file: 800 lines x 6 channels,
+// with the default options (the pLSCF orders on every core, as a diagnosis runs it): wall time.
 void BM_EstimateModesDroopRein(benchmark::State& state) {
   ModalEstimationOptions o;
   o.max_order = static_cast<int>(state.range(0));
@@ -37,7 +38,7 @@ void BM_EstimateModesDroopRein(benchmark::State& state) {
   state.counters["channels"] = 6;
   state.counters["modes"] = static_cast<double>(modes);
 }
-BENCHMARK(BM_EstimateModesDroopRein)->Arg(40)->Arg(20)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_EstimateModesDroopRein)->Arg(40)->Arg(20)->UseRealTime()->Unit(benchmark::kMillisecond);
 
 // The same on synthetic data (five modes, 2 % noise, the coherence it implies).
 void BM_EstimateModesSynthetic(benchmark::State& state) {

@@ -357,5 +357,19 @@ TEST(Disturbance, TheVerdictNamesTheLineItsHarmonicsAndChannels) {
   EXPECT_NE(sentence.find("not affected"), std::string::npos) << sentence;
 }
 
+// A clipped sensor has no frequency: the user is told its channels instead.
+TEST(Disturbance, TheVerdictNamesAClippedSensorByItsChannels) {
+  Diagnosis d;
+  d.verdict = Verdict::kDisturbance;
+  Disturbance z;
+  z.kind = DisturbanceKind::kClipping;
+  z.channels = {"Hyx", "Hyy"};
+  z.excess = 12;
+  d.disturbances = {z};
+  const std::string sentence = VerdictSentence(d);
+  EXPECT_NE(sentence.find("clipping in Hyx, Hyy, not a mode"), std::string::npos) << sentence;
+  EXPECT_EQ(sentence.find("Hz"), std::string::npos) << sentence;
+}
+
 }  // namespace
 }  // namespace identify

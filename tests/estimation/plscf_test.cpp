@@ -59,5 +59,24 @@ TEST(Plscf, SingleReferenceCommonDenominator) {
   EXPECT_EQ(PlscfSamplingTime(H), 1.0 / (2.0 * 500.0));
 }
 
+// The orders are solved in parallel, each in its own slot: the poles on two threads are those on
+// one, bit for bit, and the progress callback is called once per order.
+TEST(Plscf, TheOrdersOnTwoThreadsAreThoseOnOne) {
+  const FrfData data = testing::MakePointFrf(testing::ReferenceMachineModes(), testing::AnalyserLines(), 0.02);
+  const FrfMatrix H = BuildFrfMatrix(data, 0, 0);
+  int calls = 0;
+  const auto one = EstimatePolesPlscf(H, 24, {}, 1);
+  const auto two = EstimatePolesPlscf(
+      H, 24, [&] { ++calls; }, 2);
+  EXPECT_EQ(calls, 24);
+  ASSERT_EQ(one.size(), two.size());
+  for (size_t k = 0; k < one.size(); ++k) {
+    EXPECT_EQ(two[k].order, static_cast<int>(k) + 1);
+    ASSERT_EQ(one[k].s.size(), two[k].s.size()) << "order " << k + 1;
+    EXPECT_EQ(one[k].s, two[k].s) << "order " << k + 1;
+    EXPECT_EQ(one[k].participation, two[k].participation) << "order " << k + 1;
+  }
+}
+
 }  // namespace
 }  // namespace identify

@@ -170,6 +170,25 @@ TEST(Parameters, FindParameterMatchesTheWholeNameExactly) {
   EXPECT_EQ(FindParameter({}, "k_q"), -1);
 }
 
+// A variant's values carried over by name: the parameters both have take the other's values,
+// in the order of the one they are written to; those it alone has keep their start values.
+TEST(Parameters, ValuesByNameCarryTheSharedParametersAndKeepTheRestAtTheirStarts) {
+  const ChainModel two = TwoDofChain();
+  ChainModel one = two;
+  one.dofs.erase(one.dofs.begin());  // u alone: k_u, b_u
+  const auto p2 = ListParameters(two), p1 = ListParameters(one);
+  ASSERT_EQ(NamesOf(p1), (std::vector<std::string>{"k_u", "b_u"}));
+  Eigen::VectorXd v2(4);
+  v2 << 3e6, 250, 4e7, 1e3;  // k_q, b_q, k_u, b_u
+  EXPECT_EQ(ValuesByName(p2, v2, p1), Eigen::Vector2d(4e7, 1e3));
+  Eigen::VectorXd v1(2);
+  v1 << 6e7, 3e3;
+  Eigen::VectorXd expected(4);
+  expected << 1e6, 100, 6e7, 3e3;  // q's at the start values of TwoDofChain
+  EXPECT_EQ(ValuesByName(p1, v1, p2), expected);
+  EXPECT_EQ(ValuesByName(p2, v2, {}).size(), 0);
+}
+
 TEST(Parameters, BlowNamesGiveTheNominalDirectionThenTheTilt) {
   EXPECT_EQ(BlowParameterName(0, 1), "blow_x_y");
   EXPECT_EQ(BlowParameterName(1, 2), "blow_y_z");

@@ -76,6 +76,9 @@ struct ModalEstimationOptions {
 
   /// Called after each pLSCF order of each diagram with (done, total), for a progress bar.
   std::function<void(int, int)> progress;
+  /// The pLSCF orders of a diagram are solved on this many threads (0: every core); the
+  /// estimate does not depend on it.
+  int threads = 0;
 
   /// Empty if valid, else which option breaks which rule.
   std::string Validate() const;

@@ -31,10 +31,11 @@ struct PlscfOrder {
   Eigen::MatrixXcd participation;  ///< m x s.size(): participation vectors (unit norm)
 };
 
-/// Runs the estimator for every order 1..max_order on `H`. Never throws; an order whose normal
-/// equations are singular is returned with no poles. `after_order`, if set, is called after each.
+/// Runs the estimator for every order 1..max_order on `H`, the orders on `threads` threads (0:
+/// every core; the poles do not depend on it). An order whose normal equations are singular is
+/// returned with no poles. `after_order`, if set, is called once per order, in the calling thread.
 std::vector<PlscfOrder> EstimatePolesPlscf(const FrfMatrix& H, int max_order,
-                                           const std::function<void()>& after_order = {});
+                                           const std::function<void()>& after_order = {}, int threads = 1);
 
 /// The sampling time dt = pi / w_max of the z-domain basis used for `H` [s].
 double PlscfSamplingTime(const FrfMatrix& H);

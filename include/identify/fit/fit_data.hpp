@@ -94,8 +94,9 @@ void AttachMeasuredModes(const ModalEstimate& estimate, FitData* data);
 
 /// The measured modes: the rational-fraction (pLSCF + LSFD) estimate of `measured` on the fit
 /// band of `data`, attached to it; when it finds none, a note says the fit uses the receptances
-/// alone. Progress, if given, shows the estimation.
-ModalEstimate EstimateAndAttachModes(const FrfData& measured, FitData* data, Progress* progress = nullptr);
+/// alone. Progress, if given, shows the estimation; `threads` as in ModalEstimationOptions.
+ModalEstimate EstimateAndAttachModes(const FrfData& measured, FitData* data, Progress* progress = nullptr,
+                                     int threads = 0);
 
 /// The same data on a subset of its lines (indices into f_hz), for held-out fits; the measured
 /// modes are dropped unless `keep_modes` (they summarise every line).

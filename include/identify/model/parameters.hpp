@@ -57,6 +57,12 @@ Eigen::VectorXd StartValues(const std::vector<ParameterInfo>& params);
 /// Index of the parameter called `name`, or -1.
 int FindParameter(const std::vector<ParameterInfo>& params, const std::string& name);
 
+/// The values of the parameters `to` (of one model) taken by name from `values` of the
+/// parameters `from` (of another: a variant with more or fewer parameters); those `from` lacks
+/// at their start values.
+Eigen::VectorXd ValuesByName(const std::vector<ParameterInfo>& from, const Eigen::VectorXd& values,
+                             const std::vector<ParameterInfo>& to);
+
 /// A copy of the model whose start values (or fixed values) are `values`, clamped to the bounds
 /// (the fitted model of the fit, written back in the same schema).
 ChainModel WithParameterValues(const ChainModel& model, const std::vector<ParameterInfo>& params,
