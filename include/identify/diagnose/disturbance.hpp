@@ -22,7 +22,12 @@
 // has several half-cycles cut flat at the same level. Such channels are set aside whole, every
 // channel of the sensor's axis.
 // (A double hit that the load cell records and the force window keeps leaves H1 unbiased: the
-// FRFs do not show it, and it needs the time records.)
+// FRFs do not show it, and it needs the time records. Its one trace is in the coherence: that
+// average's force spectrum |1 + r exp(-i w tau)|^2 ripples log N by about 2 r / averages
+// cos(w tau). A filter matched to that ripple found the strong rebounds of the development sets
+// (r above 0.3: 7 of 18) at their delay, but its own scatter, from log N's correlation between
+// lines, crossed the same level on tests without a double hit (the shipped hysteretic_damping set
+// on its fit band): it is not used.)
 #pragma once
 
 #include <string>
