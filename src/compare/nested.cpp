@@ -58,14 +58,10 @@ bool IsNested(const ChainModel& inner, const ChainModel& outer) {
 Eigen::VectorXd NestedValues(const ChainModel& inner, const Eigen::VectorXd& inner_values, const ChainModel& outer) {
   const std::vector<ParameterInfo> pi = ListParameters(inner), po = ListParameters(outer);
   assert(inner_values.size() == static_cast<Eigen::Index>(pi.size()));
-  Eigen::VectorXd v = StartValues(po);
-  for (size_t q = 0; q < po.size(); ++q) {
-    const int k = FindParameter(pi, po[q].name);
-    if (k >= 0)
-      v[static_cast<Eigen::Index>(q)] = inner_values[k];
-    else if (po[q].kind == ParameterKind::kStiffness && !po[q].spec.fixed)
+  Eigen::VectorXd v = ValuesByName(pi, inner_values, po);
+  for (size_t q = 0; q < po.size(); ++q)  // a stiffness the inner model lacks: at its upper bound
+    if (FindParameter(pi, po[q].name) < 0 && po[q].kind == ParameterKind::kStiffness && !po[q].spec.fixed)
       v[static_cast<Eigen::Index>(q)] = po[q].spec.upper;
-  }
   return v;
 }
 

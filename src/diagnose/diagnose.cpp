@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <mutex>
 #include <numbers>
 #include <numeric>
@@ -155,20 +156,20 @@ void SortEnds(Look* look) {
 std::vector<Look> LookAtAll(const std::vector<EffectCandidate>& candidates, const FitData& data, int threads,
                             int steps_after, Progress* progress, const std::vector<const NamedValues*>& from = {}) {
   const FitData thinned = LookLines(data);
-  std::vector<IdentificationProblem> problems;
-  problems.reserve(candidates.size());
+  std::vector<std::unique_ptr<const IdentificationProblem>> problems(candidates.size());
   std::vector<std::pair<size_t, Eigen::VectorXd>> starts;  // (candidate, start point)
   for (size_t i = 0; i < candidates.size(); ++i) {
-    problems.emplace_back(candidates[i].model, thinned, ObjectiveWeightsOf(thinned));
-    if (!from.empty() && from[i] == nullptr) continue;
-    for (Eigen::VectorXd& x0 : StartPoints(candidates[i], problems.back(), from.empty() ? nullptr : from[i]))
+    if (!from.empty() && from[i] == nullptr) continue;  // not looked at: no problem built
+    problems[i] =
+        std::make_unique<const IdentificationProblem>(candidates[i].model, thinned, ObjectiveWeightsOf(thinned));
+    for (Eigen::VectorXd& x0 : StartPoints(candidates[i], *problems[i], from.empty() ? nullptr : from[i]))
       starts.emplace_back(i, std::move(x0));
   }
   if (progress) progress->Start("effects", static_cast<int>(starts.size()) + steps_after);
   std::vector<std::optional<Refit>> ends(starts.size());
   ParallelFor(static_cast<int>(starts.size()), threads, [&](int k) {
     const auto& [i, x0] = starts[static_cast<size_t>(k)];
-    ends[static_cast<size_t>(k)] = LookFrom(problems[i], x0, !from.empty());
+    ends[static_cast<size_t>(k)] = LookFrom(*problems[i], x0, !from.empty());
     if (progress) progress->Step();
   });
   std::vector<Look> looks(candidates.size());

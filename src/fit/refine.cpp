@@ -19,11 +19,7 @@ FitResult RefineFit(const ChainModel& model, const FitData& data, const Eigen::V
   const IdentificationProblem problem(refined, data, weights);
   const std::vector<ParameterInfo> given = ListParameters(model);
   assert(values.size() == static_cast<Eigen::Index>(given.size()));
-  Eigen::VectorXd start = StartValues(problem.parameters());
-  for (size_t i = 0; i < given.size(); ++i) {
-    const int j = FindParameter(problem.parameters(), given[i].name);
-    if (j >= 0) start[j] = values[static_cast<Eigen::Index>(i)];
-  }
+  const Eigen::VectorXd start = ValuesByName(given, values, problem.parameters());
   const internal::LocalResult r = internal::LevenbergMarquardt(
       problem, problem.XOf(start).cwiseMax(problem.LowerX()).cwiseMin(problem.UpperX()), true, options.max_iterations);
   FitResult result;
