@@ -464,9 +464,20 @@ bool GapSignificant(double gap, double reference_chi2, double noise, const Diagn
   return gap > options.gap_fraction * reference_chi2 && gap > OneParameterMargin(noise, options);
 }
 
-// The next effect on top of `current` (the last one added): the best candidate of each kind not
-// yet added, refitted on the model with the effects so far, scored against its held-out misfit.
-// The best significant one, if any.
+// The values of candidate c's new parameters where e (a score of the same kind and place) ended.
+NamedValues NewParameterValues(const EffectScore& e, const EffectCandidate& c) {
+  const std::vector<ParameterInfo> at = ListParameters(e.fitted), to = ListParameters(c.model);
+  const Eigen::VectorXd v = ValuesByName(at, StartValues(at), to);
+  NamedValues set;
+  for (size_t i = 0; i < to.size(); ++i)
+    if (std::ranges::count(c.new_parameters, to[i].name) > 0)
+      set.emplace_back(to[i].name, v[static_cast<Eigen::Index>(i)]);
+  return set;
+}
+
+// The next effect on top of `current` (the last one added): the candidates of the kinds not yet
+// added looked at again on the model with the effects so far, the lowest looks refitted and scored
+// against its held-out misfit. The best significant one, if any.
 std::optional<EffectScore> NextEffect(const std::vector<EffectScore>& candidates, const std::vector<EffectScore>& added,
                                       const Baseline& base, const FitData& data, const ModalEstimate& estimate,
                                       const DiagnosisOptions& options) {
@@ -484,18 +495,31 @@ std::optional<EffectScore> NextEffect(const std::vector<EffectScore>& candidates
   auto taken = [&](EffectKind k) {
     return std::any_of(added.begin(), added.end(), [&](const EffectScore& e) { return e.kind == k; });
   };
-  std::vector<const EffectScore*> tries;  // candidates are best first: the first of each kind
-  for (const EffectScore& e : candidates)
-    if (static_cast<int>(tries.size()) < options.second_candidates && e.ok && !taken(e.kind) &&
-        std::none_of(tries.begin(), tries.end(), [&](const EffectScore* t) { return t->kind == e.kind; }))
-      tries.push_back(&e);
-  std::vector<EffectCandidate> made;
-  for (const EffectScore* e : tries) {
-    EffectCandidate c;
-    if (e->kind == EffectKind::kFoundation ? MakeFoundation(current.fitted, hints, e->mounts, &c)
-                                           : MakeEffect(current.fitted, hints, e->kind, e->location, &c))
-      made.push_back(std::move(c));
+  // Each kind's first (candidates are best first) looked at from all its start sets, as in the
+  // first round; every other place of a kind not yet added from where its first look ended: the
+  // effects added so far may have hidden it there (a coupling under a tool mode removed 0.1 % of
+  // the base gap, the 60th of 69), and one start from there is a tenth of a full look.
+  std::vector<const EffectScore*> firsts, others;
+  for (const EffectScore& e : candidates) {
+    if (!e.ok || taken(e.kind)) continue;
+    const bool first =
+        std::none_of(firsts.begin(), firsts.end(), [&](const EffectScore* t) { return t->kind == e.kind; });
+    if (!first)
+      others.push_back(&e);
+    else if (static_cast<int>(firsts.size()) < options.second_candidates)
+      firsts.push_back(&e);
   }
+  std::vector<EffectCandidate> made;
+  auto make = [&](const EffectScore& e, bool from_its_look) {
+    EffectCandidate c;
+    if (!(e.kind == EffectKind::kFoundation ? MakeFoundation(current.fitted, hints, e.mounts, &c)
+                                            : MakeEffect(current.fitted, hints, e.kind, e.location, &c)))
+      return;
+    if (from_its_look) c.start_sets = {NewParameterValues(e, c)};
+    made.push_back(std::move(c));
+  };
+  for (const EffectScore* e : firsts) make(*e, false);
+  for (const EffectScore* e : others) make(*e, true);
   std::vector<EffectScore> next = ScoreCandidates(made, current.fitted, data, estimate, gap, current.heldout, noise,
                                                   Survival{3, false}, options, nullptr);
   for (EffectScore& s : next) {  // reductions are of the base gap, as the first effect's

@@ -149,6 +149,39 @@ TEST(TwoEffects, ASmallOneUnderALargeOneIsFoundOnWhatTheLargeOneLeaves) {
   EXPECT_GE(d.added.back().reduction, 0.95);
 }
 
+// A tool of 57.9 kg on one lateral spring along 1.3 degrees (76 Hz) and a coupling of beta and
+// zeta (-0.125), on a machine whose joints are off the model's (eval11's trial 23). Against the
+// base fit, the tool mode hides the coupling: beta-zeta removed 0.1 % of the gap there, the 60th
+// of 69 candidates, and the next round, which tried only each kind's best place of the first
+// (alpha-gamma), added a foundation and a missing mass instead. Every place is looked at again on
+// what the tool mode leaves.
+TEST(TwoEffects, ACouplingHiddenByAToolModeIsFoundAtItsPlaceInTheNextRound) {
+  nlohmann::json j = ReferenceWithJoints(
+      {{{3.0992e11, 5.973e7}, {6.8831e9, 2.8698e6}, {5.5134e8, 1.188e5}, {6.0794e8, 3.1107e5}, {1.0125e9, 1.1479e5}}});
+  j["couplings"] = {{{"coefficient", {{"value", -0.1251}}}, {"dofs", {"beta", "zeta"}}}};
+  const double pi = 3.14159265358979323846, azimuth = 1.27 * pi / 180, m = 57.9;
+  j["bodies"].push_back({{"name", "tool"},
+                         {"carried_by", "spindle"},
+                         {"mass", m},
+                         {"cog", {2.12, 0.34, 2.70}},
+                         {"inertia", {{"xx", 0}, {"yy", 0}, {"zz", 0}, {"xy", 0}, {"xz", 0}, {"yz", 0}}}});
+  j["dofs"].push_back({{"name", "tool_spring"},
+                       {"kind", "translation"},
+                       {"axis", {std::cos(azimuth), std::sin(azimuth), 0.0}},
+                       {"moves", "tool"},
+                       {"stiffness", {{"start", 1.3219e7}, {"lower", 1.3219e5}, {"upper", 1.3219e9}}},
+                       {"damping", {{"start", 3157.1}, {"lower", 31.571}, {"upper", 3.1571e5}}}});
+  const Diagnosis d = DiagnoseTestOf(j, "tool_and_coupling.json", 178930406);
+  ASSERT_EQ(d.verdict, Verdict::kEffect) << VerdictSentence(d);
+  ASSERT_GE(d.added.size(), 2u) << VerdictSentence(d);
+  EXPECT_STREQ(EffectName(d.added[0].kind), "tool_mode");
+  EXPECT_STREQ(EffectName(d.added[1].kind), "joint_coupling") << VerdictSentence(d);
+  EXPECT_EQ(d.added[1].location, "beta-zeta");
+  for (const ParameterEstimate& p : d.added[1].size)
+    if (p.name == "kc_beta_zeta") EXPECT_NEAR(p.value, -0.1251, 0.2 * 0.1251);
+  EXPECT_GE(d.added.back().reduction, 0.95);
+}
+
 // A small joint coupling (theta-gamma, 0.0464) on a machine whose joints are away from the model's
 // start values, as the blind test draws them (eval6's trial 217, seed 3 of its virtual test). The
 // modal estimate fits these data worse than the base model does (a gap of 0 against it), yet the

@@ -165,9 +165,11 @@ struct DiagnosisOptions {
   /// blows' tilts fitted and the noise floor taken off, the gap is 0.1 % of it on the plain
   /// droop_rein data (6.6 % without either), 0.6 % on the gravity_stiffness set.
   double gap_fraction = 0.1;
-  /// After an effect is added, the best candidate of each other kind (this many kinds, best first;
-  /// all by default: an effect masked by the first can rank low before it is added) is refitted
-  /// on top of it; the best significant one is added in turn, up to `max_effects`.
+  /// After an effect is added, every candidate of the kinds not yet added is looked at again on top
+  /// of it (the best of each kind, of this many kinds, best first, from all its start sets; the
+  /// others from where their first look ended: an effect masked by the first can rank low before
+  /// it is added), the lowest looks refitted; the best significant one is added in turn, up to
+  /// `max_effects`.
   int second_candidates = kNumEffectKinds;
   int max_effects = 3;
   DisturbanceOptions disturbance;
