@@ -94,6 +94,23 @@ Diagnosis DiagnoseTestOf(const nlohmann::json& truth, const char* name, int seed
                              DiagnosisOptions{}, nullptr);
 }
 
+// A tool of mass m (kg) at P on one lateral spring of stiffness k and damping b along azimuth_deg
+// from x, added to the machine's description.
+void AddToolAtP(nlohmann::json* j, double m, double azimuth_deg, double k, double b) {
+  const double azimuth = azimuth_deg * 3.14159265358979323846 / 180;
+  (*j)["bodies"].push_back({{"name", "tool"},
+                            {"carried_by", "spindle"},
+                            {"mass", m},
+                            {"cog", {2.12, 0.34, 2.70}},
+                            {"inertia", {{"xx", 0}, {"yy", 0}, {"zz", 0}, {"xy", 0}, {"xz", 0}, {"yz", 0}}}});
+  (*j)["dofs"].push_back({{"name", "tool_spring"},
+                          {"kind", "translation"},
+                          {"axis", {std::cos(azimuth), std::sin(azimuth), 0.0}},
+                          {"moves", "tool"},
+                          {"stiffness", {{"start", k}, {"lower", k / 100}, {"upper", k * 100}}},
+                          {"damping", {{"start", b}, {"lower", b / 100}, {"upper", b * 100}}}});
+}
+
 // Two effects at once, made here by editing the machine's own description (not by the candidate
 // library): the saddle 35 % heavier with its centre of gravity moved, and the accelerometer turned
 // by 2.9 degrees about z. The mass dominates the gap; the rotation must be found on top of it.
@@ -126,19 +143,9 @@ TEST(TwoEffects, ASmallOneUnderALargeOneIsFoundOnWhatTheLargeOneLeaves) {
   j["observation"] = {{"sensor_angle_x", {{"value", -0.0195}}},
                       {"sensor_angle_y", {{"value", -0.0139}}},
                       {"sensor_angle_z", {{"value", -0.003}}}};
-  const double pi = 3.14159265358979323846, azimuth = 98.5 * pi / 180, m = 49.5, w = 2 * pi * 283.6;
-  const double k = m * w * w, b = 2 * 0.042 * std::sqrt(k * m);
-  j["bodies"].push_back({{"name", "tool"},
-                         {"carried_by", "spindle"},
-                         {"mass", m},
-                         {"cog", {2.12, 0.34, 2.70}},
-                         {"inertia", {{"xx", 0}, {"yy", 0}, {"zz", 0}, {"xy", 0}, {"xz", 0}, {"yz", 0}}}});
-  j["dofs"].push_back({{"name", "tool_spring"},
-                       {"kind", "translation"},
-                       {"axis", {std::cos(azimuth), std::sin(azimuth), 0.0}},
-                       {"moves", "tool"},
-                       {"stiffness", {{"start", k}, {"lower", k / 100}, {"upper", k * 100}}},
-                       {"damping", {{"start", b}, {"lower", b / 100}, {"upper", b * 100}}}});
+  const double pi = 3.14159265358979323846, m = 49.5, w = 2 * pi * 283.6;
+  const double k = m * w * w;
+  AddToolAtP(&j, m, 98.5, k, 2 * 0.042 * std::sqrt(k * m));
   const Diagnosis d = DiagnoseTestOf(j, "tool_and_sensor.json", 7);
   ASSERT_EQ(d.verdict, Verdict::kEffect) << VerdictSentence(d);
   ASSERT_EQ(d.added.size(), 2u) << VerdictSentence(d);
@@ -159,18 +166,7 @@ TEST(TwoEffects, ACouplingHiddenByAToolModeIsFoundAtItsPlaceInTheNextRound) {
   nlohmann::json j = ReferenceWithJoints(
       {{{3.0992e11, 5.973e7}, {6.8831e9, 2.8698e6}, {5.5134e8, 1.188e5}, {6.0794e8, 3.1107e5}, {1.0125e9, 1.1479e5}}});
   j["couplings"] = {{{"coefficient", {{"value", -0.1251}}}, {"dofs", {"beta", "zeta"}}}};
-  const double pi = 3.14159265358979323846, azimuth = 1.27 * pi / 180, m = 57.9;
-  j["bodies"].push_back({{"name", "tool"},
-                         {"carried_by", "spindle"},
-                         {"mass", m},
-                         {"cog", {2.12, 0.34, 2.70}},
-                         {"inertia", {{"xx", 0}, {"yy", 0}, {"zz", 0}, {"xy", 0}, {"xz", 0}, {"yz", 0}}}});
-  j["dofs"].push_back({{"name", "tool_spring"},
-                       {"kind", "translation"},
-                       {"axis", {std::cos(azimuth), std::sin(azimuth), 0.0}},
-                       {"moves", "tool"},
-                       {"stiffness", {{"start", 1.3219e7}, {"lower", 1.3219e5}, {"upper", 1.3219e9}}},
-                       {"damping", {{"start", 3157.1}, {"lower", 31.571}, {"upper", 3.1571e5}}}});
+  AddToolAtP(&j, 57.9, 1.27, 1.3219e7, 3157.1);
   const Diagnosis d = DiagnoseTestOf(j, "tool_and_coupling.json", 178930406);
   ASSERT_EQ(d.verdict, Verdict::kEffect) << VerdictSentence(d);
   ASSERT_GE(d.added.size(), 2u) << VerdictSentence(d);
