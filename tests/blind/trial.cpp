@@ -178,8 +178,9 @@ std::uint64_t SeedBase(const std::string& set) {
   if (set == "eval9") return 83000001;   // eval8's misses have been looked at
   if (set == "eval10") return 71000001;  // eval9's misses have been looked at
   if (set == "eval11") return 44000001;
-  if (set == "eval12") return 59000001;  // a fresh evaluation set: eval11's trials have been looked at
-  throw std::invalid_argument("--set " + set + ": expected dev, eval, eval2, ..., eval11 or eval12");
+  if (set == "eval12") return 59000001;
+  if (set == "eval13") return 38000001;  // a fresh evaluation set: eval12's trials have been looked at
+  throw std::invalid_argument("--set " + set + ": expected dev, eval, eval2, ..., eval12 or eval13");
 }
 
 int RunCommand(const std::vector<std::string>& args, const std::string& stdout_path, const std::string& stderr_path) {
