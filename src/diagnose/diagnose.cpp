@@ -466,12 +466,11 @@ bool GapSignificant(double gap, double reference_chi2, double noise, const Diagn
 
 // The values of candidate c's new parameters where e (a score of the same kind and place) ended.
 NamedValues NewParameterValues(const EffectScore& e, const EffectCandidate& c) {
-  const std::vector<ParameterInfo> at = ListParameters(e.fitted), to = ListParameters(c.model);
-  const Eigen::VectorXd v = ValuesByName(at, StartValues(at), to);
+  const std::vector<ParameterInfo> at = ListParameters(e.fitted);
+  const Eigen::VectorXd v = StartValues(at);
   NamedValues set;
-  for (size_t i = 0; i < to.size(); ++i)
-    if (std::ranges::count(c.new_parameters, to[i].name) > 0)
-      set.emplace_back(to[i].name, v[static_cast<Eigen::Index>(i)]);
+  for (const std::string& name : c.new_parameters)
+    if (const int i = FindParameter(at, name); i >= 0) set.emplace_back(name, v[i]);
   return set;
 }
 

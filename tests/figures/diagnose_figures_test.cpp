@@ -4,6 +4,7 @@
 // README) and the plain machine get "none".
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <map>
@@ -173,8 +174,9 @@ TEST(TwoEffects, ACouplingHiddenByAToolModeIsFoundAtItsPlaceInTheNextRound) {
   EXPECT_STREQ(EffectName(d.added[0].kind), "tool_mode");
   EXPECT_STREQ(EffectName(d.added[1].kind), "joint_coupling") << VerdictSentence(d);
   EXPECT_EQ(d.added[1].location, "beta-zeta");
-  for (const ParameterEstimate& p : d.added[1].size)
-    if (p.name == "kc_beta_zeta") EXPECT_NEAR(p.value, -0.1251, 0.2 * 0.1251);
+  const auto coupling = std::ranges::find(d.added[1].size, "kc_beta_zeta", &ParameterEstimate::name);
+  ASSERT_NE(coupling, d.added[1].size.end()) << "the coupling's size is reported";
+  EXPECT_NEAR(coupling->value, -0.1251, 0.2 * 0.1251);
   EXPECT_GE(d.added.back().reduction, 0.95);
 }
 
