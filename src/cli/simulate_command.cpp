@@ -45,6 +45,10 @@ class SimulateCommand : public Command {
         ->capture_default_str();
     app.add_option("--peak-force", options_.peak_force_n, "Nominal peak force [N]")->capture_default_str();
     app.add_option("--pulse", options_.pulse_duration_s, "Nominal half-sine duration [s]")->capture_default_str();
+    app.add_option("--force-window", force_window_,
+                   "Force window: flat from PRE_S before to POST_S after the trigger [s] (default 0.01,0.0324)")
+        ->delimiter(',')
+        ->expected(2);
     exp_tau_option_ =
         app.add_option("--exp-tau", options_.exp_window_tau_s, "Exponential window time constant [s] (0: none)")
             ->capture_default_str();
@@ -81,6 +85,8 @@ class SimulateCommand : public Command {
     if (band_.size() == 2) options_.hysteresis.band_lo_hz = band_[0], options_.hysteresis.band_hi_hz = band_[1];
     if (std::string e = options_.hysteresis.Validate(); !e.empty()) throw InputError("", 0, "--hysteresis-*", e);
     ReadDisturbance();
+    if (force_window_.size() == 2)
+      options_.force_window_pre_s = force_window_[0], options_.force_window_post_s = force_window_[1];
     const Mbk mbk = CheckedStartMbk(model, model_path_);
     nlohmann::json summary{{"model", model_path_}, {"output", output_}};
     const bool force_history = !force_path_.empty();
@@ -196,7 +202,7 @@ class SimulateCommand : public Command {
 
   std::string model_path_, output_, force_path_;
   std::vector<std::string> impacts_;
-  std::vector<double> band_, forced_, double_hit_;
+  std::vector<double> band_, forced_, double_hit_, force_window_;
   std::vector<std::string> clip_;
   double noise_scale_ = 1.0;
   std::optional<double> accel_noise_, force_noise_;

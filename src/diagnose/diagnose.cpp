@@ -704,14 +704,39 @@ Diagnosis DiagnoseMeasurement(const ChainModel& model, const FrfData& measured, 
   // them, else their distorted peaks move the measured modes the fit pairs with (and the reference
   // the gap is measured from), and the base fit's misfit then reads as a structural effect. The
   // search is made again with those modes (their neighbourhoods are not searched for lines).
+  FrfData linear = measured;  // what the modes are estimated from
   if (const std::vector<std::string> spoilt = SpoiltChannels(disturbances); !spoilt.empty()) {
-    FrfData linear = measured;
     std::erase_if(linear.channels, [&](const FrfChannel& c) { return std::ranges::count(spoilt, c.name) > 0; });
     data.modes.clear();
     estimate = EstimateAndAttachModes(linear, &data, progress, options.threads);
     disturbances = FindDisturbances(data, options.disturbance, whole);
   }
+  // A rebound the force window cut off ripples every FRF of its blow: divided out, and everything
+  // above made again from the FRFs without it (the modal estimate takes a ripple near a mode into
+  // that mode's residue).
+  const EstimateWithout estimate_without = [&](const std::vector<Disturbance>& hits) {
+    FitData scratch = data;
+    scratch.modes.clear();
+    return EstimateAndAttachModes(WithoutRipples(linear, hits), &scratch, nullptr, options.threads);
+  };
+  const std::vector<Disturbance> hits =
+      FindCutDoubleHits(data, estimate, estimate_without, disturbances, options.disturbance);
+  std::optional<FitData> rippled;
+  if (!hits.empty()) {
+    rippled = data;
+    FitData undone =
+        ValueOrThrow(PrepareFitData(WithoutRipples(measured, hits), model, data_options, &diagnostics), diagnostics);
+    linear = WithoutRipples(linear, hits);
+    estimate = EstimateAndAttachModes(linear, &undone, progress, options.threads);
+    data = std::move(undone);
+    disturbances = FindDisturbances(data, options.disturbance, whole);
+    disturbances.insert(disturbances.end(), hits.begin(), hits.end());
+  }
   Diagnosis d = Diagnose(model, data, estimate, std::move(disturbances), options, progress);
+  // Whether the ripple moves the fit: the base fit finished on the FRFs with it.
+  if (rippled && d.base.ok())
+    d.disturbance_fit_shift =
+        std::max(d.disturbance_fit_shift, FitShift(d.base, Undisturbed(*rippled, d.disturbances)));
   if (data_out) *data_out = std::move(data);
   if (estimate_out) *estimate_out = std::move(estimate);
   return d;

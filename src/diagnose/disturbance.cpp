@@ -375,7 +375,211 @@ std::optional<Disturbance> FindClipping(const FitData& d, const DisturbanceOptio
   return clip;
 }
 
+// The lines of `d` outside the bands of the disturbances found so far.
+std::vector<bool> OutsideBands(const FitData& d, const std::vector<Disturbance>& found) {
+  std::vector<bool> outside(static_cast<size_t>(d.num_lines()), true);
+  for (int l = 0; l < d.num_lines(); ++l)
+    for (const Disturbance& z : found)
+      for (const auto& [lo, hi] : z.bands_hz)
+        if (d.f_hz[l] >= lo && d.f_hz[l] <= hi) outside[static_cast<size_t>(l)] = false;
+  return outside;
+}
+
+// One excitation direction's residuals against the modal estimate, weighted for the ripple's
+// least-squares fit: for H = ref (1 + a exp(-i w tau)) + noise of standard deviation sigma, the
+// estimate of a at tau is A(tau) / W with A(tau) = sum z exp(+i w tau), z = conj(ref) (H - ref) /
+// sigma^2, W = sum |ref|^2 / sigma^2, and it removes |A|^2 / W of the chi^2.
+struct RippleResiduals {
+  std::vector<int> line;                // per residual: its line,
+  std::vector<int> channel;             // its channel (index into names),
+  std::vector<std::complex<double>> z;  // and its z
+  std::vector<double> w;
+  std::vector<std::string> names;
+};
+
+RippleResiduals RippleResidualsOf(const FitData& d, const ModalEstimate& estimate, int excitation,
+                                  const std::vector<bool>& outside) {
+  RippleResiduals r;
+  for (const FitChannel& ch : d.channels) {
+    if (ch.excitation != excitation) continue;
+    const auto it = std::find(estimate.channel_names.begin(), estimate.channel_names.end(), ch.name);
+    if (it == estimate.channel_names.end()) continue;
+    const Eigen::VectorXcd ref = estimate.Synthesise(static_cast<int>(it - estimate.channel_names.begin()), d.omega);
+    const int c = static_cast<int>(r.names.size());
+    r.names.push_back(ch.name);
+    for (int l = 0; l < d.num_lines(); ++l) {
+      if (!outside[static_cast<size_t>(l)] || ch.coherence[l] < kMinLevelCoherence || !(ch.sigma[l] > 0)) continue;
+      const double s2 = ch.sigma[l] * ch.sigma[l];
+      const std::complex<double> z = std::conj(ref[l]) * (ch.H[l] - ref[l]) / s2;
+      if (!std::isfinite(z.real()) || !std::isfinite(z.imag())) continue;
+      r.line.push_back(l), r.channel.push_back(c), r.z.push_back(z), r.w.push_back(std::norm(ref[l]) / s2);
+    }
+  }
+  return r;
+}
+
+// A(tau) and W over the residuals that `take` accepts.
+template <typename Take>
+std::pair<std::complex<double>, double> RippleSum(const FitData& d, const RippleResiduals& r, double tau,
+                                                  const Take& take) {
+  std::complex<double> a = 0;
+  double w = 0;
+  for (size_t k = 0; k < r.z.size(); ++k) {
+    if (!take(k)) continue;
+    a += r.z[k] * std::polar(1.0, d.omega[r.line[k]] * tau);
+    w += r.w[k];
+  }
+  return {a, w};
+}
+
+// The lags searched: at least a ripple's period in each half of the band (else the halves cannot
+// both show it), at most a quarter of the record (1 / df) for the second blow to lie in it, in
+// steps of an eighth of the lags' resolution 1 / (f_hi - f_lo).
+struct Lags {
+  double lo = 0, hi = 0, step = 0;
+};
+
+Lags LagsOf(const FitData& d) {
+  const double band = d.f_hz[d.num_lines() - 1] - d.f_hz[0];
+  const double df = (d.f_hz.tail(d.num_lines() - 1) - d.f_hz.head(d.num_lines() - 1)).minCoeff();
+  return {2.0 / band, 0.25 / df, 0.125 / band};
+}
+
+// |A(tau)|^2 / W on the lags from `from` to `to` (the sum over channels per line, one a for all,
+// rotated step by step through the lags).
+std::vector<double> LagPower(const FitData& d, const RippleResiduals& r, double from, double to, double step) {
+  Eigen::VectorXcd Z = Eigen::VectorXcd::Zero(d.num_lines()), turn(d.num_lines()), at(d.num_lines());
+  double W = 0;
+  for (size_t k = 0; k < r.z.size(); ++k) Z[r.line[k]] += r.z[k], W += r.w[k];
+  for (int l = 0; l < d.num_lines(); ++l)
+    turn[l] = std::polar(1.0, d.omega[l] * step), at[l] = std::polar(1.0, d.omega[l] * from);
+  std::vector<double> power;
+  for (double tau = from; tau <= to; tau += step) {
+    power.push_back(std::norm(Z.dot(at.conjugate())) / W);  // dot conjugates its first argument
+    at = at.cwiseProduct(turn);
+  }
+  return power;
+}
+
+// The lag of the largest power, between grid points (the parabola's vertex through its neighbours).
+double PeakLag(const std::vector<double>& power, double from, double step) {
+  const auto peak = static_cast<int>(std::max_element(power.begin(), power.end()) - power.begin());
+  double tau = from + peak * step;
+  if (peak > 0 && peak + 1 < static_cast<int>(power.size())) {
+    const double a = power[static_cast<size_t>(peak - 1)], b = power[static_cast<size_t>(peak)],
+                 c = power[static_cast<size_t>(peak + 1)];
+    if (a - 2 * b + c < 0) tau += std::clamp(0.5 * (a - c) / (a - 2 * b + c), -0.5, 0.5) * step;
+  }
+  return tau;
+}
+
+// The noise of the lags' spectrum: its median over ln 2 (the mean of the exponential variate that
+// |A|^2 / W is for noise alone).
+double LagNoise(std::vector<double> power) {
+  if (power.empty()) return 0;
+  std::nth_element(power.begin(), power.begin() + static_cast<std::ptrdiff_t>(power.size() / 2), power.end());
+  return power[power.size() / 2] / std::log(2.0);
+}
+
+Disturbance DoubleHit(int excitation, double tau, std::complex<double> ripple, const RippleResiduals& r,
+                      double evidence) {
+  Disturbance hit;
+  hit.kind = DisturbanceKind::kDoubleHit;
+  hit.delay_s = tau;
+  hit.f_hz = 1.0 / tau;
+  hit.ripple = ripple;
+  hit.excitation = excitation;
+  hit.channels = r.names;
+  hit.excess = std::abs(ripple);
+  hit.evidence = evidence;
+  return hit;
+}
+
+// The strongest ripple of one excitation direction, if it stands out of the lags' noise.
+std::optional<Disturbance> RippleCandidate(const FitData& d, const RippleResiduals& r, int excitation,
+                                           const DisturbanceOptions& o) {
+  const Lags lags = LagsOf(d);
+  if (r.z.size() < 2 * kLevelHalfWidth || !(lags.hi > lags.lo)) return std::nullopt;
+  const std::vector<double> power = LagPower(d, r, lags.lo, lags.hi, lags.step);
+  const double noise = LagNoise(power), top = *std::max_element(power.begin(), power.end());
+  if (!(noise > 0) || top < o.ripple_evidence * noise) return std::nullopt;
+  const double tau = PeakLag(power, lags.lo, lags.step);
+  const auto [A, W] = RippleSum(d, r, tau, [](size_t) { return true; });
+  return DoubleHit(excitation, tau, A / W, r, top / noise);
+}
+
+// The ripple of the data as measured against an estimate made without it, at its lag (sought
+// again within two resolutions of it), if it still stands out; and whether it is the same in both
+// halves of the band. (Not per channel: a cross channel's ripple is that blow's share of its
+// response, which the blow's scatter off its nominal direction changes far more than the driving
+// point's; the driving-point channels, whose ripple is the blow's share of the force, hold most
+// of the evidence.)
+std::optional<Disturbance> RippleAgainst(const FitData& d, const RippleResiduals& r, const Disturbance& prior,
+                                         const DisturbanceOptions& o) {
+  const Lags lags = LagsOf(d);
+  if (r.z.size() < 2 * kLevelHalfWidth || !(lags.hi > lags.lo)) return std::nullopt;
+  const double noise = LagNoise(LagPower(d, r, lags.lo, lags.hi, 4 * lags.step));
+  const double from = std::max(lags.lo, prior.delay_s - 16 * lags.step);
+  const std::vector<double> power = LagPower(d, r, from, std::min(lags.hi, prior.delay_s + 16 * lags.step), lags.step);
+  if (power.empty() || !(noise > 0)) return std::nullopt;
+  const double top = *std::max_element(power.begin(), power.end());
+  if (top < o.ripple_evidence * noise) return std::nullopt;
+  const double tau = PeakLag(power, from, lags.step);
+  const auto [A, W] = RippleSum(d, r, tau, [](size_t) { return true; });
+  Disturbance hit = DoubleHit(prior.excitation, tau, A / W, r, top / noise);
+  const double mid = 0.5 * (d.f_hz[0] + d.f_hz[d.num_lines() - 1]);
+  std::complex<double> half[2];
+  for (int h = 0; h < 2; ++h) {
+    const auto [a, w] = RippleSum(d, r, tau, [&](size_t k) { return (d.f_hz[r.line[k]] >= mid) == (h == 1); });
+    if (!(w > 0) || std::norm(a) / w < o.ripple_half_evidence * noise) return hit;
+    half[h] = a / w;
+  }
+  if (std::abs(half[0] - half[1]) > o.ripple_agreement * std::abs(hit.ripple)) return hit;
+  hit.consistent = true;
+  return hit;
+}
+
 }  // namespace
+
+std::vector<Disturbance> FindCutDoubleHits(const FitData& data, const ModalEstimate& estimate,
+                                           const EstimateWithout& estimate_without,
+                                           const std::vector<Disturbance>& found, const DisturbanceOptions& o) {
+  std::vector<Disturbance> hits;
+  if (!estimate.ok() || data.num_lines() < 2 * kLevelHalfWidth + 1 || !HasCoherence(data)) return hits;
+  const std::vector<bool> outside = OutsideBands(data, found);
+  for (int b = 0; b < 3; ++b)
+    if (std::optional<Disturbance> hit = RippleCandidate(data, RippleResidualsOf(data, estimate, b, outside), b, o))
+      hits.push_back(std::move(*hit));
+  // The modal estimate takes a ripple near a mode into that mode's residue: the ripple is divided
+  // out, the modes estimated again, and the ripple of the data as measured sought against them,
+  // until it settles (each round leaves of the ripple what the residues took of it: a fifth at first on
+  // the simulated rebounds of tests/diagnose, under 1 % after three).
+  for (int round = 0; round < o.ripple_rounds && !hits.empty(); ++round) {
+    const ModalEstimate without = estimate_without(hits);
+    if (!without.ok()) return {};
+    std::vector<Disturbance> next;
+    for (const Disturbance& prior : hits)
+      if (std::optional<Disturbance> hit =
+              RippleAgainst(data, RippleResidualsOf(data, without, prior.excitation, outside), prior, o))
+        next.push_back(std::move(*hit));
+    hits = std::move(next);
+  }
+  std::erase_if(hits, [](const Disturbance& h) { return !h.consistent; });
+  return hits;
+}
+
+FrfData WithoutRipples(const FrfData& data, const std::vector<Disturbance>& disturbances) {
+  FrfData out = data;
+  for (const Disturbance& z : disturbances) {
+    if (z.kind != DisturbanceKind::kDoubleHit || z.excitation < 0 || z.excitation > 2) continue;
+    for (FrfChannel& ch : out.channels) {
+      if (ch.excitation != "xyz"[z.excitation]) continue;
+      for (int l = 0; l < out.num_lines(); ++l)
+        ch.values[l] /= 1.0 + z.ripple * std::polar(1.0, -2 * std::numbers::pi * out.freq_hz[l] * z.delay_s);
+    }
+  }
+  return out;
+}
 
 std::vector<std::string> SpoiltChannels(const std::vector<Disturbance>& disturbances) {
   std::vector<std::string> names;
@@ -405,6 +609,7 @@ const char* ToString(DisturbanceKind k) {
   switch (k) {
     case DisturbanceKind::kForcedLine: return "forced_line";
     case DisturbanceKind::kClipping: return "clipping";
+    case DisturbanceKind::kDoubleHit: return "double_hit";
   }
   return "?";
 }

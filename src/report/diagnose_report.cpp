@@ -100,12 +100,19 @@ std::string GapText(const GapBreakdown& g, int max_bands) {
 
 nlohmann::json DisturbancesJson(const Diagnosis& d) {
   nlohmann::json out = nlohmann::json::array();
-  for (const Disturbance& z : d.disturbances)
-    out.push_back({{"kind", ToString(z.kind)},
-                   {"f_hz", z.f_hz},
-                   {"harmonics_hz", z.harmonics_hz},
-                   {"channels", z.channels},
-                   {"excess", z.excess}});
+  for (const Disturbance& z : d.disturbances) {
+    nlohmann::json j{{"kind", ToString(z.kind)},
+                     {"f_hz", z.f_hz},
+                     {"harmonics_hz", z.harmonics_hz},
+                     {"channels", z.channels},
+                     {"excess", z.excess}};
+    if (z.kind == DisturbanceKind::kDoubleHit) {
+      j["delay_s"] = z.delay_s;
+      j["ripple"] = {z.ripple.real(), z.ripple.imag()};
+      j["excitation"] = std::string(1, "xyz"[z.excitation]);
+    }
+    out.push_back(std::move(j));
+  }
   return out;
 }
 
@@ -127,6 +134,9 @@ std::string ChannelList(const Disturbance& z) {
 // has no frequency).
 std::string DisturbanceSummary(const Disturbance& z) {
   if (z.kind == DisturbanceKind::kClipping) return fmt::format("{} in {}", ToString(z.kind), ChannelList(z));
+  if (z.kind == DisturbanceKind::kDoubleHit)
+    return fmt::format("{} along {}, the second blow {:.1f} ms after the first", ToString(z.kind), "xyz"[z.excitation],
+                       1e3 * z.delay_s);
   return fmt::format("{} at {:.1f} Hz{}", ToString(z.kind), z.f_hz, HarmonicsText(z));
 }
 
@@ -134,6 +144,10 @@ std::string DisturbanceSummary(const Disturbance& z) {
 std::string DisturbanceEvidence(const Disturbance& z) {
   if (z.kind == DisturbanceKind::kClipping)
     return fmt::format("not linear in the force (its measure {:.3g})", z.excess);
+  if (z.kind == DisturbanceKind::kDoubleHit)
+    return fmt::format(
+        "the force window cut it off: a ripple of {:.1f} % every {:.1f} Hz in {}, divided out of them before the fit",
+        100 * z.excess, z.f_hz, ChannelList(z));
   return fmt::format("incoherent power {:.3g} times its surroundings in {}", z.excess, ChannelList(z));
 }
 
@@ -145,10 +159,13 @@ std::string DisturbanceText(const Diagnosis& d) {
       "fit)\n";
   for (const Disturbance& z : d.disturbances)
     o += fmt::format("  {}: {}\n", DisturbanceSummary(z), DisturbanceEvidence(z));
+  const bool ripple = std::any_of(d.disturbances.begin(), d.disturbances.end(),
+                                  [](const Disturbance& z) { return z.kind == DisturbanceKind::kDoubleHit; });
   o += fmt::format(
-      "  with those lines fitted too, the parameters move by at most {:.2f} of their 95 % half-intervals: "
+      "  with those lines fitted too{}, the parameters move by at most {:.2f} of their 95 % half-intervals: "
       "the fit is {}\n\n",
-      d.disturbance_fit_shift, d.disturbance_fit_shift < 1 ? "not affected" : "affected");
+      ripple ? " and the ripple left in" : "", d.disturbance_fit_shift,
+      d.disturbance_fit_shift < 1 ? "not affected" : "affected");
   return o;
 }
 

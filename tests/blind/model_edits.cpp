@@ -21,6 +21,8 @@ constexpr double kPi = 3.14159265358979323846;
 constexpr double kMeanFrequencyHz = 68.35;   ///< f_g of models/README.md
 constexpr double kMeanDampingRatio = 0.054;  ///< zeta_m of models/README.md
 constexpr double kMaxObliqueDeg = 30.0;
+constexpr double kForceWindowOpenS = 0.010;   ///< `identify simulate`'s default: 10 ms before the trigger
+constexpr double kForceWindowTaperS = 0.004;  ///< and its taper beyond each edge
 
 double Uniform(std::mt19937_64* rng, double lo, double hi) { return std::uniform_real_distribution<>(lo, hi)(*rng); }
 double LogUniform(std::mt19937_64* rng, double lo, double hi) {
@@ -338,8 +340,17 @@ std::vector<std::string> SimulateOptions(const std::string& cls, std::mt19937_64
   if (cls == "double_hit") {
     const int avg = Pick(rng, 5);
     const double delay = Uniform(rng, 0.004, 0.03), ratio = LogUniform(rng, 0.05, 0.5);
-    *truth = {{"kind", cls}, {"average", avg}, {"delay_s", delay}, {"ratio", ratio}};
-    return {"--double-hit", fmt::format("{},{},{}", avg, num(delay), num(ratio))};
+    // The analyser's force window closes where its user set it, before or after the rebound: a
+    // second blow it keeps leaves H1 unbiased, one it cuts off ripples the FRFs.
+    const double close = Uniform(rng, 0.004, 0.04);
+    *truth = {{"kind", cls},
+              {"average", avg},
+              {"delay_s", delay},
+              {"ratio", ratio},
+              {"force_window_close_s", close},
+              {"second_blow_cut", delay > close + kForceWindowTaperS}};
+    return {"--double-hit", fmt::format("{},{},{}", avg, num(delay), num(ratio)), "--force-window",
+            fmt::format("{},{}", num(kForceWindowOpenS), num(close))};
   }
   if (cls == "clipping") {
     const std::string axis(1, "xyz"[Pick(rng, 3)]);

@@ -66,6 +66,10 @@ TEST(SimulateCommand, BadForceFileAndOptionsExitTwo) {
   r = RunIdentify({"simulate", model, "-o", Temp("frf.csv"), "--impacts", "x,q"});
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.err.find("impacts[1] = 'q' violates impacts in {x, y, z}"), std::string::npos) << r.err;
+  // A force window closing before the pulse has ended.
+  r = RunIdentify({"simulate", model, "-o", Temp("frf.csv"), "--force-window", "0.01,0.001", "--json"});
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.out.find("force_window_post_s"), std::string::npos) << r.out;
 }
 
 }  // namespace
@@ -98,6 +102,15 @@ TEST(SimulateCommand, HammerTestWritesTheLibrarysDataAsFrfCsv) {
     EXPECT_EQ(read->channels[static_cast<size_t>(c)].values, direct.channels[static_cast<size_t>(c)].values);
     EXPECT_EQ(read->channels[static_cast<size_t>(c)].coherence, direct.channels[static_cast<size_t>(c)].coherence);
   }
+  // The analyser's force window, as the library's options set it and as the header says.
+  const std::string windowed = Temp("windowed.csv");
+  ASSERT_EQ(RunIdentify({"simulate", model, "-o", windowed, "--seed", "3", "--force-window", "0.005,0.006"}).status, 0);
+  const auto w = ReadFrfCsv(windowed, &d);
+  ASSERT_TRUE(w) << d.ToString();
+  EXPECT_NE(w->HeaderValue("window").find("5 ms before to 6 ms after the trigger"), std::string::npos)
+      << w->HeaderValue("window");
+  o.force_window_pre_s = 0.005, o.force_window_post_s = 0.006;
+  EXPECT_EQ(w->channels[0].values, SimulateHammerTest(LoadChainModelOrThrow(model), o).channels[0].values);
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 // Forced lines found in the data: a vibration uncorrelated with the hammer, put into the virtual
 // hammer test's records (simulate/hammer_test.hpp, TestDisturbance), is found at its frequency with
-// its harmonic and the channels it reaches; the shipped measurements, which have none, show none.
+// its harmonic and the channels it reaches; a rebound the force window cut off, at its delay in the
+// channels of its blow; the shipped measurements, which have none, show none.
 #include "identify/diagnose/disturbance.hpp"
 #include "identify/report/diagnose_report.hpp"
 
@@ -319,6 +320,114 @@ TEST(Disturbance, NoneInTheShippedMeasurements) {
   }
 }
 
+// A test with a rebound `delay` after the blow, `ratio` times it, in impact 2 of each direction,
+// and a force window closing `close` after the trigger; the double hits found in it, and per
+// direction the ripple a cut rebound leaves: H1 = H (1 + a exp(-i w delay)) with a = ratio
+// |F_2|^2 / sum |F_k|^2, the blow's share of the force power (a half-sine of peak P and duration T
+// has |F| about P T below 1 / T).
+struct DoubleHitTest {
+  std::vector<Disturbance> hits;
+  double expected[2] = {0, 0};
+};
+
+DoubleHitTest FoundDoubleHits(double delay, double ratio, double close, std::uint64_t seed) {
+  const ChainModel model = LoadChainModelOrThrow("models/droop_rein.json");
+  HammerTestOptions o;
+  o.seed = seed;
+  o.force_window_post_s = close;
+  if (ratio > 0) {
+    o.disturbance.double_hit_average = 2;
+    o.disturbance.double_hit_delay_s = delay;
+    o.disturbance.double_hit_ratio = ratio;
+  }
+  std::vector<ImpactRecord> records;
+  const FrfData measured = SimulateHammerTest(model, o, &records);
+  DoubleHitTest t;
+  for (int b = 0; b < 2; ++b) {
+    double all = 0, second = 0;
+    for (int k = 0; k < o.averages; ++k) {
+      const ImpactRecord& r = records[static_cast<size_t>(b * o.averages + k)];
+      EXPECT_EQ(r.direction, "xy"[b]);
+      all += std::pow(r.peak_force_n * r.pulse_duration_s, 2);
+      if (k == 2) second = std::pow(r.peak_force_n * r.pulse_duration_s, 2);
+    }
+    t.expected[b] = ratio * second / all;
+  }
+  Diagnostics diagnostics;
+  FitData data = ValueOrThrow(PrepareFitData(measured, model, {}, &diagnostics), diagnostics);
+  const ModalEstimate estimate = EstimateAndAttachModes(measured, &data, nullptr);
+  const EstimateWithout without = [&](const std::vector<Disturbance>& hits) {
+    FitData scratch = data;
+    return EstimateAndAttachModes(WithoutRipples(measured, hits), &scratch, nullptr);
+  };
+  t.hits = FindCutDoubleHits(data, estimate, without);
+  return t;
+}
+
+TEST(Disturbance, AReboundTheForceWindowCutIsFoundAtItsDelayInBothDirections) {
+  for (const double delay : {0.008, 0.024}) {
+    const DoubleHitTest t = FoundDoubleHits(delay, 0.2, 0.004, 5);
+    ASSERT_EQ(t.hits.size(), 2u) << delay;
+    for (int b = 0; b < 2; ++b) {
+      const Disturbance& z = t.hits[static_cast<size_t>(b)];
+      EXPECT_EQ(z.kind, DisturbanceKind::kDoubleHit);
+      EXPECT_EQ(z.excitation, b);
+      EXPECT_NEAR(z.delay_s, delay, 2e-4);
+      EXPECT_NEAR(z.f_hz, 1 / z.delay_s, 1e-12);
+      EXPECT_NEAR(std::abs(z.ripple), t.expected[b], 0.1 * t.expected[b]) << delay;
+      EXPECT_EQ(z.channels.size(), 3u);
+      EXPECT_TRUE(z.bands_hz.empty());  // no line is spoilt: the ripple is divided out
+    }
+  }
+}
+
+// The same rebound inside the force window leaves H1 unbiased: nothing to find in the FRFs.
+TEST(Disturbance, AReboundTheForceWindowKeepsLeavesNoRipple) {
+  EXPECT_TRUE(FoundDoubleHits(0.008, 0.2, 0.0324, 5).hits.empty());
+  EXPECT_TRUE(FoundDoubleHits(0.0, 0.0, 0.004, 5).hits.empty());  // a short window alone
+}
+
+TEST(Disturbance, NoDoubleHitInTheShippedMeasurements) {
+  const ChainModel model = LoadChainModelOrThrow("models/droop_rein.json");
+  for (const char* set : {"droop_rein", "effects/tool_mode", "effects/foundation", "effects/missing_mass",
+                          "effects/extra_rotation", "effects/extra_translation", "effects/joint_coupling",
+                          "effects/hysteretic_damping", "effects/sensor_misalignment", "effects/window_bias",
+                          "effects/gravity_stiffness", "effects/gravity_stiffness_x1000"}) {
+    Diagnostics d;
+    auto read = ReadFrfFile(std::string("measurements/") + set + "/frf.csv", &d);
+    const FrfData measured = ToReceptance(ValueOrThrow(std::move(read), d));
+    FitData data = ValueOrThrow(PrepareFitData(measured, model, {}, &d), d);
+    const ModalEstimate estimate = EstimateAndAttachModes(measured, &data, nullptr);
+    const EstimateWithout without = [&](const std::vector<Disturbance>& hits) {
+      FitData scratch = data;
+      return EstimateAndAttachModes(WithoutRipples(measured, hits), &scratch, nullptr);
+    };
+    const std::vector<Disturbance> hits = FindCutDoubleHits(data, estimate, without);
+    EXPECT_TRUE(hits.empty()) << set << ": " << (hits.empty() ? 0.0 : hits[0].delay_s) << " s";
+  }
+}
+
+// Dividing out the ripple a double hit leaves undoes it exactly, on the channels of its blow only.
+TEST(Disturbance, WithoutRipplesUndoesTheRippleOfItsDirection) {
+  FrfData data;
+  data.freq_hz = Eigen::VectorXd::LinSpaced(50, 1.0, 50.0);
+  for (const char* name : {"Hxx", "Hxy"}) {
+    FrfChannel ch;
+    ch.name = name, ch.response = 'x', ch.excitation = name[2];
+    ch.values = Eigen::VectorXcd::Constant(50, {2.0, -1.0});
+    data.channels.push_back(ch);
+  }
+  Disturbance z;
+  z.kind = DisturbanceKind::kDoubleHit;
+  z.excitation = 0, z.delay_s = 0.013, z.ripple = {0.04, -0.01};
+  FrfData rippled = data;
+  for (int l = 0; l < 50; ++l)
+    rippled.channels[0].values[l] *= 1.0 + z.ripple * std::polar(1.0, -2 * std::numbers::pi * data.freq_hz[l] * 0.013);
+  const FrfData undone = WithoutRipples(rippled, {z});
+  EXPECT_LT((undone.channels[0].values - data.channels[0].values).cwiseAbs().maxCoeff(), 1e-14);
+  EXPECT_EQ(undone.channels[1].values, data.channels[1].values);
+}
+
 TEST(Disturbance, TheLinesSetAsideAreThoseAroundTheLineAndItsHarmonics) {
   FitData data;
   data.f_hz = Eigen::VectorXd::LinSpaced(100, 1.0, 100.0);
@@ -329,22 +438,27 @@ TEST(Disturbance, TheLinesSetAsideAreThoseAroundTheLineAndItsHarmonics) {
   for (int l : kept) EXPECT_FALSE((data.f_hz[l] >= 10 && data.f_hz[l] <= 12) || data.f_hz[l] == 21.0);
 }
 
+// The JSON of a diagnosis of a test disturbed by z alone.
+nlohmann::json JsonOfDisturbed(const Disturbance& z, double fit_shift, Diagnosis* d) {
+  d->verdict = Verdict::kDisturbance;
+  d->disturbances = {z};
+  d->disturbance_fit_shift = fit_shift;
+  const ChainModel model = LoadChainModelOrThrow("models/droop_rein.json");
+  const FrfData measured;
+  const FitData data;
+  const DiagnoseRun run{"m.json", "frf.csv", "identify diagnose", &model, &measured, &data, nullptr, d};
+  return DiagnosisJson(run);
+}
+
 // What a script reads of a disturbed test, and what the user is told.
 TEST(Disturbance, TheVerdictNamesTheLineItsHarmonicsAndChannels) {
-  Diagnosis d;
-  d.verdict = Verdict::kDisturbance;
   Disturbance z;
   z.f_hz = 73.4;
   z.harmonics_hz = {146.8};
   z.channels = {"Hxx", "Hxy"};
   z.excess = 250;
-  d.disturbances = {z};
-  d.disturbance_fit_shift = 0.3;
-  const ChainModel model = LoadChainModelOrThrow("models/droop_rein.json");
-  const FrfData measured;
-  const FitData data;
-  const DiagnoseRun run{"m.json", "frf.csv", "identify diagnose", &model, &measured, &data, nullptr, &d};
-  const nlohmann::json j = DiagnosisJson(run);
+  Diagnosis d;
+  const nlohmann::json j = JsonOfDisturbed(z, 0.3, &d);
   EXPECT_EQ(j["verdict"], "disturbance");
   ASSERT_EQ(j["disturbances"].size(), 1u);
   EXPECT_EQ(j["disturbances"][0]["kind"], "forced_line");
@@ -355,6 +469,24 @@ TEST(Disturbance, TheVerdictNamesTheLineItsHarmonicsAndChannels) {
   const std::string sentence = VerdictSentence(d);
   EXPECT_NE(sentence.find("forced_line at 73.4 Hz (harmonics 146.8 Hz)"), std::string::npos) << sentence;
   EXPECT_NE(sentence.find("not affected"), std::string::npos) << sentence;
+}
+
+// A double hit is told by its blow's direction and delay; scripts read its ripple as well.
+TEST(Disturbance, TheVerdictNamesADoubleHitByItsDirectionAndDelay) {
+  Disturbance z;
+  z.kind = DisturbanceKind::kDoubleHit;
+  z.excitation = 1, z.delay_s = 0.0125, z.f_hz = 80, z.ripple = {0.03, -0.04}, z.excess = 0.05;
+  z.channels = {"Hxy", "Hyy", "Hzy"};
+  Diagnosis d;
+  const nlohmann::json j = JsonOfDisturbed(z, 2.5, &d);
+  ASSERT_EQ(j["disturbances"].size(), 1u);
+  EXPECT_EQ(j["disturbances"][0]["kind"], "double_hit");
+  EXPECT_EQ(j["disturbances"][0]["delay_s"], 0.0125);
+  EXPECT_EQ(j["disturbances"][0]["excitation"], "y");
+  EXPECT_EQ(j["disturbances"][0]["ripple"], nlohmann::json::array({0.03, -0.04}));
+  const std::string sentence = VerdictSentence(d);
+  EXPECT_NE(sentence.find("double_hit along y, the second blow 12.5 ms after the first"), std::string::npos)
+      << sentence;
 }
 
 // A clipped sensor has no frequency: the user is told its channels instead.

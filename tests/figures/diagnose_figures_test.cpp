@@ -308,5 +308,32 @@ TEST(Disturbed, AClippedAxisIsADisturbanceAndNoEffectAppears) {
   EXPECT_TRUE(d.added.empty());
 }
 
+// A rebound 17 ms after the blow (a third of it, in the third impact of each direction) that the
+// force window, closing 6 ms after the trigger, cuts off: a disturbance along x and y at its
+// delay, its ripple divided out, no effect. Left in, the ripple moves the fit.
+TEST(Disturbed, AReboundTheForceWindowCutIsADoubleHitNotAnEffect) {
+  const ChainModel model = LoadChainModelOrThrow("models/droop_rein.json");
+  HammerTestOptions o;
+  o.seed = 12;
+  o.force_window_post_s = 0.006;
+  o.disturbance.double_hit_average = 2;
+  o.disturbance.double_hit_delay_s = 0.017;
+  o.disturbance.double_hit_ratio = 0.3;
+  const Diagnosis d = DiagnoseMeasurement(model, SimulateHammerTest(model, o), {}, DiagnosisOptions{}, nullptr);
+  EXPECT_EQ(d.verdict, Verdict::kDisturbance) << VerdictSentence(d);
+  ASSERT_EQ(d.disturbances.size(), 2u);
+  for (int b = 0; b < 2; ++b) {
+    const Disturbance& z = d.disturbances[static_cast<size_t>(b)];
+    EXPECT_EQ(z.kind, DisturbanceKind::kDoubleHit);
+    EXPECT_EQ(z.excitation, b);
+    EXPECT_NEAR(z.delay_s, 0.017, 2e-4);
+    // H1 = H (1 + a exp(-i w tau)) with a the rebound's share of that impact's force power
+    // weighted over the averages: about 0.3 / 5 (the blows' peaks scatter by 10 %).
+    EXPECT_NEAR(std::abs(z.ripple), 0.3 / o.averages, 0.25 * 0.3 / o.averages);
+  }
+  EXPECT_GT(d.disturbance_fit_shift, 1.0);
+  EXPECT_TRUE(d.added.empty());
+}
+
 }  // namespace
 }  // namespace identify

@@ -21,6 +21,14 @@
 // accelerance transformed back is the record the sensor gave (per unit blow), and a clipped one
 // has several half-cycles cut flat at the same level. Such channels are set aside whole, every
 // channel of the sensor's axis.
+// A double hit (the hammer rebounds) whose second blow the force window cuts off while the
+// response keeps it: that impact's response holds the first blow's response and r times it
+// delayed by tau, its force only the first blow, so the averaged H1 of every channel struck along
+// that direction is H (1 + a exp(-i w tau)), a near r / averages at the driving point: a ripple
+// 1 / tau Hz apart of the same complex size across the band. The measured receptance over the
+// modal estimate's, transformed to lags, peaks at tau; no structure makes the same delayed copy
+// in the lower and the upper half of the band. Once found, the
+// ripple is divided out (FRFs of that direction over 1 + a exp(-i w tau)).
 // (A double hit that the load cell records and the force window keeps leaves H1 unbiased: the
 // FRFs do not show it, and it needs the time records. Its one trace is in the coherence: that
 // average's force spectrum |1 + r exp(-i w tau)|^2 ripples log N by about 2 r / averages
@@ -30,9 +38,12 @@
 // on its fit band): it is not used.)
 #pragma once
 
+#include <complex>
+#include <functional>
 #include <string>
 #include <vector>
 
+#include "identify/estimation/modal_estimation.hpp"
 #include "identify/fit/fit_data.hpp"
 
 namespace identify {
@@ -40,8 +51,9 @@ namespace identify {
 enum class DisturbanceKind {
   kForcedLine,  ///< a periodic vibration uncorrelated with the hammer, at f_hz (and harmonics)
   kClipping,    ///< response channels not linear in the force (an overloaded sensor or amplifier)
+  kDoubleHit,   ///< a second blow in an impact that the force window cut off (a ripple on the FRFs)
 };
-const char* ToString(DisturbanceKind k);  ///< "forced_line", "clipping"
+const char* ToString(DisturbanceKind k);  ///< "forced_line", "clipping", "double_hit"
 
 struct Disturbance {
   DisturbanceKind kind = DisturbanceKind::kForcedLine;
@@ -54,6 +66,14 @@ struct Disturbance {
   /// the count allowed.
   double excess = 0;
   std::vector<std::pair<double, double>> bands_hz;  ///< the lines it spoils, set aside from the fit [Hz]
+  /// Double hit: the second blow's delay after the first [s] (f_hz is the ripple's spacing,
+  /// 1 / delay_s), the ripple a of H (1 + a exp(-i w delay_s)) on the channels struck along
+  /// `excitation` (0 x, 1 y, 2 z), and `excess` is |a|.
+  double delay_s = 0;
+  std::complex<double> ripple = 0;
+  int excitation = -1;
+  double evidence = 0;      ///< double hit: the ripple's power over the lags' noise
+  bool consistent = false;  ///< double hit: the same in both halves of the band and every channel
 };
 
 struct DisturbanceOptions {
@@ -93,6 +113,20 @@ struct DisturbanceOptions {
   /// back to within 7 % of its largest up to six times there (a damping of 1 % allows as many).
   double flat_top_within = 0.07;
   int flat_top_peaks = 7;
+  /// A double hit's ripple counts where it removes this many times the noise of the lags'
+  /// spectrum (its median level over ln 2: the mean of an exponential variate, as |A(tau)|^2 is
+  /// for noise) at its delay: a chance peak of 1e-9 per lag, 1e-6 over the thousand or so the
+  /// search resolves.
+  double ripple_evidence = 20.0;
+  /// And where the lower and the upper half of the band each show it on their own beyond this
+  /// many times that noise, with ripples that agree within this share of the whole band's: the
+  /// same delayed copy across the band, as no structure makes it (a misfit the modal estimate
+  /// leaves at its modes peaks at lags of 1 / (zeta w), in the half of the band that holds them).
+  double ripple_half_evidence = 9.0;
+  double ripple_agreement = 0.5;
+  /// Rounds of dividing the ripple out and estimating the modes again (each leaves of the ripple
+  /// what the estimate's residues took up of it: a fifth at first, under 1 % after three).
+  int ripple_rounds = 3;
 };
 
 /// The forced lines in `data` (needs its coherence; none found without it). `data.modes`, if
@@ -102,6 +136,19 @@ struct DisturbanceOptions {
 /// searched for forced lines; else `data`'s.
 std::vector<Disturbance> FindDisturbances(const FitData& data, const DisturbanceOptions& options = {},
                                           const FitData* record = nullptr);
+
+/// Double hits the force window cut off (see above), per excitation direction, in `data`'s
+/// channels against `estimate`'s receptance (their neighbourhoods of `bands` excluded: forced lines
+/// found before). `data` needs its coherence (none found without it) and a grid of lines.
+/// The modal estimate of the measurement with the ripples of these double hits divided out.
+using EstimateWithout = std::function<ModalEstimate(const std::vector<Disturbance>& hits)>;
+std::vector<Disturbance> FindCutDoubleHits(const FitData& data, const ModalEstimate& estimate,
+                                           const EstimateWithout& estimate_without,
+                                           const std::vector<Disturbance>& found = {},
+                                           const DisturbanceOptions& options = {});
+
+/// `data` with each double hit's ripple divided out of the channels of its direction.
+FrfData WithoutRipples(const FrfData& data, const std::vector<Disturbance>& disturbances);
 
 /// The channels a disturbance spoils whole (clipping).
 std::vector<std::string> SpoiltChannels(const std::vector<Disturbance>& disturbances);
