@@ -179,8 +179,9 @@ std::uint64_t SeedBase(const std::string& set) {
   if (set == "eval10") return 71000001;  // eval9's misses have been looked at
   if (set == "eval11") return 44000001;
   if (set == "eval12") return 59000001;
-  if (set == "eval13") return 38000001;  // a fresh evaluation set: eval12's trials have been looked at
-  throw std::invalid_argument("--set " + set + ": expected dev, eval, eval2, ..., eval12 or eval13");
+  if (set == "eval13") return 38000001;
+  if (set == "eval14") return 62000001;  // a fresh evaluation set: eval13's trials have been looked at
+  throw std::invalid_argument("--set " + set + ": expected dev, eval, eval2, ..., eval13 or eval14");
 }
 
 int RunCommand(const std::vector<std::string>& args, const std::string& stdout_path, const std::string& stderr_path) {
