@@ -535,7 +535,9 @@ std::optional<Disturbance> RippleAgainst(const FitData& d, const RippleResiduals
     half[h] = a / w;
   }
   if (std::abs(half[0] - half[1]) > o.ripple_agreement * std::abs(hit.ripple)) return hit;
-  hit.consistent = true;
+  // A rebound weaker than the blow, in one of the averages: |a| < 1 (dividing out a larger one
+  // would divide by zero where 1 + a exp(-i w tau) vanishes).
+  hit.consistent = std::abs(hit.ripple) < 1;
   return hit;
 }
 
