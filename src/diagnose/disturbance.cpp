@@ -375,16 +375,6 @@ std::optional<Disturbance> FindClipping(const FitData& d, const DisturbanceOptio
   return clip;
 }
 
-// The lines of `d` outside the bands of the disturbances found so far.
-std::vector<bool> OutsideBands(const FitData& d, const std::vector<Disturbance>& found) {
-  std::vector<bool> outside(static_cast<size_t>(d.num_lines()), true);
-  for (int l = 0; l < d.num_lines(); ++l)
-    for (const Disturbance& z : found)
-      for (const auto& [lo, hi] : z.bands_hz)
-        if (d.f_hz[l] >= lo && d.f_hz[l] <= hi) outside[static_cast<size_t>(l)] = false;
-  return outside;
-}
-
 // One excitation direction's residuals against the modal estimate, weighted for the ripple's
 // least-squares fit: for H = ref (1 + a exp(-i w tau)) + noise of standard deviation sigma, the
 // estimate of a at tau is A(tau) / W with A(tau) = sum z exp(+i w tau), z = conj(ref) (H - ref) /
@@ -398,7 +388,7 @@ struct RippleResiduals {
 };
 
 RippleResiduals RippleResidualsOf(const FitData& d, const ModalEstimate& estimate, int excitation,
-                                  const std::vector<bool>& outside) {
+                                  const std::vector<int>& lines) {
   RippleResiduals r;
   for (const FitChannel& ch : d.channels) {
     if (ch.excitation != excitation) continue;
@@ -407,8 +397,8 @@ RippleResiduals RippleResidualsOf(const FitData& d, const ModalEstimate& estimat
     const Eigen::VectorXcd ref = estimate.Synthesise(static_cast<int>(it - estimate.channel_names.begin()), d.omega);
     const int c = static_cast<int>(r.names.size());
     r.names.push_back(ch.name);
-    for (int l = 0; l < d.num_lines(); ++l) {
-      if (!outside[static_cast<size_t>(l)] || ch.coherence[l] < kMinLevelCoherence || !(ch.sigma[l] > 0)) continue;
+    for (const int l : lines) {
+      if (ch.coherence[l] < kMinLevelCoherence || !(ch.sigma[l] > 0)) continue;
       const double s2 = ch.sigma[l] * ch.sigma[l];
       const std::complex<double> z = std::conj(ref[l]) * (ch.H[l] - ref[l]) / s2;
       if (!std::isfinite(z.real()) || !std::isfinite(z.imag())) continue;
@@ -481,8 +471,7 @@ double LagNoise(std::vector<double> power) {
   return power[power.size() / 2] / std::log(2.0);
 }
 
-Disturbance DoubleHit(int excitation, double tau, std::complex<double> ripple, const RippleResiduals& r,
-                      double evidence) {
+Disturbance DoubleHit(int excitation, double tau, std::complex<double> ripple, const RippleResiduals& r) {
   Disturbance hit;
   hit.kind = DisturbanceKind::kDoubleHit;
   hit.delay_s = tau;
@@ -491,7 +480,6 @@ Disturbance DoubleHit(int excitation, double tau, std::complex<double> ripple, c
   hit.excitation = excitation;
   hit.channels = r.names;
   hit.excess = std::abs(ripple);
-  hit.evidence = evidence;
   return hit;
 }
 
@@ -505,7 +493,7 @@ std::optional<Disturbance> RippleCandidate(const FitData& d, const RippleResidua
   if (!(noise > 0) || top < o.ripple_evidence * noise) return std::nullopt;
   const double tau = PeakLag(power, lags.lo, lags.step);
   const auto [A, W] = RippleSum(d, r, tau, [](size_t) { return true; });
-  return DoubleHit(excitation, tau, A / W, r, top / noise);
+  return DoubleHit(excitation, tau, A / W, r);
 }
 
 // The ripple of the data as measured against an estimate made without it, at its lag (sought
@@ -526,7 +514,7 @@ std::optional<Disturbance> RippleAgainst(const FitData& d, const RippleResiduals
   if (top < o.ripple_evidence * noise) return std::nullopt;
   const double tau = PeakLag(power, from, lags.step);
   const auto [A, W] = RippleSum(d, r, tau, [](size_t) { return true; });
-  Disturbance hit = DoubleHit(prior.excitation, tau, A / W, r, top / noise);
+  Disturbance hit = DoubleHit(prior.excitation, tau, A / W, r);
   const double mid = 0.5 * (d.f_hz[0] + d.f_hz[d.num_lines() - 1]);
   std::complex<double> half[2];
   for (int h = 0; h < 2; ++h) {
@@ -548,21 +536,21 @@ std::vector<Disturbance> FindCutDoubleHits(const FitData& data, const ModalEstim
                                            const std::vector<Disturbance>& found, const DisturbanceOptions& o) {
   std::vector<Disturbance> hits;
   if (!estimate.ok() || data.num_lines() < 2 * kLevelHalfWidth + 1 || !HasCoherence(data)) return hits;
-  const std::vector<bool> outside = OutsideBands(data, found);
+  const std::vector<int> lines = UndisturbedLines(data, found);
   for (int b = 0; b < 3; ++b)
-    if (std::optional<Disturbance> hit = RippleCandidate(data, RippleResidualsOf(data, estimate, b, outside), b, o))
+    if (std::optional<Disturbance> hit = RippleCandidate(data, RippleResidualsOf(data, estimate, b, lines), b, o))
       hits.push_back(std::move(*hit));
   // The modal estimate takes a ripple near a mode into that mode's residue: the ripple is divided
   // out, the modes estimated again, and the ripple of the data as measured sought against them,
-  // until it settles (each round leaves of the ripple what the residues took of it: a fifth at first on
-  // the simulated rebounds of tests/diagnose, under 1 % after three).
+  // until it settles (each round leaves of the ripple what the residues took of it: a fifth at
+  // first on the simulated rebounds of tests/diagnose, under 1 % after three).
   for (int round = 0; round < o.ripple_rounds && !hits.empty(); ++round) {
     const ModalEstimate without = estimate_without(hits);
     if (!without.ok()) return {};
     std::vector<Disturbance> next;
     for (const Disturbance& prior : hits)
       if (std::optional<Disturbance> hit =
-              RippleAgainst(data, RippleResidualsOf(data, without, prior.excitation, outside), prior, o))
+              RippleAgainst(data, RippleResidualsOf(data, without, prior.excitation, lines), prior, o))
         next.push_back(std::move(*hit));
     hits = std::move(next);
   }

@@ -320,6 +320,19 @@ TEST(Disturbance, NoneInTheShippedMeasurements) {
   }
 }
 
+// The double hits found in a measurement, the modes estimated again without their ripples as the
+// diagnosis does.
+std::vector<Disturbance> CutDoubleHitsIn(const FrfData& measured, const ChainModel& model) {
+  Diagnostics diagnostics;
+  FitData data = ValueOrThrow(PrepareFitData(measured, model, {}, &diagnostics), diagnostics);
+  const ModalEstimate estimate = EstimateAndAttachModes(measured, &data, nullptr);
+  const EstimateWithout without = [&](const std::vector<Disturbance>& hits) {
+    FitData scratch = data;
+    return EstimateAndAttachModes(WithoutRipples(measured, hits), &scratch, nullptr);
+  };
+  return FindCutDoubleHits(data, estimate, without);
+}
+
 // A test with a rebound `delay` after the blow, `ratio` times it, in impact 2 of each direction,
 // and a force window closing `close` after the trigger; the double hits found in it, and per
 // direction the ripple a cut rebound leaves: H1 = H (1 + a exp(-i w delay)) with a = ratio
@@ -353,14 +366,7 @@ DoubleHitTest FoundDoubleHits(double delay, double ratio, double close, std::uin
     }
     t.expected[b] = ratio * second / all;
   }
-  Diagnostics diagnostics;
-  FitData data = ValueOrThrow(PrepareFitData(measured, model, {}, &diagnostics), diagnostics);
-  const ModalEstimate estimate = EstimateAndAttachModes(measured, &data, nullptr);
-  const EstimateWithout without = [&](const std::vector<Disturbance>& hits) {
-    FitData scratch = data;
-    return EstimateAndAttachModes(WithoutRipples(measured, hits), &scratch, nullptr);
-  };
-  t.hits = FindCutDoubleHits(data, estimate, without);
+  t.hits = CutDoubleHitsIn(measured, model);
   return t;
 }
 
@@ -395,14 +401,7 @@ TEST(Disturbance, NoDoubleHitInTheShippedMeasurements) {
                           "effects/gravity_stiffness", "effects/gravity_stiffness_x1000"}) {
     Diagnostics d;
     auto read = ReadFrfFile(std::string("measurements/") + set + "/frf.csv", &d);
-    const FrfData measured = ToReceptance(ValueOrThrow(std::move(read), d));
-    FitData data = ValueOrThrow(PrepareFitData(measured, model, {}, &d), d);
-    const ModalEstimate estimate = EstimateAndAttachModes(measured, &data, nullptr);
-    const EstimateWithout without = [&](const std::vector<Disturbance>& hits) {
-      FitData scratch = data;
-      return EstimateAndAttachModes(WithoutRipples(measured, hits), &scratch, nullptr);
-    };
-    const std::vector<Disturbance> hits = FindCutDoubleHits(data, estimate, without);
+    const std::vector<Disturbance> hits = CutDoubleHitsIn(ToReceptance(ValueOrThrow(std::move(read), d)), model);
     EXPECT_TRUE(hits.empty()) << set << ": " << (hits.empty() ? 0.0 : hits[0].delay_s) << " s";
   }
 }

@@ -27,8 +27,8 @@
 // that direction is H (1 + a exp(-i w tau)), a near r / averages at the driving point: a ripple
 // 1 / tau Hz apart of the same complex size across the band. The measured receptance over the
 // modal estimate's, transformed to lags, peaks at tau; no structure makes the same delayed copy
-// in the lower and the upper half of the band. Once found, the
-// ripple is divided out (FRFs of that direction over 1 + a exp(-i w tau)).
+// in the lower and the upper half of the band. Once found, the ripple is divided out (FRFs of that
+// direction over 1 + a exp(-i w tau)).
 // (A double hit that the load cell records and the force window keeps leaves H1 unbiased: the
 // FRFs do not show it, and it needs the time records. Its one trace is in the coherence: that
 // average's force spectrum |1 + r exp(-i w tau)|^2 ripples log N by about 2 r / averages
@@ -72,8 +72,7 @@ struct Disturbance {
   double delay_s = 0;
   std::complex<double> ripple = 0;
   int excitation = -1;
-  double evidence = 0;      ///< double hit: the ripple's power over the lags' noise
-  bool consistent = false;  ///< double hit: the same in both halves of the band and every channel
+  bool consistent = false;  ///< double hit: the same in both halves of the band, |a| < 1
 };
 
 struct DisturbanceOptions {
@@ -137,11 +136,13 @@ struct DisturbanceOptions {
 std::vector<Disturbance> FindDisturbances(const FitData& data, const DisturbanceOptions& options = {},
                                           const FitData* record = nullptr);
 
-/// Double hits the force window cut off (see above), per excitation direction, in `data`'s
-/// channels against `estimate`'s receptance (their neighbourhoods of `bands` excluded: forced lines
-/// found before). `data` needs its coherence (none found without it) and a grid of lines.
 /// The modal estimate of the measurement with the ripples of these double hits divided out.
 using EstimateWithout = std::function<ModalEstimate(const std::vector<Disturbance>& hits)>;
+
+/// Double hits the force window cut off (see above), per excitation direction, in `data`'s
+/// channels against `estimate`'s receptance and then against `estimate_without` them, on the
+/// lines outside the bands of the disturbances `found` before (forced lines). `data` needs its
+/// coherence (none found without it).
 std::vector<Disturbance> FindCutDoubleHits(const FitData& data, const ModalEstimate& estimate,
                                            const EstimateWithout& estimate_without,
                                            const std::vector<Disturbance>& found = {},
