@@ -72,6 +72,11 @@ class SimulateCommand : public Command {
     app.add_option("--clip", clip_, "An overloaded response channel: AXIS,LEVEL (x|y|z, of its peak, 0..1)")
         ->delimiter(',')
         ->expected(2);
+    app.add_option("--amplitude-dependent", amplitude_,
+                   "A joint softer and more damped the harder the blow: DOF,EXPONENT (k s^-EXPONENT, b s^EXPONENT "
+                   "for a blow of s times the nominal peak force)")
+        ->delimiter(',')
+        ->expected(2);
   }
 
   int Run(CliIo& io) override {
@@ -84,7 +89,7 @@ class SimulateCommand : public Command {
     PrintFindings(io, diagnostics);
     if (band_.size() == 2) options_.hysteresis.band_lo_hz = band_[0], options_.hysteresis.band_hi_hz = band_[1];
     if (std::string e = options_.hysteresis.Validate(); !e.empty()) throw InputError("", 0, "--hysteresis-*", e);
-    ReadDisturbance();
+    ReadDisturbance(model);
     if (force_window_.size() == 2)
       options_.force_window_pre_s = force_window_[0], options_.force_window_post_s = force_window_[1];
     const Mbk mbk = CheckedStartMbk(model, model_path_);
@@ -117,8 +122,9 @@ class SimulateCommand : public Command {
   }
 
  private:
-  // --forced-line, --double-hit and --clip into options_.disturbance; InputError where malformed.
-  void ReadDisturbance() {
+  // --forced-line, --double-hit, --clip and --amplitude-dependent into options_.disturbance;
+  // InputError where malformed.
+  void ReadDisturbance(const ChainModel& model) {
     TestDisturbance& z = options_.disturbance;
     if (forced_.size() == 4) {
       z.forced_hz = forced_[0];
@@ -140,6 +146,17 @@ class SimulateCommand : public Command {
       z.clip_level = std::strtod(clip_[1].c_str(), &end);
       if (end == clip_[1].c_str() || *end != '\0')
         throw InputError("", 0, "--clip", fmt::format("level '{}': expected a number", clip_[1]));
+    }
+    if (amplitude_.size() == 2) {
+      z.amplitude_dof = model.FindDof(amplitude_[0]);
+      if (z.amplitude_dof < 0)
+        throw InputError(model_path_, 0, "--amplitude-dependent",
+                         fmt::format("DOF '{}': expected the name of one of the model's DOFs", amplitude_[0]));
+      char* end = nullptr;
+      z.amplitude_exponent = std::strtod(amplitude_[1].c_str(), &end);
+      if (end == amplitude_[1].c_str() || *end != '\0')
+        throw InputError("", 0, "--amplitude-dependent",
+                         fmt::format("exponent '{}': expected a number", amplitude_[1]));
     }
   }
 
@@ -203,7 +220,7 @@ class SimulateCommand : public Command {
   std::string model_path_, output_, force_path_;
   std::vector<std::string> impacts_;
   std::vector<double> band_, forced_, double_hit_, force_window_;
-  std::vector<std::string> clip_;
+  std::vector<std::string> clip_, amplitude_;
   double noise_scale_ = 1.0;
   std::optional<double> accel_noise_, force_noise_;
   bool no_correction_ = false;

@@ -618,7 +618,7 @@ FitData Undisturbed(const FitData& measured, const std::vector<Disturbance>& dis
 
 // The verdict and the effect it names: an effect the FRFs show that removes, with the effects added
 // after it, at least half the gap; else one the header declares; else whether the gap is
-// significant at all; else whether the test was disturbed.
+// significant at all (unless a mode is not linear in the force); else whether the test was disturbed.
 void Judge(const Baseline& base, const DiagnosisOptions& options, Diagnosis* out) {
   constexpr double kExplainsGap = 0.5;  // share of the gap an effect must remove to explain it
   const EffectScore* best = out->candidates.empty() ? nullptr : &out->candidates.front();
@@ -627,13 +627,18 @@ void Judge(const Baseline& base, const DiagnosisOptions& options, Diagnosis* out
   for (const auto& e : out->candidates)
     if (e.ok && e.significant && e.evidence == Evidence::kHeader) header = &e;
   const double explained = out->added.empty() ? 0.0 : out->added.back().reduction;  // by all added effects
+  // A mode not linear in the force: its blows' mean is what the linear fit misses, where no
+  // structural effect explains the gap (a linear model's own broadening of it is no effect).
+  const bool nonlinear = std::any_of(out->disturbances.begin(), out->disturbances.end(), [](const Disturbance& z) {
+    return z.kind == DisturbanceKind::kAmplitudeDependence;
+  });
   if (best && best->significant && best->evidence != Evidence::kHeader && explained >= kExplainsGap) {
     out->verdict = Verdict::kEffect;
     out->verdict_effect = 0;
   } else if (header) {
     out->verdict = Verdict::kEffect;
     out->verdict_effect = static_cast<int>(header - out->candidates.data());
-  } else if (gap_significant || (best && best->significant)) {
+  } else if ((gap_significant || (best && best->significant)) && !nonlinear) {
     out->verdict = Verdict::kUnexplained;
   } else {
     out->verdict = out->disturbances.empty() ? Verdict::kNone : Verdict::kDisturbance;

@@ -375,6 +375,85 @@ std::optional<Disturbance> FindClipping(const FitData& d, const DisturbanceOptio
   return clip;
 }
 
+// The median of `values` (which it reorders); NaN where empty.
+double MedianOf(std::vector<double>* values) {
+  if (values->empty()) return std::numeric_limits<double>::quiet_NaN();
+  const auto mid = values->begin() + static_cast<std::ptrdiff_t>(values->size() / 2);
+  std::nth_element(values->begin(), mid, values->end());
+  return *mid;
+}
+
+// The median incoherent share 1 - gamma^2 of driving-point channel `driving` over mode m's
+// half-power band (|w - w_r| <= sigma_r), outside the lines already set aside (`free`), where it
+// marks the mode not linear in the force (FindAmplitudeDependence in the header); NaN elsewhere.
+double AmplitudeDependentShare(const FitData& d, const MeasuredMode& m, int driving, const std::vector<int>& free,
+                               const Eigen::MatrixXd& logn, const DisturbanceOptions& o) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const FitChannel& dp = d.channels[static_cast<size_t>(driving)];
+  if (std::abs(m.residues[driving]) == 0) return nan;
+  // The blow's scatter mixes in the other directions' response, |phi_c / phi_b|^2 = |R_cb / R_bb|^2
+  // as much of it per unit variance of the blow's angle: the bound scales with the largest.
+  double shape = 1.0;
+  for (int c = 0; c < d.num_channels(); ++c)
+    if (d.channels[static_cast<size_t>(c)].excitation == dp.excitation)
+      shape = std::max(shape, std::norm(m.residues[c] / m.residues[driving]));
+  // The half-power band and its flanks (2 to 4 sigma_r away).
+  std::vector<double> incoherent, flanks, power, floor;
+  const double sigma = -m.pole.real();
+  for (int l : free) {
+    floor.push_back(logn(l, driving));
+    const double x = std::abs(d.omega[l] - m.pole.imag()) / sigma;
+    const double share = 1.0 - std::clamp(dp.coherence[l], 0.0, 1.0);
+    if (x >= 2 && x <= 4) flanks.push_back(share);
+    if (x > 1) continue;
+    incoherent.push_back(share);
+    power.push_back(logn(l, driving));
+  }
+  if (static_cast<int>(incoherent.size()) < o.amplitude_min_lines ||
+      static_cast<int>(flanks.size()) < o.amplitude_min_lines)
+    return nan;
+  const double fraction = MedianOf(&incoherent);
+  // Beyond the blow's scatter, well above the sensor noise (the channel's median level), and
+  // peaked at the resonance as |dH / H|^2 = 1 / (zeta w_r)^2 / (1 + x^2) is (x = 3: a tenth),
+  // where what scatters a blow's whole FRF alike (a rebound cut off in one average) is as large at
+  // the flanks as at the resonance.
+  const bool found = fraction > o.amplitude_incoherence * shape &&
+                     MedianOf(&power) - MedianOf(&floor) > std::log(o.factor) &&
+                     fraction > o.amplitude_peaking * MedianOf(&flanks);
+  return found ? fraction : nan;
+}
+
+// The measured modes whose resonance is not linear in the force, in either driving point (the
+// direction whose blows the mode dominates, or the other, where the blow's scatter allows more).
+std::vector<Disturbance> FindAmplitudeDependence(const FitData& d, const DisturbanceOptions& o,
+                                                 const std::vector<Disturbance>& found) {
+  std::vector<Disturbance> modes;
+  const std::vector<int> free = UndisturbedLines(d, found);
+  const Eigen::MatrixXd logn = LogIncoherentPower(d);
+  for (const MeasuredMode& m : d.modes) {
+    if (m.residues.size() != d.num_channels() || !(m.pole.real() < 0)) continue;
+    Disturbance z;
+    z.kind = DisturbanceKind::kAmplitudeDependence;
+    z.f_hz = m.f_hz;
+    for (int c = 0; c < d.num_channels(); ++c) {
+      const FitChannel& ch = d.channels[static_cast<size_t>(c)];
+      if (ch.response != ch.excitation) continue;
+      const double fraction = AmplitudeDependentShare(d, m, c, free, logn, o);
+      if (std::isnan(fraction)) continue;
+      z.channels.push_back(ch.name);
+      if (fraction <= z.excess) continue;
+      z.excess = fraction;
+      z.excitation = ch.excitation;
+    }
+    if (z.channels.empty()) continue;
+    // At resonance dH / H = -i dw_r / (zeta w_r): the incoherent share is var(dw_r / w_r) / zeta^2,
+    // the coherent one 1 - that.
+    z.frequency_scatter = m.zeta * std::sqrt(z.excess / std::max(1.0 - z.excess, 1e-12));
+    modes.push_back(std::move(z));
+  }
+  return modes;
+}
+
 // One excitation direction's residuals against the modal estimate, weighted for the ripple's
 // least-squares fit: for H = ref (1 + a exp(-i w tau)) + noise of standard deviation sigma, the
 // estimate of a at tau is A(tau) / W with A(tau) = sum z exp(+i w tau), z = conj(ref) (H - ref) /
@@ -600,6 +679,7 @@ const char* ToString(DisturbanceKind k) {
     case DisturbanceKind::kForcedLine: return "forced_line";
     case DisturbanceKind::kClipping: return "clipping";
     case DisturbanceKind::kDoubleHit: return "double_hit";
+    case DisturbanceKind::kAmplitudeDependence: return "amplitude_dependence";
   }
   return "?";
 }
@@ -657,6 +737,7 @@ std::vector<Disturbance> FindDisturbances(const FitData& measured, const Disturb
     for (double h : line.harmonics_hz) line.bands_hz.emplace_back(h - o.set_aside_hz, h + o.set_aside_hz);
   }
   if (clip) found.push_back(*clip);
+  for (Disturbance& z : FindAmplitudeDependence(d, o, found)) found.push_back(std::move(z));
   return found;
 }
 

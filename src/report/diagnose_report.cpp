@@ -111,6 +111,10 @@ nlohmann::json DisturbancesJson(const Diagnosis& d) {
       j["ripple"] = {z.ripple.real(), z.ripple.imag()};
       j["excitation"] = std::string(1, "xyz"[z.excitation]);
     }
+    if (z.kind == DisturbanceKind::kAmplitudeDependence) {
+      j["excitation"] = std::string(1, "xyz"[z.excitation]);
+      j["frequency_scatter"] = z.frequency_scatter;
+    }
     out.push_back(std::move(j));
   }
   return out;
@@ -137,6 +141,8 @@ std::string DisturbanceSummary(const Disturbance& z) {
   if (z.kind == DisturbanceKind::kDoubleHit)
     return fmt::format("{} along {}, the second blow {:.1f} ms after the first", ToString(z.kind), "xyz"[z.excitation],
                        1e3 * z.delay_s);
+  if (z.kind == DisturbanceKind::kAmplitudeDependence)
+    return fmt::format("{} of the mode at {:.1f} Hz", ToString(z.kind), z.f_hz);
   return fmt::format("{} at {:.1f} Hz{}", ToString(z.kind), z.f_hz, HarmonicsText(z));
 }
 
@@ -148,6 +154,12 @@ std::string DisturbanceEvidence(const Disturbance& z) {
     return fmt::format(
         "the force window cut it off: a ripple of {:.1f} % every {:.1f} Hz in {}, divided out of them before the fit",
         100 * z.excess, z.f_hz, ChannelList(z));
+  if (z.kind == DisturbanceKind::kAmplitudeDependence)
+    return fmt::format(
+        "the coherence at its resonance falls to {:.3f} in {}, whose blows it dominates: its frequency moves by "
+        "{:.2f} % (RMS) from blow to blow, as where a joint it strains is softer under a harder blow (friction, "
+        "micro-slip), which no linear model holds; its lines stay in the fit, which takes the blows' mean",
+        1 - z.excess, ChannelList(z), 100 * z.frequency_scatter);
   return fmt::format("incoherent power {:.3g} times its surroundings in {}", z.excess, ChannelList(z));
 }
 
@@ -155,12 +167,15 @@ std::string DisturbanceEvidence(const Disturbance& z) {
 std::string DisturbanceText(const Diagnosis& d) {
   if (d.disturbances.empty()) return "0. the test: no disturbance found in the data\n\n";
   std::string o =
-      "0. the test: disturbed (not the machine's structure; the lines and channels it spoils are set aside from the "
-      "fit)\n";
+      "0. the test: disturbed (not the machine's linear structure; the lines and channels it spoils are set aside "
+      "from the fit)\n";
   for (const Disturbance& z : d.disturbances)
     o += fmt::format("  {}: {}\n", DisturbanceSummary(z), DisturbanceEvidence(z));
   const bool ripple = std::any_of(d.disturbances.begin(), d.disturbances.end(),
                                   [](const Disturbance& z) { return z.kind == DisturbanceKind::kDoubleHit; });
+  if (std::all_of(d.disturbances.begin(), d.disturbances.end(),
+                  [](const Disturbance& z) { return z.kind == DisturbanceKind::kAmplitudeDependence; }))
+    return o + "\n";  // nothing set aside: nothing to move the fit
   o += fmt::format(
       "  with those lines fitted too{}, the parameters move by at most {:.2f} of their 95 % half-intervals: "
       "the fit is {}\n\n",
@@ -262,10 +277,22 @@ std::string WithSecondEffect(const Diagnosis& d) {
 
 std::string DisturbanceSentence(const Diagnosis& d) {
   if (d.disturbances.empty()) return "";
-  std::string o;
-  for (const Disturbance& z : d.disturbances) o += (o.empty() ? "" : "; ") + DisturbanceSummary(z);
-  return fmt::format("the test was disturbed: {}, not a mode of the machine (the fit {})", o,
-                     d.disturbance_fit_shift < 1 ? "is not affected" : "is affected");
+  std::string o, modes;
+  for (const Disturbance& z : d.disturbances)
+    if (z.kind == DisturbanceKind::kAmplitudeDependence)
+      modes += fmt::format("{}{:.1f} Hz (by {:.2f} %)", modes.empty() ? "" : ", ", z.f_hz, 100 * z.frequency_scatter);
+    else
+      o += (o.empty() ? "" : "; ") + DisturbanceSummary(z);
+  if (!o.empty())
+    o = fmt::format("the test was disturbed: {}, not a mode of the machine (the fit {})", o,
+                    d.disturbance_fit_shift < 1 ? "is not affected" : "is affected");
+  if (!modes.empty())
+    o += fmt::format(
+        "{}the machine is not linear in the force: the mode{} at {} move{} from blow to blow, as where a joint is "
+        "softer under a harder blow (amplitude_dependence)",
+        o.empty() ? "" : "; ", modes.find(',') == std::string::npos ? "" : "s", modes,
+        modes.find(',') == std::string::npos ? "s" : "");
+  return o;
 }
 
 std::string WithDisturbance(const Diagnosis& d) { return d.disturbances.empty() ? "" : "; " + DisturbanceSentence(d); }
@@ -308,6 +335,13 @@ std::string VerdictSentence(const Diagnosis& d) {
                          TopBand(d.gap_after), WithDisturbance(d));
     }
     case Verdict::kDisturbance:
+      if (std::any_of(d.disturbances.begin(), d.disturbances.end(),
+                      [](const Disturbance& z) { return z.kind == DisturbanceKind::kAmplitudeDependence; }))
+        return DisturbanceSentence(d) +
+               fmt::format(
+                   "; no structural candidate explains what the linear fit leaves (gap {:.3g}, {:.1f} % of the modal "
+                   "estimate's misfit)",
+                   d.gap.total, d.gap.reference_chi2 > 0 ? 100 * d.gap.total / d.gap.reference_chi2 : 0.0);
       return DisturbanceSentence(d) + fmt::format(
                                           "; with its lines set aside, no candidate improves the held-out misfit "
                                           "beyond what noise explains (gap {:.3g}, {:.1f} % of the modal estimate's "

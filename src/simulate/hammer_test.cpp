@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <complex>
+#include <functional>
 #include <numbers>
 #include <random>
 #include <unsupported/Eigen/FFT>
@@ -23,6 +24,8 @@ constexpr std::uint64_t kDirectionStride = 1000003;
 // A blow keeps at least this fraction of the nominal peak force, and a pulse at least this
 // fraction of the nominal duration, whatever their random spread draws.
 constexpr double kMinPeakFactor = 0.1, kMinPulseFactor = 0.2;
+// An amplitude-dependent joint's exponent at most: a blow 10 % harder then softens it by a quarter.
+constexpr double kMaxAmplitudeExponent = 3.0;
 
 // SplitMix64 (Steele, Lea, Flood 2014): turns (seed, direction, average) into independent seeds.
 std::uint64_t SplitMix64(std::uint64_t x) {
@@ -284,6 +287,11 @@ std::string TestDisturbance::Validate(double record_s, double nyquist_hz) const 
     return fmt::format("disturbance.clip_channel = {} violates clip_channel in {{-1, 0, 1, 2}}", clip_channel);
   if (clip_channel >= 0 && !(clip_level > 0 && clip_level <= 1))
     return fmt::format("disturbance.clip_level = {} violates 0 < clip_level <= 1", clip_level);
+  if (amplitude_dof < -1)
+    return fmt::format("disturbance.amplitude_dof = {} violates amplitude_dof >= -1", amplitude_dof);
+  if (amplitude_dof >= 0 && !(amplitude_exponent > 0 && amplitude_exponent <= kMaxAmplitudeExponent))
+    return fmt::format("disturbance.amplitude_exponent = {} violates 0 < exponent <= {}", amplitude_exponent,
+                       kMaxAmplitudeExponent);
   return {};
 }
 
@@ -419,11 +427,16 @@ struct DirectionSpectra {
   Eigen::MatrixXd Saa;   // acceleration x, y, z
 };
 
+// The rig a blow of s times the nominal peak force meets (the nominal one unless a joint depends
+// on the amplitude).
+using RigAt = std::function<Rig(double s)>;
+
 // The blows along `dir`, averaged: each scatters about the mean direction (the nominal one, tilted
 // by the model's blow angles where it has them) by a Rayleigh angle of RMS blow_deviation_deg, with
 // its own peak force and duration, and the sensors add their noise.
-DirectionSpectra AverageDirection(const Mbk& mbk, const HammerTestOptions& o, const Rig& rig, const Windows& windows,
-                                  char dir, HalfSpectrum* spectrum, std::vector<ImpactRecord>* records) {
+DirectionSpectra AverageDirection(const Mbk& mbk, const HammerTestOptions& o, const Rig& rig, const RigAt& rig_at,
+                                  const Windows& windows, char dir, HalfSpectrum* spectrum,
+                                  std::vector<ImpactRecord>* records) {
   const int N = rig.N, bins = spectrum->bins();
   const double deviation_rms = o.blow_deviation_deg * kPi / 180.0;
   const Eigen::Vector3d nominal = mbk.D_blow.col(DirectionIndex(dir)).normalized();
@@ -443,8 +456,10 @@ DirectionSpectra AverageDirection(const Mbk& mbk, const HammerTestOptions& o, co
         (std::cos(theta) * nominal + std::sin(theta) * (std::cos(phi) * e1 + std::sin(phi) * e2)).normalized();
     Eigen::VectorXd force;
     Eigen::MatrixXd resp;
-    SimulateImpact(rig, o.trigger_delay_s, T, P, d, &force, &resp);
-    if (o.disturbance.any()) Disturb(o, rig, T, P, d, dir, avg, &force, &resp);
+    const Rig blow_rig = o.disturbance.amplitude_dof >= 0 ? rig_at(P / o.peak_force_n) : Rig{};
+    const Rig& r = o.disturbance.amplitude_dof >= 0 ? blow_rig : rig;
+    SimulateImpact(r, o.trigger_delay_s, T, P, d, &force, &resp);
+    if (o.disturbance.any()) Disturb(o, r, T, P, d, dir, avg, &force, &resp);
     for (int n = 0; n < N; ++n) force[n] += o.force_noise_n * g.Next();
     for (int c = 0; c < 3; ++c)
       for (int n = 0; n < N; ++n) resp(n, c) += o.accel_noise * g.Next();
@@ -610,6 +625,16 @@ FrfData SimulateHammerTest(const ChainModel& model, const Mbk& mbk, const Hammer
   const double pass = o.lines * df, stop = o.sample_rate_hz - pass;
   constexpr double kAttenuationDb = 90.0;  // of the anti-aliasing FIR's stop band
   const Rig rig = MakeRig(model, mbk, o, pass, stop, kAttenuationDb);
+  const int j = o.disturbance.amplitude_dof;
+  if (j >= mbk.num_dofs())
+    throw InputError(model.source_file, 0, "disturbance.amplitude_dof",
+                     fmt::format("amplitude-dependent DOF {} violates DOF < {} (the model's DOFs)", j, mbk.num_dofs()));
+  const RigAt rig_at = [&](double s) {
+    Mbk blow = mbk;
+    blow.K(j, j) *= std::pow(s, -o.disturbance.amplitude_exponent);
+    blow.B(j, j) *= std::pow(s, o.disturbance.amplitude_exponent);
+    return MakeRig(model, blow, o, pass, stop, kAttenuationDb);
+  };
   const Windows windows = WindowsOf(mbk, o, rig);
   HalfSpectrum spectrum(rig.N);
 
@@ -619,7 +644,7 @@ FrfData SimulateHammerTest(const ChainModel& model, const Mbk& mbk, const Hammer
   data.freq_hz = Eigen::VectorXd::LinSpaced(o.lines, df, df * o.lines);
   if (records) records->clear();
   for (const char dir : o.impacts) {
-    const DirectionSpectra sp = AverageDirection(mbk, o, rig, windows, dir, &spectrum, records);
+    const DirectionSpectra sp = AverageDirection(mbk, o, rig, rig_at, windows, dir, &spectrum, records);
     for (int c = 0; c < 3; ++c) data.channels.push_back(ChannelOf(model, o, rig, windows, sp, dir, c, &spectrum));
   }
   data.point_layout = o.impacts == std::vector<char>{'x', 'y'};

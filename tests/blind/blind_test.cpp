@@ -113,6 +113,11 @@ TEST(BlindEdits, EverySimulateOptionIsAccepted) {
     EXPECT_EQ(Identify(args, dir), 0) << cls << Stderr(dir);
   }
   std::mt19937_64 rng(3);
+  std::vector<std::string> args;
+  const json joint = AmplitudeDependentJoint(json::parse(std::ifstream(model)), &rng, &args);
+  EXPECT_EQ(joint["kind"], "amplitude_dependent_joint");
+  args.insert(args.begin(), {"simulate", model, "-o", (dir / "f.csv").string()});
+  EXPECT_EQ(Identify(args, dir), 0) << Stderr(dir);
   json truth;
   EXPECT_TRUE(SimulateOptions("tool_mode", &rng, &truth).empty());
   fs::remove_all(dir);
@@ -183,6 +188,18 @@ TEST(BlindScore, TodaysAndTheNewLayout) {
   EXPECT_TRUE(Scored("forced_line", line, found).correct);
   EXPECT_EQ(Scored("forced_line", line, found).answered, "forced_line");
   EXPECT_FALSE(Scored("forced_line", {{"kind", "forced_line"}, {"f_hz", 52.0}}, found).correct);
+  // An amplitude-dependent joint: named within 1 Hz of a line where its noise-free test is least coherent.
+  const json joint = {
+      {"kind", "amplitude_dependent_joint"},
+      {"size_r", 0.2},
+      {"lines", json::array({json{{"f_hz", 58.75}, {"share", 0.2}}, json{{"f_hz", 59.375}, {"share", 0.06}}})}};
+  auto amplitude_at = [](double f) {
+    return json{{"verdict", "disturbance"},
+                {"disturbances", json::array({json{{"kind", "amplitude_dependence"}, {"f_hz", f}}})}};
+  };
+  EXPECT_TRUE(Scored("amplitude_dependent_joint", joint, amplitude_at(59.4)).correct);
+  EXPECT_FALSE(Scored("amplitude_dependent_joint", joint, amplitude_at(67.0)).correct);  // a mode it does not move
+  EXPECT_FALSE(Scored("amplitude_dependent_joint", joint, found).correct);               // another kind
   EXPECT_TRUE(Scored("none", {}, {{"verdict", "none"}, {"effects", json::array()}}).correct);
   EXPECT_FALSE(Scored("none", {}, {{"verdict", "effect"}, {"effects", json::array({tool})}}).correct);
   EXPECT_EQ(Scored("none", {}, {{"verdict", "effect"}, {"effects", json::array({tool})}}).answered, "tool_mode");

@@ -280,13 +280,26 @@ const std::vector<std::string>& StructuralClasses() {
 const std::vector<std::string>& AllClasses() {
   static const std::vector<std::string> k = [] {
     std::vector<std::string> v = StructuralClasses();
-    for (const char* c : {"window_bias", "pair", "forced_line", "double_hit", "clipping", "none"}) v.push_back(c);
+    for (const char* c :
+         {"window_bias", "pair", "forced_line", "double_hit", "clipping", "none", "amplitude_dependent_joint"})
+      v.push_back(c);
     return v;
   }();
   return k;
 }
 
-bool IsDisturbance(const std::string& cls) { return cls == "forced_line" || cls == "double_hit" || cls == "clipping"; }
+bool IsDisturbance(const std::string& cls) {
+  return cls == "forced_line" || cls == "double_hit" || cls == "clipping" || cls == "amplitude_dependent_joint";
+}
+
+nlohmann::json AmplitudeDependentJoint(const nlohmann::json& model, std::mt19937_64* rng,
+                                       std::vector<std::string>* sim) {
+  const json& dofs = model.at("dofs");
+  const json& d = dofs.at(static_cast<size_t>(Pick(rng, dofs.size())));
+  const double exponent = LogUniform(rng, 0.03, 3.0);
+  *sim = {"--amplitude-dependent", d.at("name").get<std::string>() + "," + fmt::format("{:.6g}", exponent)};
+  return {{"kind", "amplitude_dependent_joint"}, {"dof", d.at("name")}, {"exponent", exponent}};
+}
 
 void PerturbBase(nlohmann::json* model, std::mt19937_64* rng) {
   for (auto& d : (*model)["dofs"])

@@ -16,8 +16,15 @@ namespace identify::blind {
 const std::vector<std::string>& AllClasses();
 /// The classes that edit the model (the ones a pair draws from).
 const std::vector<std::string>& StructuralClasses();
-/// True for the disturbances outside any model (forced_line, double_hit, clipping).
+/// True for the disturbances outside any model (forced_line, double_hit, clipping,
+/// amplitude_dependent_joint: no linear model holds it).
 bool IsDisturbance(const std::string& cls);
+
+/// An amplitude-dependent joint: one of the model's joints, its exponent log-uniform over two
+/// decades (0.03 to 3: k s^-a and b s^a for a blow of s times the nominal force); sets the simulate
+/// options in *sim and returns the truth (kind, dof, exponent).
+nlohmann::json AmplitudeDependentJoint(const nlohmann::json& model, std::mt19937_64* rng,
+                                       std::vector<std::string>* sim);
 
 /// Every joint stiffness and damping start value times 10^U(-0.3, 0.3), each its own draw.
 void PerturbBase(nlohmann::json* model, std::mt19937_64* rng);

@@ -67,6 +67,20 @@ bool DisturbanceFound(const json& d, const json& truth) {
   return false;
 }
 
+/// An amplitude-dependent joint: a mode named `amplitude_dependence` within kLineToleranceHz of a
+/// line where the joint's noise-free test has at least a quarter of its largest incoherent share
+/// in a driving point (truth `lines`: the blows' spread of the modes it moves, there alone).
+bool AmplitudeDependenceFound(const json& d, const json& truth) {
+  for (const auto& z : d.value("disturbances", json::array())) {
+    if (!z.is_object() || z.value("kind", "") != "amplitude_dependence" || !z.contains("f_hz") ||
+        !z["f_hz"].is_number())
+      continue;
+    for (const auto& l : truth.value("lines", json::array()))
+      if (std::abs(z["f_hz"].get<double>() - l.value("f_hz", 0.0)) <= kLineToleranceHz) return true;
+  }
+  return false;
+}
+
 /// What the diagnosis names, for the confusion table: its first effect's kind, its first
 /// disturbance's kind, or its verdict.
 std::string AnsweredKind(const json& d, const std::string& verdict) {
@@ -100,6 +114,8 @@ void ScoreTrial(const json& d, TrialResult* t) {
   } else if (cls == "pair") {
     const json& k = t->truth.at("kinds");
     t->correct = t->verdict == "effect" && BothNamed(added, k[0], k[1]);
+  } else if (cls == "amplitude_dependent_joint") {
+    t->correct = t->verdict == "disturbance" && AmplitudeDependenceFound(d, t->truth);
   } else if (cls == "forced_line" || cls == "double_hit" || cls == "clipping") {
     t->correct = t->verdict == "disturbance" && DisturbanceFound(d, t->truth);
   } else {

@@ -85,6 +85,7 @@ json DrawEffect(const std::string& cls, json* model, std::mt19937_64* rng, std::
   for (const auto& s : structural)
     if (s == cls) return AddStructuralEffect(cls, model, rng);
   if (cls == "none") return {{"kind", "none"}};
+  if (cls == "amplitude_dependent_joint") return AmplitudeDependentJoint(*model, rng, sim);
   json truth;
   *sim = SimulateOptions(cls, rng, &truth);
   if (sim->empty()) throw std::invalid_argument("unknown class " + cls);
@@ -180,8 +181,9 @@ std::uint64_t SeedBase(const std::string& set) {
   if (set == "eval11") return 44000001;
   if (set == "eval12") return 59000001;
   if (set == "eval13") return 38000001;
-  if (set == "eval14") return 62000001;  // a fresh evaluation set: eval13's trials have been looked at
-  throw std::invalid_argument("--set " + set + ": expected dev, eval, eval2, ..., eval13 or eval14");
+  if (set == "eval14") return 62000001;
+  if (set == "eval15") return 86000001;  // a fresh evaluation set: eval14's trials have been looked at
+  throw std::invalid_argument("--set " + set + ": expected dev, eval, eval2, ..., eval14 or eval15");
 }
 
 int RunCommand(const std::vector<std::string>& args, const std::string& stdout_path, const std::string& stderr_path) {
@@ -273,6 +275,30 @@ double RelativeRmsMisfit(const std::string& truth_csv, const std::string& fit_cs
   return std::sqrt(num / den);
 }
 
+namespace {
+
+/// An amplitude-dependent joint's truth from its noise-free test (no sensor noise, every blow along
+/// its direction: only the joint spoils the coherence): `lines` where a driving point's incoherent
+/// share 1 - gamma^2 is at least a quarter of its largest, `size_r` the largest.
+void AmplitudeTruth(const std::string& noise_free_csv, json* truth) {
+  const auto [names, rows] = ReadTable(noise_free_csv);
+  const int xx = Column(names, "coh_xx"), yy = Column(names, "coh_yy");
+  if (xx < 0 || yy < 0) throw std::runtime_error("the noise-free test has no driving-point coherence");
+  std::vector<double> share(rows.size());
+  double largest = 0;
+  for (size_t l = 0; l < rows.size(); ++l) {
+    share[l] = 1 - std::min(rows[l][static_cast<size_t>(xx)], rows[l][static_cast<size_t>(yy)]);
+    largest = std::max(largest, share[l]);
+  }
+  json lines = json::array();
+  for (size_t l = 0; l < rows.size(); ++l)
+    if (largest > 0 && share[l] >= 0.25 * largest) lines.push_back({{"f_hz", rows[l][0]}, {"share", share[l]}});
+  (*truth)["lines"] = lines;
+  (*truth)["size_r"] = largest;
+}
+
+}  // namespace
+
 TrialResult RunTrial(const BlindOptions& o, int index, const std::string& dir_name, const std::string& header) {
   TrialResult t;
   t.index = index;
@@ -293,6 +319,7 @@ TrialResult RunTrial(const BlindOptions& o, int index, const std::string& dir_na
     WriteText(dir / "model.json", model.dump(2) + "\n");
     Simulate(o, dir, "model.json", "simulated.csv", t.sim_seed, sim);
     if (t.cls != "none") EffectSize(o, dir, t.sim_seed, sim, header, &t);
+    if (t.cls == "amplitude_dependent_joint") AmplitudeTruth(ReadText(dir / "effect_noise_free.csv"), &t.truth);
     std::string data;
     SplitHeader(ReadText(dir / "simulated.csv"), &data);
     WriteText(dir / "frf.csv", header + data);  // the neutral header: it names neither window nor effect

@@ -70,6 +70,16 @@ TEST(SimulateCommand, BadForceFileAndOptionsExitTwo) {
   r = RunIdentify({"simulate", model, "-o", Temp("frf.csv"), "--force-window", "0.01,0.001", "--json"});
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.out.find("force_window_post_s"), std::string::npos) << r.out;
+  // An amplitude-dependent joint that the model does not have, or of no exponent.
+  r = RunIdentify({"simulate", model, "-o", Temp("frf.csv"), "--amplitude-dependent", "omega,1"});
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("DOF 'omega': expected the name of one of the model's DOFs"), std::string::npos) << r.err;
+  r = RunIdentify({"simulate", model, "-o", Temp("frf.csv"), "--amplitude-dependent", "gamma,soft"});
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("exponent 'soft': expected a number"), std::string::npos) << r.err;
+  r = RunIdentify({"simulate", model, "-o", Temp("frf.csv"), "--amplitude-dependent", "gamma,0"});
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("amplitude_exponent = 0 violates 0 < exponent <= 3"), std::string::npos) << r.err;
 }
 
 }  // namespace
@@ -111,6 +121,17 @@ TEST(SimulateCommand, HammerTestWritesTheLibrarysDataAsFrfCsv) {
       << w->HeaderValue("window");
   o.force_window_pre_s = 0.005, o.force_window_post_s = 0.006;
   EXPECT_EQ(w->channels[0].values, SimulateHammerTest(LoadChainModelOrThrow(model), o).channels[0].values);
+  // An amplitude-dependent joint, as the library's options set it.
+  const std::string soft = Temp("soft.csv");
+  ASSERT_EQ(RunIdentify({"simulate", model, "-o", soft, "--seed", "3", "--amplitude-dependent", "beta,0.5"}).status, 0);
+  const auto a = ReadFrfCsv(soft, &d);
+  ASSERT_TRUE(a) << d.ToString();
+  HammerTestOptions q;
+  q.seed = 3;
+  q.disturbance.amplitude_dof = 1;  // beta
+  q.disturbance.amplitude_exponent = 0.5;
+  EXPECT_EQ(a->channels[0].values, SimulateHammerTest(LoadChainModelOrThrow(model), q).channels[0].values);
+  EXPECT_NE(a->channels[0].values, read->channels[0].values);
 }
 
 }  // namespace

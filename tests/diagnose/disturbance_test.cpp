@@ -1,7 +1,8 @@
 // Forced lines found in the data: a vibration uncorrelated with the hammer, put into the virtual
 // hammer test's records (simulate/hammer_test.hpp, TestDisturbance), is found at its frequency with
 // its harmonic and the channels it reaches; a rebound the force window cut off, at its delay in the
-// channels of its blow; the shipped measurements, which have none, show none.
+// channels of its blow; a joint softer under a harder blow, at the mode it moves; the shipped
+// measurements, which have none, show none.
 #include "identify/diagnose/disturbance.hpp"
 #include "identify/report/diagnose_report.hpp"
 
@@ -16,10 +17,13 @@
 #include <numbers>
 #include <string>
 
+#include "identify/dynamics/mbk.hpp"
 #include "identify/estimation/modal_estimation.hpp"
 #include "identify/fit/fit_data.hpp"
 #include "identify/measurement/frf_file.hpp"
+#include "identify/modal/poles.hpp"
 #include "identify/model/model_io.hpp"
+#include "identify/model/parameters.hpp"
 #include "identify/simulate/hammer_test.hpp"
 
 namespace identify {
@@ -318,6 +322,60 @@ TEST(Disturbance, NoneInTheShippedMeasurements) {
     const std::vector<Disturbance> found = FindDisturbances(Shipped(std::string("measurements/") + set + "/frf.csv"));
     EXPECT_TRUE(found.empty()) << set << ": " << (found.empty() ? 0.0 : found[0].f_hz) << " Hz";
   }
+}
+
+// A joint softer under a harder blow (gamma, k s^-1 and b s^1): found at the mode it moves most,
+// which the machine's own modes tell (each blow's machine solved apart: the model's joint edited),
+// with about the scatter of that mode's frequency over the blows of the direction named; the
+// same joint under blows of one force is linear and shows nothing.
+TEST(Disturbance, AnAmplitudeDependentJointIsFoundAtTheModeItMovesWithItsScatter) {
+  const ChainModel model = LoadChainModelOrThrow("models/droop_rein.json");
+  const int joint = model.FindDof("gamma");
+  HammerTestOptions o;
+  o.seed = 1;
+  o.disturbance.amplitude_dof = joint;
+  o.disturbance.amplitude_exponent = 1.0;
+  std::vector<ImpactRecord> records;
+  const FitData data = Prepared(SimulateHammerTest(model, o, &records), model);
+  // The modes of the machine a blow of s times the nominal force meets.
+  auto modes_at = [&](double s) {
+    ChainModel edited = model;
+    edited.dofs[static_cast<size_t>(joint)].stiffness.start *= 1 / s;
+    edited.dofs[static_cast<size_t>(joint)].damping.start *= s;
+    const auto params = ListParameters(edited);
+    const ModalSolution sol = ComputePoles(AssembleMbk(edited, params, StartValues(params)));
+    std::vector<std::pair<double, double>> fz;
+    for (int j : sol.modes) fz.emplace_back(NaturalFrequencyHz(sol.s[j]), DampingRatio(sol.s[j]));
+    return fz;
+  };
+  const auto nominal = modes_at(1.0), harder = modes_at(1.1);
+  size_t most = 0;  // the mode the joint moves most, in units of its damping
+  for (size_t r = 0; r < nominal.size(); ++r)
+    if (std::abs(harder[r].first / nominal[r].first - 1) / nominal[r].second >
+        std::abs(harder[most].first / nominal[most].first - 1) / nominal[most].second)
+      most = r;
+  const std::vector<Disturbance> found = FindDisturbances(data);
+  const auto named = std::find_if(found.begin(), found.end(), [&](const Disturbance& z) {
+    return z.kind == DisturbanceKind::kAmplitudeDependence && std::abs(z.f_hz - nominal[most].first) < 1.0;
+  });
+  ASSERT_NE(named, found.end()) << "the mode at " << nominal[most].first << " Hz";
+  EXPECT_TRUE(named->bands_hz.empty());  // its lines stay in the fit
+  // That mode's frequency over the blows of the direction named: RMS of its relative deviation.
+  std::vector<double> f;
+  for (const ImpactRecord& r : records)
+    if (r.direction == "xyz"[named->excitation]) {
+      const auto at = modes_at(r.peak_force_n / o.peak_force_n);
+      f.push_back(at[most].first);
+    }
+  ASSERT_EQ(f.size(), 5u);
+  double mean = 0, var = 0;
+  for (double v : f) mean += v / 5;
+  for (double v : f) var += std::pow(v / mean - 1, 2) / 4;
+  EXPECT_GT(named->frequency_scatter, 0.5 * std::sqrt(var));
+  EXPECT_LT(named->frequency_scatter, 2.0 * std::sqrt(var));
+  o.peak_force_spread = 0;  // every blow the same: one linear machine
+  for (const Disturbance& z : FindDisturbances(Prepared(SimulateHammerTest(model, o), model)))
+    ADD_FAILURE() << ToString(z.kind) << " at " << z.f_hz << " Hz";
 }
 
 // The double hits found in a measurement, the modes estimated again without their ripples as the

@@ -335,5 +335,23 @@ TEST(Disturbed, AReboundTheForceWindowCutIsADoubleHitNotAnEffect) {
   EXPECT_TRUE(d.added.empty());
 }
 
+// A joint softer and more damped under a harder blow (zeta, k s^-1, b s^1): each blow meets its own
+// linear machine, and the mode at 67 Hz moves by a few per cent between them. Not a structural
+// effect the linear model lacks: a mode not linear in the force, its lines kept in the fit.
+TEST(Disturbed, AnAmplitudeDependentJointIsNotAStructuralEffect) {
+  const ChainModel model = LoadChainModelOrThrow("models/droop_rein.json");
+  HammerTestOptions o;
+  o.seed = 1;
+  o.disturbance.amplitude_dof = model.FindDof("zeta");
+  o.disturbance.amplitude_exponent = 1.0;
+  const Diagnosis d = DiagnoseMeasurement(model, SimulateHammerTest(model, o), {}, DiagnosisOptions{}, nullptr);
+  EXPECT_EQ(d.verdict, Verdict::kDisturbance) << VerdictSentence(d);
+  ASSERT_FALSE(d.disturbances.empty());
+  for (const Disturbance& z : d.disturbances) EXPECT_EQ(z.kind, DisturbanceKind::kAmplitudeDependence);
+  EXPECT_NEAR(d.disturbances[0].f_hz, 67.0, 1.0);
+  EXPECT_NE(VerdictSentence(d).find("not linear in the force"), std::string::npos) << VerdictSentence(d);
+  EXPECT_TRUE(d.added.empty());
+}
+
 }  // namespace
 }  // namespace identify

@@ -337,6 +337,48 @@ TEST(HammerTestOptions, ValidateNamesFieldValueAndRule) {
   }
 }
 
+// An amplitude-dependent joint: each blow's records are those of the linear machine whose joint has
+// that blow's k s^-a and b s^a (s its peak force over the nominal), the model edited and assembled
+// anew; blows of another force differ from that machine's.
+TEST(HammerTest, AnAmplitudeDependentJointMeetsEachBlowAsItsOwnLinearMachine) {
+  const ChainModel model = DroopRein();
+  HammerTestOptions o = NoiseFree();
+  o.seed = 3;
+  o.disturbance.amplitude_dof = model.FindDof("gamma");
+  o.disturbance.amplitude_exponent = 0.7;
+  ASSERT_GE(o.disturbance.amplitude_dof, 0);
+  std::vector<ImpactRecord> rec;
+  SimulateHammerTest(model, o, &rec);
+  ASSERT_EQ(rec.size(), 10u);
+  HammerTestOptions linear = o;
+  linear.disturbance = {};
+  for (size_t i : {size_t{1}, size_t{7}}) {
+    const double s = rec[i].peak_force_n / o.peak_force_n;
+    ChainModel edited = model;
+    CompliantDof& joint = edited.dofs[static_cast<size_t>(o.disturbance.amplitude_dof)];
+    joint.stiffness.start *= std::pow(s, -0.7);
+    joint.damping.start *= std::pow(s, 0.7);
+    std::vector<ImpactRecord> same;
+    SimulateHammerTest(edited, linear, &same);
+    ASSERT_EQ(same.size(), rec.size());
+    EXPECT_NEAR(same[i].peak_force_n, rec[i].peak_force_n, 1e-9);
+    EXPECT_LT((same[i].response - rec[i].response).norm(), 1e-9 * rec[i].response.norm()) << i;
+    for (size_t k = 0; k < rec.size(); ++k)
+      if (std::abs(rec[k].peak_force_n / o.peak_force_n - s) > 0.02)
+        EXPECT_GT((same[k].response - rec[k].response).norm(), 1e-3 * rec[k].response.norm()) << i << " " << k;
+  }
+  o.disturbance.amplitude_exponent = 0;
+  EXPECT_EQ(o.Validate(), "disturbance.amplitude_exponent = 0 violates 0 < exponent <= 3");
+  o.disturbance.amplitude_exponent = 1;
+  o.disturbance.amplitude_dof = 5;
+  try {
+    SimulateHammerTest(model, o);
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.diagnostics().first_error().message, "amplitude-dependent DOF 5 violates DOF < 5 (the model's DOFs)");
+  }
+}
+
 TEST(AntiAliasingFilter, FlatPassBandAndDeepStopBand) {
   const double fs = 20480;
   const Eigen::VectorXd h = AntiAliasingFilter(fs, 500, 780, 90);

@@ -36,6 +36,17 @@
 // (r above 0.3: 7 of 18) at their delay, but its own scatter, from log N's correlation between
 // lines, crossed the same level on tests without a double hit (the shipped hysteretic_damping set
 // on its fit band): it is not used.)
+// A joint that depends on the amplitude (friction, micro-slip in a guideway or a bolted joint:
+// softer and more damped under a harder blow) gives each blow its own linear machine: the modes
+// that strain it move from blow to blow (the blows' peak forces scatter by 10 % or so). The
+// averaged H1 is the blows' mean, which a linear model fits, but what each blow adds to it
+// differs, by dH = (dH / dw_r) dw_r: incoherent with the force, largest at the resonance, where
+// dH / H = -i dw_r / (zeta w_r) (one mode dominating), so the coherence there falls to
+// 1 - var(dw_r / w_r) / zeta^2, in every channel the mode dominates. In a driving point b b nothing
+// linear does so beyond a known bound: sensor noise is least at the resonance, and a blow off its
+// nominal direction by an angle e mixes in e phi_c / phi_b of the other directions' response there,
+// an incoherent share of var(e) |phi_c / phi_b|^2 (1 degree: 3e-4 where the mode's shape is
+// largest along b).
 #pragma once
 
 #include <complex>
@@ -49,11 +60,13 @@
 namespace identify {
 
 enum class DisturbanceKind {
-  kForcedLine,  ///< a periodic vibration uncorrelated with the hammer, at f_hz (and harmonics)
-  kClipping,    ///< response channels not linear in the force (an overloaded sensor or amplifier)
-  kDoubleHit,   ///< a second blow in an impact that the force window cut off (a ripple on the FRFs)
+  kForcedLine,           ///< a periodic vibration uncorrelated with the hammer, at f_hz (and harmonics)
+  kClipping,             ///< response channels not linear in the force (an overloaded sensor or amplifier)
+  kDoubleHit,            ///< a second blow in an impact that the force window cut off (a ripple on the FRFs)
+  kAmplitudeDependence,  ///< a mode whose frequency moves from blow to blow (a joint not linear in them)
 };
-const char* ToString(DisturbanceKind k);  ///< "forced_line", "clipping", "double_hit"
+/// "forced_line", "clipping", "double_hit", "amplitude_dependence"
+const char* ToString(DisturbanceKind k);
 
 struct Disturbance {
   DisturbanceKind kind = DisturbanceKind::kForcedLine;
@@ -73,6 +86,11 @@ struct Disturbance {
   std::complex<double> ripple = 0;
   int excitation = -1;
   bool consistent = false;  ///< double hit: the same in both halves of the band, |a| < 1
+  /// Amplitude dependence: f_hz is the mode's, `channels` the driving points that show it, `excess`
+  /// the larger median incoherent share 1 - gamma^2 over its half-power band (in the one struck
+  /// along `excitation`), and this the blows' scatter of its frequency that share implies, RMS of
+  /// dw_r / w_r. Its lines stay in the fit (bands_hz empty): the fit takes the blows' mean there.
+  double frequency_scatter = 0;
 };
 
 struct DisturbanceOptions {
@@ -126,10 +144,25 @@ struct DisturbanceOptions {
   /// Rounds of dividing the ripple out and estimating the modes again (each leaves of the ripple
   /// what the estimate's residues took up of it: a fifth at first, under 1 % after three).
   int ripple_rounds = 3;
+  /// A mode is amplitude-dependent where the median incoherent share 1 - gamma^2 over the lines of
+  /// its half-power band, in a driving point b b, exceeds this times max(1, |phi_c / phi_b|^2)
+  /// (c the other directions) and its incoherent power is `factor` times the channel's median (not
+  /// sensor noise):
+  /// beyond what a blow that scatters by 0.1 rad (6 degrees) RMS gives, and what its frequency
+  /// scattering by a tenth of its damping ratio from blow to blow gives.
+  double amplitude_incoherence = 0.01;
+  /// And where that median is this many times the one over the band's flanks (2 to 4 half-widths
+  /// from the mode), as dw_r makes it (a tenth there while dw_r << zeta w_r, 1 / (1 + x^2); a third
+  /// where it scatters by half the damping, the averaged peak broadened too), and a scatter of the
+  /// blows' whole FRF (a rebound the force window cut off in one average) does not (the same there:
+  /// 0.7-1.4 on eval14's cut double hits).
+  double amplitude_peaking = 2.0;
+  int amplitude_min_lines = 3;  ///< lines of the half-power band, and of its flanks, needed to judge it
 };
 
-/// The forced lines in `data` (needs its coherence; none found without it). `data.modes`, if
-/// attached, are the measured modes whose neighbourhoods are not searched. `record`, if given,
+/// The forced lines, clipped axes and amplitude-dependent modes in `data` (needs its coherence;
+/// none found without it). `data.modes`, if attached, are the measured modes whose neighbourhoods
+/// are not searched for lines, and whose resonances are judged for amplitude dependence. `record`, if given,
 /// is the same measurement on every line of its file (the fit's band leaves out the low lines
 /// that noise dominates), whose responses to a blow are judged for flat tops and whose lines are
 /// searched for forced lines; else `data`'s.

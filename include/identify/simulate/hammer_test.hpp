@@ -69,8 +69,15 @@ struct TestDisturbance {
   /// clip_level times the largest magnitude it reaches in each impact.
   int clip_channel = -1;
   double clip_level = 1.0;
+  /// An amplitude-dependent joint (micro-slip in a guideway or a bolted joint): DOF amplitude_dof
+  /// (-1: none) is softer and more damped the harder the blow; a blow of s times the nominal peak
+  /// force meets its diagonal entries of K and B as K_jj s^-amplitude_exponent and
+  /// B_jj s^+amplitude_exponent. Each blow sees its own linear machine: the joint linearised at
+  /// that blow's level (a describing function); its drift as the response decays is left out.
+  int amplitude_dof = -1;
+  double amplitude_exponent = 0.0;
 
-  bool any() const { return forced_hz > 0 || double_hit_average >= 0 || clip_channel >= 0; }
+  bool any() const { return forced_hz > 0 || double_hit_average >= 0 || clip_channel >= 0 || amplitude_dof >= 0; }
   std::string Validate(double record_s, double nyquist_hz) const;
 };
 
