@@ -629,9 +629,7 @@ void Judge(const Baseline& base, const DiagnosisOptions& options, Diagnosis* out
   const double explained = out->added.empty() ? 0.0 : out->added.back().reduction;  // by all added effects
   // A mode not linear in the force: its blows' mean is what the linear fit misses, where no
   // structural effect explains the gap (a linear model's own broadening of it is no effect).
-  const bool nonlinear = std::any_of(out->disturbances.begin(), out->disturbances.end(), [](const Disturbance& z) {
-    return z.kind == DisturbanceKind::kAmplitudeDependence;
-  });
+  const bool nonlinear = AnyAmplitudeDependence(out->disturbances);
   if (best && best->significant && best->evidence != Evidence::kHeader && explained >= kExplainsGap) {
     out->verdict = Verdict::kEffect;
     out->verdict_effect = 0;

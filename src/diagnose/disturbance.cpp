@@ -657,6 +657,11 @@ std::vector<std::string> SpoiltChannels(const std::vector<Disturbance>& disturba
   return names;
 }
 
+bool AnyAmplitudeDependence(const std::vector<Disturbance>& disturbances) {
+  return std::any_of(disturbances.begin(), disturbances.end(),
+                     [](const Disturbance& z) { return z.kind == DisturbanceKind::kAmplitudeDependence; });
+}
+
 FitData WithoutChannels(const FitData& data, const std::vector<std::string>& names) {
   FitData out = data;
   out.channels.clear();

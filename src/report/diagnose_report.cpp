@@ -156,9 +156,10 @@ std::string DisturbanceEvidence(const Disturbance& z) {
         100 * z.excess, z.f_hz, ChannelList(z));
   if (z.kind == DisturbanceKind::kAmplitudeDependence)
     return fmt::format(
-        "the coherence at its resonance falls to {:.3f} in {}, whose blows it dominates: its frequency moves by "
-        "{:.2f} % (RMS) from blow to blow, as where a joint it strains is softer under a harder blow (friction, "
-        "micro-slip), which no linear model holds; its lines stay in the fit, which takes the blows' mean",
+        "the coherence over its half-power band falls to {:.3f} (median) in {}, beyond what the blow's scatter and "
+        "the noise give: its frequency moves by {:.2f} % (RMS) from blow to blow, as where a joint it strains is "
+        "softer under a harder blow (friction, micro-slip), which no linear model holds; its lines stay in the fit, "
+        "which takes the blows' mean",
         1 - z.excess, ChannelList(z), 100 * z.frequency_scatter);
   return fmt::format("incoherent power {:.3g} times its surroundings in {}", z.excess, ChannelList(z));
 }
@@ -335,8 +336,7 @@ std::string VerdictSentence(const Diagnosis& d) {
                          TopBand(d.gap_after), WithDisturbance(d));
     }
     case Verdict::kDisturbance:
-      if (std::any_of(d.disturbances.begin(), d.disturbances.end(),
-                      [](const Disturbance& z) { return z.kind == DisturbanceKind::kAmplitudeDependence; }))
+      if (AnyAmplitudeDependence(d.disturbances))
         return DisturbanceSentence(d) +
                fmt::format(
                    "; no structural candidate explains what the linear fit leaves (gap {:.3g}, {:.1f} % of the modal "

@@ -187,6 +187,10 @@ FrfData WithoutRipples(const FrfData& data, const std::vector<Disturbance>& dist
 /// The channels a disturbance spoils whole (clipping).
 std::vector<std::string> SpoiltChannels(const std::vector<Disturbance>& disturbances);
 
+/// Whether any of them is a mode not linear in the force (amplitude dependence): the machine's,
+/// not the test's, and nothing of it set aside.
+bool AnyAmplitudeDependence(const std::vector<Disturbance>& disturbances);
+
 /// `data` without the channels named.
 FitData WithoutChannels(const FitData& data, const std::vector<std::string>& names);
 
