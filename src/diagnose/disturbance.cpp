@@ -36,6 +36,14 @@ Eigen::MatrixXd LogIncoherentPower(const FitData& d) {
   return logn;
 }
 
+// The median of `values` (which it reorders); NaN where empty.
+double MedianOf(std::vector<double>* values) {
+  if (values->empty()) return std::numeric_limits<double>::quiet_NaN();
+  const auto mid = values->begin() + static_cast<std::ptrdiff_t>(values->size() / 2);
+  std::nth_element(values->begin(), mid, values->end());
+  return *mid;
+}
+
 // The median of value(k) over the level's lines around l (kLevelHalfWidth each side, the line's own
 // neighbourhood of kPeakHalfWidth left out); NaN with fewer than 4 of them.
 template <typename Value>
@@ -45,8 +53,7 @@ double MedianAround(int lines, int l, const Value& value) {
   for (int k = std::max(0, l - kLevelHalfWidth); k <= std::min(lines - 1, l + kLevelHalfWidth); ++k)
     if (std::abs(k - l) > kPeakHalfWidth) around.push_back(value(k));
   if (around.size() < 4) return std::numeric_limits<double>::quiet_NaN();
-  std::nth_element(around.begin(), around.begin() + static_cast<std::ptrdiff_t>(around.size() / 2), around.end());
-  return around[around.size() / 2];
+  return MedianOf(&around);
 }
 
 // log N minus its local level (the median around the line): how far each line stands out of its
@@ -90,8 +97,7 @@ Eigen::MatrixXd Standardised(const Eigen::MatrixXd& q, const Eigen::MatrixXi& us
     for (Eigen::Index l = 0; l < q.rows(); ++l)
       if (use(l, c)) a.push_back(std::abs(q(l, c)));
     if (a.size() < 8) continue;
-    std::nth_element(a.begin(), a.begin() + static_cast<std::ptrdiff_t>(a.size() / 2), a.end());
-    const double spread = std::max(1.4826 * a[a.size() / 2], 1e-3);
+    const double spread = std::max(1.4826 * MedianOf(&a), 1e-3);
     for (Eigen::Index l = 0; l < q.rows(); ++l)
       if (use(l, c)) z(l, c) = q(l, c) / spread;
   }
@@ -375,19 +381,12 @@ std::optional<Disturbance> FindClipping(const FitData& d, const DisturbanceOptio
   return clip;
 }
 
-// The median of `values` (which it reorders); NaN where empty.
-double MedianOf(std::vector<double>* values) {
-  if (values->empty()) return std::numeric_limits<double>::quiet_NaN();
-  const auto mid = values->begin() + static_cast<std::ptrdiff_t>(values->size() / 2);
-  std::nth_element(values->begin(), mid, values->end());
-  return *mid;
-}
-
 // The median incoherent share 1 - gamma^2 of driving-point channel `driving` over mode m's
 // half-power band (|w - w_r| <= sigma_r), outside the lines already set aside (`free`), where it
 // marks the mode not linear in the force (FindAmplitudeDependence in the header); NaN elsewhere.
+// `floor` is the channel's median log N over those lines.
 double AmplitudeDependentShare(const FitData& d, const MeasuredMode& m, int driving, const std::vector<int>& free,
-                               const Eigen::MatrixXd& logn, const DisturbanceOptions& o) {
+                               const Eigen::MatrixXd& logn, double floor, const DisturbanceOptions& o) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const FitChannel& dp = d.channels[static_cast<size_t>(driving)];
   if (std::abs(m.residues[driving]) == 0) return nan;
@@ -398,10 +397,9 @@ double AmplitudeDependentShare(const FitData& d, const MeasuredMode& m, int driv
     if (d.channels[static_cast<size_t>(c)].excitation == dp.excitation)
       shape = std::max(shape, std::norm(m.residues[c] / m.residues[driving]));
   // The half-power band and its flanks (2 to 4 sigma_r away).
-  std::vector<double> incoherent, flanks, power, floor;
+  std::vector<double> incoherent, flanks, power;
   const double sigma = -m.pole.real();
   for (int l : free) {
-    floor.push_back(logn(l, driving));
     const double x = std::abs(d.omega[l] - m.pole.imag()) / sigma;
     const double share = 1.0 - std::clamp(dp.coherence[l], 0.0, 1.0);
     if (x >= 2 && x <= 4) flanks.push_back(share);
@@ -417,19 +415,24 @@ double AmplitudeDependentShare(const FitData& d, const MeasuredMode& m, int driv
   // peaked at the resonance as |dH / H|^2 = 1 / (zeta w_r)^2 / (1 + x^2) is (x = 3: a tenth),
   // where what scatters a blow's whole FRF alike (a rebound cut off in one average) is as large at
   // the flanks as at the resonance.
-  const bool found = fraction > o.amplitude_incoherence * shape &&
-                     MedianOf(&power) - MedianOf(&floor) > std::log(o.factor) &&
+  const bool found = fraction > o.amplitude_incoherence * shape && MedianOf(&power) - floor > std::log(o.factor) &&
                      fraction > o.amplitude_peaking * MedianOf(&flanks);
   return found ? fraction : nan;
 }
 
 // The measured modes whose resonance is not linear in the force, in either driving point (the
-// direction whose blows the mode dominates, or the other, where the blow's scatter allows more).
-std::vector<Disturbance> FindAmplitudeDependence(const FitData& d, const DisturbanceOptions& o,
-                                                 const std::vector<Disturbance>& found) {
+// direction whose blows the mode dominates, or the other, where the blow's scatter allows more);
+// `logn` is LogIncoherentPower(d).
+std::vector<Disturbance> FindAmplitudeDependence(const FitData& d, const Eigen::MatrixXd& logn,
+                                                 const DisturbanceOptions& o, const std::vector<Disturbance>& found) {
   std::vector<Disturbance> modes;
   const std::vector<int> free = UndisturbedLines(d, found);
-  const Eigen::MatrixXd logn = LogIncoherentPower(d);
+  std::vector<double> floor(static_cast<size_t>(d.num_channels()));  // each channel's median log N
+  for (int c = 0; c < d.num_channels(); ++c) {
+    std::vector<double> level;
+    for (int l : free) level.push_back(logn(l, c));
+    floor[static_cast<size_t>(c)] = MedianOf(&level);
+  }
   for (const MeasuredMode& m : d.modes) {
     if (m.residues.size() != d.num_channels() || !(m.pole.real() < 0)) continue;
     Disturbance z;
@@ -438,7 +441,7 @@ std::vector<Disturbance> FindAmplitudeDependence(const FitData& d, const Disturb
     for (int c = 0; c < d.num_channels(); ++c) {
       const FitChannel& ch = d.channels[static_cast<size_t>(c)];
       if (ch.response != ch.excitation) continue;
-      const double fraction = AmplitudeDependentShare(d, m, c, free, logn, o);
+      const double fraction = AmplitudeDependentShare(d, m, c, free, logn, floor[static_cast<size_t>(c)], o);
       if (std::isnan(fraction)) continue;
       z.channels.push_back(ch.name);
       if (fraction <= z.excess) continue;
@@ -546,8 +549,7 @@ double PeakLag(const std::vector<double>& power, double from, double step) {
 // |A|^2 / W is for noise alone).
 double LagNoise(std::vector<double> power) {
   if (power.empty()) return 0;
-  std::nth_element(power.begin(), power.begin() + static_cast<std::ptrdiff_t>(power.size() / 2), power.end());
-  return power[power.size() / 2] / std::log(2.0);
+  return MedianOf(&power) / std::log(2.0);
 }
 
 Disturbance DoubleHit(int excitation, double tau, std::complex<double> ripple, const RippleResiduals& r) {
@@ -707,7 +709,8 @@ std::vector<Disturbance> FindDisturbances(const FitData& measured, const Disturb
     if (clip) found.push_back(*clip);
     return found;
   }
-  const Eigen::MatrixXd q = Excess(LogIncoherentPower(d));
+  const Eigen::MatrixXd logn = LogIncoherentPower(d);
+  const Eigen::MatrixXd q = Excess(logn);
   const LineEvidence e = Evidence(d, q);
   const Eigen::VectorXd& s = e.z;
   const double df = d.f_hz[1] - d.f_hz[0];
@@ -742,7 +745,7 @@ std::vector<Disturbance> FindDisturbances(const FitData& measured, const Disturb
     for (double h : line.harmonics_hz) line.bands_hz.emplace_back(h - o.set_aside_hz, h + o.set_aside_hz);
   }
   if (clip) found.push_back(*clip);
-  for (Disturbance& z : FindAmplitudeDependence(d, o, found)) found.push_back(std::move(z));
+  for (Disturbance& z : FindAmplitudeDependence(d, logn, o, found)) found.push_back(std::move(z));
   return found;
 }
 
