@@ -107,7 +107,7 @@ Eigen::MatrixXd Standardised(const Eigen::MatrixXd& q, const Eigen::MatrixXi& us
 // Per line, the evidence of a line over the usable channels: their standardised excesses
 // combined (Stouffer: sum / sqrt(n)), and their largest excess. The scatter of the blows also
 // raises the incoherent power, but at the modes, as broad as they are: their neighbourhoods are
-// not searched (NearMode).
+// searched only for lines narrower than the modes (NearMode, NarrowerThanTheModes).
 struct LineEvidence {
   Eigen::MatrixXd channel_z;  // standardised excess per line and channel (0 where not usable)
   Eigen::VectorXd z;          // combined standardised excess
@@ -161,6 +161,37 @@ bool NearMode(const FitData& d, double f, double guard) {
   const double df = d.num_lines() > 1 ? d.f_hz[1] - d.f_hz[0] : 1.0;
   for (const MeasuredMode& m : d.modes)
     if (std::abs(f - m.f_hz) < std::max(guard * m.zeta * m.f_hz, 2 * df)) return true;
+  return false;
+}
+
+// Whether the line at l, within a mode's band, is narrower in every record of one sensor axis than
+// the modes there can make it: its peak (within a line of l) stands `factor` above both lines
+// kPeakHalfWidth away, beyond the fall the broadest incoherence of a mode has over that distance.
+// The blows' scatter (and a joint not linear in them) adds |dH|^2 ~ |H|^2 (1 - gamma^2), both
+// following the mode's 1 / (1 + x^2) (x in half-widths zeta f): log N falls by at most
+// 2 ln(1 + x^2); a vibration's line falls as the window's leakage does, within a line or two.
+bool NarrowerThanTheModes(const FitData& d, const Eigen::MatrixXd& logn, int l, const DisturbanceOptions& o) {
+  const int L = d.num_lines();
+  if (l - kPeakHalfWidth < 0 || l + kPeakHalfWidth >= L) return false;
+  const double distance = d.f_hz[l + kPeakHalfWidth] - d.f_hz[l];
+  double fall = 0;  // the most the modes near l fall over that distance
+  for (const MeasuredMode& m : d.modes) {
+    const double half_width = m.zeta * m.f_hz;
+    if (std::abs(d.f_hz[l] - m.f_hz) >= std::max(o.mode_guard * half_width, 2 * distance)) continue;
+    if (!(half_width > 0)) return false;  // a mode of no width: nothing to be narrower than
+    fall = std::max(fall, 2 * std::log1p(std::pow(distance / half_width, 2)));
+  }
+  for (int axis = 0; axis < 3; ++axis) {
+    int records = 0, narrow = 0;
+    for (int c = 0; c < d.num_channels(); ++c) {
+      if (d.channels[static_cast<size_t>(c)].response != axis) continue;
+      ++records;
+      const double peak = logn.col(c).segment(l - 1, 3).maxCoeff();
+      const double sides = std::max(logn(l - kPeakHalfWidth, c), logn(l + kPeakHalfWidth, c));
+      narrow += peak - sides > std::log(o.factor) + fall;
+    }
+    if (records > 0 && narrow == records) return true;
+  }
   return false;
 }
 
@@ -398,6 +429,7 @@ double AmplitudeDependentShare(const FitData& d, const MeasuredMode& m, int driv
       shape = std::max(shape, std::norm(m.residues[c] / m.residues[driving]));
   // The half-power band and its flanks (2 to 4 sigma_r away).
   std::vector<double> incoherent, flanks, power;
+  std::vector<int> band;
   const double sigma = -m.pole.real();
   for (int l : free) {
     const double x = std::abs(d.omega[l] - m.pole.imag()) / sigma;
@@ -406,18 +438,37 @@ double AmplitudeDependentShare(const FitData& d, const MeasuredMode& m, int driv
     if (x > 1) continue;
     incoherent.push_back(share);
     power.push_back(logn(l, driving));
+    band.push_back(l);
   }
   if (static_cast<int>(incoherent.size()) < o.amplitude_min_lines ||
       static_cast<int>(flanks.size()) < o.amplitude_min_lines)
     return nan;
-  const double fraction = MedianOf(&incoherent);
+  const double fraction = MedianOf(&incoherent), level = MedianOf(&power);
   // Beyond the blow's scatter, well above the sensor noise (the channel's median level), and
   // peaked at the resonance as |dH / H|^2 = 1 / (zeta w_r)^2 / (1 + x^2) is (x = 3: a tenth),
   // where what scatters a blow's whole FRF alike (a rebound cut off in one average) is as large at
   // the flanks as at the resonance.
-  const bool found = fraction > o.amplitude_incoherence * shape && MedianOf(&power) - floor > std::log(o.factor) &&
-                     fraction > o.amplitude_peaking * MedianOf(&flanks);
-  return found ? fraction : nan;
+  if (!(fraction > o.amplitude_incoherence * shape && level - floor > std::log(o.factor) &&
+        fraction > o.amplitude_peaking * MedianOf(&flanks)))
+    return nan;
+  // And the blows' own: what each blow's machine adds, dH, grows with the channel's |H|^2, in the
+  // same sensor's records under the other directions' blows as well (the same share, where the
+  // mode dominates them); what the sensor adds to each record alike (the leakage of a vibration a
+  // few hertz off, its noise) does not. Where the driving point's |H|^2 is `factor` times a
+  // record's or more, its incoherent power must be nearer that many times the record's than equal
+  // to it (in logs); below, the two records cannot tell.
+  for (int c = 0; c < d.num_channels(); ++c) {
+    const FitChannel& other = d.channels[static_cast<size_t>(c)];
+    if (other.response != dp.response || other.excitation == dp.excitation) continue;
+    std::vector<double> sensor, ratio;
+    for (int l : band) {
+      sensor.push_back(logn(l, c));
+      if (std::norm(other.H[l]) > 0) ratio.push_back(std::log(std::norm(dp.H[l]) / std::norm(other.H[l])));
+    }
+    const double h = ratio.empty() ? 0.0 : MedianOf(&ratio);
+    if (h >= std::log(o.factor) && !(level - MedianOf(&sensor) > 0.5 * h)) return nan;
+  }
+  return fraction;
 }
 
 // The measured modes whose resonance is not linear in the force, in either driving point (the
@@ -720,7 +771,8 @@ std::vector<Disturbance> FindDisturbances(const FitData& measured, const Disturb
     bool local_max = true;  // the strongest line within the peak's leakage
     for (int k = std::max(0, l - kPeakHalfWidth); k <= std::min(d.num_lines() - 1, l + kPeakHalfWidth); ++k)
       if (s[k] > s[l] || (s[k] == s[l] && k < l)) local_max = false;
-    if (!local_max || NearMode(d, d.f_hz[l], o.mode_guard)) continue;
+    // Within a mode's band only a line narrower than the mode (a vibration under a resonance).
+    if (!local_max || (NearMode(d, d.f_hz[l], o.mode_guard) && !NarrowerThanTheModes(d, logn, l, o))) continue;
     Disturbance line = MakeLine(d, q, e, l, o);
     // A vibration shows in both excitations' channels of an axis.
     if (line.channels.size() < 2 || !InEveryRecordOfAnAxis(d, q, l, o)) continue;

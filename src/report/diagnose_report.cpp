@@ -167,16 +167,18 @@ std::string DisturbanceEvidence(const Disturbance& z) {
 // The disturbances found in the data, and whether they move the fit.
 std::string DisturbanceText(const Diagnosis& d) {
   if (d.disturbances.empty()) return "0. the test: no disturbance found in the data\n\n";
-  std::string o =
-      "0. the test: disturbed (not the machine's linear structure; the lines and channels it spoils are set aside "
-      "from the fit)\n";
+  const bool amplitude_only = std::all_of(d.disturbances.begin(), d.disturbances.end(), [](const Disturbance& z) {
+    return z.kind == DisturbanceKind::kAmplitudeDependence;
+  });
+  std::string o = amplitude_only ? "0. the test: not linear in the force (the machine's, not the test's; nothing "
+                                   "of it set aside from the fit)\n"
+                                 : "0. the test: disturbed (not the machine's linear structure; the lines and "
+                                   "channels it spoils are set aside from the fit)\n";
   for (const Disturbance& z : d.disturbances)
     o += fmt::format("  {}: {}\n", DisturbanceSummary(z), DisturbanceEvidence(z));
   const bool ripple = std::any_of(d.disturbances.begin(), d.disturbances.end(),
                                   [](const Disturbance& z) { return z.kind == DisturbanceKind::kDoubleHit; });
-  if (std::all_of(d.disturbances.begin(), d.disturbances.end(),
-                  [](const Disturbance& z) { return z.kind == DisturbanceKind::kAmplitudeDependence; }))
-    return o + "\n";  // nothing set aside: nothing to move the fit
+  if (amplitude_only) return o + "\n";  // nothing set aside: nothing to move the fit
   o += fmt::format(
       "  with those lines fitted too{}, the parameters move by at most {:.2f} of their 95 % half-intervals: "
       "the fit is {}\n\n",

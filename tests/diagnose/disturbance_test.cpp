@@ -87,6 +87,43 @@ TEST(Disturbance, AForcedLineAtAModeIsFoundFromItsHarmonic) {
   for (size_t m = 1; m < 3; ++m) FoundPump(clean.modes[m].f_hz + 0.2, {0.1, 0.05, 0.1}, 0.6);
 }
 
+// A pump without a harmonic inside a mode's half-power band: narrower than the mode makes the
+// blows' scatter (the window's leakage falls within a line or two, a mode's within its half-width),
+// it is found at its own frequency (before, only a harmonic's fundamental was looked for there),
+// and the incoherence it raises in the mode's band is the vibration's, not a joint's.
+TEST(Disturbance, AForcedLineUnderAModeIsFoundWhereItIsNarrowerThanTheMode) {
+  const FitData clean = Disturbed(TestDisturbance{}, 7);
+  ASSERT_GE(clean.modes.size(), 3u);
+  for (size_t m = 0; m < 3; ++m) {
+    const double f = clean.modes[m].f_hz + 0.5 * clean.modes[m].zeta * clean.modes[m].f_hz;
+    TestDisturbance z;
+    z.forced_hz = f;
+    z.forced_amplitude = {0.1, 0.05, 0.1};
+    const std::vector<Disturbance> found = FindDisturbances(Disturbed(z, 7));
+    ASSERT_EQ(found.size(), 1u) << f << " Hz";
+    EXPECT_EQ(found[0].kind, DisturbanceKind::kForcedLine) << f << " Hz";
+    EXPECT_NEAR(found[0].f_hz, f, 0.5);
+  }
+}
+
+// A strong vibration a few half-widths off a mode, found as a line: its leakage raises the
+// incoherent power of every record of its sensor alike, the mode's band too, where a joint not
+// linear in the force raises the driving point's alone (with its |H|^2). Not named a mode not
+// linear in the force.
+TEST(Disturbance, AStrongLineBesideAModeIsNoAmplitudeDependence) {
+  const FitData clean = Disturbed(TestDisturbance{}, 7);
+  ASSERT_GE(clean.modes.size(), 3u);
+  for (size_t m = 0; m < 3; ++m) {
+    const MeasuredMode& mode = clean.modes[m];
+    TestDisturbance z;
+    z.forced_hz = mode.f_hz - 2.0 * mode.zeta * mode.f_hz;
+    z.forced_amplitude = {0.4, 0.4, 0.1};
+    for (const Disturbance& found : FindDisturbances(Disturbed(z, 7)))
+      EXPECT_NE(found.kind, DisturbanceKind::kAmplitudeDependence)
+          << "line at " << z.forced_hz << " Hz, named at " << found.f_hz << " Hz";
+  }
+}
+
 // A pump below the fit's band (its coherence dip is what moves an automatic band's start above
 // it), its harmonic inside: searched on every line of the file, it is named at its own frequency;
 // searched in the band alone, only its harmonic shows, and that was named as the line.

@@ -9,7 +9,7 @@
 //   N(f) = |w^2 H(f)|^2 (1 - gamma^2(f)) / gamma^2(f)   (acceleration per unit force spectrum),
 // is the sensor noise (flat) plus the scatter of the blows (smooth, following the modes): a
 // forced line is a narrow peak of N at the same frequency for both excitation directions, away
-// from the measured modes, often with harmonics at 2f, 3f.
+// from the measured modes or narrower than they are, often with harmonics at 2f, 3f.
 //
 // An overloaded (clipped) response channel is not linear in the force: what the clipping cuts off
 // has a mean, so the channel's accelerance does not vanish at 0 Hz, and it is coherent with the
@@ -46,7 +46,9 @@
 // linear does so beyond a known bound: sensor noise is least at the resonance, and a blow off its
 // nominal direction by an angle e mixes in e phi_c / phi_b of the other directions' response there,
 // an incoherent share of var(e) |phi_c / phi_b|^2 (1 degree: 3e-4 where the mode's shape is
-// largest along b).
+// largest along b). What the sensor adds to all its records alike (the leakage of a strong
+// vibration a few hertz off) is told from it by the same sensor's records under the other blows:
+// dH grows with each record's |H|^2, the sensor's share does not.
 #pragma once
 
 #include <complex>
@@ -107,9 +109,12 @@ struct DisturbanceOptions {
   double harmonic_evidence = 3.0;
   /// A harmonic counts at a lower factor: its frequency is known.
   double harmonic_factor = 3.0;
-  /// Lines within this distance of a measured mode (or two lines) are not searched: the blows'
-  /// scatter also raises the incoherent power there, as broad as the mode; beyond its half-power
-  /// half-width zeta f it is below the local level the excess is measured from [zeta f].
+  /// Lines within this distance of a measured mode (or two lines) are searched only for a line
+  /// narrower than the modes there: the blows' scatter also raises the incoherent power, as broad
+  /// as the mode (beyond its half-power half-width zeta f it is below the local level the excess is
+  /// measured from) [zeta f]. Narrower: in every record of a sensor axis, the peak `factor` above
+  /// both lines three lines away, beyond the 2 ln(1 + x^2) the modes' |H|^2 (1 - gamma^2) falls
+  /// over those x half-widths.
   double mode_guard = 1.0;
   /// Lines each side of the line set aside from the fit (the exponential window's leakage).
   double set_aside_hz = 3.0;
@@ -146,8 +151,10 @@ struct DisturbanceOptions {
   int ripple_rounds = 3;
   /// A mode is amplitude-dependent where the median incoherent share 1 - gamma^2 over the lines of
   /// its half-power band, in a driving point b b, exceeds this times max(1, |phi_c / phi_b|^2)
-  /// (c the other directions) and its incoherent power is `factor` times the channel's median (not
-  /// sensor noise):
+  /// (c the other directions), its incoherent power is `factor` times the channel's median (not
+  /// sensor noise), and, where |H_bb|^2 is `factor` times |H_bc|^2 (c another blow) or more, its
+  /// incoherent power is above the geometric mean of H_bc's and |H_bb / H_bc|^2 times it (nearer
+  /// what the blow's machine adds than what the sensor adds):
   /// beyond what a blow that scatters by 0.1 rad (6 degrees) RMS gives, and what its frequency
   /// scattering by a tenth of its damping ratio from blow to blow gives.
   double amplitude_incoherence = 0.01;
