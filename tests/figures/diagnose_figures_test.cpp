@@ -351,6 +351,13 @@ TEST(Disturbed, AnAmplitudeDependentJointIsNotAStructuralEffect) {
   EXPECT_NEAR(d.disturbances[0].f_hz, 67.0, 1.0);
   EXPECT_NE(VerdictSentence(d).find("not linear in the force"), std::string::npos) << VerdictSentence(d);
   EXPECT_TRUE(d.added.empty());
+  // The report's account of the test: nothing of it set aside, so no shift of the fit to tell.
+  DiagnoseRun run;
+  run.model = &model, run.diagnosis = &d;
+  const std::string text = DiagnosisText(run);
+  EXPECT_NE(text.find("0. the test: not linear in the force"), std::string::npos) << text;
+  EXPECT_EQ(text.find("it spoils are set aside"), std::string::npos) << text;
+  EXPECT_EQ(text.find("the fit is"), std::string::npos) << text;
 }
 
 }  // namespace
