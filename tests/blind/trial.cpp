@@ -183,8 +183,9 @@ std::uint64_t SeedBase(const std::string& set) {
   if (set == "eval13") return 38000001;
   if (set == "eval14") return 62000001;
   if (set == "eval15") return 86000001;
-  if (set == "eval16") return 23000001;  // a fresh evaluation set: eval15's trials have been looked at
-  throw std::invalid_argument("--set " + set + ": expected dev, eval, eval2, ..., eval15 or eval16");
+  if (set == "eval16") return 23000001;
+  if (set == "eval17") return 57000001;  // a fresh evaluation set: eval16's trials have been looked at
+  throw std::invalid_argument("--set " + set + ": expected dev, eval, eval2, ..., eval16 or eval17");
 }
 
 int RunCommand(const std::vector<std::string>& args, const std::string& stdout_path, const std::string& stderr_path) {
