@@ -489,8 +489,13 @@ std::optional<EffectScore> NextEffect(const std::vector<EffectScore>& candidates
   // the effects so far have taken up). Against the base's, a second effect had to earn on held-out
   // lines what the first had: the larger effect's misfit hid the smaller one.
   const double noise = current.heldout / std::max(1, base.heldout_residuals);
-  // Nothing left that one more parameter could earn on held-out lines: no further effect.
-  if (gap.total <= OneParameterMargin(noise, options)) return std::nullopt;
+  // Searched also where no gap to the modal estimate is left, as the first effect is (Reduction):
+  // the estimate may fit no better than the model with the effects so far (its residues biased by
+  // the effect it does not know either), and the next effect then shows on held-out lines alone.
+  // A gap below one parameter's margin after the first effect stopped the search, and a hysteretic
+  // damping or a sensor's tilt under a tool mode, a tilt under a foundation (eval16's trials 159
+  // and 279, eval15's 249) went unnamed; searched, they were significant, and none of 30 single
+  // effects gained a second.
   auto taken = [&](EffectKind k) {
     return std::any_of(added.begin(), added.end(), [&](const EffectScore& e) { return e.kind == k; });
   };

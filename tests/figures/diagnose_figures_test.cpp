@@ -180,6 +180,30 @@ TEST(TwoEffects, ACouplingHiddenByAToolModeIsFoundAtItsPlaceInTheNextRound) {
   EXPECT_GE(d.added.back().reduction, 0.95);
 }
 
+// A tool of 7.9 kg on one lateral spring along 103.7 degrees (131 Hz) and the accelerometer turned
+// by 0.58 degrees about an oblique axis, on a machine whose joints are off the model's (eval16's
+// trial 279). The tool mode leaves a gap to the modal estimate (whose residues the tilt biases as
+// it does the model's) below what one more parameter must earn on held-out lines, where the search
+// for a second effect stopped before and named the tool mode alone; the tilt still earns its place
+// there.
+TEST(TwoEffects, ASecondIsSearchedWhereTheFirstLeavesLittleGapToTheModalEstimate) {
+  nlohmann::json j = ReferenceWithJoints(
+      {{{1.626e11, 4.847e7}, {1.715e10, 3.181e6}, {3.9e8, 9.344e4}, {1.186e9, 1.345e5}, {1.078e9, 9.376e4}}});
+  j["observation"] = {{"sensor_angle_x", {{"value", 0.0016266}}},
+                      {"sensor_angle_y", {{"value", 0.0095101}}},
+                      {"sensor_angle_z", {{"value", -0.0029136}}}};
+  AddToolAtP(&j, 7.891, 103.68, 5.3268e6, 453.84);
+  const Diagnosis d = DiagnoseTestOf(j, "tool_and_tilt.json", 440293457);
+  ASSERT_EQ(d.verdict, Verdict::kEffect) << VerdictSentence(d);
+  ASSERT_GE(d.added.size(), 2u) << VerdictSentence(d);
+  EXPECT_STREQ(EffectName(d.added[0].kind), "tool_mode");
+  EXPECT_STREQ(EffectName(d.added[1].kind), "sensor_misalignment") << VerdictSentence(d);
+  // The case this test is about: the gap left below the margin of one parameter, significance x
+  // noise x 2 (a candidate's threshold is significance x noise x (1 + its extra parameters)).
+  const EffectScore& second = d.added[1];
+  EXPECT_LT(d.added[0].gap_after, 2 * second.threshold / (1 + second.extra_parameters));
+}
+
 // A small joint coupling (theta-gamma, 0.0464) on a machine whose joints are away from the model's
 // start values, as the blind test draws them (eval6's trial 217, seed 3 of its virtual test). The
 // modal estimate fits these data worse than the base model does (a gap of 0 against it), yet the
