@@ -184,8 +184,9 @@ std::uint64_t SeedBase(const std::string& set) {
   if (set == "eval14") return 62000001;
   if (set == "eval15") return 86000001;
   if (set == "eval16") return 23000001;
-  if (set == "eval17") return 57000001;  // a fresh evaluation set: eval16's trials have been looked at
-  throw std::invalid_argument("--set " + set + ": expected dev, eval, eval2, ..., eval16 or eval17");
+  if (set == "eval17") return 57000001;
+  if (set == "eval18") return 31000001;  // a fresh evaluation set: eval17's trials have been looked at
+  throw std::invalid_argument("--set " + set + ": expected dev, eval, eval2, ..., eval17 or eval18");
 }
 
 int RunCommand(const std::vector<std::string>& args, const std::string& stdout_path, const std::string& stderr_path) {
