@@ -67,6 +67,16 @@ double HeldOut(const ChainModel& model, const FitData& data, int* residuals) {
   return total;
 }
 
+// `model` fitted to the receptance alone (no measured modes), by Levenberg-Marquardt from its
+// values; `model` itself where the fit fails.
+ChainModel ReceptanceOptimum(const ChainModel& model, const FitData& data) {
+  constexpr int kIterations = 30;
+  const IdentificationProblem p(model, data, ObjectiveWeights{0.0, 0.0, 1.0, 0.0});
+  const internal::LocalResult r = internal::LevenbergMarquardt(p, p.StartX(), true, kIterations);
+  if (!std::isfinite(r.cost)) return model;
+  return WithParameterValues(model, p.parameters(), p.Values(r.x));
+}
+
 // A matched mode is matched badly below this MAC or beyond this relative residue error: the
 // data want something there the model lacks.
 constexpr double kPoorMac = 0.9;
@@ -338,7 +348,14 @@ Baseline MeasureBaseline(const FitResult& fit, const ChainModel& model, const Fi
   b.other_optimum = OtherOptimum(fit, model);
   const IdentificationProblem p0(fitted, data, ObjectiveWeightsOf(data));
   b.gap = AnalyseGap(p0, p0.StartX(), estimate);
-  b.heldout = HeldOut(fitted, data, &b.heldout_residuals);
+  // Judged on held-out lines from its receptance's own optimum as well: the base fit weighs the
+  // measured modes too, and where they pull it off that optimum, a few Levenberg-Marquardt steps on
+  // each fold may not reach it, and any candidate that lets the fit reach it earns the difference
+  // (eval17's trial 118, no effect: 1.55 times the margin for a foundation's rocking in series with
+  // the gantry's rotation, 0.04 % of the receptance, which WithoutTheEffect did not catch: the
+  // gantry left as stiff as it is beside the spring).
+  b.heldout =
+      std::min(HeldOut(fitted, data, &b.heldout_residuals), HeldOut(ReceptanceOptimum(fitted, data), data, nullptr));
   b.noise = b.heldout / std::max(1, b.heldout_residuals);
   return b;
 }

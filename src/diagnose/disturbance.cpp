@@ -139,22 +139,28 @@ double PeakExcess(const Eigen::MatrixXd& q, int l, int c) {
   return m;
 }
 
-// Whether the line at l stands out, by the factor that finds it, in every record of one sensor
-// axis: a vibration the hammer does not cause is in that sensor's response to every blow, and
-// shows in a channel too incoherent to search for lines in as well. Chance raises one channel at
-// a time: two channels of different sensors and blows standing out at one line are not a
-// vibration (a channel of low coherence may still stand out a few times by chance).
-bool InEveryRecordOfAnAxis(const FitData& d, const Eigen::MatrixXd& q, int l, const DisturbanceOptions& o) {
+// Whether `pass` holds for every record (channel) of one sensor axis: a vibration the hammer does
+// not cause is in that sensor's response to every blow, and chance raises one channel at a time.
+template <typename Pass>
+bool EveryRecordOfAnAxis(const FitData& d, Pass pass) {
   for (int axis = 0; axis < 3; ++axis) {
-    int records = 0, seen = 0;
+    int records = 0, passed = 0;
     for (int c = 0; c < d.num_channels(); ++c) {
       if (d.channels[static_cast<size_t>(c)].response != axis) continue;
       ++records;
-      seen += PeakExcess(q, l, c) > std::log(o.factor);
+      passed += pass(c);
     }
-    if (records > 0 && seen == records) return true;
+    if (records > 0 && passed == records) return true;
   }
   return false;
+}
+
+// Whether the line at l stands out, by the factor that finds it, in every record of one sensor
+// axis: it shows in a channel too incoherent to search for lines in as well. Two channels of
+// different sensors and blows standing out at one line are not a vibration (a channel of low
+// coherence may still stand out a few times by chance).
+bool InEveryRecordOfAnAxis(const FitData& d, const Eigen::MatrixXd& q, int l, const DisturbanceOptions& o) {
+  return EveryRecordOfAnAxis(d, [&](int c) { return PeakExcess(q, l, c) > std::log(o.factor); });
 }
 
 bool NearMode(const FitData& d, double f, double guard) {
@@ -181,18 +187,11 @@ bool NarrowerThanTheModes(const FitData& d, const Eigen::MatrixXd& logn, int l, 
     if (!(half_width > 0)) return false;  // a mode of no width: nothing to be narrower than
     fall = std::max(fall, 2 * std::log1p(std::pow(distance / half_width, 2)));
   }
-  for (int axis = 0; axis < 3; ++axis) {
-    int records = 0, narrow = 0;
-    for (int c = 0; c < d.num_channels(); ++c) {
-      if (d.channels[static_cast<size_t>(c)].response != axis) continue;
-      ++records;
-      const double peak = logn.col(c).segment(l - 1, 3).maxCoeff();
-      const double sides = std::max(logn(l - kPeakHalfWidth, c), logn(l + kPeakHalfWidth, c));
-      narrow += peak - sides > std::log(o.factor) + fall;
-    }
-    if (records > 0 && narrow == records) return true;
-  }
-  return false;
+  return EveryRecordOfAnAxis(d, [&](int c) {
+    const double peak = logn.col(c).segment(l - 1, 3).maxCoeff();
+    const double sides = std::max(logn(l - kPeakHalfWidth, c), logn(l + kPeakHalfWidth, c));
+    return peak - sides > std::log(o.factor) + fall;
+  });
 }
 
 // The line's frequency between analyser lines: the vertex of the parabola through the summed
@@ -628,6 +627,19 @@ std::optional<Disturbance> RippleCandidate(const FitData& d, const RippleResidua
   return DoubleHit(excitation, tau, A / W, r);
 }
 
+// The largest |A|^2 / W over the lags once the ripple a at tau is taken out of the residuals (z
+// less a w exp(-i w tau): H less ref (1 + a exp(-i w tau))). A rebound leaves noise; a misfit that
+// no modes make (an exponential window left uncorrected: the factor ((i w + sigma) / (i w))^2 on
+// the receptance) spreads over many lags, and its strongest lag, taken out, leaves others as
+// strong (eval15-18's false double hits, every one on such a test: 18 to 350 times the lags' noise
+// left where the rebounds left 4 to 18).
+double OtherLagPower(const FitData& d, const RippleResiduals& r, double tau, std::complex<double> a, const Lags& lags) {
+  RippleResiduals rest = r;
+  for (size_t k = 0; k < rest.z.size(); ++k) rest.z[k] -= a * rest.w[k] * std::polar(1.0, -d.omega[rest.line[k]] * tau);
+  const std::vector<double> power = LagPower(d, rest, lags.lo, lags.hi, lags.step);
+  return power.empty() ? 0.0 : *std::max_element(power.begin(), power.end());
+}
+
 // The ripple of the data as measured against an estimate made without it, at its lag (sought
 // again within two resolutions of it), if it still stands out; and whether it is the same in both
 // halves of the band. (Not per channel: a cross channel's ripple is that blow's share of its
@@ -656,10 +668,13 @@ std::optional<Disturbance> RippleAgainst(const FitData& d, const RippleResiduals
   }
   if (std::abs(half[0] - half[1]) > o.ripple_agreement * std::abs(hit.ripple)) return hit;
   // A rebound weaker than the blow, in one of the averages: |a| < 1 (dividing out a larger one
-  // would divide by zero where 1 + a exp(-i w tau) vanishes).
-  hit.consistent = std::abs(hit.ripple) < 1;
+  // would divide by zero where 1 + a exp(-i w tau) vanishes); and one lag: with its ripple taken
+  // out, no other lag stands out as a ripple must.
+  hit.consistent = std::abs(hit.ripple) < 1 && OtherLagPower(d, r, tau, hit.ripple, lags) < o.ripple_evidence * noise;
   return hit;
 }
+
+bool IsAmplitudeDependence(const Disturbance& z) { return z.kind == DisturbanceKind::kAmplitudeDependence; }
 
 }  // namespace
 
@@ -711,8 +726,11 @@ std::vector<std::string> SpoiltChannels(const std::vector<Disturbance>& disturba
 }
 
 bool AnyAmplitudeDependence(const std::vector<Disturbance>& disturbances) {
-  return std::any_of(disturbances.begin(), disturbances.end(),
-                     [](const Disturbance& z) { return z.kind == DisturbanceKind::kAmplitudeDependence; });
+  return std::any_of(disturbances.begin(), disturbances.end(), IsAmplitudeDependence);
+}
+
+bool OnlyAmplitudeDependence(const std::vector<Disturbance>& disturbances) {
+  return !disturbances.empty() && std::all_of(disturbances.begin(), disturbances.end(), IsAmplitudeDependence);
 }
 
 FitData WithoutChannels(const FitData& data, const std::vector<std::string>& names) {

@@ -167,9 +167,7 @@ std::string DisturbanceEvidence(const Disturbance& z) {
 // The disturbances found in the data, and whether they move the fit.
 std::string DisturbanceText(const Diagnosis& d) {
   if (d.disturbances.empty()) return "0. the test: no disturbance found in the data\n\n";
-  const bool amplitude_only = std::all_of(d.disturbances.begin(), d.disturbances.end(), [](const Disturbance& z) {
-    return z.kind == DisturbanceKind::kAmplitudeDependence;
-  });
+  const bool amplitude_only = OnlyAmplitudeDependence(d.disturbances);
   std::string o = amplitude_only ? "0. the test: not linear in the force (the machine's, not the test's; nothing "
                                    "of it set aside from the fit)\n"
                                  : "0. the test: disturbed (not the machine's linear structure; the lines and "

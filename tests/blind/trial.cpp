@@ -185,8 +185,10 @@ std::uint64_t SeedBase(const std::string& set) {
   if (set == "eval15") return 86000001;
   if (set == "eval16") return 23000001;
   if (set == "eval17") return 57000001;
-  if (set == "eval18") return 31000001;  // a fresh evaluation set: eval17's trials have been looked at
-  throw std::invalid_argument("--set " + set + ": expected dev, eval, eval2, ..., eval17 or eval18");
+  if (set == "eval18") return 31000001;
+  if (set == "eval19") return 68000001;  // the false alarms alone (--classes none) at c5d952a
+  if (set == "eval20") return 95000001;  // a fresh evaluation set: eval18's trials have been looked at
+  throw std::invalid_argument("--set " + set + ": expected dev, eval, eval2, ..., eval19 or eval20");
 }
 
 int RunCommand(const std::vector<std::string>& args, const std::string& stdout_path, const std::string& stderr_path) {

@@ -277,6 +277,23 @@ TEST(Disturbed, AGainThatEveryKindOfCandidateMakesIsNoEffect) {
   EXPECT_GE(judged, 2);
 }
 
+// The plain machine, its joints off the model's (eval17's trial 118, no effect). The base fit,
+// which weighs the measured modes too, sat off the receptance's own optimum farther than a few
+// Levenberg-Marquardt steps on each held-out fold reach, and a foundation's rocking about y, in
+// series with the gantry's rotation (the model without it leaves the gantry as stiff as it is
+// beside the spring), earned 1.55 times its margin: the verdict was `effect`. Judged from the
+// base model's receptance optimum too, no candidate earns its margin.
+TEST(NoEffect, AGainTheBaseModelMakesFromItsReceptanceOptimumIsNoEffect) {
+  const nlohmann::json j = ReferenceWithJoints({{{2.3087e11, 1.0545e8},
+                                                 {1.8240e10, 2.6876e6},
+                                                 {2.0003e8, 1.0193e5},
+                                                 {1.1158e9, 2.1765e5},
+                                                 {3.7630e8, 1.0807e5}}});
+  const Diagnosis d = DiagnoseTestOf(j, "plain_machine.json", 682757628);
+  EXPECT_EQ(d.verdict, Verdict::kNone) << VerdictSentence(d);
+  for (const EffectScore& e : d.candidates) EXPECT_FALSE(e.significant) << EffectName(e.kind) << " " << e.location;
+}
+
 // A foundation rocking about a leaning line through (1.01, 1.51, 0) (eval10's trial 256, 1 %
 // identifiable): below the fit's band (from 18.75 Hz) noise dominates, and at 13.1 Hz Hxx and
 // Hxy stood out 11 times by chance; searched there on their own, they were named a forced line
@@ -357,6 +374,27 @@ TEST(Disturbed, AReboundTheForceWindowCutIsADoubleHitNotAnEffect) {
   }
   EXPECT_GT(d.disturbance_fit_shift, 1.0);
   EXPECT_TRUE(d.added.empty());
+}
+
+// An exponential window of tau 0.124 s left uncorrected (eval18's trial 68, joints off the
+// model's): the receptance carries the factor ((i w + sigma) / (i w))^2 that no modes make, and
+// the residuals against the modal estimate stand out at many lags; the strongest of them, in both
+// halves of the band alike, was reported a double hit at 5.1 ms. Its ripple taken out, other lags
+// stand out as strongly: no rebound, and the window's bias is named.
+TEST(Disturbed, AnUncorrectedWindowIsNoDoubleHit) {
+  const nlohmann::json j = ReferenceWithJoints(
+      {{{4.006e11, 8.079e7}, {7.351e9, 2.632e6}, {1.566e8, 9.843e4}, {1.292e9, 1.825e5}, {4.74e8, 9.759e4}}});
+  Diagnostics diagnostics;
+  const ChainModel machine = ValueOrThrow(ParseChainModel(j.dump(), "window.json", &diagnostics), diagnostics);
+  HammerTestOptions o;
+  o.seed = 980316515;
+  o.exp_window_tau_s = 0.124;
+  o.exp_window_correction = false;
+  const Diagnosis d = DiagnoseMeasurement(LoadChainModelOrThrow("models/droop_rein.json"),
+                                          SimulateHammerTest(machine, o), {}, DiagnosisOptions{}, nullptr);
+  for (const Disturbance& z : d.disturbances) EXPECT_NE(z.kind, DisturbanceKind::kDoubleHit) << z.f_hz << " Hz";
+  ASSERT_EQ(d.verdict, Verdict::kEffect) << VerdictSentence(d);
+  EXPECT_STREQ(EffectName(d.candidates[static_cast<size_t>(d.verdict_effect)].kind), "window_bias");
 }
 
 // A joint softer and more damped under a harder blow (zeta, k s^-1, b s^1): each blow meets its own

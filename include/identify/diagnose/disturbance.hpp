@@ -198,6 +198,10 @@ std::vector<std::string> SpoiltChannels(const std::vector<Disturbance>& disturba
 /// not the test's, and nothing of it set aside.
 bool AnyAmplitudeDependence(const std::vector<Disturbance>& disturbances);
 
+/// Whether there are disturbances and all of them are amplitude dependences: a test with nothing
+/// of it set aside from the fit.
+bool OnlyAmplitudeDependence(const std::vector<Disturbance>& disturbances);
+
 /// `data` without the channels named.
 FitData WithoutChannels(const FitData& data, const std::vector<std::string>& names);
 
