@@ -52,13 +52,12 @@ std::pair<std::vector<int>, std::vector<int>> Folds(int lines) {
 double HeldOut(const ChainModel& model, const FitData& data, int* residuals) {
   const auto [fa, fb] = Folds(data.num_lines());
   const FitData A = SelectLines(data, fa, false), B = SelectLines(data, fb, false);
-  const ObjectiveWeights w{0.0, 0.0, 1.0, 0.0};
   double total = 0;
   int n = 0;
   for (int k = 0; k < 2; ++k) {
     const FitData& fit = k == 0 ? A : B;
     const FitData& other = k == 0 ? B : A;
-    const IdentificationProblem pf(model, fit, w), po(model, other, w);
+    const IdentificationProblem pf(model, fit, kReceptanceOnly), po(model, other, kReceptanceOnly);
     const internal::LocalResult r = internal::LevenbergMarquardt(pf, pf.StartX(), true, 20);
     total += ReceptanceChi2(po, std::isfinite(r.cost) ? r.x : pf.StartX());
     n += po.num_receptance_residuals();
@@ -71,7 +70,7 @@ double HeldOut(const ChainModel& model, const FitData& data, int* residuals) {
 // values; `model` itself where the fit fails.
 ChainModel ReceptanceOptimum(const ChainModel& model, const FitData& data) {
   constexpr int kIterations = 30;
-  const IdentificationProblem p(model, data, ObjectiveWeights{0.0, 0.0, 1.0, 0.0});
+  const IdentificationProblem p(model, data, kReceptanceOnly);
   const internal::LocalResult r = internal::LevenbergMarquardt(p, p.StartX(), true, kIterations);
   if (!std::isfinite(r.cost)) return model;
   return WithParameterValues(model, p.parameters(), p.Values(r.x));

@@ -82,7 +82,7 @@ double IdentifiableDifference(const ChainModel& model, const ChainModel& truth, 
   // The truth's own modes in the band as the measured ones (spread 0.1 % in f, 1 % in zeta, about
   // what the estimator gives on good data), so that the search runs on them as on a measurement.
   {
-    const IdentificationProblem tp(truth, data, ObjectiveWeights{0.0, 0.0, 1.0, 0.0});
+    const IdentificationProblem tp(truth, data, kReceptanceOnly);
     FitWorkspace tw = tp.MakeWorkspace();
     if (tp.Evaluate(tp.StartX(), &tw))
       for (int j : tw.solution.modes) {
@@ -114,7 +114,7 @@ double IdentifiableDifference(const ChainModel& model, const ChainModel& truth, 
   const ChainModel free_blows = WithFreeBlowDirections(model, data, options.blow_bound);
   FitData receptance_only = data;
   receptance_only.modes.clear();
-  const IdentificationProblem p(free_blows, receptance_only, ObjectiveWeights{0.0, 0.0, 1.0, 0.0});
+  const IdentificationProblem p(free_blows, receptance_only, kReceptanceOnly);
   const internal::LocalResult local = internal::LevenbergMarquardt(p, p.StartX(), true, 100);
   FitWorkspace ws = p.MakeWorkspace();
   if (std::isfinite(local.cost) && p.Evaluate(local.x, &ws)) {

@@ -39,6 +39,10 @@ struct ObjectiveWeights {
 /// or `override` where given (a command line's).
 ObjectiveWeights ObjectiveWeightsOf(const FitData& data, const std::optional<ObjectiveWeights>& override = {});
 
+/// The receptance alone (a3 = 1, the modal terms off): the misfit the data themselves judge, as
+/// held-out lines and the gap to the modal estimate are measured.
+inline constexpr ObjectiveWeights kReceptanceOnly{0.0, 0.0, 1.0, 0.0};
+
 /// Floors of the modal uncertainties (relative), used where the estimator's spread is smaller:
 /// the spread over model orders understates what a rational-fraction fit really knows.
 struct ModalUncertaintyFloor {
