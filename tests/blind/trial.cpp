@@ -188,8 +188,9 @@ std::uint64_t SeedBase(const std::string& set) {
   if (set == "eval18") return 31000001;
   if (set == "eval19") return 68000001;  // the false alarms alone (--classes none) at c5d952a
   if (set == "eval20") return 95000001;  // eval18's trials have been looked at
-  if (set == "eval21") return 49000001;  // a fresh evaluation set: eval20's trials have been looked at
-  throw std::invalid_argument("--set " + set + ": expected dev, eval, eval2, ..., eval20 or eval21");
+  if (set == "eval21") return 49000001;  // eval20's trials have been looked at
+  if (set == "eval22") return 82000001;  // a fresh evaluation set: eval21's trials have been looked at
+  throw std::invalid_argument("--set " + set + ": expected dev, eval, eval2, ..., eval21 or eval22");
 }
 
 int RunCommand(const std::vector<std::string>& args, const std::string& stdout_path, const std::string& stderr_path) {

@@ -2,7 +2,7 @@
 // reference machine's joints, withholds an effect drawn by this program alone (model_edits.hpp;
 // nothing of src/diagnose is included, linked or reused), simulates the hammer test with
 // `identify simulate`, diagnoses it with `identify diagnose` (a black box) and scores the answer.
-//   identify_blind --set dev|eval|eval2|...|eval21 --trials N --jobs J [--identify PATH] [--keep DIR] [--json]
+//   identify_blind --set dev|eval|eval2|...|eval22 --trials N --jobs J [--identify PATH] [--keep DIR] [--json]
 #include <fmt/format.h>
 #include <unistd.h>
 
@@ -231,7 +231,7 @@ int Run(BlindOptions o) {
 int main(int argc, char** argv) {
   identify::blind::BlindOptions o;
   CLI::App app{"identify_blind: the independent blind test of identify diagnose (withheld effects, black box)"};
-  app.add_option("--set", o.set, "Seed set: dev (development), eval, eval2, ..., eval21 (evaluation)")
+  app.add_option("--set", o.set, "Seed set: dev (development), eval, eval2, ..., eval22 (evaluation)")
       ->capture_default_str();
   app.add_option("--trials", o.trials, "Number of trials")->capture_default_str()->check(CLI::PositiveNumber);
   app.add_option("--jobs", o.jobs, "Trials run at once")->capture_default_str()->check(CLI::PositiveNumber);
